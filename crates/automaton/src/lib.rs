@@ -1,0 +1,1 @@
+//! Task specifications (regular expressions, formal languages) to complete minimal DFAs

@@ -1,0 +1,1 @@
+//! The occupation-measure linear program of a constrained MDP, solved with clarabel

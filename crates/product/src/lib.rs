@@ -1,0 +1,1 @@
+//! Products of a labeled CMDP with DFAs, full and reachable-only, built in parallel

@@ -1,0 +1,1 @@
+//! Exact and paper-style pruning of product models before the occupation-measure LP

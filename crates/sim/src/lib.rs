@@ -1,0 +1,1 @@
+//! Exact policy evaluation (sparse LU) and seeded parallel Monte Carlo simulation
