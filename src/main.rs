@@ -1,1 +1,70 @@
-fn main() {}
+//! `lcmdp`: plan on a labeled constrained MDP from a TOML experiment file.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use lcmdp_planner::{config, run};
+
+#[derive(Parser)]
+#[command(name = "lcmdp", version, about = "Risk-aware planning with temporal-logic tasks on labeled constrained MDPs")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one experiment and write DIR/report.json.
+    Run {
+        /// The experiment file (TOML).
+        experiment: PathBuf,
+        /// Output folder (default: beside the experiment file, named after it).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print nothing but errors.
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run { experiment, out, quiet } => run_one(experiment, out, quiet),
+    }
+}
+
+fn run_one(path: PathBuf, out: Option<PathBuf>, quiet: bool) -> ExitCode {
+    let exp = match config::load(&path) {
+        Ok(e) => e,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let outcome = match run::run(&path, exp) {
+        Ok(o) => o,
+        Err(run::RunError::Input(e)) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+        Err(run::RunError::Internal(e)) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(3);
+        }
+    };
+    let dir = out.unwrap_or_else(|| path.with_extension(""));
+    let report = run::report(&outcome);
+    let write = std::fs::create_dir_all(&dir)
+        .and_then(|_| std::fs::write(dir.join("report.json"), serde_json::to_string_pretty(&report).unwrap()));
+    if let Err(e) = write {
+        eprintln!("error: {}: cannot write report.json: {e}", dir.display());
+        return ExitCode::from(3);
+    }
+    if !quiet {
+        print!("{}", run::summary(&outcome));
+        println!("report: {}", dir.join("report.json").display());
+    }
+    if outcome.lp.status == lp_solver::LpStatus::Optimal { ExitCode::SUCCESS } else { ExitCode::from(1) }
+}

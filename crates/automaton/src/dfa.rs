@@ -1,0 +1,599 @@
+//! The [`Dfa`] type and its construction: spec -> HIR -> regex-automata dense DFA -> exploration over the
+//! model's letters -> Hopcroft minimisation -> BFS renumbering.
+
+use std::collections::{HashMap, VecDeque};
+use std::fmt;
+
+use regex_automata::dfa::{Automaton, StartKind, dense};
+use regex_automata::nfa::thompson::{self, WhichCaptures};
+use regex_automata::util::primitives::StateID;
+use regex_automata::util::start;
+use regex_automata::{Anchored, MatchKind};
+use regex_syntax::ast::{self, Ast, Visitor};
+use regex_syntax::hir::{Class, Hir, HirKind, Look};
+
+use crate::language::parse_language;
+use crate::{DfaState, Error, Letter};
+
+/// Size limit (bytes) for regex-automata's NFA, its determinisation and its dense DFA. A spec whose automaton
+/// would exceed it (such as `(A|B)*A(A|B){30}`, with 2^31 states) is an [`Error::Build`], not an endless build.
+pub const SIZE_LIMIT: usize = 64 << 20;
+
+/// The two text forms of a spec.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SpecSyntax {
+    /// Standard regex syntax over single ASCII letters (regex-syntax's dialect, bytes mode), e.g.
+    /// `(A|B|C)*D(D|C)*`; `A+` means one or more `A`.
+    Regex,
+    /// The paper's formal-language syntax: `+` is union, `*` Kleene star, juxtaposition concatenation, `ε` the
+    /// empty word, `∅` the empty language, parentheses, whitespace ignored; e.g. `(A+B+C)*D(D+C)*`.
+    Language,
+}
+
+impl std::str::FromStr for SpecSyntax {
+    type Err = String;
+
+    /// `"regex"` or `"language"` (the names a config file uses).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "regex" => Ok(SpecSyntax::Regex),
+            "language" => Ok(SpecSyntax::Language),
+            other => Err(format!("unknown spec syntax `{other}`, expected `regex` or `language`")),
+        }
+    }
+}
+
+impl fmt::Display for SpecSyntax {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            SpecSyntax::Regex => "regex",
+            SpecSyntax::Language => "language",
+        })
+    }
+}
+
+/// A complete, deterministic, minimal DFA over an alphabet of letters.
+///
+/// # Invariants
+/// - the transition table is flat and row-major: `transitions()[q * num_letters() + a]` is `next(q, a)`, and
+///   every entry is a state `< num_states()` (the DFA is complete);
+/// - the initial state is `DfaState(0)` and states are numbered in breadth-first order from it, following
+///   letters in alphabet order, so equal specs over equal alphabets give identical DFAs;
+/// - every state is reachable, no two states accept the same set of words (minimality);
+/// - `dead()` is the single state, if any, from which no accepting state is reachable;
+/// - letters with the same byte have identical columns.
+#[derive(Clone, PartialEq, Eq)]
+pub struct Dfa {
+    alphabet: Vec<u8>,
+    delta: Vec<DfaState>,
+    accepting: Vec<bool>,
+    dead: Option<DfaState>,
+}
+
+impl Dfa {
+    /// Builds the minimal DFA of a regex-form spec: standard regex syntax over single ASCII letters, e.g.
+    /// `(A|B|C)*D(D|C)*`, matched against the WHOLE word `alphabet[a_0] .. alphabet[a_T]`.
+    ///
+    /// # Errors
+    /// [`Error::Regex`] if the pattern does not parse, [`Error::UnknownLetter`] / [`Error::UnknownClass`] if it
+    /// names a letter (or a class) no alphabet entry has, [`Error::EmptyAlphabet`] / [`Error::NonLetter`] for a
+    /// bad alphabet, [`Error::Build`] if the automaton exceeds [`SIZE_LIMIT`].
+    pub fn from_regex(pattern: &str, alphabet: &[u8]) -> Result<Dfa, Error> {
+        let letters = distinct_letters(alphabet)?;
+        let regex_error =
+            |column: usize, message: String| Error::Regex { pattern: pattern.to_owned(), column, message };
+        let ast = regex_syntax::ast::parse::Parser::new()
+            .parse(pattern)
+            .map_err(|e| regex_error(e.span().start.column, e.kind().to_string()))?;
+        // Literals are checked on the AST: the HIR merges `A|E` into the class `[AE]`, hiding the `E`.
+        check_ast_literals(&ast, &letters)?;
+        let hir = regex_syntax::hir::translate::TranslatorBuilder::new()
+            .unicode(false)
+            .utf8(false)
+            .build()
+            .translate(pattern, &ast)
+            .map_err(|e| regex_error(e.span().start.column, e.kind().to_string()))?;
+        Dfa::from_hir(&hir, alphabet, &letters, pattern)
+    }
+
+    /// Builds the minimal DFA of a language-form spec (the paper's notation): `+` is UNION, `*` Kleene star,
+    /// juxtaposition concatenation, parentheses, `ε` the empty word, `∅` the empty language, whitespace
+    /// ignored; e.g. `(A+B+C)*D(D+C)*`. `A+` is an error here (a union with nothing), never one-or-more.
+    ///
+    /// # Errors
+    /// [`Error::Language`] (with the 1-based column and what was expected) if the expression does not parse;
+    /// otherwise as [`Dfa::from_regex`].
+    pub fn from_language(expr: &str, alphabet: &[u8]) -> Result<Dfa, Error> {
+        let letters = distinct_letters(alphabet)?;
+        let (hir, named) = parse_language(expr)?;
+        if let Some(&letter) = named.iter().find(|b| letters.binary_search(b).is_err()) {
+            return Err(unknown_letter(char::from(letter), &letters, String::new()));
+        }
+        Dfa::from_hir(&hir, alphabet, &letters, expr)
+    }
+
+    /// Builds the minimal DFA of `text` read in the given syntax.
+    ///
+    /// # Errors
+    /// As [`Dfa::from_regex`] or [`Dfa::from_language`].
+    pub fn parse(syntax: SpecSyntax, text: &str, alphabet: &[u8]) -> Result<Dfa, Error> {
+        match syntax {
+            SpecSyntax::Regex => Dfa::from_regex(text, alphabet),
+            SpecSyntax::Language => Dfa::from_language(text, alphabet),
+        }
+    }
+
+    fn from_hir(hir: &Hir, alphabet: &[u8], letters: &[u8], spec: &str) -> Result<Dfa, Error> {
+        check_classes(hir, letters)?;
+        let (delta, accepting) = explore(hir, letters, spec)?;
+        let k = letters.len();
+        let (block, _) = minimise(k, &delta, &accepting);
+        // Columns of the alphabet in the table over distinct letters.
+        let column: Vec<usize> =
+            alphabet.iter().map(|b| letters.binary_search(b).expect("alphabet byte is a letter")).collect();
+        Ok(Dfa::quotient(alphabet, &column, k, &delta, &accepting, &block))
+    }
+
+    /// Builds the quotient automaton (one state per block), numbered in BFS order over the alphabet.
+    fn quotient(alphabet: &[u8], column: &[usize], k: usize, delta: &[u32], acc: &[bool], block: &[u32]) -> Dfa {
+        let num_blocks = block.iter().map(|&b| b as usize + 1).max().unwrap_or(0);
+        let mut rep = vec![u32::MAX; num_blocks];
+        for (q, &b) in block.iter().enumerate().rev() {
+            rep[b as usize] = q as u32;
+        }
+        let mut id = vec![u32::MAX; num_blocks];
+        let mut order = Vec::with_capacity(num_blocks);
+        let mut queue = VecDeque::from([block[0]]);
+        id[block[0] as usize] = 0;
+        let n = alphabet.len();
+        let mut table = Vec::with_capacity(num_blocks * n);
+        while let Some(b) = queue.pop_front() {
+            order.push(b);
+            let q = rep[b as usize] as usize;
+            for &c in column {
+                let t = block[delta[q * k + c] as usize];
+                if id[t as usize] == u32::MAX {
+                    id[t as usize] = (order.len() + queue.len()) as u32;
+                    queue.push_back(t);
+                }
+                table.push(DfaState(id[t as usize]));
+            }
+        }
+        let accepting: Vec<bool> = order.iter().map(|&b| acc[rep[b as usize] as usize]).collect();
+        let dead = find_dead(&table, n, &accepting);
+        Dfa { alphabet: alphabet.to_vec(), delta: table, accepting, dead }
+    }
+
+    /// Number of states (at least 1).
+    pub fn num_states(&self) -> usize {
+        self.accepting.len()
+    }
+
+    /// Number of letters (the length of the alphabet, repeats included).
+    pub fn num_letters(&self) -> usize {
+        self.alphabet.len()
+    }
+
+    /// The alphabet the DFA was built over: `Letter(i)` reads `alphabet()[i]`.
+    pub fn alphabet(&self) -> &[u8] {
+        &self.alphabet
+    }
+
+    /// The first letter whose byte is `byte`, if any.
+    pub fn letter(&self, byte: u8) -> Option<Letter> {
+        self.alphabet.iter().position(|&b| b == byte).map(Letter::new)
+    }
+
+    /// The word of letters spelling `text` (first letter of each byte), or `None` if a byte is not in the
+    /// alphabet.
+    pub fn word(&self, text: &str) -> Option<Vec<Letter>> {
+        text.bytes().map(|b| self.letter(b)).collect()
+    }
+
+    /// The initial state (always `DfaState(0)`).
+    pub fn initial(&self) -> DfaState {
+        DfaState(0)
+    }
+
+    /// The successor of `q` under letter `a`.
+    ///
+    /// # Panics
+    /// If `q` or `a` is out of range.
+    #[inline]
+    pub fn next(&self, q: DfaState, a: Letter) -> DfaState {
+        assert!(a.as_usize() < self.alphabet.len(), "{a:?} out of range for an alphabet of {}", self.alphabet.len());
+        self.delta[q.as_usize() * self.alphabet.len() + a.as_usize()]
+    }
+
+    /// Whether `q` accepts (the word read so far is in the language).
+    ///
+    /// # Panics
+    /// If `q` is out of range.
+    #[inline]
+    pub fn is_accepting(&self, q: DfaState) -> bool {
+        self.accepting[q.as_usize()]
+    }
+
+    /// The accepting flag of every state, indexed by state.
+    pub fn accepting(&self) -> &[bool] {
+        &self.accepting
+    }
+
+    /// The dead state: the one state from which no accepting state is reachable, if there is one.
+    pub fn dead(&self) -> Option<DfaState> {
+        self.dead
+    }
+
+    /// Whether `q` is the dead state.
+    #[inline]
+    pub fn is_dead(&self, q: DfaState) -> bool {
+        self.dead == Some(q)
+    }
+
+    /// The state reached from the initial state by reading `word`.
+    ///
+    /// # Panics
+    /// If a letter is out of range.
+    pub fn run(&self, word: &[Letter]) -> DfaState {
+        word.iter().fold(self.initial(), |q, &a| self.next(q, a))
+    }
+
+    /// Whether the DFA accepts `word` (the spec matches the whole word; the empty word included).
+    ///
+    /// # Panics
+    /// If a letter is out of range.
+    pub fn accepts(&self, word: &[Letter]) -> bool {
+        self.is_accepting(self.run(word))
+    }
+
+    /// The flat transition table, row-major by state: entry `q * num_letters() + a` is `next(q, a)`.
+    pub fn transitions(&self) -> &[DfaState] {
+        &self.delta
+    }
+}
+
+impl fmt::Debug for Dfa {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Dfa")
+            .field("alphabet", &String::from_utf8_lossy(&self.alphabet))
+            .field("num_states", &self.num_states())
+            .field("accepting", &self.accepting)
+            .field("dead", &self.dead)
+            .field("transitions", &self.delta.iter().map(|q| q.0).collect::<Vec<_>>())
+            .finish()
+    }
+}
+
+/// A table: one line per state, `->` marks the initial state, `*` accepting, `dead` the dead state.
+impl fmt::Display for Dfa {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "state")?;
+        for &b in &self.alphabet {
+            write!(f, " {:>4}", b as char)?;
+        }
+        for q in 0..self.num_states() {
+            let s = DfaState::new(q);
+            let mark = if s == self.initial() { "->" } else { "  " };
+            let acc = if self.is_accepting(s) { "*" } else { " " };
+            write!(f, "\n{mark}{acc}{q:<2}")?;
+            for a in 0..self.num_letters() {
+                write!(f, " {:>4}", self.next(s, Letter::new(a)).0)?;
+            }
+            if self.is_dead(s) {
+                write!(f, "  dead")?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Checks the alphabet and returns its distinct bytes, sorted.
+fn distinct_letters(alphabet: &[u8]) -> Result<Vec<u8>, Error> {
+    if alphabet.is_empty() {
+        return Err(Error::EmptyAlphabet);
+    }
+    if let Some((index, &byte)) = alphabet.iter().enumerate().find(|(_, b)| !b.is_ascii_alphabetic()) {
+        return Err(Error::NonLetter { index, byte });
+    }
+    let mut letters = alphabet.to_vec();
+    letters.sort_unstable();
+    letters.dedup();
+    Ok(letters)
+}
+
+fn letter_list(letters: &[u8]) -> String {
+    letters.iter().map(|&b| (b as char).to_string()).collect::<Vec<_>>().join(", ")
+}
+
+fn unknown_letter(letter: char, letters: &[u8], hint: String) -> Error {
+    Error::UnknownLetter { letter, letters: letter_list(letters), hint }
+}
+
+/// Every literal a regex names (outside classes) must be a letter of the model. Under a case-insensitive
+/// flag anywhere in the pattern, either case of a letter counts (classes are still checked on the HIR).
+fn check_ast_literals(ast: &Ast, letters: &[u8]) -> Result<(), Error> {
+    struct Collect {
+        literals: Vec<char>,
+        case_insensitive: bool,
+    }
+    impl Visitor for Collect {
+        type Output = Self;
+        type Err = std::convert::Infallible;
+        fn finish(self) -> Result<Self, Self::Err> {
+            Ok(self)
+        }
+        fn visit_pre(&mut self, ast: &Ast) -> Result<(), Self::Err> {
+            let ci = |flags: &ast::Flags| flags.flag_state(ast::Flag::CaseInsensitive) == Some(true);
+            match ast {
+                Ast::Literal(lit) => self.literals.push(lit.byte().map_or(lit.c, char::from)),
+                Ast::Flags(set) => self.case_insensitive |= ci(&set.flags),
+                Ast::Group(g) => {
+                    if let ast::GroupKind::NonCapturing(flags) = &g.kind {
+                        self.case_insensitive |= ci(flags);
+                    }
+                }
+                _ => {}
+            }
+            Ok(())
+        }
+    }
+    let Ok(found) = ast::visit(ast, Collect { literals: Vec::new(), case_insensitive: false });
+    let known = |c: char| {
+        let ok = |c: char| c.is_ascii() && letters.binary_search(&(c as u8)).is_ok();
+        ok(c) || (found.case_insensitive && (ok(c.to_ascii_lowercase()) || ok(c.to_ascii_uppercase())))
+    };
+    if let Some(&letter) = found.literals.iter().find(|&&c| !known(c)) {
+        let hint = if letter.is_whitespace() {
+            "; whitespace is significant in the regex form (the language form ignores it)"
+        } else {
+            ""
+        };
+        return Err(unknown_letter(letter, letters, hint.to_owned()));
+    }
+    Ok(())
+}
+
+/// Every non-empty class of the spec must contain a letter of the model (an empty class, such as
+/// regex-syntax's `[^\x00-\xFF]`, is an explicit "fail" and names nothing). Literals were checked before.
+fn check_classes(hir: &Hir, letters: &[u8]) -> Result<(), Error> {
+    let mut stack = vec![hir];
+    while let Some(h) = stack.pop() {
+        match h.kind() {
+            HirKind::Empty | HirKind::Look(_) | HirKind::Literal(_) => {}
+            HirKind::Class(class) => {
+                let (ranges, overlaps): (Vec<(u32, u32)>, bool) = match class {
+                    Class::Bytes(c) => {
+                        let r: Vec<_> = c.ranges().iter().map(|r| (r.start() as u32, r.end() as u32)).collect();
+                        let hit = letters.iter().any(|&b| r.iter().any(|&(lo, hi)| (lo..=hi).contains(&(b as u32))));
+                        (r, hit)
+                    }
+                    Class::Unicode(c) => {
+                        let r: Vec<_> = c.ranges().iter().map(|r| (r.start() as u32, r.end() as u32)).collect();
+                        let hit = letters.iter().any(|&b| r.iter().any(|&(lo, hi)| (lo..=hi).contains(&(b as u32))));
+                        (r, hit)
+                    }
+                };
+                if !ranges.is_empty() && !overlaps {
+                    return Err(Error::UnknownClass { class: show_class(&ranges), letters: letter_list(letters) });
+                }
+            }
+            HirKind::Repetition(r) => stack.push(&r.sub),
+            HirKind::Capture(c) => stack.push(&c.sub),
+            HirKind::Concat(hs) | HirKind::Alternation(hs) => stack.extend(hs.iter()),
+        }
+    }
+    Ok(())
+}
+
+fn show_class(ranges: &[(u32, u32)]) -> String {
+    let show = |c: u32| match char::from_u32(c) {
+        Some(ch) if ch.is_ascii_graphic() => ch.to_string(),
+        _ => format!("\\x{{{c:x}}}"),
+    };
+    let mut s = String::from("[");
+    for &(lo, hi) in ranges {
+        s.push_str(&show(lo));
+        if hi > lo {
+            s.push('-');
+            s.push_str(&show(hi));
+        }
+    }
+    s.push(']');
+    s
+}
+
+/// Compiles the HIR (wrapped as `(?:HIR)$`) to an anchored dense DFA and explores it from the anchored start
+/// over `letters`. Returns the table over the distinct letters (`delta[q * k + c]`, state 0 the start) and
+/// the accepting flags (a state accepts iff its end-of-input transition is a match state).
+fn explore(hir: &Hir, letters: &[u8], spec: &str) -> Result<(Vec<u32>, Vec<bool>), Error> {
+    let build_error = |message: String| Error::Build { spec: spec.to_owned(), message };
+    let wrapped = Hir::concat(vec![hir.clone(), Hir::look(Look::End)]);
+    let nfa = thompson::Compiler::new()
+        .configure(
+            thompson::Config::new().utf8(false).which_captures(WhichCaptures::None).nfa_size_limit(Some(SIZE_LIMIT)),
+        )
+        .build_from_hir(&wrapped)
+        .map_err(|e| build_error(e.to_string()))?;
+    let dfa = dense::Builder::new()
+        .configure(
+            dense::Config::new()
+                .start_kind(StartKind::Anchored)
+                .match_kind(MatchKind::All)
+                .minimize(true)
+                .dfa_size_limit(Some(SIZE_LIMIT))
+                .determinize_size_limit(Some(SIZE_LIMIT)),
+        )
+        .build_from_nfa(&nfa)
+        .map_err(|e| build_error(e.to_string()))?;
+    let start = dfa
+        .start_state(&start::Config::new().anchored(Anchored::Yes))
+        .map_err(|e| build_error(format!("no anchored start state: {e}")))?;
+
+    let k = letters.len();
+    let mut index: HashMap<StateID, u32> = HashMap::from([(start, 0)]);
+    let mut states = vec![start];
+    let mut delta = Vec::new();
+    let mut accepting = Vec::new();
+    let mut next = 0;
+    while next < states.len() {
+        let q = states[next];
+        next += 1;
+        if dfa.is_quit_state(q) {
+            return Err(build_error("the dense dfa entered a quit state".to_owned()));
+        }
+        accepting.push(dfa.is_match_state(dfa.next_eoi_state(q)));
+        for &b in letters {
+            let t = dfa.next_state(q, b);
+            let id = *index.entry(t).or_insert_with(|| {
+                states.push(t);
+                (states.len() - 1) as u32
+            });
+            delta.push(id);
+        }
+    }
+    debug_assert_eq!(delta.len(), states.len() * k);
+    Ok((delta, accepting))
+}
+
+/// Hopcroft's partition refinement: the coarsest partition of the states of a complete DFA (table `delta`
+/// over `k` letters) that separates accepting from rejecting states and is stable under every letter.
+/// Returns the block of every state and the number of blocks. `O(k n log n)`.
+pub(crate) fn minimise(k: usize, delta: &[u32], accepting: &[bool]) -> (Vec<u32>, usize) {
+    let n = accepting.len();
+    // Inverse transitions, CSR: sources of (letter c, target t) are src[off[c*n+t]..off[c*n+t+1]].
+    let mut off = vec![0u32; k * n + 1];
+    for q in 0..n {
+        for c in 0..k {
+            off[c * n + delta[q * k + c] as usize + 1] += 1;
+        }
+    }
+    for i in 0..k * n {
+        off[i + 1] += off[i];
+    }
+    let mut fill = off.clone();
+    let mut src = vec![0u32; k * n];
+    for q in 0..n {
+        for c in 0..k {
+            let slot = &mut fill[c * n + delta[q * k + c] as usize];
+            src[*slot as usize] = q as u32;
+            *slot += 1;
+        }
+    }
+
+    // Partition: block b holds elems[first[b]..end[b]]; its marked elements come first.
+    let mut elems: Vec<u32> = (0..n as u32).filter(|&q| accepting[q as usize]).collect();
+    let num_acc = elems.len();
+    elems.extend((0..n as u32).filter(|&q| !accepting[q as usize]));
+    let mut loc = vec![0u32; n];
+    for (i, &q) in elems.iter().enumerate() {
+        loc[q as usize] = i as u32;
+    }
+    let mut block = vec![0u32; n];
+    let (mut first, mut end) = (vec![0u32], vec![n as u32]);
+    if num_acc > 0 && num_acc < n {
+        end[0] = num_acc as u32;
+        first.push(num_acc as u32);
+        end.push(n as u32);
+        for &q in &elems[num_acc..] {
+            block[q as usize] = 1;
+        }
+    }
+    let mut marked = vec![0u32; first.len()];
+    let mut in_work = vec![false; first.len() * k];
+    let mut work: Vec<(u32, u32)> = Vec::new();
+    if first.len() == 2 {
+        // Starting from the smaller initial block suffices (Hopcroft).
+        let smaller = if num_acc <= n - num_acc { 0 } else { 1 };
+        for c in 0..k {
+            work.push((smaller, c as u32));
+            in_work[smaller as usize * k + c] = true;
+        }
+    }
+    let mut splitter = Vec::new();
+    let mut touched = Vec::new();
+    while let Some((b, c)) = work.pop() {
+        let (b, c) = (b as usize, c as usize);
+        in_work[b * k + c] = false;
+        splitter.clear();
+        splitter.extend_from_slice(&elems[first[b] as usize..end[b] as usize]);
+        for &t in &splitter {
+            for &s in &src[off[c * n + t as usize] as usize..off[c * n + t as usize + 1] as usize] {
+                let y = block[s as usize] as usize;
+                let i = loc[s as usize];
+                let j = first[y] + marked[y];
+                if i >= j {
+                    // Not yet marked: swap it to the end of the marked prefix.
+                    let other = elems[j as usize];
+                    elems.swap(i as usize, j as usize);
+                    loc[other as usize] = i;
+                    loc[s as usize] = j;
+                    if marked[y] == 0 {
+                        touched.push(y);
+                    }
+                    marked[y] += 1;
+                }
+            }
+        }
+        for y in touched.drain(..) {
+            let m = marked[y];
+            marked[y] = 0;
+            let size = end[y] - first[y];
+            if m == size {
+                continue;
+            }
+            // The marked prefix becomes the new block z.
+            let z = first.len();
+            first.push(first[y]);
+            end.push(first[y] + m);
+            marked.push(0);
+            first[y] += m;
+            for &q in &elems[first[z] as usize..end[z] as usize] {
+                block[q as usize] = z as u32;
+            }
+            in_work.extend(std::iter::repeat_n(false, k));
+            let smaller = if m <= size - m { z } else { y };
+            for a in 0..k {
+                let pick = if in_work[y * k + a] { z } else { smaller };
+                in_work[pick * k + a] = true;
+                work.push((pick as u32, a as u32));
+            }
+        }
+    }
+    (block, first.len())
+}
+
+/// The state from which no accepting state is reachable (there is at most one in a minimal DFA).
+fn find_dead(table: &[DfaState], n: usize, accepting: &[bool]) -> Option<DfaState> {
+    let m = accepting.len();
+    // Reverse reachability from the accepting states.
+    let mut rev_off = vec![0usize; m + 1];
+    for t in table {
+        rev_off[t.as_usize() + 1] += 1;
+    }
+    for i in 0..m {
+        rev_off[i + 1] += rev_off[i];
+    }
+    let mut fill = rev_off.clone();
+    let mut rev = vec![0u32; table.len()];
+    for (i, t) in table.iter().enumerate() {
+        rev[fill[t.as_usize()]] = (i / n) as u32;
+        fill[t.as_usize()] += 1;
+    }
+    let mut alive = accepting.to_vec();
+    let mut stack: Vec<u32> = (0..m as u32).filter(|&q| accepting[q as usize]).collect();
+    while let Some(q) = stack.pop() {
+        for &p in &rev[rev_off[q as usize]..rev_off[q as usize + 1]] {
+            if !alive[p as usize] {
+                alive[p as usize] = true;
+                stack.push(p);
+            }
+        }
+    }
+    let mut dead = (0..m).filter(|&q| !alive[q]);
+    let first = dead.next();
+    debug_assert!(dead.next().is_none(), "a minimal dfa has at most one dead state");
+    first.map(DfaState::new)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,360 @@
+//! One experiment, end to end: model -> DFA -> product -> prune -> LP -> policy -> evaluation -> simulation.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use automaton::Dfa;
+use lcmdp::{CostId, Lcmdp};
+use lp_solver::{CostBound, LpProblem, LpSettings, LpSolution, LpStatus, ReachBound, Sense};
+use product::{Product, ProductMode, SpecAutomaton};
+use prune::{PruneMode, Pruned};
+use serde_json::{Value, json};
+use sim::{Evaluation, SimConfig, SimResult};
+
+use crate::config::{Experiment, PruneModeConfig};
+
+/// Why a run did not produce an answer: bad input (exit 2) or a failure inside the pipeline (exit 3).
+#[derive(Debug)]
+pub enum RunError {
+    /// The experiment, model or spec is malformed; the message names the file and line or field.
+    Input(String),
+    /// Something failed that should not (a numerical failure in evaluation, an I/O error writing results).
+    Internal(String),
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunError::Input(m) | RunError::Internal(m) => f.write_str(m),
+        }
+    }
+}
+
+/// Seconds spent in each phase.
+#[derive(Debug, Default, Clone)]
+pub struct Timings {
+    /// Reading the model.
+    pub model: f64,
+    /// Building the DFA.
+    pub dfa: f64,
+    /// Building the product.
+    pub product: f64,
+    /// Pruning.
+    pub prune: f64,
+    /// Assembling and solving the LP.
+    pub lp: f64,
+    /// Exact evaluation of the policy.
+    pub evaluation: f64,
+    /// Monte Carlo simulation.
+    pub simulation: f64,
+}
+
+/// Everything a run produced.
+pub struct Outcome {
+    /// The experiment as read.
+    pub experiment: Experiment,
+    /// The model.
+    pub model: Lcmdp,
+    /// The spec's DFA.
+    pub dfa: Dfa,
+    /// The product.
+    pub product: Product,
+    /// The pruning result.
+    pub pruned: Pruned,
+    /// The LP's answer.
+    pub lp: LpSolution,
+    /// Exact evaluation of the policy (if the LP gave one).
+    pub evaluation: Option<Evaluation>,
+    /// Simulation (if the LP gave a policy and trajectories > 0).
+    pub simulation: Option<SimResult>,
+    /// Phase timings.
+    pub timings: Timings,
+}
+
+/// Runs the experiment `exp`, whose file is `path` (relative paths inside it are resolved against its folder).
+pub fn run(path: &Path, exp: Experiment) -> Result<Outcome, RunError> {
+    let base = path.parent().unwrap_or(Path::new("."));
+    let mut timings = Timings::default();
+    let input = |e: &dyn std::fmt::Display| RunError::Input(e.to_string());
+
+    let t = Instant::now();
+    let drn_path: PathBuf = base.join(&exp.model.drn);
+    let options = lcmdp::drn::DrnOptions { goal_label: exp.model.goal_label.clone() };
+    let model = lcmdp::drn::read_drn(&drn_path, &options).map_err(|e| input(&e))?;
+    timings.model = t.elapsed().as_secs_f64();
+
+    let model_file = drn_path.display().to_string();
+    let objective_name = exp.objective.minimize.as_ref().or(exp.objective.maximize.as_ref()).expect("checked on load");
+    let sense = if exp.objective.minimize.is_some() { Sense::Minimize } else { Sense::Maximize };
+    let cost_id = |field: &str, name: &str| -> Result<CostId, RunError> {
+        model.cost_id(name).ok_or_else(|| {
+            RunError::Input(format!(
+                "{}: {field}: no cost named '{name}' in {model_file} (its reward models: {})",
+                path.display(),
+                if model.cost_names().is_empty() { "none".to_string() } else { model.cost_names().join(", ") }
+            ))
+        })
+    };
+    let objective = cost_id("objective", objective_name)?;
+    let bounds: Vec<CostBound> = exp
+        .bound
+        .iter()
+        .enumerate()
+        .map(|(i, b)| Ok(CostBound { cost: cost_id(&format!("bound[{i}].cost"), &b.cost)?, max: b.max }))
+        .collect::<Result<_, RunError>>()?;
+
+    let t = Instant::now();
+    let letters = model.labels().region_letters().map_err(|e| RunError::Input(format!("{model_file}: {e}")))?;
+    let dfa = match (&exp.spec.regex, &exp.spec.language) {
+        (Some(r), _) => Dfa::from_regex(r, &letters),
+        (_, Some(l)) => Dfa::from_language(l, &letters),
+        _ => unreachable!("checked on load"),
+    }
+    .map_err(|e| RunError::Input(format!("{}: spec: {e}", path.display())))?;
+    timings.dfa = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let spec = SpecAutomaton::new(&dfa, &model).map_err(|e| RunError::Internal(e.to_string()))?;
+    let mode = if exp.prune.mode == PruneModeConfig::None { ProductMode::Full } else { ProductMode::Reachable };
+    let product = Product::build(&model, &[spec], mode).map_err(|e| input(&e))?;
+    timings.product = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let accepting = product.accepting(0);
+    let prune_mode = match exp.prune.mode {
+        PruneModeConfig::Exact => PruneMode::Exact,
+        PruneModeConfig::Paper => PruneMode::Paper,
+        PruneModeConfig::None => PruneMode::None,
+    };
+    let pruned = prune::prune(product.model(), Some(&[accepting]), prune_mode);
+    timings.prune = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let problem = LpProblem {
+        model: product.model(),
+        keep_choice: Some(&pruned.keep_choice),
+        objective,
+        sense,
+        bounds,
+        reach: vec![ReachBound {
+            name: exp.spec.name.clone(),
+            target: accepting,
+            min_probability: exp.spec.min_probability,
+        }],
+    };
+    let settings = LpSettings {
+        tol: exp.solver.tolerance,
+        max_iter: exp.solver.max_iter,
+        verbose: exp.solver.verbose,
+        ..LpSettings::default()
+    };
+    let lp = lp_solver::solve(&problem, &settings).map_err(|e| input(&e))?;
+    timings.lp = t.elapsed().as_secs_f64();
+
+    let (mut evaluation, mut simulation) = (None, None);
+    if let Some(policy) = lp.policy.as_ref().filter(|_| lp.status == LpStatus::Optimal) {
+        let t = Instant::now();
+        let e = sim::evaluate(product.model(), policy, &[accepting])
+            .map_err(|e| RunError::Internal(format!("exact evaluation of the policy failed: {e}")))?;
+        timings.evaluation = t.elapsed().as_secs_f64();
+        evaluation = Some(e);
+        if exp.simulation.trajectories > 0 {
+            let t = Instant::now();
+            let config = SimConfig {
+                trajectories: exp.simulation.trajectories,
+                seed: exp.simulation.seed,
+                max_steps: exp.simulation.max_steps,
+                keep_paths: exp.simulation.keep_paths,
+            };
+            let s = sim::simulate(&model, &product, policy, &config)
+                .map_err(|e| RunError::Internal(format!("simulation failed: {e}")))?;
+            timings.simulation = t.elapsed().as_secs_f64();
+            simulation = Some(s);
+        }
+    }
+    Ok(Outcome { experiment: exp, model, dfa, product, pruned, lp, evaluation, simulation, timings })
+}
+
+/// The status string of the report.
+pub fn status_name(s: LpStatus) -> &'static str {
+    match s {
+        LpStatus::Optimal => "optimal",
+        LpStatus::Infeasible => "infeasible",
+        LpStatus::Unbounded => "unbounded",
+        LpStatus::AlmostOptimal => "almost_optimal",
+        LpStatus::MaxIterations => "max_iterations",
+        _ => "numerical_error",
+    }
+}
+
+fn by_cost(names: &[String], values: &[f64]) -> Value {
+    Value::Object(names.iter().zip(values).map(|(n, &v)| (n.clone(), json!(v))).collect())
+}
+
+/// The report as JSON (the keys are documented in the README).
+pub fn report(o: &Outcome) -> Value {
+    let names = o.model.cost_names();
+    let spec = &o.experiment.spec.name;
+    let lp = &o.lp;
+    let mut duals = serde_json::Map::new();
+    for (b, d) in o.experiment.bound.iter().zip(&lp.bound_duals) {
+        duals.insert(b.cost.clone(), json!(d));
+    }
+    duals.insert(spec.clone(), json!(lp.reach_duals.first()));
+    let full = o.product.full_size();
+    let stats = o.pruned.stats;
+    let mut report = json!({
+        "lp": {
+            "status": status_name(lp.status),
+            "objective": lp.objective,
+            "costs": by_cost(names, &lp.costs),
+            "spec_probability": lp.reach_probabilities.first(),
+            "spec_probabilities": { spec.clone(): lp.reach_probabilities.first() },
+            "duals": duals,
+            "variables": lp.num_variables,
+            "constraints": lp.num_constraints,
+            "iterations": lp.iterations,
+            "randomized_states": lp.policy.as_ref().map(|p| p.num_randomized()),
+            "fallback_states": lp.fallback_states,
+            "diagnosis": lp.diagnosis.as_ref().map(|d| d.message.clone()),
+        },
+        "model": {
+            "states": o.model.num_states(),
+            "choices": o.model.num_choices(),
+            "transitions": o.model.num_transitions(),
+            "costs": names,
+            "symbols": o.model.labels().symbols().len(),
+        },
+        "dfa": {
+            "states": o.dfa.num_states(),
+            "accepting": (0..o.dfa.num_states()).filter(|&q| o.dfa.is_accepting(automaton::DfaState(q as u32))).count(),
+            "has_dead_state": o.dfa.dead().is_some(),
+        },
+        "product": {
+            "states_full": full.states,
+            "choices_full": full.choices,
+            "states_built": o.product.model().num_states(),
+            "choices_built": o.product.model().num_choices(),
+        },
+        "prune": {
+            "mode": format!("{:?}", o.experiment.prune.mode).to_lowercase(),
+            "variables_unpruned": full.choices,
+            "variables_reachable": if o.experiment.prune.mode == PruneModeConfig::None { Value::Null } else { json!(stats.variables_before) },
+            "variables_pruned": stats.variables_after,
+            "states_pruned": stats.states_after,
+            "transient_states_pruned": stats.transient_after,
+            "rounds": stats.rounds,
+        },
+        "timings": {
+            "model": o.timings.model,
+            "dfa": o.timings.dfa,
+            "product": o.timings.product,
+            "prune": o.timings.prune,
+            "lp": o.timings.lp,
+            "evaluation": o.timings.evaluation,
+            "simulation": o.timings.simulation,
+        },
+    });
+    if let Some(e) = &o.evaluation {
+        report["evaluation"] = json!({
+            "costs": by_cost(names, &e.costs),
+            "spec_probability": e.reach_probabilities.first(),
+            "spec_probabilities": { spec.clone(): e.reach_probabilities.first() },
+            "absorption_probability": e.absorption_probability,
+        });
+    }
+    if let Some(s) = &o.simulation {
+        let costs: serde_json::Map<String, Value> = names
+            .iter()
+            .zip(&s.costs)
+            .map(|(n, c)| (n.clone(), json!({ "mean": c.mean, "std_dev": c.std_dev, "ci95": c.ci95 })))
+            .collect();
+        report["simulation"] = json!({
+            "trajectories": s.trajectories,
+            "seed": o.experiment.simulation.seed,
+            "satisfied": s.satisfied.first(),
+            "satisfied_by_spec": { spec.clone(): s.satisfied.first() },
+            "satisfaction_ci95": s.satisfaction.first().map(|p| p.ci95),
+            "truncated": s.truncated,
+            "off_policy": s.off_policy,
+            "costs": costs,
+            "steps": { "mean": s.steps.mean, "ci95": s.steps.ci95 },
+            "steps_per_second": s.steps_per_second,
+            "paths": s.paths.iter().map(|p| p.iter().map(|x| x.0).collect::<Vec<_>>()).collect::<Vec<_>>(),
+        });
+    }
+    report
+}
+
+/// A short summary a person can read.
+pub fn summary(o: &Outcome) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let names = o.model.cost_names();
+    let lp = &o.lp;
+    let stats = o.pruned.stats;
+    let full = o.product.full_size();
+    let _ = writeln!(
+        out,
+        "model: {} states, {} choices; dfa: {} states; product: {} states built ({} in the full product)",
+        o.model.num_states(),
+        o.model.num_choices(),
+        o.dfa.num_states(),
+        o.product.model().num_states(),
+        full.states
+    );
+    let _ = writeln!(
+        out,
+        "lp variables: {} unpruned -> {} after {} pruning",
+        full.choices,
+        stats.variables_after,
+        format!("{:?}", o.experiment.prune.mode).to_lowercase()
+    );
+    let _ = writeln!(out, "lp: {} (objective {:.6})", status_name(lp.status), lp.objective);
+    if let Some(d) = &lp.diagnosis {
+        let _ = writeln!(out, "diagnosis: {}", d.message);
+    }
+    if lp.status != LpStatus::Optimal {
+        return out;
+    }
+    let sim = o.simulation.as_ref();
+    let eval = o.evaluation.as_ref();
+    for (k, n) in names.iter().enumerate() {
+        let _ = write!(out, "  {n:>10}: lp {:.4}", lp.costs[k]);
+        if let Some(e) = eval {
+            let _ = write!(out, ", exact {:.4}", e.costs[k]);
+        }
+        if let Some(s) = sim {
+            let c = &s.costs[k];
+            let _ = write!(out, ", simulated {:.4} [{:.4}, {:.4}]", c.mean, c.ci95[0], c.ci95[1]);
+        }
+        let _ = writeln!(out);
+    }
+    let spec = &o.experiment.spec.name;
+    let _ = write!(out, "  {spec:>10}: lp {:.4}", lp.reach_probabilities[0]);
+    if let Some(e) = eval {
+        let _ = write!(out, ", exact {:.4}", e.reach_probabilities[0]);
+    }
+    if let Some(s) = sim {
+        let p = &s.satisfaction[0];
+        let _ = write!(out, ", simulated {:.4} [{:.4}, {:.4}]", p.p, p.ci95[0], p.ci95[1]);
+    }
+    let _ = writeln!(out, " (required >= {})", o.experiment.spec.min_probability);
+    for (b, d) in o.experiment.bound.iter().zip(&lp.bound_duals) {
+        let _ = writeln!(out, "  dual of {} <= {}: {:.6}", b.cost, b.max, d);
+    }
+    let _ = writeln!(out, "  dual of {spec} >= {}: {:.6}", o.experiment.spec.min_probability, lp.reach_duals[0]);
+    if let Some(s) = sim {
+        let mean = |name: &str| names.iter().position(|n| n == name).map(|k| s.costs[k].mean);
+        let parts: Vec<String> = names.iter().map(|n| format!("mean {n} {:.1}", mean(n).unwrap_or(f64::NAN))).collect();
+        let _ = writeln!(
+            out,
+            "{} trajectories: {}, spec satisfied {} times{}",
+            s.trajectories,
+            parts.join(", "),
+            s.satisfied[0],
+            if s.truncated > 0 { format!(" ({} truncated at the step cap)", s.truncated) } else { String::new() }
+        );
+    }
+    out
+}

@@ -1,0 +1,209 @@
+//! The `lcmdp` binary: exit codes, report keys, and one-line errors that name the file and line or field.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The fork of `hand.rs` as a DRN file: from 0, `short` reaches goal 1 (label A, spec fails) at risk 1;
+/// `long` goes through 2 (D) to goal 3 (D, spec holds) at risk 2 + 3. Length 1 per step.
+const FORK_DRN: &str = "\
+// the fork: randomising between short and long is optimal
+@type: MDP
+@parameters
+
+@reward_models
+risk length
+@nr_states
+4
+@nr_choices
+5
+@model
+state 0 init A
+\taction short [1, 1]
+\t\t1 : 1
+\taction long [2, 1]
+\t\t2 : 1
+state 1 goal A
+\taction stay [0, 0]
+\t\t1 : 1
+state 2 D
+\taction go [3, 1]
+\t\t3 : 1
+state 3 goal D
+\taction stay [0, 0]
+\t\t3 : 1
+";
+
+const FORK_TOML: &str = r#"
+[model]
+drn = "fork.drn"
+
+[spec]
+language = "(A+B+C)*D(D+C)*"
+min_probability = 0.7
+
+[objective]
+minimize = "risk"
+
+[[bound]]
+cost = "length"
+max = 140.0
+
+[simulation]
+trajectories = 2000
+seed = 7
+"#;
+
+struct Dir(PathBuf);
+
+impl Dir {
+    fn new(name: &str) -> Dir {
+        let d = std::env::temp_dir().join(format!("lcmdp-cli-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        Dir(d)
+    }
+    fn write(&self, name: &str, text: &str) -> PathBuf {
+        let p = self.0.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+}
+
+impl Drop for Dir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Runs `lcmdp run FILE --quiet`; returns (exit code, stderr).
+fn run(toml: &Path) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_lcmdp")).arg("run").arg(toml).arg("--quiet").output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+/// Expects exit 2 and a single `error: ...` line containing every fragment.
+fn expect_input_error(name: &str, toml: &str, drn: &str, fragments: &[&str]) {
+    let d = Dir::new(name);
+    d.write("fork.drn", drn);
+    let t = d.write("exp.toml", toml);
+    let (code, err) = run(&t);
+    assert_eq!(code, 2, "{name}: exit code, stderr: {err}");
+    assert_eq!(err.lines().count(), 1, "{name}: one line expected: {err}");
+    assert!(err.starts_with("error: "), "{name}: {err}");
+    for f in fragments {
+        assert!(err.contains(f), "{name}: '{f}' missing from: {err}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn optimal_run_writes_the_report() {
+    let d = Dir::new("ok");
+    d.write("fork.drn", FORK_DRN);
+    let t = d.write("exp.toml", FORK_TOML);
+    let (code, err) = run(&t);
+    assert_eq!(code, 0, "{err}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.0.join("exp/report.json")).unwrap()).unwrap();
+    // Closed form of the fork (hand.rs): risk 1 + 4 * 0.7 = 3.8, length 1.7, Pr(spec) = 0.7, spec dual 4.
+    let num = |p: &str| report.pointer(p).and_then(|v| v.as_f64()).unwrap_or_else(|| panic!("{p} missing"));
+    assert_eq!(report.pointer("/lp/status").unwrap(), "optimal");
+    assert!((num("/lp/objective") - 3.8).abs() < 1e-6);
+    assert!((num("/lp/costs/length") - 1.7).abs() < 1e-6);
+    assert!((num("/lp/spec_probability") - 0.7).abs() < 1e-6);
+    assert!((num("/evaluation/costs/risk") - 3.8).abs() < 1e-6);
+    assert!((num("/evaluation/spec_probability") - 0.7).abs() < 1e-6);
+    assert!(num("/lp/duals/length").abs() < 1e-6, "the length bound is slack");
+    assert!((num("/lp/duals/spec").abs() - 4.0).abs() < 1e-4);
+    assert_eq!(num("/prune/variables_unpruned"), 3.0 * 3.0); // 3 DFA states x 3 choices of non-goal states
+    assert_eq!(num("/prune/variables_pruned"), 3.0);
+    assert_eq!(num("/simulation/trajectories"), 2000.0);
+    let ci = report.pointer("/simulation/costs/risk/ci95").unwrap().as_array().unwrap();
+    assert_eq!(ci.len(), 2);
+    for key in ["model", "dfa", "product", "prune", "lp", "evaluation", "simulation"] {
+        assert!(report.pointer(&format!("/timings/{key}")).is_some(), "timings.{key}");
+    }
+    let satisfied = num("/simulation/satisfied");
+    // 2000 draws of a 0.7 coin: 1400 +- 4.5 sd (sd = 20.5).
+    assert!((satisfied - 1400.0).abs() < 4.5 * 20.5, "{satisfied}");
+}
+
+#[test]
+fn infeasible_run_exits_1_with_a_report() {
+    let d = Dir::new("infeasible");
+    d.write("fork.drn", FORK_DRN);
+    let t = d.write("exp.toml", &FORK_TOML.replace("max = 140.0", "max = 1.6"));
+    let (code, err) = run(&t);
+    assert_eq!(code, 1, "{err}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.0.join("exp/report.json")).unwrap()).unwrap();
+    assert_eq!(report.pointer("/lp/status").unwrap(), "infeasible");
+    let diag = report.pointer("/lp/diagnosis").unwrap().as_str().unwrap();
+    assert!(diag.contains("0.6"), "{diag}");
+}
+
+#[test]
+fn bad_toml_names_the_line() {
+    expect_input_error("syntax", &FORK_TOML.replace("minimize = \"risk\"", "minimize = risk"), FORK_DRN, &["exp.toml:10:"]);
+}
+
+#[test]
+fn misspelt_key_is_an_error() {
+    expect_input_error("unknown", &FORK_TOML.replace("minimize", "minimise"), FORK_DRN, &["exp.toml:10:", "minimise"]);
+}
+
+#[test]
+fn both_spec_forms_is_an_error() {
+    let toml = FORK_TOML.replace("language = ", "regex = \"D*\"\nlanguage = ");
+    expect_input_error("both", &toml, FORK_DRN, &["exp.toml", "spec", "not both"]);
+}
+
+#[test]
+fn probability_out_of_range() {
+    let toml = FORK_TOML.replace("min_probability = 0.7", "min_probability = 1.5");
+    expect_input_error("prob", &toml, FORK_DRN, &["spec.min_probability", "1.5"]);
+}
+
+#[test]
+fn unknown_cost_names_the_field() {
+    let toml = FORK_TOML.replace("cost = \"length\"", "cost = \"energy\"");
+    expect_input_error("cost", &toml, FORK_DRN, &["bound[0].cost", "energy", "risk, length"]);
+}
+
+#[test]
+fn missing_model_file() {
+    let toml = FORK_TOML.replace("fork.drn", "nowhere.drn");
+    expect_input_error("missing", &toml, FORK_DRN, &["nowhere.drn"]);
+}
+
+#[test]
+fn drn_row_sum_names_the_line() {
+    let drn = FORK_DRN.replace("\t\t2 : 1", "\t\t2 : 0.9");
+    expect_input_error("rowsum", FORK_TOML, &drn, &["fork.drn", "0.9"]);
+}
+
+#[test]
+fn spec_letter_not_in_model() {
+    let toml = FORK_TOML.replace("(A+B+C)*D(D+C)*", "(A+B+C)*E");
+    expect_input_error("letter", &toml, FORK_DRN, &["spec", "'E'"]);
+}
+
+#[test]
+fn state_without_region_letter() {
+    let drn = FORK_DRN.replace("state 2 D", "state 2");
+    expect_input_error("noletter", FORK_TOML, &drn, &["fork.drn", "state 2", "no region letter"]);
+}
+
+#[test]
+fn regex_plus_is_not_union() {
+    // In the regex form `A+` is "one or more A": both words of the fork, A A (short) and A D D (long), match
+    // A+D*, so the spec holds whatever the policy and the cheapest action wins: risk 1.
+    let d = Dir::new("regexplus");
+    d.write("fork.drn", FORK_DRN);
+    let t = d.write("exp.toml", &FORK_TOML.replace("language = \"(A+B+C)*D(D+C)*\"", "regex = \"A+D*\""));
+    let (code, err) = run(&t);
+    assert_eq!(code, 0, "{err}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.0.join("exp/report.json")).unwrap()).unwrap();
+    assert!((report.pointer("/lp/objective").unwrap().as_f64().unwrap() - 1.0).abs() < 1e-6);
+}

@@ -1,0 +1,115 @@
+//! Small models whose answers are derived by hand (the derivation is in each test's comment).
+
+use lcmdp::{CostId, Lcmdp, LcmdpBuilder, StateId};
+use lp_solver::LpStatus;
+use prune::PruneMode;
+
+use crate::common::{close, paper_dfa, plan};
+
+const RISK: CostId = CostId(0);
+const LENGTH: CostId = CostId(1);
+
+/// A chain 0(A) -> 1(D) -> 2(D, goal); risk 1 then 2, length 1 per step.
+fn chain() -> Lcmdp {
+    let mut b = LcmdpBuilder::new(3, &["risk", "length"]);
+    b.add_choice(StateId(0), "go", &[(StateId(1), 1.0)], &[1.0, 1.0]);
+    b.add_choice(StateId(1), "go", &[(StateId(2), 1.0)], &[2.0, 1.0]);
+    b.set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
+    for (s, l) in [(0, "A"), (1, "D"), (2, "D")] {
+        b.add_label(StateId(s), l);
+    }
+    b.build().unwrap()
+}
+
+/// The chain has one policy: risk 1 + 2 = 3, length 2, and the word A D D is in (A+B+C)*D(D+C)*, so the spec
+/// holds with probability 1. The product has 3 x 3 = 9 states in full, 3 reachable ones.
+#[test]
+fn chain_by_hand() {
+    let m = chain();
+    let dfa = paper_dfa(&m);
+    assert_eq!(dfa.num_states(), 3);
+    let r = plan(&m, &dfa, RISK, &[(LENGTH, 140.0)], 0.7, PruneMode::Exact);
+    assert_eq!(r.lp.status, LpStatus::Optimal);
+    assert!(close(r.lp.objective, 3.0, 1e-7), "{}", r.lp.objective);
+    assert!(close(r.lp.costs[1], 2.0, 1e-7));
+    assert!(close(r.lp.reach_probabilities[0], 1.0, 1e-7));
+    assert_eq!(r.product.full_size().states, 9);
+    assert_eq!(r.product.model().num_states(), 3);
+    // Slack constraints have zero prices.
+    assert!(r.lp.bound_duals[0].abs() < 1e-6 && r.lp.reach_duals[0].abs() < 1e-6);
+}
+
+/// From 0 (A): `short` goes straight to goal 1 (labelled A) at risk 1, length 1: the word A A misses D, so the
+/// spec fails. `long` goes to 2 (D) at risk 2, length 1, then to goal 3 (D) at risk 3, length 1: word A D D,
+/// the spec holds. Minimising risk with Pr(spec) >= p forces the mixture pi(long) = p (any less violates the
+/// spec, any more costs risk), so risk = (1 - p) * 1 + p * 5 = 1 + 4p and length = 1 + p. The spec's dual is the
+/// slope d risk / d p = 4.
+fn fork() -> Lcmdp {
+    let mut b = LcmdpBuilder::new(4, &["risk", "length"]);
+    b.add_choice(StateId(0), "short", &[(StateId(1), 1.0)], &[1.0, 1.0]);
+    b.add_choice(StateId(0), "long", &[(StateId(2), 1.0)], &[2.0, 1.0]);
+    b.add_choice(StateId(2), "go", &[(StateId(3), 1.0)], &[3.0, 1.0]);
+    b.set_goal(StateId(1)).set_goal(StateId(3)).set_initial(&[(StateId(0), 1.0)]);
+    for (s, l) in [(0, "A"), (1, "A"), (2, "D"), (3, "D")] {
+        b.add_label(StateId(s), l);
+    }
+    b.build().unwrap()
+}
+
+#[test]
+fn the_optimum_randomizes_with_the_closed_form_mixture() {
+    let m = fork();
+    let dfa = paper_dfa(&m);
+    for p in [0.25, 0.7, 0.9] {
+        let r = plan(&m, &dfa, RISK, &[(LENGTH, 140.0)], p, PruneMode::Exact);
+        assert_eq!(r.lp.status, LpStatus::Optimal);
+        assert!(close(r.lp.objective, 1.0 + 4.0 * p, 1e-6), "p={p}: {}", r.lp.objective);
+        assert!(close(r.lp.costs[1], 1.0 + p, 1e-6));
+        assert!(close(r.lp.reach_probabilities[0], p, 1e-6));
+        assert!(close(r.lp.reach_duals[0].abs(), 4.0, 1e-4), "dual {}", r.lp.reach_duals[0]);
+        let policy = r.lp.policy.as_ref().unwrap();
+        let x0 = r.product.model().initial()[0].0;
+        let probs: Vec<(String, f64)> =
+            policy.entries(x0).map(|(c, q)| (r.product.model().action_name(c).to_string(), q)).collect();
+        let long = probs.iter().find(|(a, _)| a == "long").map(|&(_, q)| q).unwrap_or(0.0);
+        assert!(close(long, p, 1e-6), "pi(long) = {long}, expected {p}: {probs:?}");
+        assert_eq!(policy.num_randomized(), 1);
+        // The exact evaluation of the extracted policy agrees with the LP.
+        let e = sim::evaluate(r.product.model(), policy, &[r.product.accepting(0)]).unwrap();
+        assert!(close(e.costs[0], 1.0 + 4.0 * p, 1e-6) && close(e.reach_probabilities[0], p, 1e-6));
+    }
+}
+
+/// On the fork, length = 1 + p <= 1.6 allows p <= 0.6: asking for 0.7 is infeasible, and the diagnosis gives
+/// the largest probability the bound allows, 0.6. A bound length <= 0.5 is infeasible for every policy (every
+/// path has length >= 1).
+#[test]
+fn infeasible_bounds_are_diagnosed() {
+    let m = fork();
+    let dfa = paper_dfa(&m);
+    let r = plan(&m, &dfa, RISK, &[(LENGTH, 1.6)], 0.7, PruneMode::Exact);
+    assert_eq!(r.lp.status, LpStatus::Infeasible);
+    let d = r.lp.diagnosis.as_ref().expect("a diagnosis");
+    let best = d.max_reach_probability[0].expect("the bounds alone are feasible");
+    assert!(close(best, 0.6, 1e-6), "{best}");
+    assert!(d.message.contains("0.6"), "{}", d.message);
+
+    let r = plan(&m, &dfa, RISK, &[(LENGTH, 0.5)], 0.0, PruneMode::Exact);
+    assert_eq!(r.lp.status, LpStatus::Infeasible);
+    let msg = &r.lp.diagnosis.as_ref().unwrap().message;
+    assert!(msg.contains("length"), "{msg}");
+}
+
+/// Pruning on the fork with the paper's spec: every reachable state can reach the goal, so exact pruning keeps
+/// all 3 reachable LP variables; the full product has 3 DFA states x 3 choices = 9.
+#[test]
+fn pruning_sizes_of_the_fork() {
+    let m = fork();
+    let dfa = paper_dfa(&m);
+    let r = plan(&m, &dfa, RISK, &[], 0.5, PruneMode::Exact);
+    assert_eq!(r.product.full_size().choices, 9);
+    assert_eq!(r.pruned.stats.variables_after, 3);
+    let none = plan(&m, &dfa, RISK, &[], 0.5, PruneMode::None);
+    assert_eq!(none.pruned.stats.variables_after, 9);
+    assert!(close(none.lp.objective, r.lp.objective, 1e-7));
+}

@@ -1,0 +1,7 @@
+//! Cross-crate integration tests, one binary (see each module).
+
+mod common;
+
+mod cli;
+mod hand;
+mod properties;
