@@ -3,8 +3,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// The fork of `hand.rs` as a DRN file: from 0, `short` reaches goal 1 (label A, spec fails) at risk 1;
-/// `long` goes through 2 (D) to goal 3 (D, spec holds) at risk 2 + 3. Length 1 per step.
+/// The fork of `hand.rs` as a DRN file: from 0, `short` reaches goal 1 (label B, spec fails) at risk 1;
+/// `long` goes through 2 (C) to goal 3 (D, spec holds) at risk 2 + 3. Length 1 per step.
 const FORK_DRN: &str = "\
 // the fork: randomising between short and long is optimal
 @type: MDP
@@ -22,10 +22,10 @@ state 0 init A
 \t\t1 : 1
 \taction long [2, 1]
 \t\t2 : 1
-state 1 goal A
+state 1 goal B
 \taction stay [0, 0]
 \t\t1 : 1
-state 2 D
+state 2 C
 \taction go [3, 1]
 \t\t3 : 1
 state 3 goal D
@@ -190,17 +190,18 @@ fn spec_letter_not_in_model() {
 
 #[test]
 fn state_without_region_letter() {
-    let drn = FORK_DRN.replace("state 2 D", "state 2");
+    let drn = FORK_DRN.replace("state 2 C", "state 2");
     expect_input_error("noletter", FORK_TOML, &drn, &["fork.drn", "state 2", "no region letter"]);
 }
 
 #[test]
 fn regex_plus_is_not_union() {
-    // In the regex form `A+` is "one or more A": both words of the fork, A A (short) and A D D (long), match
-    // A+D*, so the spec holds whatever the policy and the cheapest action wins: risk 1.
+    // In the regex form `A+` is "one or more A": A+(B|CD) accepts both words of the fork, A B (short) and
+    // A C D (long), so the spec holds whatever the policy and the cheapest action wins: risk 1. Read as the
+    // language form, `+` would be union and the pattern would not even parse the same way.
     let d = Dir::new("regexplus");
     d.write("fork.drn", FORK_DRN);
-    let t = d.write("exp.toml", &FORK_TOML.replace("language = \"(A+B+C)*D(D+C)*\"", "regex = \"A+D*\""));
+    let t = d.write("exp.toml", &FORK_TOML.replace("language = \"(A+B+C)*D(D+C)*\"", "regex = \"A+(B|CD)\""));
     let (code, err) = run(&t);
     assert_eq!(code, 0, "{err}");
     let report: serde_json::Value =

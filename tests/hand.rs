@@ -9,20 +9,21 @@ use crate::common::{close, paper_dfa, plan};
 const RISK: CostId = CostId(0);
 const LENGTH: CostId = CostId(1);
 
-/// A chain 0(A) -> 1(D) -> 2(D, goal); risk 1 then 2, length 1 per step.
+/// A chain 0(A) -> 1(B) -> 2(D) -> 3(C, goal); risk 1, 2, 0.5; length 1 per step.
 fn chain() -> Lcmdp {
-    let mut b = LcmdpBuilder::new(3, &["risk", "length"]);
+    let mut b = LcmdpBuilder::new(4, &["risk", "length"]);
     b.add_choice(StateId(0), "go", &[(StateId(1), 1.0)], &[1.0, 1.0]);
     b.add_choice(StateId(1), "go", &[(StateId(2), 1.0)], &[2.0, 1.0]);
-    b.set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
-    for (s, l) in [(0, "A"), (1, "D"), (2, "D")] {
+    b.add_choice(StateId(2), "go", &[(StateId(3), 1.0)], &[0.5, 1.0]);
+    b.set_goal(StateId(3)).set_initial(&[(StateId(0), 1.0)]);
+    for (s, l) in [(0, "A"), (1, "B"), (2, "D"), (3, "C")] {
         b.add_label(StateId(s), l);
     }
     b.build().unwrap()
 }
 
-/// The chain has one policy: risk 1 + 2 = 3, length 2, and the word A D D is in (A+B+C)*D(D+C)*, so the spec
-/// holds with probability 1. The product has 3 x 3 = 9 states in full, 3 reachable ones.
+/// The chain has one policy: risk 1 + 2 + 0.5 = 3.5, length 3, and the word A B D C is in (A+B+C)*D(D+C)*, so
+/// the spec holds with probability 1. The product has 4 x 3 = 12 states in full, 4 reachable ones.
 #[test]
 fn chain_by_hand() {
     let m = chain();
@@ -30,17 +31,17 @@ fn chain_by_hand() {
     assert_eq!(dfa.num_states(), 3);
     let r = plan(&m, &dfa, RISK, &[(LENGTH, 140.0)], 0.7, PruneMode::Exact);
     assert_eq!(r.lp.status, LpStatus::Optimal);
-    assert!(close(r.lp.objective, 3.0, 1e-7), "{}", r.lp.objective);
-    assert!(close(r.lp.costs[1], 2.0, 1e-7));
+    assert!(close(r.lp.objective, 3.5, 1e-7), "{}", r.lp.objective);
+    assert!(close(r.lp.costs[1], 3.0, 1e-7));
     assert!(close(r.lp.reach_probabilities[0], 1.0, 1e-7));
-    assert_eq!(r.product.full_size().states, 9);
-    assert_eq!(r.product.model().num_states(), 3);
+    assert_eq!(r.product.full_size().states, 12);
+    assert_eq!(r.product.model().num_states(), 4);
     // Slack constraints have zero prices.
     assert!(r.lp.bound_duals[0].abs() < 1e-6 && r.lp.reach_duals[0].abs() < 1e-6);
 }
 
-/// From 0 (A): `short` goes straight to goal 1 (labelled A) at risk 1, length 1: the word A A misses D, so the
-/// spec fails. `long` goes to 2 (D) at risk 2, length 1, then to goal 3 (D) at risk 3, length 1: word A D D,
+/// From 0 (A): `short` goes straight to goal 1 (labelled B) at risk 1, length 1: the word A B misses D, so the
+/// spec fails. `long` goes to 2 (C) at risk 2, length 1, then to goal 3 (D) at risk 3, length 1: word A C D,
 /// the spec holds. Minimising risk with Pr(spec) >= p forces the mixture pi(long) = p (any less violates the
 /// spec, any more costs risk), so risk = (1 - p) * 1 + p * 5 = 1 + 4p and length = 1 + p. The spec's dual is the
 /// slope d risk / d p = 4.
@@ -50,7 +51,7 @@ fn fork() -> Lcmdp {
     b.add_choice(StateId(0), "long", &[(StateId(2), 1.0)], &[2.0, 1.0]);
     b.add_choice(StateId(2), "go", &[(StateId(3), 1.0)], &[3.0, 1.0]);
     b.set_goal(StateId(1)).set_goal(StateId(3)).set_initial(&[(StateId(0), 1.0)]);
-    for (s, l) in [(0, "A"), (1, "A"), (2, "D"), (3, "D")] {
+    for (s, l) in [(0, "A"), (1, "B"), (2, "C"), (3, "D")] {
         b.add_label(StateId(s), l);
     }
     b.build().unwrap()

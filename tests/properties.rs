@@ -61,7 +61,7 @@ fn describe(seed: u64, m: &Lcmdp) -> String {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 96, failure_persistence: None, ..ProptestConfig::default() })]
 
     /// Exact pruning never changes the optimum: the pruned LP on the reachable product and the unpruned LP on
     /// the full product agree on status and objective; and the LP's prediction equals the exact evaluation of
@@ -91,7 +91,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 16, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 16, failure_persistence: None, ..ProptestConfig::default() })]
 
     /// The simulation on the original model (DFA as monitor) lands near the exact evaluation on the product:
     /// within 4.5 standard errors, not 1.96, so that 16 random cases x 3 quantities stay far from flaky (a
@@ -113,7 +113,7 @@ proptest! {
             prop_assert!((s.costs[k].mean - e.costs[k]).abs() <= 4.5 * se + 1e-9,
                 "cost {k}: simulated {} (se {se}) vs exact {}\n{}", s.costs[k].mean, e.costs[k], describe(seed, &m));
         }
-        let p = e.reach_probabilities[0];
+        let p = e.reach_probabilities[0].clamp(0.0, 1.0);
         let se = (p * (1.0 - p) / n).sqrt();
         prop_assert!((s.satisfaction[0].p - p).abs() <= 4.5 * se + 1e-9,
             "spec: simulated {} vs exact {p}\n{}", s.satisfaction[0].p, describe(seed, &m));

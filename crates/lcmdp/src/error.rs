@@ -56,6 +56,9 @@ pub enum Error {
     /// The model has no goal state at all.
     #[error("the model has no goal state")]
     NoGoal,
+    /// No state of a DRN file carries the label that marks goal states (see [`crate::drn::DrnOptions`]).
+    #[error("no state carries the goal label '{0}'")]
+    NoGoalLabel(String),
     /// The arrays handed to [`crate::Lcmdp::from_parts`] do not fit together.
     #[error("inconsistent model arrays: {0}")]
     Shape(String),

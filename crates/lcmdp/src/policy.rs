@@ -54,7 +54,7 @@ impl Policy {
                         probs.push(p / total);
                     }
                 }
-                if !(total > 0.0) {
+                if total.is_nan() || total <= 0.0 {
                     return Err(Error::Shape(format!("policy gives transient state {s} no action")));
                 }
             }

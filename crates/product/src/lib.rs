@@ -562,7 +562,7 @@ mod tests {
         let letters = m.labels().region_letters().unwrap();
         let dfa = Dfa::from_language("(A+B)*D(D)*", &letters).unwrap();
         let spec = SpecAutomaton::new(&dfa, &m).unwrap();
-        let p = Product::build(&m, &[spec.clone()], ProductMode::Reachable).unwrap();
+        let p = Product::build(&m, std::slice::from_ref(&spec), ProductMode::Reachable).unwrap();
         // By hand: (0,q0) -> (1,q1) [D], (2,q0) [B]; (1,q1) -> (3,q1) accepting; (2,q0) -> (3,q1) accepting.
         // (3,q1) is reached twice but is one state: 4 states in all.
         assert_eq!(p.model().num_states(), 4);

@@ -275,9 +275,9 @@ pub fn prune(model: &Lcmdp, accepting: Option<&[&[bool]]>, mode: PruneMode) -> P
             // Accepting states absorb, so "reached from an accepting state" holds only for themselves, and they
             // already "reach" themselves: the third condition is `to_acc`.
             let keep: Vec<bool> = (0..n).map(|s| reach[s] && live[s] && to_acc[s]).collect();
-            for s in 0..n {
+            for (s, &k) in keep.iter().enumerate() {
                 for c in model.choice_range(StateId::new(s)) {
-                    keep_choice[c] = keep[s];
+                    keep_choice[c] = k;
                 }
             }
             keep

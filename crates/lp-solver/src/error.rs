@@ -1,0 +1,58 @@
+//! The crate's one error type.
+
+/// A malformed problem or setting. Infeasible and unbounded problems are *not* errors: they are an
+/// [`crate::LpStatus`] with a [`crate::Diagnosis`].
+///
+/// Messages are lowercase, name the offending field (and bound) and say what was expected.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A cost id (objective or bound) is not a cost of the model.
+    #[error("{what}: cost id {cost} is not a cost of the model (it has {num_costs} costs)")]
+    UnknownCost {
+        /// Where the id was found (`objective`, `bound 2`).
+        what: String,
+        /// The id found.
+        cost: u32,
+        /// How many costs the model has.
+        num_costs: usize,
+    },
+    /// A cost bound's maximum is NaN or infinite.
+    #[error("bound {index} on cost '{cost}': maximum is {value}, expected a finite number")]
+    BadBound {
+        /// Position of the bound in [`crate::LpProblem::bounds`].
+        index: usize,
+        /// The cost's name.
+        cost: String,
+        /// The value found.
+        value: f64,
+    },
+    /// A reach bound's minimum probability is not in `[0, 1]`.
+    #[error("reach bound {index} ('{name}'): min_probability is {value}, expected a number in [0, 1]")]
+    BadProbability {
+        /// Position of the bound in [`crate::LpProblem::reach`].
+        index: usize,
+        /// The bound's name.
+        name: String,
+        /// The value found.
+        value: f64,
+    },
+    /// A mask (reach target or `keep_choice`) has the wrong length.
+    #[error("{what}: mask has {len} entries, expected {expected}")]
+    MaskLength {
+        /// Which mask (`keep_choice`, `reach bound 0 ('acc') target`).
+        what: String,
+        /// Its length.
+        len: usize,
+        /// The expected length (states for a target, choices for `keep_choice`).
+        expected: usize,
+    },
+    /// A setting is out of range.
+    #[error("settings: {0}")]
+    Settings(String),
+    /// Clarabel rejected the assembled problem (a bug in this crate, reported rather than panicking).
+    #[error("clarabel rejected the problem: {0}")]
+    Solver(String),
+    /// The extracted policy could not be built (a bug in this crate, reported rather than panicking).
+    #[error("policy extraction: {0}")]
+    Policy(#[from] lcmdp::Error),
+}

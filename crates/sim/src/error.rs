@@ -1,0 +1,96 @@
+//! The crate's one error type.
+
+/// What can go wrong when evaluating or simulating a policy.
+///
+/// Every variant is a problem with the input (a policy, mask, product or configuration that does not fit the
+/// model) or a numerical failure of the linear solve; none is a bug to be hidden. Messages are lowercase and
+/// name the state, mask or field at fault and what was expected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// The policy was built for a model with a different number of states.
+    #[error("the policy covers {policy} states, but the model has {model} states")]
+    PolicyStates {
+        /// States the policy covers.
+        policy: usize,
+        /// States of the model.
+        model: usize,
+    },
+    /// A transient state gets no action from the policy, so a trajectory would be stuck there.
+    #[error("the policy gives transient state {state} no action")]
+    NoAction {
+        /// The state.
+        state: u32,
+    },
+    /// The policy gives a state a choice that the model does not list for it.
+    #[error(
+        "the policy gives state {state} choice {choice}, but the model's choices of state {state} are {start}..{end}"
+    )]
+    ForeignChoice {
+        /// The state.
+        state: u32,
+        /// The offending choice.
+        choice: u32,
+        /// First choice of the state.
+        start: u32,
+        /// One past the last choice of the state (equal to `start` for a goal state, which has none).
+        end: u32,
+    },
+    /// A choice of the model has no successor (its row is empty), so it cannot be sampled or evaluated.
+    #[error("choice {choice} of state {state} has no successor (expected a probability distribution)")]
+    EmptyRow {
+        /// The state owning the choice.
+        state: u32,
+        /// The choice.
+        choice: u32,
+    },
+    /// The policy is improper: from some state that the policy reaches, it never reaches a goal state.
+    #[error("the policy never reaches a goal from state {state} (reachable under the policy)")]
+    Improper {
+        /// A reachable state from which no goal state is reachable under the policy.
+        state: u32,
+    },
+    /// A target mask has the wrong length.
+    #[error("target mask {target} has {got} entries, expected one per model state ({expected})")]
+    TargetLength {
+        /// Index of the mask in the `targets` argument.
+        target: usize,
+        /// Entries found.
+        got: usize,
+        /// States of the model.
+        expected: usize,
+    },
+    /// A target mask marks a transient state; targets are sets of absorbing (goal) states.
+    #[error("target mask {target} marks state {state}, which is not a goal state (targets must be absorbing)")]
+    TargetNotAbsorbing {
+        /// Index of the mask in the `targets` argument.
+        target: usize,
+        /// The transient state it marks.
+        state: u32,
+    },
+    /// The sparse LU factorisation of the occupation system failed.
+    #[error("sparse lu factorisation of the {size}-state occupation system failed: {reason}")]
+    Factorization {
+        /// Unknowns of the system.
+        size: usize,
+        /// faer's reason.
+        reason: String,
+    },
+    /// The solve produced a value that is not finite (a numerically singular system).
+    #[error(
+        "the occupation of state {state} came out as {value} (numerically singular system of {size} states), expected a finite number >= 0"
+    )]
+    Singular {
+        /// The state whose occupation is not finite.
+        state: u32,
+        /// The value computed.
+        value: f64,
+        /// Unknowns of the system.
+        size: usize,
+    },
+    /// The product does not belong to the model handed to the simulator.
+    #[error("the product does not fit the model: {0}")]
+    ProductMismatch(String),
+    /// A simulation setting is out of range.
+    #[error("simulation config: {0}")]
+    Config(String),
+}
