@@ -8,8 +8,10 @@ use serde::Deserialize;
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Experiment {
-    /// Where the model comes from.
-    pub model: ModelConfig,
+    /// An explicit model (DRN file); exactly one of `[model]` and `[terrain]`.
+    pub model: Option<ModelConfig>,
+    /// A grid world over a terrain map; exactly one of `[model]` and `[terrain]`.
+    pub terrain: Option<TerrainConfig>,
     /// The task specification.
     pub spec: SpecConfig,
     /// The cost to optimise.
@@ -26,6 +28,175 @@ pub struct Experiment {
     /// Monte Carlo simulation.
     #[serde(default)]
     pub simulation: SimulationConfig,
+    /// Pictures (terrain runs only).
+    #[serde(default)]
+    pub figures: FiguresConfig,
+}
+
+/// `[terrain]`: a grid world over an ESRI ASCII elevation map (see `terrain::build_world`).
+///
+/// Coordinates (`start`, `goal`, regions) are cells of the FINAL grid: after `window` and `size`, row 0 north,
+/// column 0 west. Ranges are half-open: `rows = [10, 20]` is rows 10 to 19.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TerrainConfig {
+    /// The elevation map (`.asc`), relative to the experiment file.
+    pub map: PathBuf,
+    /// A window of the map, in the map's cells, before resampling (default: the whole map).
+    pub window: Option<WindowConfig>,
+    /// Resample the (windowed) map to this many rows and columns (block mean to shrink, bilinear to grow).
+    pub size: Option<SizeConfig>,
+    /// The start cell.
+    pub start: CellConfig,
+    /// The goal: one cell or a rectangle.
+    pub goal: GoalConfig,
+    /// The letter of cells in no region.
+    #[serde(default = "default_region")]
+    pub default_region: char,
+    /// A raster of integer region codes (`.asc`, same size as the final grid), relative to the experiment file.
+    pub label_raster: Option<PathBuf>,
+    /// The letter of each raster code, e.g. `{ 1 = "B", 2 = "C" }`.
+    #[serde(default)]
+    pub label_codes: std::collections::BTreeMap<String, char>,
+    /// Region rectangles; a later one wins where they overlap.
+    #[serde(default)]
+    pub region: Vec<RegionConfig>,
+    /// The risk model.
+    #[serde(default)]
+    pub risk: RiskConfig,
+}
+
+fn default_region() -> char {
+    'A'
+}
+
+/// A window of the map.
+#[derive(Debug, Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+pub struct WindowConfig {
+    /// First row.
+    pub row: usize,
+    /// First column.
+    pub col: usize,
+    /// Number of rows.
+    pub rows: usize,
+    /// Number of columns.
+    pub cols: usize,
+}
+
+/// A grid size.
+#[derive(Debug, Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+pub struct SizeConfig {
+    /// Rows.
+    pub rows: usize,
+    /// Columns.
+    pub cols: usize,
+}
+
+/// A cell.
+#[derive(Debug, Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+pub struct CellConfig {
+    /// Row (0 = north).
+    pub row: usize,
+    /// Column (0 = west).
+    pub col: usize,
+}
+
+/// The goal: a cell `{ row, col }` or a rectangle `{ rows = [a, b], cols = [c, d] }`.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(untagged)]
+pub enum GoalConfig {
+    /// One cell.
+    Cell(CellConfig),
+    /// A rectangle.
+    Rect(RectConfig),
+}
+
+/// A rectangle of cells, half-open ranges.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct RectConfig {
+    /// `[first row, last row + 1]`.
+    pub rows: [usize; 2],
+    /// `[first column, last column + 1]`.
+    pub cols: [usize; 2],
+}
+
+/// A labelled rectangle.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct RegionConfig {
+    /// The region letter.
+    pub letter: char,
+    /// `[first row, last row + 1]`.
+    pub rows: [usize; 2],
+    /// `[first column, last column + 1]`.
+    pub cols: [usize; 2],
+}
+
+/// `[terrain.risk]`: p_fail = min(p_max, p_min + gain * |elevation difference| / cell length), risk cost =
+/// risk_scale * p_fail.
+#[derive(Debug, Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+pub struct RiskConfig {
+    /// Failure probability on flat ground.
+    #[serde(default = "d_p_min")]
+    pub p_min: f64,
+    /// Added failure probability per unit of slope.
+    #[serde(default = "d_gain")]
+    pub gain: f64,
+    /// Largest failure probability.
+    #[serde(default = "d_p_max")]
+    pub p_max: f64,
+    /// Risk cost per unit of failure probability.
+    #[serde(default = "d_scale")]
+    pub risk_scale: f64,
+}
+
+fn d_p_min() -> f64 {
+    terrain::RiskModel::default().p_min
+}
+fn d_gain() -> f64 {
+    terrain::RiskModel::default().gain
+}
+fn d_p_max() -> f64 {
+    terrain::RiskModel::default().p_max
+}
+fn d_scale() -> f64 {
+    terrain::RiskModel::default().risk_scale
+}
+
+impl Default for RiskConfig {
+    fn default() -> Self {
+        RiskConfig { p_min: d_p_min(), gain: d_gain(), p_max: d_p_max(), risk_scale: d_scale() }
+    }
+}
+
+/// `[figures]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FiguresConfig {
+    /// Draw the terrain, risk, region and trajectory pictures (terrain runs only).
+    #[serde(default = "yes")]
+    pub enabled: bool,
+    /// Trajectories drawn in the trajectory picture.
+    #[serde(default = "default_drawn")]
+    pub trajectories: usize,
+}
+
+fn yes() -> bool {
+    true
+}
+fn default_drawn() -> usize {
+    5
+}
+
+impl Default for FiguresConfig {
+    fn default() -> Self {
+        FiguresConfig { enabled: true, trajectories: default_drawn() }
+    }
 }
 
 /// `[model]`: an explicit model in Storm's DRN format.
@@ -189,6 +360,11 @@ pub fn load(path: &Path) -> Result<Experiment, String> {
         }
     })?;
     let field = |f: &str, m: &str| Err(format!("{file}: {f}: {m}"));
+    match (&exp.model, &exp.terrain) {
+        (Some(_), Some(_)) => return field("model", "give either `[model]` (a DRN file) or `[terrain]`, not both"),
+        (None, None) => return field("model", "expected a `[model]` table (drn = \"FILE\") or a `[terrain]` table"),
+        _ => {}
+    }
     match (&exp.spec.regex, &exp.spec.language) {
         (Some(_), Some(_)) => return field("spec", "give either `regex` or `language`, not both"),
         (None, None) => return field("spec", "expected `regex = \"...\"` or `language = \"...\"`"),

@@ -25,17 +25,21 @@ enum Command {
         /// Print nothing but errors.
         #[arg(long)]
         quiet: bool,
+        /// Also write DIR/product.drn: the product model in Storm's DRN format, accepting states labelled
+        /// `accepting_<spec>`, for checking the LP with an independent model checker.
+        #[arg(long)]
+        export_product: bool,
     },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { experiment, out, quiet } => run_one(experiment, out, quiet),
+        Command::Run { experiment, out, quiet, export_product } => run_one(experiment, out, quiet, export_product),
     }
 }
 
-fn run_one(path: PathBuf, out: Option<PathBuf>, quiet: bool) -> ExitCode {
+fn run_one(path: PathBuf, out: Option<PathBuf>, quiet: bool, export_product: bool) -> ExitCode {
     let exp = match config::load(&path) {
         Ok(e) => e,
         Err(e) => {
@@ -62,8 +66,31 @@ fn run_one(path: PathBuf, out: Option<PathBuf>, quiet: bool) -> ExitCode {
         eprintln!("error: {}: cannot write report.json: {e}", dir.display());
         return ExitCode::from(3);
     }
+    if export_product {
+        let written = run::product_for_export(&outcome).map_err(|e| e.to_string()).and_then(|m| {
+            let file = dir.join("product.drn");
+            let mut w = std::io::BufWriter::new(std::fs::File::create(&file).map_err(|e| e.to_string())?);
+            lcmdp::drn::write_drn(&m, &mut w).map_err(|e| e.to_string())
+        });
+        if let Err(e) = written {
+            eprintln!("error: {}: cannot write product.drn: {e}", dir.display());
+            return ExitCode::from(3);
+        }
+    }
+    let figures = match run::figures(&outcome, &dir) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(3);
+        }
+    };
     if !quiet {
         print!("{}", run::summary(&outcome));
+        if !figures.is_empty() {
+            let names: Vec<String> =
+                figures.iter().filter_map(|f| f.file_name().map(|n| n.to_string_lossy().into_owned())).collect();
+            println!("figures: {} in {}", names.join(", "), dir.display());
+        }
         println!("report: {}", dir.join("report.json").display());
     }
     if outcome.lp.status == lp_solver::LpStatus::Optimal { ExitCode::SUCCESS } else { ExitCode::from(1) }

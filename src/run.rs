@@ -11,7 +11,9 @@ use prune::{PruneMode, Pruned};
 use serde_json::{Value, json};
 use sim::{Evaluation, SimConfig, SimResult};
 
-use crate::config::{Experiment, PruneModeConfig};
+use terrain::{Cell, Grid, LabelRaster, Rect, Region, Regions, RiskModel, World, WorldConfig};
+
+use crate::config::{Experiment, GoalConfig, PruneModeConfig};
 
 /// Why a run did not produce an answer: bad input (exit 2) or a failure inside the pipeline (exit 3).
 #[derive(Debug)]
@@ -55,6 +57,8 @@ pub struct Outcome {
     pub experiment: Experiment,
     /// The model.
     pub model: Lcmdp,
+    /// The grid world the model was built from (terrain runs).
+    pub world: Option<World>,
     /// The spec's DFA.
     pub dfa: Dfa,
     /// The product.
@@ -73,17 +77,13 @@ pub struct Outcome {
 
 /// Runs the experiment `exp`, whose file is `path` (relative paths inside it are resolved against its folder).
 pub fn run(path: &Path, exp: Experiment) -> Result<Outcome, RunError> {
-    let base = path.parent().unwrap_or(Path::new("."));
     let mut timings = Timings::default();
     let input = |e: &dyn std::fmt::Display| RunError::Input(e.to_string());
 
     let t = Instant::now();
-    let drn_path: PathBuf = base.join(&exp.model.drn);
-    let options = lcmdp::drn::DrnOptions { goal_label: exp.model.goal_label.clone() };
-    let model = lcmdp::drn::read_drn(&drn_path, &options).map_err(|e| input(&e))?;
+    let (model, world, model_file) = load_model(path, &exp)?;
     timings.model = t.elapsed().as_secs_f64();
 
-    let model_file = drn_path.display().to_string();
     let objective_name = exp.objective.minimize.as_ref().or(exp.objective.maximize.as_ref()).expect("checked on load");
     let sense = if exp.objective.minimize.is_some() { Sense::Minimize } else { Sense::Maximize };
     let cost_id = |field: &str, name: &str| -> Result<CostId, RunError> {
@@ -164,7 +164,7 @@ pub fn run(path: &Path, exp: Experiment) -> Result<Outcome, RunError> {
                 trajectories: exp.simulation.trajectories,
                 seed: exp.simulation.seed,
                 max_steps: exp.simulation.max_steps,
-                keep_paths: exp.simulation.keep_paths,
+                keep_paths: exp.simulation.keep_paths.max(if world.is_some() { exp.figures.trajectories } else { 0 }),
             };
             let s = sim::simulate(&model, &product, policy, &config)
                 .map_err(|e| RunError::Internal(format!("simulation failed: {e}")))?;
@@ -172,7 +172,80 @@ pub fn run(path: &Path, exp: Experiment) -> Result<Outcome, RunError> {
             simulation = Some(s);
         }
     }
-    Ok(Outcome { experiment: exp, model, dfa, product, pruned, lp, evaluation, simulation, timings })
+    Ok(Outcome { experiment: exp, model, world, dfa, product, pruned, lp, evaluation, simulation, timings })
+}
+
+/// Loads the model of `exp`: a DRN file, or a grid world built over a terrain map. Returns the model, the
+/// world (terrain runs) and the name of the file the model came from (for error messages).
+pub fn load_model(path: &Path, exp: &Experiment) -> Result<(Lcmdp, Option<World>, String), RunError> {
+    let base = path.parent().unwrap_or(Path::new("."));
+    let input = |e: &dyn std::fmt::Display| RunError::Input(e.to_string());
+    if let Some(m) = &exp.model {
+        let drn_path: PathBuf = base.join(&m.drn);
+        let options = lcmdp::drn::DrnOptions { goal_label: m.goal_label.clone() };
+        let model = lcmdp::drn::read_drn(&drn_path, &options).map_err(|e| input(&e))?;
+        return Ok((model, None, drn_path.display().to_string()));
+    }
+    let t = exp.terrain.as_ref().expect("checked on load");
+    let file = path.display();
+    let map_path = base.join(&t.map);
+    let mut grid = Grid::read_asc(&map_path).map_err(|e| input(&e))?;
+    if let Some(w) = t.window {
+        grid = grid
+            .window(w.row, w.col, w.rows, w.cols)
+            .map_err(|e| RunError::Input(format!("{file}: terrain.window: {e}")))?;
+    }
+    if let Some(sz) = t.size {
+        grid = grid.resample(sz.rows, sz.cols).map_err(|e| RunError::Input(format!("{file}: terrain.size: {e}")))?;
+    }
+    let rect = |r: &[usize; 2], c: &[usize; 2]| Rect::new(r[0]..r[1], c[0]..c[1]);
+    let goal = match &t.goal {
+        GoalConfig::Cell(c) => Rect::cell(Cell::new(c.row, c.col)),
+        GoalConfig::Rect(r) => rect(&r.rows, &r.cols),
+    };
+    let raster = match &t.label_raster {
+        None => None,
+        Some(p) => {
+            let grid = Grid::read_asc(&base.join(p)).map_err(|e| input(&e))?;
+            let mut codes = Vec::new();
+            for (k, &letter) in &t.label_codes {
+                let code: i64 = k.parse().map_err(|_| {
+                    RunError::Input(format!("{file}: terrain.label_codes: key '{k}' is not an integer code"))
+                })?;
+                codes.push((code, letter));
+            }
+            Some(LabelRaster { grid, codes })
+        }
+    };
+    let regions = Regions {
+        default_letter: t.default_region,
+        raster,
+        rects: t.region.iter().map(|r| Region { letter: r.letter, rect: rect(&r.rows, &r.cols) }).collect(),
+    };
+    let risk = RiskModel { p_min: t.risk.p_min, gain: t.risk.gain, p_max: t.risk.p_max, risk_scale: t.risk.risk_scale };
+    let config = WorldConfig { risk, regions, start: Cell::new(t.start.row, t.start.col), goal, cell_size_m: None };
+    let world = terrain::build_world(&grid, &config).map_err(|e| RunError::Input(format!("{file}: terrain: {e}")))?;
+    let model = world.model.clone();
+    Ok((model, Some(world), map_path.display().to_string()))
+}
+
+/// Draws the figures of a terrain run into `dir`: terrain, risk map, regions, example trajectories. Returns
+/// the files written.
+pub fn figures(o: &Outcome, dir: &Path) -> Result<Vec<PathBuf>, RunError> {
+    let Some(world) = &o.world else { return Ok(Vec::new()) };
+    if !o.experiment.figures.enabled {
+        return Ok(Vec::new());
+    }
+    let err = |e: terrain::Error| RunError::Internal(format!("{}: cannot draw figures: {e}", dir.display()));
+    let mut files = terrain::plot::plot_terrain(&world.elevation, &dir.join("terrain")).map_err(err)?;
+    files.extend(terrain::plot::plot_risk(world, &dir.join("risk")).map_err(err)?);
+    files.extend(terrain::plot::plot_regions(world, &dir.join("regions")).map_err(err)?);
+    if let Some(s) = &o.simulation {
+        let paths: Vec<Vec<Cell>> =
+            s.paths.iter().take(o.experiment.figures.trajectories).map(|p| world.path_cells(p)).collect();
+        files.extend(terrain::plot::plot_trajectories(world, &paths, &dir.join("trajectories")).map_err(err)?);
+    }
+    Ok(files)
 }
 
 /// The status string of the report.
@@ -357,4 +430,31 @@ pub fn summary(o: &Outcome) -> String {
         );
     }
     out
+}
+
+/// The product model with one extra proposition per spec, `accepting_<name>`, on its accepting states: what
+/// `--export-product` writes as DRN, so that Storm can check the LP on the very same product.
+pub fn product_for_export(o: &Outcome) -> Result<Lcmdp, RunError> {
+    let model = o.product.model();
+    let labels = model.labels();
+    let prop_name = format!("accepting_{}", o.experiment.spec.name);
+    let mut props = labels.props().to_vec();
+    props.push(prop_name);
+    let acc_prop = lcmdp::PropId::new(props.len() - 1);
+    let mut symbols = labels.symbols().to_vec();
+    let base = symbols.len();
+    // Symbol y of an accepting state becomes symbol base + y (its set plus the new proposition).
+    symbols.extend(labels.symbols().iter().map(|set| set.iter().copied().chain([acc_prop]).collect()));
+    let accepting = o.product.accepting(0);
+    let state_symbol = (0..model.num_states())
+        .map(|x| {
+            let y = labels.symbol(lcmdp::StateId::new(x));
+            if accepting[x] { lcmdp::SymbolId::new(base + y.as_usize()) } else { y }
+        })
+        .collect();
+    let labels =
+        lcmdp::Labels::from_parts(props, symbols, state_symbol).map_err(|e| RunError::Internal(e.to_string()))?;
+    let mut parts = model.clone().into_parts();
+    parts.labels = Some(labels);
+    Lcmdp::from_parts_unvalidated(parts).map_err(|e| RunError::Internal(e.to_string()))
 }

@@ -144,7 +144,12 @@ fn infeasible_run_exits_1_with_a_report() {
 
 #[test]
 fn bad_toml_names_the_line() {
-    expect_input_error("syntax", &FORK_TOML.replace("minimize = \"risk\"", "minimize = risk"), FORK_DRN, &["exp.toml:10:"]);
+    expect_input_error(
+        "syntax",
+        &FORK_TOML.replace("minimize = \"risk\"", "minimize = risk"),
+        FORK_DRN,
+        &["exp.toml:10:"],
+    );
 }
 
 #[test]
