@@ -5,4 +5,6 @@
 //! of them.
 
 pub mod config;
+pub mod progress;
 pub mod run;
+pub mod sweep;

@@ -1,10 +1,11 @@
 //! `lcmdp`: plan on a labeled constrained MDP from a TOML experiment file.
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use lcmdp_planner::{config, run};
+use lcmdp_planner::{config, run, sweep};
 
 #[derive(Parser)]
 #[command(name = "lcmdp", version, about = "Risk-aware planning with temporal-logic tasks on labeled constrained MDPs")]
@@ -29,17 +30,35 @@ enum Command {
         /// `accepting_<spec>`, for checking the LP with an independent model checker.
         #[arg(long)]
         export_product: bool,
+        /// Also write DIR/model.drn: the model itself (for terrain runs, the grid world) in DRN format.
+        #[arg(long)]
+        export_model: bool,
+    },
+    /// Rescale one terrain experiment to several grid sizes and write the pruning table (Markdown, CSV) and
+    /// log-log plots of LP time against LP variables, with and without pruning.
+    Sweep {
+        /// The sweep file (TOML, a `[sweep]` table).
+        config: PathBuf,
+        /// Output folder (default: beside the sweep file, named after it).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print nothing but errors.
+        #[arg(long)]
+        quiet: bool,
     },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { experiment, out, quiet, export_product } => run_one(experiment, out, quiet, export_product),
+        Command::Run { experiment, out, quiet, export_product, export_model } => {
+            run_one(experiment, out, quiet, export_product, export_model)
+        }
+        Command::Sweep { config, out, quiet } => sweep::cli(config, out, quiet),
     }
 }
 
-fn run_one(path: PathBuf, out: Option<PathBuf>, quiet: bool, export_product: bool) -> ExitCode {
+fn run_one(path: PathBuf, out: Option<PathBuf>, quiet: bool, export_product: bool, export_model: bool) -> ExitCode {
     let exp = match config::load(&path) {
         Ok(e) => e,
         Err(e) => {
@@ -47,7 +66,8 @@ fn run_one(path: PathBuf, out: Option<PathBuf>, quiet: bool, export_product: boo
             return ExitCode::from(2);
         }
     };
-    let outcome = match run::run(&path, exp) {
+    let progress = !quiet && std::io::stderr().is_terminal();
+    let outcome = match run::run_with_progress(&path, exp, progress) {
         Ok(o) => o,
         Err(run::RunError::Input(e)) => {
             eprintln!("error: {e}");
@@ -66,14 +86,22 @@ fn run_one(path: PathBuf, out: Option<PathBuf>, quiet: bool, export_product: boo
         eprintln!("error: {}: cannot write report.json: {e}", dir.display());
         return ExitCode::from(3);
     }
+    let write_drn = |name: &str, model: &lcmdp::Lcmdp| -> Result<(), String> {
+        let file = dir.join(name);
+        let mut w = std::io::BufWriter::new(std::fs::File::create(&file).map_err(|e| e.to_string())?);
+        lcmdp::drn::write_drn(model, &mut w).map_err(|e| format!("{}: {e}", file.display()))
+    };
     if export_product {
-        let written = run::product_for_export(&outcome).map_err(|e| e.to_string()).and_then(|m| {
-            let file = dir.join("product.drn");
-            let mut w = std::io::BufWriter::new(std::fs::File::create(&file).map_err(|e| e.to_string())?);
-            lcmdp::drn::write_drn(&m, &mut w).map_err(|e| e.to_string())
-        });
-        if let Err(e) = written {
+        if let Err(e) =
+            run::product_for_export(&outcome).map_err(|e| e.to_string()).and_then(|m| write_drn("product.drn", &m))
+        {
             eprintln!("error: {}: cannot write product.drn: {e}", dir.display());
+            return ExitCode::from(3);
+        }
+    }
+    if export_model {
+        if let Err(e) = write_drn("model.drn", &outcome.model) {
+            eprintln!("error: {}: cannot write model.drn: {e}", dir.display());
             return ExitCode::from(3);
         }
     }

@@ -75,13 +75,22 @@ pub struct Outcome {
     pub timings: Timings,
 }
 
-/// Runs the experiment `exp`, whose file is `path` (relative paths inside it are resolved against its folder).
+/// Runs the experiment `exp`, whose file is `path` (relative paths inside it are resolved against its folder),
+/// silently.
 pub fn run(path: &Path, exp: Experiment) -> Result<Outcome, RunError> {
+    run_with_progress(path, exp, false)
+}
+
+/// Like [`run`], and with `progress` shows phases that take more than a second on stderr.
+pub fn run_with_progress(path: &Path, exp: Experiment, progress: bool) -> Result<Outcome, RunError> {
+    let phase = |label: String| crate::progress::Phase::start(progress, label);
     let mut timings = Timings::default();
     let input = |e: &dyn std::fmt::Display| RunError::Input(e.to_string());
 
     let t = Instant::now();
+    let p = phase("reading the model".into());
     let (model, world, model_file) = load_model(path, &exp)?;
+    drop(p);
     timings.model = t.elapsed().as_secs_f64();
 
     let objective_name = exp.objective.minimize.as_ref().or(exp.objective.maximize.as_ref()).expect("checked on load");
@@ -116,7 +125,9 @@ pub fn run(path: &Path, exp: Experiment) -> Result<Outcome, RunError> {
     let t = Instant::now();
     let spec = SpecAutomaton::new(&dfa, &model).map_err(|e| RunError::Internal(e.to_string()))?;
     let mode = if exp.prune.mode == PruneModeConfig::None { ProductMode::Full } else { ProductMode::Reachable };
+    let p = phase(format!("building the product ({} x {} states)", model.num_states(), dfa.num_states()));
     let product = Product::build(&model, &[spec], mode).map_err(|e| input(&e))?;
+    drop(p);
     timings.product = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
@@ -126,7 +137,9 @@ pub fn run(path: &Path, exp: Experiment) -> Result<Outcome, RunError> {
         PruneModeConfig::Paper => PruneMode::Paper,
         PruneModeConfig::None => PruneMode::None,
     };
+    let p = phase("pruning".into());
     let pruned = prune::prune(product.model(), Some(&[accepting]), prune_mode);
+    drop(p);
     timings.prune = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
@@ -148,14 +161,18 @@ pub fn run(path: &Path, exp: Experiment) -> Result<Outcome, RunError> {
         verbose: exp.solver.verbose,
         ..LpSettings::default()
     };
+    let p = phase(format!("solving the LP ({} variables)", pruned.stats.variables_after));
     let lp = lp_solver::solve(&problem, &settings).map_err(|e| input(&e))?;
+    drop(p);
     timings.lp = t.elapsed().as_secs_f64();
 
     let (mut evaluation, mut simulation) = (None, None);
     if let Some(policy) = lp.policy.as_ref().filter(|_| lp.status == LpStatus::Optimal) {
         let t = Instant::now();
+        let p = phase("evaluating the policy".into());
         let e = sim::evaluate(product.model(), policy, &[accepting])
             .map_err(|e| RunError::Internal(format!("exact evaluation of the policy failed: {e}")))?;
+        drop(p);
         timings.evaluation = t.elapsed().as_secs_f64();
         evaluation = Some(e);
         if exp.simulation.trajectories > 0 {
@@ -166,8 +183,10 @@ pub fn run(path: &Path, exp: Experiment) -> Result<Outcome, RunError> {
                 max_steps: exp.simulation.max_steps,
                 keep_paths: exp.simulation.keep_paths.max(if world.is_some() { exp.figures.trajectories } else { 0 }),
             };
+            let p = phase(format!("simulating {} trajectories", config.trajectories));
             let s = sim::simulate(&model, &product, policy, &config)
                 .map_err(|e| RunError::Internal(format!("simulation failed: {e}")))?;
+            drop(p);
             timings.simulation = t.elapsed().as_secs_f64();
             simulation = Some(s);
         }
@@ -276,7 +295,17 @@ pub fn report(o: &Outcome) -> Value {
     duals.insert(spec.clone(), json!(lp.reach_duals.first()));
     let full = o.product.full_size();
     let stats = o.pruned.stats;
+    let exp = &o.experiment;
     let mut report = json!({
+        "experiment": {
+            "spec": spec,
+            "spec_text": exp.spec.regex.as_ref().or(exp.spec.language.as_ref()),
+            "spec_syntax": if exp.spec.regex.is_some() { "regex" } else { "language" },
+            "min_probability": exp.spec.min_probability,
+            "objective": exp.objective.minimize.as_ref().or(exp.objective.maximize.as_ref()),
+            "sense": if exp.objective.minimize.is_some() { "minimize" } else { "maximize" },
+            "bounds": exp.bound.iter().map(|b| json!({ "cost": b.cost, "max": b.max })).collect::<Vec<_>>(),
+        },
         "lp": {
             "status": status_name(lp.status),
             "objective": lp.objective,

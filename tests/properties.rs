@@ -49,7 +49,7 @@ pub fn random_model(seed: u64) -> Lcmdp {
         letters.swap(i, rng.random_range(0..=i));
     }
     for s in 0..n {
-        let letter = if s < 4 { letters[s] } else { ["A", "B", "C", "D"][rng.random_range(0..4)] };
+        let letter = letters.get(s).copied().unwrap_or_else(|| ["A", "B", "C", "D"][rng.random_range(0..4)]);
         b.add_label(StateId::new(s), letter);
     }
     b.set_initial(&[(StateId(0), 1.0)]);

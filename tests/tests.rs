@@ -5,3 +5,4 @@ mod common;
 mod cli;
 mod hand;
 mod properties;
+mod sweep;

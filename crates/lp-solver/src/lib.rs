@@ -61,5 +61,7 @@ mod problem;
 mod solve;
 
 pub use error::Error;
-pub use problem::{CostBound, Diagnosis, LpProblem, LpSettings, LpSolution, LpStatus, ReachBound, Sense};
+pub use problem::{
+    CostBound, Diagnosis, ENTRY_THRESHOLD, LpProblem, LpSettings, LpSolution, LpStatus, ReachBound, Sense,
+};
 pub use solve::solve;

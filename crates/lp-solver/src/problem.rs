@@ -79,18 +79,25 @@ pub struct LpSettings {
     pub time_limit: f64,
     /// Let clarabel print its iteration log (default `false`).
     pub verbose: bool,
-    /// Relative threshold for "unvisited" (default `1e-8`). Let `occ(x) = sum_a rho(x, a)` be the expected
+    /// Relative threshold for "unvisited" (default `1e-12`). Let `occ(x) = sum_a rho(x, a)` be the expected
     /// number of visits of `x` (negative interior-point noise clipped to 0) and
-    /// `t = zero_occupation * max(1, sum_x occ(x))`, a fraction of the expected number of decisions (the
-    /// interior point's noise on unvisited states grows with the problem). A state with `occ(x) <= t` takes the
-    /// fallback action, and within a visited state every entry `rho(x, a) <= t` is dropped before normalising
-    /// (if that drops all, the largest is kept). Must be in `[0, 1)`.
+    /// `t = zero_occupation * max(1, sum_x occ(x))`, a fraction of the expected number of decisions. A state
+    /// with `occ(x) <= t`, or one that the LP's policy never reaches from the initial states, takes the
+    /// fallback action. Within a state, every entry `rho(x, a) <= ENTRY_THRESHOLD * occ(x)` is dropped before
+    /// normalising (relative to the state's own occupation, so that rarely visited states keep the LP's
+    /// choice: replacing it by the fallback on states visited 1e-6 times already moves the objective by
+    /// ~1e-5 relative on the paper's terrain, while with these thresholds the LP and the exact evaluation
+    /// agree to ~1e-8 there). Must be in `[0, 1)`.
     pub zero_occupation: f64,
 }
 
+/// Within a visited state, choices whose occupation is at most this fraction of the state's occupation are
+/// dropped from the policy (interior-point residue on non-optimal actions).
+pub const ENTRY_THRESHOLD: f64 = 1e-6;
+
 impl Default for LpSettings {
     fn default() -> Self {
-        LpSettings { tol: 1e-9, max_iter: 200, time_limit: f64::INFINITY, verbose: false, zero_occupation: 1e-8 }
+        LpSettings { tol: 1e-9, max_iter: 200, time_limit: f64::INFINITY, verbose: false, zero_occupation: 1e-12 }
     }
 }
 

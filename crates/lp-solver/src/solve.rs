@@ -205,25 +205,48 @@ fn extract_policy(
     let threshold = zero_occupation * occ.iter().sum::<f64>().max(1.0);
     let fallback = Policy::toward_goal(model, keep);
     let mut lists: Vec<Vec<(ChoiceId, f64)>> = vec![Vec::new(); n];
+    for (s, list) in lists.iter_mut().enumerate() {
+        if model.is_goal(StateId::new(s)) || index.state_row[s] == NONE || occ[s] <= threshold {
+            continue;
+        }
+        let vars = model.choice_range(StateId::new(s)).filter(|&c| index.choice_var[c] != NONE);
+        let rho = |c: usize| x[index.choice_var[c] as usize];
+        let entry = crate::problem::ENTRY_THRESHOLD * occ[s];
+        list.extend(vars.clone().filter(|&c| rho(c) > entry).map(|c| (ChoiceId::new(c), rho(c))));
+        if list.is_empty() {
+            // Spread thinly over many choices: keep the largest one.
+            let best = vars.max_by(|&a, &b| rho(a).total_cmp(&rho(b))).expect("a state in the LP has a var");
+            list.push((ChoiceId::new(best), 1.0));
+        }
+    }
+    // The LP's choices are used on every state the LP's policy reaches from the initial states; the states it
+    // never reaches (their occupation is interior-point residue, whatever its size) take the fallback, so
+    // that a robot pushed off the planned states still heads for the goal.
+    let mut reached = vec![false; n];
+    let mut stack: Vec<usize> = model.initial().iter().map(|(s, _)| s.as_usize()).collect();
+    for &s in &stack {
+        reached[s] = true;
+    }
+    while let Some(s) = stack.pop() {
+        for &(c, _) in &lists[s] {
+            let (ts, ps) = model.successors(c);
+            for (&t, &p) in ts.iter().zip(ps) {
+                if p > 0.0 && !reached[t as usize] {
+                    reached[t as usize] = true;
+                    stack.push(t as usize);
+                }
+            }
+        }
+    }
     let mut fallback_states = 0;
     for (s, list) in lists.iter_mut().enumerate() {
         let sid = StateId::new(s);
-        if model.is_goal(sid) {
+        if model.is_goal(sid) || (reached[s] && !list.is_empty()) {
             continue;
         }
-        if index.state_row[s] != NONE && occ[s] > threshold {
-            let vars = model.choice_range(sid).filter(|&c| index.choice_var[c] != NONE);
-            let rho = |c: usize| x[index.choice_var[c] as usize];
-            list.extend(vars.clone().filter(|&c| rho(c) > threshold).map(|c| (ChoiceId::new(c), rho(c))));
-            if list.is_empty() {
-                // Spread thinly over many choices: keep the largest one.
-                let best = vars.max_by(|&a, &b| rho(a).total_cmp(&rho(b))).expect("a state in the LP has a var");
-                list.push((ChoiceId::new(best), 1.0));
-            }
-        } else {
-            list.extend(fallback.entries(sid));
-            fallback_states += 1;
-        }
+        list.clear();
+        list.extend(fallback.entries(sid));
+        fallback_states += 1;
     }
     Ok((Policy::from_lists(model, &lists)?, fallback_states))
 }

@@ -126,8 +126,9 @@ fn long_chain_scales() {
     assert_eq!(sol.status, LpStatus::Optimal);
     assert_eq!((sol.num_variables, sol.num_constraints), (2 * n, n));
     assert_close(sol.objective, 1.5 * n as f64, 1e-6);
-    // The odd states are never visited: they take the fallback. (The interior point leaves up to ~1e-6 visits
-    // on them; the threshold is 1e-8 of the 10^4 expected decisions, 1e-4.)
+    // The odd states are never visited: the LP's policy skips from even state to even state (the interior
+    // point's residue on `step` is below ENTRY_THRESHOLD of the state's occupation and is dropped), so the
+    // odd states are unreachable under it and take the fallback.
     assert_eq!(sol.fallback_states, n / 2);
     // With the risk (one per skip) bounded by n/4, half the distance is walked: n/4 skips cover n/2 states
     // at 1.5 each, the other n/2 states cost 2 each: length 3n/4 + n = 7n/4; each unit of risk budget saves
