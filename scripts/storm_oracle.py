@@ -35,10 +35,11 @@ def main():
     product = stormpy.build_model_from_drn(f"{args.dir}/product.drn")
     init = product.initial_states[0]
     acc = f'"accepting_{exp["spec"]}"'
+    specs = exp.get("specs") or [{"name": exp["spec"], "min_probability": exp["min_probability"]}]
     sense = "min" if exp["sense"] == "minimize" else "max"
     parts = [f'R{{"{exp["objective"]}"}}{sense}=? [C]']
     parts += [f'R{{"{b["cost"]}"}}<={b["max"]} [C]' for b in exp["bounds"]]
-    parts.append(f'P>={exp["min_probability"]} [F {acc}]')
+    parts += [f'P>={s["min_probability"]} [F "accepting_{s["name"]}"]' for s in specs]
     query = "multi(" + ", ".join(parts) + ")"
     # Storm's multi-objective engine iterates to a relative precision of 1e-4 by default.
     storm = stormpy.model_checking(product, stormpy.parse_properties(query)[0]).get_value(init)

@@ -12,8 +12,8 @@ pub struct Experiment {
     pub model: Option<ModelConfig>,
     /// A grid world over a terrain map; exactly one of `[model]` and `[terrain]`.
     pub terrain: Option<TerrainConfig>,
-    /// The task specification.
-    pub spec: SpecConfig,
+    /// The task specifications: one `[spec]` table or several `[[spec]]` tables.
+    pub spec: SpecList,
     /// The cost to optimise.
     pub objective: ObjectiveConfig,
     /// Upper bounds on expected costs.
@@ -214,23 +214,76 @@ fn default_goal_label() -> String {
     "goal".into()
 }
 
-/// `[spec]`: exactly one of `regex` and `language`, and the probability bound.
-#[derive(Debug, Deserialize)]
+/// The specifications of an experiment: `[spec]` (one) or `[[spec]]` (several, each with its own bound).
+///
+/// Dereferences to the first specification, the one single-spec code paths use.
+#[derive(Debug, Clone)]
+pub struct SpecList(pub Vec<SpecConfig>);
+
+impl std::ops::Deref for SpecList {
+    type Target = SpecConfig;
+    fn deref(&self) -> &SpecConfig {
+        &self.0[0]
+    }
+}
+
+impl std::ops::DerefMut for SpecList {
+    fn deref_mut(&mut self) -> &mut SpecConfig {
+        &mut self.0[0]
+    }
+}
+
+impl<'de> Deserialize<'de> for SpecList {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = SpecList;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a [spec] table or [[spec]] tables")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<SpecList, A::Error> {
+                let one = SpecConfig::deserialize(serde::de::value::MapAccessDeserializer::new(map))?;
+                Ok(SpecList(vec![one]))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> Result<SpecList, A::Error> {
+                let many = Vec::<SpecConfig>::deserialize(serde::de::value::SeqAccessDeserializer::new(seq))?;
+                if many.is_empty() {
+                    return Err(serde::de::Error::custom("expected at least one [[spec]] table"));
+                }
+                Ok(SpecList(many))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// `[spec]` / `[[spec]]`: exactly one of `regex`, `language` and `ltl`, and the probability bound.
+#[derive(Debug, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct SpecConfig {
-    /// Standard regex syntax: `(A|B|C)*D(D|C)*`.
+    /// Standard regex syntax over region letters: `(A|B|C)*D(D|C)*`.
     pub regex: Option<String>,
-    /// The paper's formal-language syntax, `+` is union: `(A+B+C)*D(D+C)*`.
+    /// The paper's formal-language syntax over region letters, `+` is union: `(A+B+C)*D(D+C)*`.
     pub language: Option<String>,
+    /// LTL on the finite word (LTLf) over label names: `(A | B | C) U (D & G (D | C))`.
+    pub ltl: Option<String>,
     /// The spec must hold with at least this probability.
     pub min_probability: f64,
-    /// A name for reports (default `spec`).
-    #[serde(default = "default_spec_name")]
+    /// A name for reports (default `spec`, or `spec1`, `spec2`, ... with several specs).
+    #[serde(default)]
     pub name: String,
 }
 
-fn default_spec_name() -> String {
-    "spec".into()
+impl SpecConfig {
+    /// The spec's text and its syntax name (`regex`, `language` or `ltl`).
+    pub fn text(&self) -> (&str, &'static str) {
+        match (&self.regex, &self.language, &self.ltl) {
+            (Some(r), _, _) => (r, "regex"),
+            (_, Some(l), _) => (l, "language"),
+            (_, _, Some(l)) => (l, "ltl"),
+            _ => ("", "none"),
+        }
+    }
 }
 
 /// `[objective]`: exactly one of `minimize` and `maximize`, naming a cost.
@@ -365,13 +418,30 @@ pub fn load(path: &Path) -> Result<Experiment, String> {
         (None, None) => return field("model", "expected a `[model]` table (drn = \"FILE\") or a `[terrain]` table"),
         _ => {}
     }
-    match (&exp.spec.regex, &exp.spec.language) {
-        (Some(_), Some(_)) => return field("spec", "give either `regex` or `language`, not both"),
-        (None, None) => return field("spec", "expected `regex = \"...\"` or `language = \"...\"`"),
-        _ => {}
-    }
-    if !(0.0..=1.0).contains(&exp.spec.min_probability) {
-        return field("spec.min_probability", &format!("{} is not a probability in [0, 1]", exp.spec.min_probability));
+    let many = exp.spec.0.len() > 1;
+    let mut exp = exp;
+    let mut names = std::collections::HashSet::new();
+    for (i, spec) in exp.spec.0.iter_mut().enumerate() {
+        let at = if many { format!("spec[{i}]") } else { "spec".to_string() };
+        let forms = [&spec.regex, &spec.language, &spec.ltl].iter().filter(|f| f.is_some()).count();
+        if forms > 1 {
+            return field(&at, "give only one of `regex`, `language` and `ltl`");
+        }
+        if forms == 0 {
+            return field(&at, "expected `regex = \"...\"`, `language = \"...\"` or `ltl = \"...\"`");
+        }
+        if !(0.0..=1.0).contains(&spec.min_probability) {
+            return field(
+                &format!("{at}.min_probability"),
+                &format!("{} is not a probability in [0, 1]", spec.min_probability),
+            );
+        }
+        if spec.name.is_empty() {
+            spec.name = if many { format!("spec{}", i + 1) } else { "spec".into() };
+        }
+        if !names.insert(spec.name.clone()) {
+            return field(&format!("{at}.name"), &format!("'{}' names two specs; names must be distinct", spec.name));
+        }
     }
     match (&exp.objective.minimize, &exp.objective.maximize) {
         (Some(_), Some(_)) => return field("objective", "give either `minimize` or `maximize`, not both"),

@@ -59,8 +59,8 @@ pub struct Outcome {
     pub model: Lcmdp,
     /// The grid world the model was built from (terrain runs).
     pub world: Option<World>,
-    /// The spec's DFA.
-    pub dfa: Dfa,
+    /// The DFA of every spec, in the order of the experiment file.
+    pub dfas: Vec<Dfa>,
     /// The product.
     pub product: Product,
     /// The pruning result.
@@ -113,32 +113,31 @@ pub fn run_with_progress(path: &Path, exp: Experiment, progress: bool) -> Result
         .collect::<Result<_, RunError>>()?;
 
     let t = Instant::now();
-    let letters = model.labels().region_letters().map_err(|e| RunError::Input(format!("{model_file}: {e}")))?;
-    let dfa = match (&exp.spec.regex, &exp.spec.language) {
-        (Some(r), _) => Dfa::from_regex(r, &letters),
-        (_, Some(l)) => Dfa::from_language(l, &letters),
-        _ => unreachable!("checked on load"),
-    }
-    .map_err(|e| RunError::Input(format!("{}: spec: {e}", path.display())))?;
+    let dfas = build_dfas(path, &exp, &model, &model_file)?;
     timings.dfa = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let spec = SpecAutomaton::new(&dfa, &model).map_err(|e| RunError::Internal(e.to_string()))?;
+    let specs: Vec<SpecAutomaton> = dfas
+        .iter()
+        .map(|d| SpecAutomaton::new(d, &model))
+        .collect::<Result<_, _>>()
+        .map_err(|e| RunError::Internal(e.to_string()))?;
     let mode = if exp.prune.mode == PruneModeConfig::None { ProductMode::Full } else { ProductMode::Reachable };
-    let p = phase(format!("building the product ({} x {} states)", model.num_states(), dfa.num_states()));
-    let product = Product::build(&model, &[spec], mode).map_err(|e| input(&e))?;
+    let sizes: Vec<String> = dfas.iter().map(|d| d.num_states().to_string()).collect();
+    let p = phase(format!("building the product ({} x {} states)", model.num_states(), sizes.join(" x ")));
+    let product = Product::build(&model, &specs, mode).map_err(|e| input(&e))?;
     drop(p);
     timings.product = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let accepting = product.accepting(0);
+    let accepting: Vec<&[bool]> = (0..dfas.len()).map(|j| product.accepting(j)).collect();
     let prune_mode = match exp.prune.mode {
         PruneModeConfig::Exact => PruneMode::Exact,
         PruneModeConfig::Paper => PruneMode::Paper,
         PruneModeConfig::None => PruneMode::None,
     };
     let p = phase("pruning".into());
-    let pruned = prune::prune(product.model(), Some(&[accepting]), prune_mode);
+    let pruned = prune::prune(product.model(), Some(&accepting), prune_mode);
     drop(p);
     timings.prune = t.elapsed().as_secs_f64();
 
@@ -149,11 +148,13 @@ pub fn run_with_progress(path: &Path, exp: Experiment, progress: bool) -> Result
         objective,
         sense,
         bounds,
-        reach: vec![ReachBound {
-            name: exp.spec.name.clone(),
-            target: accepting,
-            min_probability: exp.spec.min_probability,
-        }],
+        reach: exp
+            .spec
+            .0
+            .iter()
+            .zip(&accepting)
+            .map(|(s, &target)| ReachBound { name: s.name.clone(), target, min_probability: s.min_probability })
+            .collect(),
     };
     let settings = LpSettings {
         tol: exp.solver.tolerance,
@@ -170,7 +171,7 @@ pub fn run_with_progress(path: &Path, exp: Experiment, progress: bool) -> Result
     if let Some(policy) = lp.policy.as_ref().filter(|_| lp.status == LpStatus::Optimal) {
         let t = Instant::now();
         let p = phase("evaluating the policy".into());
-        let e = sim::evaluate(product.model(), policy, &[accepting])
+        let e = sim::evaluate(product.model(), policy, &accepting)
             .map_err(|e| RunError::Internal(format!("exact evaluation of the policy failed: {e}")))?;
         drop(p);
         timings.evaluation = t.elapsed().as_secs_f64();
@@ -191,7 +192,40 @@ pub fn run_with_progress(path: &Path, exp: Experiment, progress: bool) -> Result
             simulation = Some(s);
         }
     }
-    Ok(Outcome { experiment: exp, model, world, dfa, product, pruned, lp, evaluation, simulation, timings })
+    drop(accepting);
+    Ok(Outcome { experiment: exp, model, world, dfas, product, pruned, lp, evaluation, simulation, timings })
+}
+
+/// The DFA of every spec of `exp`, over the model's symbols (symbol `y` is `Letter(y)`).
+fn build_dfas(path: &Path, exp: &Experiment, model: &Lcmdp, model_file: &str) -> Result<Vec<Dfa>, RunError> {
+    let many = exp.spec.0.len() > 1;
+    let mut letters: Option<Vec<u8>> = None;
+    let mut dfas = Vec::with_capacity(exp.spec.0.len());
+    for (i, spec) in exp.spec.0.iter().enumerate() {
+        let at = if many { format!("spec[{i}]") } else { "spec".into() };
+        let err = |e: &dyn std::fmt::Display| RunError::Input(format!("{}: {at}: {e}", path.display()));
+        let (text, syntax) = spec.text();
+        let dfa = if syntax == "ltl" {
+            let sets: Vec<Vec<String>> = model
+                .labels()
+                .symbols()
+                .iter()
+                .map(|set| set.iter().map(|p| model.labels().props()[p.as_usize()].clone()).collect())
+                .collect();
+            let _ = (&sets, text);
+            return Err(err(&"LTL_PENDING"));
+        } else {
+            if letters.is_none() {
+                letters =
+                    Some(model.labels().region_letters().map_err(|e| RunError::Input(format!("{model_file}: {e}")))?);
+            }
+            let letters = letters.as_deref().expect("just set");
+            if syntax == "regex" { Dfa::from_regex(text, letters) } else { Dfa::from_language(text, letters) }
+                .map_err(|e| err(&e))?
+        };
+        dfas.push(dfa);
+    }
+    Ok(dfas)
 }
 
 /// Loads the model of `exp`: a DRN file, or a grid world built over a terrain map. Returns the model, the
@@ -283,25 +317,35 @@ fn by_cost(names: &[String], values: &[f64]) -> Value {
     Value::Object(names.iter().zip(values).map(|(n, &v)| (n.clone(), json!(v))).collect())
 }
 
-/// The report as JSON (the keys are documented in the README).
+/// The report as JSON (the keys are documented in the README). With several specs, the single-spec keys
+/// (`lp.spec_probability`, `simulation.satisfied`, ...) describe the first one, and the `*_by_spec` /
+/// `spec_probabilities` maps hold them all, keyed by name.
 pub fn report(o: &Outcome) -> Value {
     let names = o.model.cost_names();
-    let spec = &o.experiment.spec.name;
+    let exp = &o.experiment;
+    let specs = &exp.spec.0;
+    let by_spec = |values: &[f64]| -> Value {
+        Value::Object(specs.iter().zip(values).map(|(s, &v)| (s.name.clone(), json!(v))).collect())
+    };
     let lp = &o.lp;
     let mut duals = serde_json::Map::new();
-    for (b, d) in o.experiment.bound.iter().zip(&lp.bound_duals) {
+    for (b, d) in exp.bound.iter().zip(&lp.bound_duals) {
         duals.insert(b.cost.clone(), json!(d));
     }
-    duals.insert(spec.clone(), json!(lp.reach_duals.first()));
+    for (s, d) in specs.iter().zip(&lp.reach_duals) {
+        duals.insert(s.name.clone(), json!(d));
+    }
     let full = o.product.full_size();
     let stats = o.pruned.stats;
-    let exp = &o.experiment;
     let mut report = json!({
         "experiment": {
-            "spec": spec,
-            "spec_text": exp.spec.regex.as_ref().or(exp.spec.language.as_ref()),
-            "spec_syntax": if exp.spec.regex.is_some() { "regex" } else { "language" },
-            "min_probability": exp.spec.min_probability,
+            "spec": specs[0].name,
+            "spec_text": specs[0].text().0,
+            "spec_syntax": specs[0].text().1,
+            "min_probability": specs[0].min_probability,
+            "specs": specs.iter().map(|s| json!({
+                "name": s.name, "text": s.text().0, "syntax": s.text().1, "min_probability": s.min_probability,
+            })).collect::<Vec<_>>(),
             "objective": exp.objective.minimize.as_ref().or(exp.objective.maximize.as_ref()),
             "sense": if exp.objective.minimize.is_some() { "minimize" } else { "maximize" },
             "bounds": exp.bound.iter().map(|b| json!({ "cost": b.cost, "max": b.max })).collect::<Vec<_>>(),
@@ -311,7 +355,7 @@ pub fn report(o: &Outcome) -> Value {
             "objective": lp.objective,
             "costs": by_cost(names, &lp.costs),
             "spec_probability": lp.reach_probabilities.first(),
-            "spec_probabilities": { spec.clone(): lp.reach_probabilities.first() },
+            "spec_probabilities": by_spec(&lp.reach_probabilities),
             "duals": duals,
             "variables": lp.num_variables,
             "constraints": lp.num_constraints,
@@ -328,20 +372,27 @@ pub fn report(o: &Outcome) -> Value {
             "symbols": o.model.labels().symbols().len(),
         },
         "dfa": {
-            "states": o.dfa.num_states(),
-            "accepting": (0..o.dfa.num_states()).filter(|&q| o.dfa.is_accepting(automaton::DfaState(q as u32))).count(),
-            "has_dead_state": o.dfa.dead().is_some(),
+            "states": o.dfas[0].num_states(),
+            "accepting": o.dfas[0].accepting().iter().filter(|&&a| a).count(),
+            "has_dead_state": o.dfas[0].dead().is_some(),
         },
+        "dfas": specs.iter().zip(&o.dfas).map(|(s, d)| json!({
+            "spec": s.name,
+            "states": d.num_states(),
+            "accepting": d.accepting().iter().filter(|&&a| a).count(),
+            "has_dead_state": d.dead().is_some(),
+        })).collect::<Vec<_>>(),
         "product": {
             "states_full": full.states,
             "choices_full": full.choices,
             "states_built": o.product.model().num_states(),
             "choices_built": o.product.model().num_choices(),
+            "states_pruned": stats.states_after,
         },
         "prune": {
-            "mode": format!("{:?}", o.experiment.prune.mode).to_lowercase(),
+            "mode": format!("{:?}", exp.prune.mode).to_lowercase(),
             "variables_unpruned": full.choices,
-            "variables_reachable": if o.experiment.prune.mode == PruneModeConfig::None { Value::Null } else { json!(stats.variables_before) },
+            "variables_reachable": if exp.prune.mode == PruneModeConfig::None { Value::Null } else { json!(stats.variables_before) },
             "variables_pruned": stats.variables_after,
             "states_pruned": stats.states_after,
             "transient_states_pruned": stats.transient_after,
@@ -361,7 +412,7 @@ pub fn report(o: &Outcome) -> Value {
         report["evaluation"] = json!({
             "costs": by_cost(names, &e.costs),
             "spec_probability": e.reach_probabilities.first(),
-            "spec_probabilities": { spec.clone(): e.reach_probabilities.first() },
+            "spec_probabilities": by_spec(&e.reach_probabilities),
             "absorption_probability": e.absorption_probability,
         });
     }
@@ -371,12 +422,14 @@ pub fn report(o: &Outcome) -> Value {
             .zip(&s.costs)
             .map(|(n, c)| (n.clone(), json!({ "mean": c.mean, "std_dev": c.std_dev, "ci95": c.ci95 })))
             .collect();
+        let satisfied: Vec<f64> = s.satisfied.iter().map(|&k| k as f64).collect();
         report["simulation"] = json!({
             "trajectories": s.trajectories,
-            "seed": o.experiment.simulation.seed,
+            "seed": exp.simulation.seed,
             "satisfied": s.satisfied.first(),
-            "satisfied_by_spec": { spec.clone(): s.satisfied.first() },
+            "satisfied_by_spec": by_spec(&satisfied),
             "satisfaction_ci95": s.satisfaction.first().map(|p| p.ci95),
+            "satisfaction_ci95_by_spec": Value::Object(specs.iter().zip(&s.satisfaction).map(|(sp, p)| (sp.name.clone(), json!(p.ci95))).collect()),
             "truncated": s.truncated,
             "off_policy": s.off_policy,
             "costs": costs,
@@ -393,15 +446,17 @@ pub fn summary(o: &Outcome) -> String {
     use std::fmt::Write;
     let mut out = String::new();
     let names = o.model.cost_names();
+    let specs = &o.experiment.spec.0;
     let lp = &o.lp;
     let stats = o.pruned.stats;
     let full = o.product.full_size();
+    let dfa_sizes: Vec<String> = o.dfas.iter().map(|d| d.num_states().to_string()).collect();
     let _ = writeln!(
         out,
         "model: {} states, {} choices; dfa: {} states; product: {} states built ({} in the full product)",
         o.model.num_states(),
         o.model.num_choices(),
-        o.dfa.num_states(),
+        dfa_sizes.join(" x "),
         o.product.model().num_states(),
         full.states
     );
@@ -432,53 +487,84 @@ pub fn summary(o: &Outcome) -> String {
         }
         let _ = writeln!(out);
     }
-    let spec = &o.experiment.spec.name;
-    let _ = write!(out, "  {spec:>10}: lp {:.4}", lp.reach_probabilities[0]);
+    for (j, spec) in specs.iter().enumerate() {
+        let _ = write!(out, "  {:>10}: lp {:.4}", spec.name, lp.reach_probabilities[j]);
+        if let Some(e) = eval {
+            let _ = write!(out, ", exact {:.4}", e.reach_probabilities[j]);
+        }
+        if let Some(s) = sim {
+            let p = &s.satisfaction[j];
+            let _ = write!(out, ", simulated {:.4} [{:.4}, {:.4}]", p.p, p.ci95[0], p.ci95[1]);
+        }
+        let _ = writeln!(out, " (required >= {})", spec.min_probability);
+    }
     if let Some(e) = eval {
-        let _ = write!(out, ", exact {:.4}", e.reach_probabilities[0]);
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * a.abs().max(b.abs()).max(1.0);
+        let agree = lp.costs.iter().zip(&e.costs).all(|(&a, &b)| close(a, b))
+            && lp.reach_probabilities.iter().zip(&e.reach_probabilities).all(|(&a, &b)| close(a, b));
+        if !agree {
+            let _ = writeln!(
+                out,
+                "  warning: the exact evaluation of the policy differs from the LP's prediction{}",
+                if o.experiment.prune.mode == PruneModeConfig::Paper {
+                    " (the paper's pruning rule ignores mass sent to pruned states: use mode = \"exact\")"
+                } else {
+                    ""
+                }
+            );
+        }
     }
-    if let Some(s) = sim {
-        let p = &s.satisfaction[0];
-        let _ = write!(out, ", simulated {:.4} [{:.4}, {:.4}]", p.p, p.ci95[0], p.ci95[1]);
-    }
-    let _ = writeln!(out, " (required >= {})", o.experiment.spec.min_probability);
     for (b, d) in o.experiment.bound.iter().zip(&lp.bound_duals) {
         let _ = writeln!(out, "  dual of {} <= {}: {:.6}", b.cost, b.max, d);
     }
-    let _ = writeln!(out, "  dual of {spec} >= {}: {:.6}", o.experiment.spec.min_probability, lp.reach_duals[0]);
+    for (spec, d) in specs.iter().zip(&lp.reach_duals) {
+        let _ = writeln!(out, "  dual of {} >= {}: {:.6}", spec.name, spec.min_probability, d);
+    }
     if let Some(s) = sim {
-        let mean = |name: &str| names.iter().position(|n| n == name).map(|k| s.costs[k].mean);
-        let parts: Vec<String> = names.iter().map(|n| format!("mean {n} {:.1}", mean(n).unwrap_or(f64::NAN))).collect();
+        let parts: Vec<String> = names.iter().zip(&s.costs).map(|(n, c)| format!("mean {n} {:.1}", c.mean)).collect();
+        let sat: Vec<String> = specs.iter().zip(&s.satisfied).map(|(sp, k)| format!("{} {k}", sp.name)).collect();
         let _ = writeln!(
             out,
-            "{} trajectories: {}, spec satisfied {} times{}",
+            "{} trajectories: {}, spec satisfied {} times{}{}",
             s.trajectories,
             parts.join(", "),
             s.satisfied[0],
+            if specs.len() > 1 { format!(" (by spec: {})", sat.join(", ")) } else { String::new() },
             if s.truncated > 0 { format!(" ({} truncated at the step cap)", s.truncated) } else { String::new() }
         );
     }
     out
 }
 
-/// The product model with one extra proposition per spec, `accepting_<name>`, on its accepting states: what
-/// `--export-product` writes as DRN, so that Storm can check the LP on the very same product.
+/// The product model with one extra proposition per spec, `accepting_<name>`, on the states accepting for
+/// that spec: what `--export-product` writes as DRN, so that Storm can check the LP on the very same product.
 pub fn product_for_export(o: &Outcome) -> Result<Lcmdp, RunError> {
     let model = o.product.model();
     let labels = model.labels();
-    let prop_name = format!("accepting_{}", o.experiment.spec.name);
+    let specs = &o.experiment.spec.0;
     let mut props = labels.props().to_vec();
-    props.push(prop_name);
-    let acc_prop = lcmdp::PropId::new(props.len() - 1);
-    let mut symbols = labels.symbols().to_vec();
-    let base = symbols.len();
-    // Symbol y of an accepting state becomes symbol base + y (its set plus the new proposition).
-    symbols.extend(labels.symbols().iter().map(|set| set.iter().copied().chain([acc_prop]).collect()));
-    let accepting = o.product.accepting(0);
-    let state_symbol = (0..model.num_states())
-        .map(|x| {
-            let y = labels.symbol(lcmdp::StateId::new(x));
-            if accepting[x] { lcmdp::SymbolId::new(base + y.as_usize()) } else { y }
+    let first_acc = props.len();
+    props.extend(specs.iter().map(|s| format!("accepting_{}", s.name)));
+    let mut per_state: Vec<Vec<lcmdp::PropId>> = Vec::with_capacity(model.num_states());
+    for x in 0..model.num_states() {
+        let mut set = labels.symbols()[labels.symbol(lcmdp::StateId::new(x)).as_usize()].clone();
+        for j in 0..specs.len() {
+            if o.product.accepting(j)[x] {
+                set.push(lcmdp::PropId::new(first_acc + j));
+            }
+        }
+        per_state.push(set);
+    }
+    // Intern the sets as symbols.
+    let mut symbols: Vec<Vec<lcmdp::PropId>> = Vec::new();
+    let mut index = std::collections::HashMap::new();
+    let state_symbol = per_state
+        .into_iter()
+        .map(|set| {
+            *index.entry(set.clone()).or_insert_with(|| {
+                symbols.push(set);
+                lcmdp::SymbolId::new(symbols.len() - 1)
+            })
         })
         .collect();
     let labels =

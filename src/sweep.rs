@@ -337,11 +337,23 @@ impl Instance {
             .enumerate()
             .map(|(i, b)| Ok(CostBound { cost: cost(&format!("bound[{i}].cost"), &b.cost)?, max: b.max }))
             .collect::<Result<Vec<_>, String>>()?;
+        if exp.spec.0.len() != 1 {
+            return Err(format!(
+                "{}: spec: a sweep measures one spec, the base has {}",
+                base.display(),
+                exp.spec.0.len()
+            ));
+        }
         let letters = model.labels().region_letters().map_err(|e| format!("{model_file}: {e}"))?;
-        let dfa = match (&exp.spec.regex, &exp.spec.language) {
-            (Some(r), _) => Dfa::from_regex(r, &letters),
-            (_, Some(l)) => Dfa::from_language(l, &letters),
-            (None, None) => return Err(format!("{}: spec: expected `regex` or `language`", base.display())),
+        let dfa = match exp.spec.text() {
+            (r, "regex") => Dfa::from_regex(r, &letters),
+            (l, "language") => Dfa::from_language(l, &letters),
+            (_, syntax) => {
+                return Err(format!(
+                    "{}: spec: a sweep takes a `regex` or `language` spec, not `{syntax}`",
+                    base.display()
+                ));
+            }
         }
         .map_err(|e| format!("{}: spec: {e}", base.display()))?;
         Ok(Instance {
@@ -908,8 +920,8 @@ max = 140.0
             row(solved(LpStatus::Optimal, 51.5, 2.0), solved(LpStatus::Optimal, 51.5, 0.5)),
             row(Solve::Skipped { limit: 250_000 }, solved(LpStatus::MaxTime, 7.0, 601.0)),
         ];
-        let csv = csv(&rows);
-        let lines: Vec<&str> = csv.lines().collect();
+        let text = csv(&rows);
+        let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines.len(), 3);
         let header: Vec<&str> = lines[0].split(',').collect();
         assert_eq!(header.len(), 22);

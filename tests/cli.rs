@@ -160,7 +160,7 @@ fn misspelt_key_is_an_error() {
 #[test]
 fn both_spec_forms_is_an_error() {
     let toml = FORK_TOML.replace("language = ", "regex = \"D*\"\nlanguage = ");
-    expect_input_error("both", &toml, FORK_DRN, &["exp.toml", "spec", "not both"]);
+    expect_input_error("both", &toml, FORK_DRN, &["exp.toml", "spec", "only one of"]);
 }
 
 #[test]

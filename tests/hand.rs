@@ -114,3 +114,47 @@ fn pruning_sizes_of_the_fork() {
     assert_eq!(none.pruned.stats.variables_after, 9);
     assert!(close(none.lp.objective, r.lp.objective, 1e-7));
 }
+
+/// Two specs on the fork: the paper's (only the long way A C D satisfies it) with Pr >= 0.7, and `.*B` (the
+/// word ends in B: only the short way A B) with Pr >= q. With pi(long) = p both hold iff 0.7 <= p <= 1 - q,
+/// and risk = 1 + 4p is smallest at p = 0.7. So for q = 0.2: optimal, risk 3.8, the second spec's probability
+/// 0.3 (slack, dual 0); for q = 0.4: infeasible (0.7 > 1 - 0.4). Both the reachable product with exact
+/// pruning and the full product without pruning must give these numbers.
+#[test]
+fn two_specs_on_the_fork() {
+    use lp_solver::{LpProblem, LpSettings, ReachBound, Sense};
+    use product::{Product, ProductMode, SpecAutomaton};
+    let m = fork();
+    let letters = m.labels().region_letters().unwrap();
+    let d1 = paper_dfa(&m);
+    let d2 = automaton::Dfa::from_regex(".*B", &letters).unwrap();
+    let specs = [SpecAutomaton::new(&d1, &m).unwrap(), SpecAutomaton::new(&d2, &m).unwrap()];
+    for (mode, pm) in [(ProductMode::Reachable, PruneMode::Exact), (ProductMode::Full, PruneMode::None)] {
+        let product = Product::build(&m, &specs, mode).unwrap();
+        let (a1, a2) = (product.accepting(0).to_vec(), product.accepting(1).to_vec());
+        let pruned = prune::prune(product.model(), Some(&[&a1, &a2]), pm);
+        let solve = |q: f64| {
+            let problem = LpProblem {
+                model: product.model(),
+                keep_choice: Some(&pruned.keep_choice),
+                objective: RISK,
+                sense: Sense::Minimize,
+                bounds: vec![],
+                reach: vec![
+                    ReachBound { name: "paper".into(), target: &a1, min_probability: 0.7 },
+                    ReachBound { name: "ends_in_b".into(), target: &a2, min_probability: q },
+                ],
+            };
+            lp_solver::solve(&problem, &LpSettings::default()).unwrap()
+        };
+        let ok = solve(0.2);
+        assert_eq!(ok.status, LpStatus::Optimal);
+        assert!(close(ok.objective, 3.8, 1e-6), "{}", ok.objective);
+        assert!(close(ok.reach_probabilities[0], 0.7, 1e-6) && close(ok.reach_probabilities[1], 0.3, 1e-6));
+        assert!(close(ok.reach_duals[0], 4.0, 1e-4) && ok.reach_duals[1].abs() < 1e-5, "{:?}", ok.reach_duals);
+        let e = sim::evaluate(product.model(), ok.policy.as_ref().unwrap(), &[&a1, &a2]).unwrap();
+        assert!(close(e.reach_probabilities[1], 0.3, 1e-6));
+        let bad = solve(0.4);
+        assert_eq!(bad.status, LpStatus::Infeasible);
+    }
+}

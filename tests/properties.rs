@@ -61,17 +61,18 @@ fn describe(seed: u64, m: &Lcmdp) -> String {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 96, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
 
     /// Exact pruning never changes the optimum: the pruned LP on the reachable product and the unpruned LP on
     /// the full product agree on status and objective; and the LP's prediction equals the exact evaluation of
     /// the extracted policy (1e-6 relative).
     #[test]
-    fn exact_pruning_and_evaluation_agree(seed in any::<u64>(), p_l in 0.0..1.0f64, slack in 0.0..3.0f64) {
+    fn exact_pruning_and_evaluation_agree(seed in any::<u64>(), p_l in 0.0..0.5f64, slack in 0.0..3.0f64) {
         let m = random_model(seed);
         let dfa = paper_dfa(&m);
-        // A length bound somewhere between tight and loose (the minimum expected length is >= 1).
-        let bound = 1.0 + slack * 4.0;
+        // A length bound somewhere between tight and loose (the minimum expected length is >= 1): about a third of
+        // the cases are optimal, the rest infeasible (often the spec cannot reach P_l; both outcomes are compared).
+        let bound = 1.0 + slack * 10.0;
         let pruned = plan(&m, &dfa, CostId(0), &[(CostId(1), bound)], p_l, PruneMode::Exact);
         let full = plan(&m, &dfa, CostId(0), &[(CostId(1), bound)], p_l, PruneMode::None);
         prop_assert_eq!(pruned.lp.status, full.lp.status, "{}", describe(seed, &m));
@@ -117,5 +118,52 @@ proptest! {
         let se = (p * (1.0 - p) / n).sqrt();
         prop_assert!((s.satisfaction[0].p - p).abs() <= 4.5 * se + 1e-9,
             "spec: simulated {} vs exact {p}\n{}", s.satisfaction[0].p, describe(seed, &m));
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// With two specs (the paper's, and "B occurs somewhere") on the iterated product, exact pruning on the
+    /// reachable product and no pruning on the full product give the same status and optimum, and the LP's
+    /// per-spec probabilities equal the exact evaluation of its policy.
+    #[test]
+    fn two_specs_pruned_equals_unpruned(seed in any::<u64>(), p1 in 0.0..1.0f64, p2 in 0.0..1.0f64) {
+        use lp_solver::{LpProblem, LpSettings, ReachBound, Sense};
+        use product::{Product, ProductMode, SpecAutomaton};
+        let m = random_model(seed);
+        let d1 = paper_dfa(&m);
+        let d2 = automaton::Dfa::from_regex(".*B.*", &m.labels().region_letters().unwrap()).unwrap();
+        let specs = [SpecAutomaton::new(&d1, &m).unwrap(), SpecAutomaton::new(&d2, &m).unwrap()];
+        let mut results = Vec::new();
+        for (mode, pm) in [(ProductMode::Reachable, PruneMode::Exact), (ProductMode::Full, PruneMode::None)] {
+            let product = Product::build(&m, &specs, mode).unwrap();
+            let (a1, a2) = (product.accepting(0).to_vec(), product.accepting(1).to_vec());
+            let pruned = prune::prune(product.model(), Some(&[&a1, &a2]), pm);
+            let problem = LpProblem {
+                model: product.model(),
+                keep_choice: Some(&pruned.keep_choice),
+                objective: CostId(0),
+                sense: Sense::Minimize,
+                bounds: vec![],
+                reach: vec![
+                    ReachBound { name: "paper".into(), target: &a1, min_probability: p1 },
+                    ReachBound { name: "b".into(), target: &a2, min_probability: p2 },
+                ],
+            };
+            let lp = lp_solver::solve(&problem, &LpSettings::default()).unwrap();
+            if lp.status == LpStatus::Optimal {
+                let e = sim::evaluate(product.model(), lp.policy.as_ref().unwrap(), &[&a1, &a2]).unwrap();
+                for j in 0..2 {
+                    prop_assert!(close(e.reach_probabilities[j], lp.reach_probabilities[j], 1e-6),
+                        "spec {j}: exact {} vs lp {}\n{}", e.reach_probabilities[j], lp.reach_probabilities[j], describe(seed, &m));
+                }
+            }
+            results.push((lp.status, lp.objective));
+        }
+        prop_assert_eq!(results[0].0, results[1].0, "{}", describe(seed, &m));
+        if results[0].0 == LpStatus::Optimal {
+            prop_assert!(close(results[0].1, results[1].1, 1e-6), "{:?}\n{}", results, describe(seed, &m));
+        }
     }
 }

@@ -13,6 +13,7 @@ use regex_syntax::ast::{self, Ast, Visitor};
 use regex_syntax::hir::{Class, Hir, HirKind, Look};
 
 use crate::language::parse_language;
+use crate::ltl::{self, Ltl};
 use crate::{DfaState, Error, Letter};
 
 /// Size limit (bytes) for regex-automata's NFA, its determinisation and its dense DFA. A spec whose automaton
@@ -54,6 +55,10 @@ impl fmt::Display for SpecSyntax {
 
 /// A complete, deterministic, minimal DFA over an alphabet of letters.
 ///
+/// A DFA built from a regex or language spec reads letters that are bytes ([`Dfa::alphabet`]); a DFA built from
+/// an LTL formula ([`Dfa::from_ltl`]) reads letters that are proposition sets ([`Dfa::letter_props`]) and its
+/// [`alphabet`](Dfa::alphabet) is the placeholder byte `b'?'` once per letter.
+///
 /// # Invariants
 /// - the transition table is flat and row-major: `transitions()[q * num_letters() + a]` is `next(q, a)`, and
 ///   every entry is a state `< num_states()` (the DFA is complete);
@@ -61,10 +66,12 @@ impl fmt::Display for SpecSyntax {
 ///   letters in alphabet order, so equal specs over equal alphabets give identical DFAs;
 /// - every state is reachable, no two states accept the same set of words (minimality);
 /// - `dead()` is the single state, if any, from which no accepting state is reachable;
-/// - letters with the same byte have identical columns.
+/// - letters with the same byte (regex DFAs) or the same proposition set (LTL DFAs) have identical columns.
 #[derive(Clone, PartialEq, Eq)]
 pub struct Dfa {
     alphabet: Vec<u8>,
+    /// The proposition set of every letter (sorted, distinct names) for LTL DFAs; empty for regex DFAs.
+    props: Vec<Vec<String>>,
     delta: Vec<DfaState>,
     accepting: Vec<bool>,
     dead: Option<DfaState>,
@@ -123,6 +130,90 @@ impl Dfa {
         }
     }
 
+    /// Builds the minimal DFA of an LTLf formula over named propositions (syntax and semantics in [`ltl`]),
+    /// e.g. `F (A & F B)` or `!c U goal`. The alphabet is a list of proposition SETS, one per letter (for a
+    /// model: one per label symbol, the set of label names its states carry); `Letter(i)` reads
+    /// `alphabet[i]`, and the DFA accepts a word `a_0 .. a_T` (at least one letter) iff the formula holds at
+    /// position 0 of `alphabet[a_0] .. alphabet[a_T]`. The empty word is never accepted (the word of a
+    /// trajectory contains at least its initial state). Names may repeat within a set; letters may repeat.
+    ///
+    /// Construction: formula progression over obligation atoms (see the crate docs), then the same Hopcroft
+    /// minimisation and breadth-first numbering as [`Dfa::from_regex`], so a formula and a regex with the same
+    /// language over the same letters give identical transition tables. The returned DFA's
+    /// [`alphabet`](Dfa::alphabet) is `b'?'` per letter; [`Dfa::letter_props`] gives each letter's set.
+    ///
+    /// # Errors
+    /// [`Error::Ltl`] if the formula does not parse, [`Error::UnknownProp`] if it names a proposition no letter
+    /// contains (`true` and `false` are constants, not propositions), [`Error::NoPropSets`] for an empty
+    /// alphabet, [`Error::Build`] if the automaton exceeds [`LTL_STATE_LIMIT`](crate::ltl::LTL_STATE_LIMIT).
+    ///
+    /// # Example
+    /// ```
+    /// use automaton::{Dfa, Letter};
+    /// let alphabet = [vec!["a".to_owned()], vec!["b".to_owned()], vec![]];
+    /// let dfa = Dfa::from_ltl("F (a & F b)", &alphabet)?;
+    /// assert_eq!(dfa.num_states(), 3); // waiting for a, waiting for b, done
+    /// let (a, b, none) = (Letter(0), Letter(1), Letter(2));
+    /// assert!(dfa.accepts(&[none, a, none, b]) && !dfa.accepts(&[b, a]));
+    /// assert_eq!(dfa.letter_props(b), Some(&["b".to_owned()][..]));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn from_ltl(formula: &str, alphabet: &[Vec<String>]) -> Result<Dfa, Error> {
+        Dfa::from_formula(&Ltl::parse(formula)?, alphabet)
+    }
+
+    /// As [`Dfa::from_ltl`], for a formula already parsed (or built in code).
+    ///
+    /// # Errors
+    /// As [`Dfa::from_ltl`], apart from parse errors.
+    pub fn from_formula(formula: &Ltl, alphabet: &[Vec<String>]) -> Result<Dfa, Error> {
+        if alphabet.is_empty() {
+            return Err(Error::NoPropSets);
+        }
+        let sets: Vec<Vec<String>> = alphabet
+            .iter()
+            .map(|set| {
+                let mut set = set.clone();
+                set.sort_unstable();
+                set.dedup();
+                set
+            })
+            .collect();
+        let mut model: Vec<&str> = sets.iter().flatten().map(String::as_str).collect();
+        model.sort_unstable();
+        model.dedup();
+        if let Some(prop) = formula.props_in_order().into_iter().find(|p| model.binary_search(p).is_err()) {
+            return Err(unknown_prop(prop, &model));
+        }
+        // One column per distinct valuation of the formula's propositions.
+        let props = formula.props();
+        let words = props.len().div_ceil(64).max(1);
+        let mut letters: Vec<Vec<u64>> = Vec::new();
+        let mut index: HashMap<Vec<u64>, usize> = HashMap::new();
+        let column: Vec<usize> = sets
+            .iter()
+            .map(|set| {
+                let mut val = vec![0u64; words];
+                for (i, p) in props.iter().enumerate() {
+                    if set.binary_search(p).is_ok() {
+                        val[i / 64] |= 1 << (i % 64);
+                    }
+                }
+                *index.entry(val.clone()).or_insert_with(|| {
+                    letters.push(val);
+                    letters.len() - 1
+                })
+            })
+            .collect();
+        let build_error = |message: String| Error::Build { spec: formula.to_string(), message };
+        let (delta, accepting) =
+            ltl::build::explore(formula, &props, &letters).map_err(|e| build_error(e.message()))?;
+        let k = letters.len();
+        let (block, _) = minimise(k, &delta, &accepting);
+        let (delta, accepting, dead) = quotient(&column, k, &delta, &accepting, &block);
+        Ok(Dfa { alphabet: vec![b'?'; sets.len()], props: sets, delta, accepting, dead })
+    }
+
     fn from_hir(hir: &Hir, alphabet: &[u8], letters: &[u8], spec: &str) -> Result<Dfa, Error> {
         check_classes(hir, letters)?;
         let (delta, accepting) = explore(hir, letters, spec)?;
@@ -131,37 +222,8 @@ impl Dfa {
         // Columns of the alphabet in the table over distinct letters.
         let column: Vec<usize> =
             alphabet.iter().map(|b| letters.binary_search(b).expect("alphabet byte is a letter")).collect();
-        Ok(Dfa::quotient(alphabet, &column, k, &delta, &accepting, &block))
-    }
-
-    /// Builds the quotient automaton (one state per block), numbered in BFS order over the alphabet.
-    fn quotient(alphabet: &[u8], column: &[usize], k: usize, delta: &[u32], acc: &[bool], block: &[u32]) -> Dfa {
-        let num_blocks = block.iter().map(|&b| b as usize + 1).max().unwrap_or(0);
-        let mut rep = vec![u32::MAX; num_blocks];
-        for (q, &b) in block.iter().enumerate().rev() {
-            rep[b as usize] = q as u32;
-        }
-        let mut id = vec![u32::MAX; num_blocks];
-        let mut order = Vec::with_capacity(num_blocks);
-        let mut queue = VecDeque::from([block[0]]);
-        id[block[0] as usize] = 0;
-        let n = alphabet.len();
-        let mut table = Vec::with_capacity(num_blocks * n);
-        while let Some(b) = queue.pop_front() {
-            order.push(b);
-            let q = rep[b as usize] as usize;
-            for &c in column {
-                let t = block[delta[q * k + c] as usize];
-                if id[t as usize] == u32::MAX {
-                    id[t as usize] = (order.len() + queue.len()) as u32;
-                    queue.push_back(t);
-                }
-                table.push(DfaState(id[t as usize]));
-            }
-        }
-        let accepting: Vec<bool> = order.iter().map(|&b| acc[rep[b as usize] as usize]).collect();
-        let dead = find_dead(&table, n, &accepting);
-        Dfa { alphabet: alphabet.to_vec(), delta: table, accepting, dead }
+        let (delta, accepting, dead) = quotient(&column, k, &delta, &accepting, &block);
+        Ok(Dfa { alphabet: alphabet.to_vec(), props: Vec::new(), delta, accepting, dead })
     }
 
     /// Number of states (at least 1).
@@ -174,14 +236,39 @@ impl Dfa {
         self.alphabet.len()
     }
 
-    /// The alphabet the DFA was built over: `Letter(i)` reads `alphabet()[i]`.
+    /// The alphabet the DFA was built over: `Letter(i)` reads `alphabet()[i]`. For an LTL DFA, whose letters
+    /// are proposition sets ([`Dfa::letter_props`]), every entry is the placeholder `b'?'`.
     pub fn alphabet(&self) -> &[u8] {
         &self.alphabet
     }
 
-    /// The first letter whose byte is `byte`, if any.
+    /// The first letter whose byte is `byte`, if any. Always `None` for an LTL DFA (see
+    /// [`Dfa::letter_with_props`]).
     pub fn letter(&self, byte: u8) -> Option<Letter> {
+        if self.is_ltl() {
+            return None;
+        }
         self.alphabet.iter().position(|&b| b == byte).map(Letter::new)
+    }
+
+    /// Whether the DFA was built from an LTL formula (its letters are proposition sets).
+    pub fn is_ltl(&self) -> bool {
+        !self.props.is_empty()
+    }
+
+    /// The proposition set letter `a` stands for (sorted, distinct names), for an LTL DFA; `None` for a regex
+    /// DFA or a letter out of range.
+    pub fn letter_props(&self, a: Letter) -> Option<&[String]> {
+        self.props.get(a.as_usize()).map(Vec::as_slice)
+    }
+
+    /// The first letter of an LTL DFA whose proposition set is `set` (order and repeats in `set` ignored), if
+    /// any; `None` for a regex DFA.
+    pub fn letter_with_props<S: AsRef<str>>(&self, set: &[S]) -> Option<Letter> {
+        let mut set: Vec<&str> = set.iter().map(AsRef::as_ref).collect();
+        set.sort_unstable();
+        set.dedup();
+        self.props.iter().position(|p| p.iter().map(String::as_str).eq(set.iter().copied())).map(Letter::new)
     }
 
     /// The word of letters spelling `text` (first letter of each byte), or `None` if a byte is not in the
@@ -250,12 +337,21 @@ impl Dfa {
     pub fn transitions(&self) -> &[DfaState] {
         &self.delta
     }
+
+    /// A name per letter: its byte for a regex DFA, `{a,b}` for an LTL DFA.
+    fn letter_names(&self) -> Vec<String> {
+        if self.is_ltl() {
+            self.props.iter().map(|p| format!("{{{}}}", p.join(","))).collect()
+        } else {
+            self.alphabet.iter().map(|&b| (b as char).to_string()).collect()
+        }
+    }
 }
 
 impl fmt::Debug for Dfa {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("Dfa")
-            .field("alphabet", &String::from_utf8_lossy(&self.alphabet))
+            .field("alphabet", &self.letter_names().join(" "))
             .field("num_states", &self.num_states())
             .field("accepting", &self.accepting)
             .field("dead", &self.dead)
@@ -268,16 +364,18 @@ impl fmt::Debug for Dfa {
 impl fmt::Display for Dfa {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "state")?;
-        for &b in &self.alphabet {
-            write!(f, " {:>4}", b as char)?;
+        let names = self.letter_names();
+        let width: Vec<usize> = names.iter().map(|s| s.chars().count().max(4)).collect();
+        for (name, &w) in names.iter().zip(&width) {
+            write!(f, " {name:>w$}")?;
         }
         for q in 0..self.num_states() {
             let s = DfaState::new(q);
             let mark = if s == self.initial() { "->" } else { "  " };
             let acc = if self.is_accepting(s) { "*" } else { " " };
             write!(f, "\n{mark}{acc}{q:<2}")?;
-            for a in 0..self.num_letters() {
-                write!(f, " {:>4}", self.next(s, Letter::new(a)).0)?;
+            for (a, &w) in width.iter().enumerate() {
+                write!(f, " {:>w$}", self.next(s, Letter::new(a)).0)?;
             }
             if self.is_dead(s) {
                 write!(f, "  dead")?;
@@ -285,6 +383,40 @@ impl fmt::Display for Dfa {
         }
         Ok(())
     }
+}
+
+/// A quotient automaton: the table, the accepting flags and the dead state.
+type Quotient = (Vec<DfaState>, Vec<bool>, Option<DfaState>);
+
+/// The quotient automaton of a partition (one state per block) over the letters `column` (the column of
+/// every letter in the table over `k` distinct letters), numbered in BFS order from the block of state 0.
+fn quotient(column: &[usize], k: usize, delta: &[u32], acc: &[bool], block: &[u32]) -> Quotient {
+    let num_blocks = block.iter().map(|&b| b as usize + 1).max().unwrap_or(0);
+    let mut rep = vec![u32::MAX; num_blocks];
+    for (q, &b) in block.iter().enumerate().rev() {
+        rep[b as usize] = q as u32;
+    }
+    let mut id = vec![u32::MAX; num_blocks];
+    let mut order = Vec::with_capacity(num_blocks);
+    let mut queue = VecDeque::from([block[0]]);
+    id[block[0] as usize] = 0;
+    let n = column.len();
+    let mut table = Vec::with_capacity(num_blocks * n);
+    while let Some(b) = queue.pop_front() {
+        order.push(b);
+        let q = rep[b as usize] as usize;
+        for &c in column {
+            let t = block[delta[q * k + c] as usize];
+            if id[t as usize] == u32::MAX {
+                id[t as usize] = (order.len() + queue.len()) as u32;
+                queue.push_back(t);
+            }
+            table.push(DfaState(id[t as usize]));
+        }
+    }
+    let accepting: Vec<bool> = order.iter().map(|&b| acc[rep[b as usize] as usize]).collect();
+    let dead = find_dead(&table, n, &accepting);
+    (table, accepting, dead)
 }
 
 /// Checks the alphabet and returns its distinct bytes, sorted.
@@ -303,6 +435,18 @@ fn distinct_letters(alphabet: &[u8]) -> Result<Vec<u8>, Error> {
 
 fn letter_list(letters: &[u8]) -> String {
     letters.iter().map(|&b| (b as char).to_string()).collect::<Vec<_>>().join(", ")
+}
+
+fn unknown_prop(prop: &str, model: &[&str]) -> Error {
+    let props = if model.is_empty() { "none".to_owned() } else { model.join(", ") };
+    // `Fa` is one word: the author may have meant the prefix operator `F` applied to `a`.
+    let hint = match prop.split_at_checked(1) {
+        Some((op @ ("X" | "F" | "G"), rest)) if !rest.is_empty() => {
+            format!("; `{prop}` is one proposition name: write `{op} {rest}` or `{op}({rest})` for the operator")
+        }
+        _ => String::new(),
+    };
+    Error::UnknownProp { prop: prop.to_owned(), props, hint }
 }
 
 fn unknown_letter(letter: char, letters: &[u8], hint: String) -> Error {
@@ -596,4 +740,4 @@ fn find_dead(table: &[DfaState], n: usize, accepting: &[bool]) -> Option<DfaStat
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

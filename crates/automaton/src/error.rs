@@ -55,6 +55,29 @@ pub enum Error {
         /// The distinct letters of the alphabet, comma separated.
         letters: String,
     },
+    /// An LTL formula does not parse.
+    #[error("ltl formula `{formula}` does not parse: column {column}: {message}")]
+    Ltl {
+        /// The formula as given.
+        formula: String,
+        /// 1-based column (in characters) of the offending token.
+        column: usize,
+        /// What was expected and what was found.
+        message: String,
+    },
+    /// An LTL formula names a proposition that no letter of the alphabet contains.
+    #[error("the spec names proposition '{prop}', which no state carries (propositions in the model: {props}){hint}")]
+    UnknownProp {
+        /// The proposition the formula names.
+        prop: String,
+        /// The distinct propositions of the alphabet, sorted and comma separated (`none` if there are none).
+        props: String,
+        /// An optional hint (starts with `; `), e.g. that `Fa` is a proposition, not `F a`.
+        hint: String,
+    },
+    /// The alphabet of an LTL spec has no letters.
+    #[error("the alphabet is empty; expected at least one proposition set (one per label symbol of the model)")]
+    NoPropSets,
     /// The automaton could not be built (for example it exceeds the size limit).
     #[error("cannot build the dfa of `{spec}`: {message}")]
     Build {

@@ -52,6 +52,7 @@ mod dfa;
 mod error;
 mod ids;
 mod language;
+pub mod ltl;
 
 pub use dfa::{Dfa, SIZE_LIMIT, SpecSyntax};
 pub use error::Error;

@@ -274,7 +274,7 @@ fn alphabet() -> impl Strategy<Value = Vec<u8>> {
 }
 
 /// Independent minimality check (Moore's refinement, from scratch): the number of Myhill-Nerode classes.
-fn moore_classes(n: usize, k: usize, delta: &[u32], accepting: &[bool]) -> Vec<u32> {
+pub(crate) fn moore_classes(n: usize, k: usize, delta: &[u32], accepting: &[bool]) -> Vec<u32> {
     let mut class: Vec<u32> = accepting.iter().map(|&a| a as u32).collect();
     let mut count = usize::MAX;
     loop {
@@ -297,7 +297,7 @@ fn moore_classes(n: usize, k: usize, delta: &[u32], accepting: &[bool]) -> Vec<u
 
 /// Checks the structural invariants of a DFA: complete, BFS-numbered from 0 (hence all reachable), minimal
 /// (Moore), and the dead state is exactly the state that reaches no accepting state.
-fn check_invariants(d: &Dfa) {
+pub(crate) fn check_invariants(d: &Dfa) {
     let (n, k) = (d.num_states(), d.num_letters());
     let delta = table(d);
     assert_eq!(delta.len(), n * k);
