@@ -1,5 +1,6 @@
 //! Phases of the pipeline on the paper's experiment (configs/paper.toml): product, pruning, LP, exact
 //! evaluation, simulation. Run: `cargo bench --bench pipeline`; figures are recorded in docs/results.md.
+#![allow(missing_docs)] // criterion_group! generates an undocumented public function.
 
 use std::path::Path;
 

@@ -33,6 +33,9 @@ enum Command {
         /// Also write DIR/model.drn: the model itself (for terrain runs, the grid world) in DRN format.
         #[arg(long)]
         export_model: bool,
+        /// Also write DIR/lp.mps: the LP that was solved, in free MPS format (for checking with another solver).
+        #[arg(long)]
+        export_lp: bool,
     },
     /// Rescale one terrain experiment to several grid sizes and write the pruning table (Markdown, CSV) and
     /// log-log plots of LP time against LP variables, with and without pruning.
@@ -51,14 +54,21 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { experiment, out, quiet, export_product, export_model } => {
-            run_one(experiment, out, quiet, export_product, export_model)
+        Command::Run { experiment, out, quiet, export_product, export_model, export_lp } => {
+            run_one(experiment, out, quiet, Exports { product: export_product, model: export_model, lp: export_lp })
         }
         Command::Sweep { config, out, quiet } => sweep::cli(config, out, quiet),
     }
 }
 
-fn run_one(path: PathBuf, out: Option<PathBuf>, quiet: bool, export_product: bool, export_model: bool) -> ExitCode {
+/// Which extra files `lcmdp run` writes.
+struct Exports {
+    product: bool,
+    model: bool,
+    lp: bool,
+}
+
+fn run_one(path: PathBuf, out: Option<PathBuf>, quiet: bool, exports: Exports) -> ExitCode {
     let exp = match config::load(&path) {
         Ok(e) => e,
         Err(e) => {
@@ -91,7 +101,7 @@ fn run_one(path: PathBuf, out: Option<PathBuf>, quiet: bool, export_product: boo
         let mut w = std::io::BufWriter::new(std::fs::File::create(&file).map_err(|e| e.to_string())?);
         lcmdp::drn::write_drn(model, &mut w).map_err(|e| format!("{}: {e}", file.display()))
     };
-    if export_product {
+    if exports.product {
         if let Err(e) =
             run::product_for_export(&outcome).map_err(|e| e.to_string()).and_then(|m| write_drn("product.drn", &m))
         {
@@ -99,7 +109,17 @@ fn run_one(path: PathBuf, out: Option<PathBuf>, quiet: bool, export_product: boo
             return ExitCode::from(3);
         }
     }
-    if export_model {
+    if exports.lp {
+        let written = std::fs::File::create(dir.join("lp.mps")).map_err(|e| e.to_string()).and_then(|f| {
+            let mut w = std::io::BufWriter::new(f);
+            lp_solver::write_mps(&outcome.lp_problem(), &mut w).map(|_| ()).map_err(|e| e.to_string())
+        });
+        if let Err(e) = written {
+            eprintln!("error: {}: cannot write lp.mps: {e}", dir.display());
+            return ExitCode::from(3);
+        }
+    }
+    if exports.model {
         if let Err(e) = write_drn("model.drn", &outcome.model) {
             eprintln!("error: {}: cannot write model.drn: {e}", dir.display());
             return ExitCode::from(3);

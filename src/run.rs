@@ -65,6 +65,12 @@ pub struct Outcome {
     pub product: Product,
     /// The pruning result.
     pub pruned: Pruned,
+    /// The objective cost.
+    pub objective: CostId,
+    /// Minimise or maximise.
+    pub sense: Sense,
+    /// The cost bounds, resolved to cost ids.
+    pub bounds: Vec<CostBound>,
     /// The LP's answer.
     pub lp: LpSolution,
     /// Exact evaluation of the policy (if the LP gave one).
@@ -142,20 +148,7 @@ pub fn run_with_progress(path: &Path, exp: Experiment, progress: bool) -> Result
     timings.prune = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let problem = LpProblem {
-        model: product.model(),
-        keep_choice: Some(&pruned.keep_choice),
-        objective,
-        sense,
-        bounds,
-        reach: exp
-            .spec
-            .0
-            .iter()
-            .zip(&accepting)
-            .map(|(s, &target)| ReachBound { name: s.name.clone(), target, min_probability: s.min_probability })
-            .collect(),
-    };
+    let problem = lp_problem(&product, &pruned, objective, sense, &bounds, &exp.spec.0);
     let settings = LpSettings {
         tol: exp.solver.tolerance,
         max_iter: exp.solver.max_iter,
@@ -193,7 +186,55 @@ pub fn run_with_progress(path: &Path, exp: Experiment, progress: bool) -> Result
         }
     }
     drop(accepting);
-    Ok(Outcome { experiment: exp, model, world, dfas, product, pruned, lp, evaluation, simulation, timings })
+    Ok(Outcome {
+        experiment: exp,
+        model,
+        world,
+        dfas,
+        product,
+        pruned,
+        objective,
+        sense,
+        bounds,
+        lp,
+        evaluation,
+        simulation,
+        timings,
+    })
+}
+
+/// The occupation-measure LP of a pruned product: objective, cost bounds, one probability bound per spec.
+fn lp_problem<'a>(
+    product: &'a Product,
+    pruned: &'a Pruned,
+    objective: CostId,
+    sense: Sense,
+    bounds: &[CostBound],
+    specs: &[crate::config::SpecConfig],
+) -> LpProblem<'a> {
+    LpProblem {
+        model: product.model(),
+        keep_choice: Some(&pruned.keep_choice),
+        objective,
+        sense,
+        bounds: bounds.to_vec(),
+        reach: specs
+            .iter()
+            .enumerate()
+            .map(|(j, s)| ReachBound {
+                name: s.name.clone(),
+                target: product.accepting(j),
+                min_probability: s.min_probability,
+            })
+            .collect(),
+    }
+}
+
+impl Outcome {
+    /// The LP that was solved (for exporting it).
+    pub fn lp_problem(&self) -> LpProblem<'_> {
+        lp_problem(&self.product, &self.pruned, self.objective, self.sense, &self.bounds, &self.experiment.spec.0)
+    }
 }
 
 /// The DFA of every spec of `exp`, over the model's symbols (symbol `y` is `Letter(y)`).
@@ -212,8 +253,7 @@ fn build_dfas(path: &Path, exp: &Experiment, model: &Lcmdp, model_file: &str) ->
                 .iter()
                 .map(|set| set.iter().map(|p| model.labels().props()[p.as_usize()].clone()).collect())
                 .collect();
-            let _ = (&sets, text);
-            return Err(err(&"LTL_PENDING"));
+            Dfa::from_ltl(text, &sets).map_err(|e| err(&e))?
         } else {
             if letters.is_none() {
                 letters =
@@ -309,7 +349,12 @@ pub fn status_name(s: LpStatus) -> &'static str {
         LpStatus::Unbounded => "unbounded",
         LpStatus::AlmostOptimal => "almost_optimal",
         LpStatus::MaxIterations => "max_iterations",
-        _ => "numerical_error",
+        LpStatus::MaxTime => "max_time",
+        LpStatus::AlmostInfeasible => "almost_infeasible",
+        LpStatus::AlmostUnbounded => "almost_unbounded",
+        LpStatus::InsufficientProgress => "insufficient_progress",
+        LpStatus::Interrupted => "interrupted",
+        LpStatus::NumericalError => "numerical_error",
     }
 }
 
@@ -378,6 +423,9 @@ pub fn report(o: &Outcome) -> Value {
         },
         "dfas": specs.iter().zip(&o.dfas).map(|(s, d)| json!({
             "spec": s.name,
+            "syntactically_cosafe": (s.text().1 == "ltl")
+                .then(|| automaton::ltl::Ltl::parse(s.text().0).ok().map(|f| f.is_syntactically_cosafe()))
+                .flatten(),
             "states": d.num_states(),
             "accepting": d.accepting().iter().filter(|&&a| a).count(),
             "has_dead_state": d.dead().is_some(),

@@ -213,3 +213,66 @@ fn regex_plus_is_not_union() {
         serde_json::from_str(&std::fs::read_to_string(d.0.join("exp/report.json")).unwrap()).unwrap();
     assert!((report.pointer("/lp/objective").unwrap().as_f64().unwrap() - 1.0).abs() < 1e-6);
 }
+
+#[test]
+fn ltl_spec_gives_the_regex_optimum() {
+    // The paper's spec in LTL on the finite word: (A|B|C) until D, and from then on always D or C. Same
+    // language as (A+B+C)*D(D+C)*, so the fork's closed form applies: risk 1 + 4 * 0.7 = 3.8.
+    let d = Dir::new("ltl");
+    d.write("fork.drn", FORK_DRN);
+    let toml = FORK_TOML.replace("language = \"(A+B+C)*D(D+C)*\"", "ltl = \"(A | B | C) U (D & G (D | C))\"");
+    let t = d.write("exp.toml", &toml);
+    let (code, err) = run(&t);
+    assert_eq!(code, 0, "{err}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.0.join("exp/report.json")).unwrap()).unwrap();
+    assert!((report.pointer("/lp/objective").unwrap().as_f64().unwrap() - 3.8).abs() < 1e-6);
+    assert_eq!(report.pointer("/dfa/states").unwrap(), 3);
+}
+
+#[test]
+fn ltl_errors_name_the_column_and_the_proposition() {
+    let toml = FORK_TOML.replace("language = \"(A+B+C)*D(D+C)*\"", "ltl = \"F (D & \"");
+    expect_input_error("ltlsyntax", &toml, FORK_DRN, &["exp.toml", "spec", "column"]);
+    let toml = FORK_TOML.replace("language = \"(A+B+C)*D(D+C)*\"", "ltl = \"F sample\"");
+    expect_input_error("ltlprop", &toml, FORK_DRN, &["exp.toml", "spec", "'sample'", "goal"]);
+}
+
+#[test]
+fn several_specs_are_reported_by_name() {
+    // Fork with the paper's spec >= 0.7 and "the word ends in B" >= 0.2: pi(long) = 0.7 as before, the
+    // second spec holds with probability 0.3 (hand.rs derives it).
+    let d = Dir::new("multi");
+    d.write("fork.drn", FORK_DRN);
+    let toml = FORK_TOML.replace(
+        "[spec]\nlanguage = \"(A+B+C)*D(D+C)*\"\nmin_probability = 0.7\n",
+        "[[spec]]\nlanguage = \"(A+B+C)*D(D+C)*\"\nmin_probability = 0.7\nname = \"paper\"\n\n\
+         [[spec]]\nregex = \".*B\"\nmin_probability = 0.2\nname = \"short\"\n",
+    );
+    assert!(toml.contains("[[spec]]"));
+    let t = d.write("exp.toml", &toml);
+    let (code, err) = run(&t);
+    assert_eq!(code, 0, "{err}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.0.join("exp/report.json")).unwrap()).unwrap();
+    let num = |p: &str| report.pointer(p).and_then(|v| v.as_f64()).unwrap_or_else(|| panic!("{p} missing"));
+    assert!((num("/lp/objective") - 3.8).abs() < 1e-6);
+    assert!((num("/lp/spec_probabilities/paper") - 0.7).abs() < 1e-6);
+    assert!((num("/lp/spec_probabilities/short") - 0.3).abs() < 1e-6);
+    assert!((num("/evaluation/spec_probabilities/short") - 0.3).abs() < 1e-6);
+    assert!((num("/lp/duals/paper") - 4.0).abs() < 1e-4);
+    assert!(num("/lp/duals/short").abs() < 1e-5);
+    assert_eq!(num("/product/states_full"), 4.0 * 3.0 * 2.0); // 4 states x 3 x 2 DFA states
+    let short = num("/simulation/satisfied_by_spec/short");
+    // 2000 draws at 0.3: 600 +- 4.5 sd (sd = 20.5).
+    assert!((short - 600.0).abs() < 4.5 * 20.5, "{short}");
+}
+
+#[test]
+fn duplicate_spec_names_are_an_error() {
+    let toml = FORK_TOML.replace(
+        "[spec]\nlanguage = \"(A+B+C)*D(D+C)*\"\nmin_probability = 0.7\n",
+        "[[spec]]\nregex = \"A.*\"\nmin_probability = 0.1\nname = \"x\"\n[[spec]]\nregex = \"A.*\"\nmin_probability = 0.1\nname = \"x\"\n",
+    );
+    expect_input_error("dupname", &toml, FORK_DRN, &["spec[1].name", "'x'"]);
+}

@@ -13,7 +13,8 @@ impl Drop for Dir {
     }
 }
 
-/// The base: the shipped map at 50 x 51 cells, start top right, goal bottom left inside region D, a B corner;
+/// The base: the shipped map at 50 x 51 cells, start top right, goal bottom left inside region D with C above
+/// it, a B corner;
 /// the paper's spec with a length bound (scaled with the grid by the sweep).
 fn base_toml() -> String {
     let map = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs/maps/jacksboro_fault_dem.asc");
@@ -27,6 +28,10 @@ goal = {{ row = 49, col = 0 }}
 [[terrain.region]]
 letter = "B"
 rows = [0, 10]
+cols = [0, 10]
+[[terrain.region]]
+letter = "C"
+rows = [30, 40]
 cols = [0, 10]
 [[terrain.region]]
 letter = "D"

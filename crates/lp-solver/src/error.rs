@@ -52,6 +52,9 @@ pub enum Error {
     /// Clarabel rejected the assembled problem (a bug in this crate, reported rather than panicking).
     #[error("clarabel rejected the problem: {0}")]
     Solver(String),
+    /// Writing the MPS export failed (see [`crate::write_mps`]).
+    #[error("writing the mps export: {0}")]
+    Write(#[source] std::io::Error),
     /// The extracted policy could not be built (a bug in this crate, reported rather than panicking).
     #[error("policy extraction: {0}")]
     Policy(#[from] lcmdp::Error),

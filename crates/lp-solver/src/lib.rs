@@ -16,7 +16,10 @@
 //! unbounded problems are statuses with a [`Diagnosis`] ("bound on 'length' cannot be met: the minimum expected
 //! length is 2 > 1.5"), not errors; [`Error`] is for malformed problems.
 //!
-//! Core types: [`LpProblem`], [`LpSettings`], [`LpSolution`], [`LpStatus`], [`Diagnosis`].
+//! [`write_mps`] writes exactly the LP that [`solve`] solves (unscaled) as free MPS, with an [`LpExportInfo`],
+//! so that another solver can check it (`scripts/check_lp_with_highs.py` runs HiGHS on it).
+//!
+//! Core types: [`LpProblem`], [`LpSettings`], [`LpSolution`], [`LpStatus`], [`Diagnosis`], [`LpExportInfo`].
 //!
 //! # Example
 //! From state 0, `safe` reaches the goal at risk 0 and length 4; `fast` costs risk 1 and length 1, and reaches
@@ -57,10 +60,12 @@
 
 mod error;
 mod lp;
+mod mps;
 mod problem;
 mod solve;
 
 pub use error::Error;
+pub use mps::{LpExportInfo, write_mps};
 pub use problem::{
     CostBound, Diagnosis, ENTRY_THRESHOLD, LpProblem, LpSettings, LpSolution, LpStatus, ReachBound, Sense,
 };

@@ -119,6 +119,60 @@ fn column_scale(index: &LpIndex, f: impl Fn(usize) -> f64) -> f64 {
     if m > 0.0 && m.is_finite() { m } else { 1.0 }
 }
 
+/// The unscaled constraint entries `(row, value)` of the column of choice `c` (a choice of a state in the LP,
+/// kept), in increasing row order, zeros left out, the `-I` block excluded; `out` is cleared first.
+///
+/// Rows are numbered as in the module doc: flow rows `0..num_rows`, then one row per cost bound (entry
+/// `C_i(c)`, not scaled), then one per reach bound (entry `-P(target | c)`). This is the one place that says
+/// what a column of the LP holds: the clarabel assembly and the MPS export both read it.
+pub(crate) fn column_entries(
+    model: &Lcmdp,
+    index: &LpIndex,
+    c: usize,
+    bounds: &[CostBound],
+    reach: &[RawReach<'_>],
+    out: &mut Vec<(usize, f64)>,
+) {
+    out.clear();
+    let (nf, nb) = (index.num_rows, bounds.len());
+    let cid = ChoiceId::new(c);
+    let xr = index.state_row[model.state_of(cid).as_usize()];
+    debug_assert_ne!(xr, NONE);
+    let mut push = |r: usize, v: f64| {
+        if v != 0.0 {
+            out.push((r, v));
+        }
+    };
+    let (ts, ps) = model.successors(cid);
+    // Flow rows: +1 on the diagonal, -P(y|c) for successors y in the LP (rows sorted: state_row is increasing
+    // in the state id and successors are sorted); a self-loop's -P merges into the diagonal.
+    let mut diag_done = false;
+    for (&t, &p) in ts.iter().zip(ps) {
+        let tr = index.state_row[t as usize];
+        if tr == NONE || p == 0.0 {
+            continue;
+        }
+        if !diag_done && tr >= xr {
+            diag_done = true;
+            if tr == xr {
+                push(xr as usize, 1.0 - p);
+                continue;
+            }
+            push(xr as usize, 1.0);
+        }
+        push(tr as usize, -p);
+    }
+    if !diag_done {
+        push(xr as usize, 1.0);
+    }
+    for (i, b) in bounds.iter().enumerate() {
+        push(nf + i, model.cost(cid, b.cost));
+    }
+    for (j, r) in reach.iter().enumerate() {
+        push(nf + nb + j, -target_probability(model, c, r.target));
+    }
+}
+
 /// Builds and solves the LP. Bounds and masks were validated by the caller.
 pub(crate) fn solve_raw(
     model: &Lcmdp,
@@ -161,6 +215,7 @@ pub(crate) fn solve_raw(
     let mut nzval: Vec<f64> = Vec::with_capacity(nnz_max);
     let mut q: Vec<f64> = Vec::with_capacity(nv);
     colptr.push(0);
+    let mut column: Vec<(usize, f64)> = Vec::new();
     let push = |rowval: &mut Vec<usize>, nzval: &mut Vec<f64>, r: usize, v: f64| {
         if v != 0.0 {
             rowval.push(r);
@@ -178,33 +233,10 @@ pub(crate) fn solve_raw(
                 continue;
             }
             let cid = ChoiceId::new(c);
-            let (ts, ps) = model.successors(cid);
-            // Flow rows: +1 on the diagonal, -P(y|c) for successors y in the LP (rows sorted: state_row is
-            // increasing in the state id and successors are sorted).
-            let mut diag_done = false;
-            for (&t, &p) in ts.iter().zip(ps) {
-                let tr = index.state_row[t as usize];
-                if tr == NONE || p == 0.0 {
-                    continue;
-                }
-                if !diag_done && tr >= xr {
-                    diag_done = true;
-                    if tr == xr {
-                        push(&mut rowval, &mut nzval, xr as usize, 1.0 - p);
-                        continue;
-                    }
-                    push(&mut rowval, &mut nzval, xr as usize, 1.0);
-                }
-                push(&mut rowval, &mut nzval, tr as usize, -p);
-            }
-            if !diag_done {
-                push(&mut rowval, &mut nzval, xr as usize, 1.0);
-            }
-            for (i, b) in bounds.iter().enumerate() {
-                push(&mut rowval, &mut nzval, nf + i, model.cost(cid, b.cost) * bound_scale[i]);
-            }
-            for (j, r) in reach.iter().enumerate() {
-                push(&mut rowval, &mut nzval, nf + nb + j, -target_probability(model, c, r.target));
+            column_entries(model, index, c, bounds, reach, &mut column);
+            for &(r, v) in &column {
+                let v = if r >= nf && r < nf + nb { v * bound_scale[r - nf] } else { v };
+                push(&mut rowval, &mut nzval, r, v);
             }
             push(&mut rowval, &mut nzval, nf + nb + nr + var as usize, -1.0);
             colptr.push(rowval.len());

@@ -120,6 +120,27 @@ fn stall_message(status: LpStatus, raw: &RawSolution) -> String {
 
 /// Checks the problem's ids, masks and numbers, and the settings.
 fn validate(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<(), Error> {
+    validate_problem(problem)?;
+    if !(settings.tol > 0.0 && settings.tol < 1.0) {
+        return Err(Error::Settings(format!("tol is {}, expected a number in (0, 1)", settings.tol)));
+    }
+    if settings.max_iter == 0 {
+        return Err(Error::Settings("max_iter is 0, expected at least 1".into()));
+    }
+    if settings.time_limit.is_nan() || settings.time_limit < 0.0 {
+        return Err(Error::Settings(format!("time_limit is {}, expected a number >= 0", settings.time_limit)));
+    }
+    if !(0.0..1.0).contains(&settings.zero_occupation) {
+        return Err(Error::Settings(format!(
+            "zero_occupation is {}, expected a number in [0, 1)",
+            settings.zero_occupation
+        )));
+    }
+    Ok(())
+}
+
+/// Checks the problem's ids, masks and numbers (shared by [`solve`] and [`crate::write_mps`]).
+pub(crate) fn validate_problem(problem: &LpProblem<'_>) -> Result<(), Error> {
     let model = problem.model;
     let nk = model.cost_names().len();
     let check_cost = |what: String, k: CostId| {
@@ -149,21 +170,6 @@ fn validate(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<(), Error>
         && k.len() != model.num_choices()
     {
         return Err(Error::MaskLength { what: "keep_choice".into(), len: k.len(), expected: model.num_choices() });
-    }
-    if !(settings.tol > 0.0 && settings.tol < 1.0) {
-        return Err(Error::Settings(format!("tol is {}, expected a number in (0, 1)", settings.tol)));
-    }
-    if settings.max_iter == 0 {
-        return Err(Error::Settings("max_iter is 0, expected at least 1".into()));
-    }
-    if settings.time_limit.is_nan() || settings.time_limit < 0.0 {
-        return Err(Error::Settings(format!("time_limit is {}, expected a number >= 0", settings.time_limit)));
-    }
-    if !(0.0..1.0).contains(&settings.zero_occupation) {
-        return Err(Error::Settings(format!(
-            "zero_occupation is {}, expected a number in [0, 1)",
-            settings.zero_occupation
-        )));
     }
     Ok(())
 }

@@ -896,7 +896,8 @@ mod tests {
         assert!(png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 5_000, "{}", png.len());
         let svg = std::fs::read_to_string(&files[1]).unwrap();
         // The legend names every series; the x axis spans whole decades 1e3..1e6 (ticks written "1e6").
-        assert!(svg.starts_with("<svg") && svg.contains(">a<") && svg.contains(">none<"), "legend missing");
+        // plotters writes each text element as `<text ...>\nTEXT\n</text>`.
+        assert!(svg.starts_with("<svg") && svg.contains("\na\n</text>") && svg.contains("\nnone\n</text>"), "legend");
         assert!(svg.contains("1e6"), "no 1e6 tick");
         let err = plot_loglog("t", "x", "y", &[("a", vec![(1.0, 0.0)])], &dir.join("bad")).unwrap_err().to_string();
         assert!(err.contains("series 'a' point 0 is (1, 0), expected finite coordinates > 0"), "{err}");

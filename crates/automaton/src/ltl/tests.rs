@@ -304,13 +304,15 @@ fn errors_name_the_proposition_and_the_model() {
 
 #[test]
 fn a_formula_beyond_the_state_limit_is_an_error() {
-    // Coverage of 17 regions needs 2^17 = 131072 states (the subsets seen), more than LTL_STATE_LIMIT.
-    let names: Vec<String> = (0..17).map(|i| format!("r{i}")).collect();
-    let formula = names.iter().map(|n| format!("F {n}")).collect::<Vec<_>>().join(" & ");
-    let mut alphabet: Vec<Vec<String>> = names.iter().map(|n| vec![n.clone()]).collect();
-    alphabet.push(vec![]);
-    let err = Dfa::from_ltl(&formula, &alphabet).unwrap_err();
+    // F (a & X^k !X true) says "a at the (k+1)-th position from the end", the language of the regex
+    // (a|b)*a(a|b){k}, whose minimal DFA remembers the last k+1 letters: 2^(k+1) states. k = 16 gives 2^17,
+    // more than LTL_STATE_LIMIT = 2^16.
+    let formula = format!("F (a & {}!X true)", "X ".repeat(16));
+    let err = Dfa::from_ltl(&formula, &sets(&[&["a"], &[]])).unwrap_err();
     assert!(matches!(&err, Error::Build { message, .. } if message.contains("65536 states")), "{err}");
+    // k = 9 is fine: 2^10 states.
+    let formula = format!("F (a & {}!X true)", "X ".repeat(9));
+    assert_eq!(Dfa::from_ltl(&formula, &sets(&[&["a"], &[]])).unwrap().num_states(), 1 << 10);
 }
 
 /// Random formulas of depth at most `depth` over the propositions a, b, c, every operator included.
