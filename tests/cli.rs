@@ -276,3 +276,47 @@ fn duplicate_spec_names_are_an_error() {
     );
     expect_input_error("dupname", &toml, FORK_DRN, &["spec[1].name", "'x'"]);
 }
+
+/// A 3 x 3 terrain with a label raster: flat ground (every move fails with p_min = 0.01), start top right,
+/// goal bottom left; codes 1 -> A and 2 -> D make the left column and the bottom row D. A route that reaches
+/// D and stays there reads A*D+; only a failed move from D back into A breaks the task, which happens with
+/// probability well below 0.1, so Pr >= 0.9 is feasible and the expected length is 4 moves plus retries.
+#[test]
+fn terrain_with_a_label_raster() {
+    let d = Dir::new("raster");
+    let header = "ncols 3\nnrows 3\nxllcorner 0\nyllcorner 0\ncellsize 100\nNODATA_value -9999\n";
+    d.write("map.asc", &format!("{header}10 10 10\n10 10 10\n10 10 10\n"));
+    d.write("labels.asc", &format!("{header}2 1 1\n2 1 1\n2 2 2\n"));
+    let toml = r#"
+[terrain]
+map = "map.asc"
+start = { row = 0, col = 2 }
+goal = { row = 2, col = 0 }
+label_raster = "labels.asc"
+label_codes = { 1 = "A", 2 = "D" }
+
+[spec]
+regex = "A*D+"
+min_probability = 0.9
+
+[objective]
+minimize = "length"
+
+[figures]
+enabled = false
+"#;
+    let t = d.write("exp.toml", toml);
+    let (code, err) = run(&t);
+    assert_eq!(code, 0, "{err}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.0.join("exp/report.json")).unwrap()).unwrap();
+    assert_eq!(report.pointer("/model/states").unwrap(), 9);
+    // Four moves at least (Manhattan distance), and failed moves only add to it.
+    let length = report.pointer("/lp/costs/length").unwrap().as_f64().unwrap();
+    assert!(length >= 4.0 - 1e-9 && length < 4.5, "{length}");
+    // A code that the table does not know is an input error naming the raster cell.
+    d.write("labels.asc", &format!("{header}2 1 1\n2 7 1\n2 2 2\n"));
+    let (code, err) = run(&t);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("row 1, column 1") && err.contains("7"), "{err}");
+}
