@@ -277,6 +277,7 @@ impl Product {
     fn explore(&mut self, model: &Lcmdp) -> Result<(), Error> {
         let k = self.radix.len();
         let dense = self.full.states <= DENSE_INDEX_LIMIT;
+        let tuples: u64 = self.radix.iter().map(|&r| r as u64).product();
         let mut dense_index = if dense { vec![u32::MAX; self.full.states as usize] } else { Vec::new() };
         let mut sparse_index: HashMap<u64, u32> = HashMap::new();
         let mut origin: Vec<StateId> = Vec::new();
@@ -301,24 +302,29 @@ impl Product {
             let this = &*self;
             let origin_ref = &origin;
             let dfa_ref = &dfa_states;
-            let succ: Vec<Vec<(u64, u32, Vec<u32>)>> = layer
-                .clone()
-                .into_par_iter()
-                .with_min_len(1024)
-                .map(|x| {
-                    let s = origin_ref[x];
+            // Successor codes of the whole layer, in parallel over chunks of states, in a fixed order (the
+            // chunks are concatenated in order, so the numbering does not depend on the thread count).
+            let layer_states: Vec<usize> = layer.clone().collect();
+            let succ: Vec<Vec<u64>> = layer_states
+                .par_chunks(1024)
+                .map(|chunk| {
                     let mut out = Vec::new();
-                    if model.is_goal(s) {
-                        return out;
-                    }
-                    let qs = &dfa_ref[x * k..(x + 1) * k];
-                    for c in model.choice_range(s) {
-                        let (ts, _) = model.successors(ChoiceId::new(c));
-                        for &t in ts {
-                            let y = model.labels().symbol(StateId(t)).as_usize();
-                            let q2: Vec<u32> =
-                                (0..k).map(|j| this.next[j][qs[j] as usize * this.num_symbols + y]).collect();
-                            out.push((this.code(t, &q2), t, q2));
+                    let mut q2 = vec![0u32; k];
+                    for &x in chunk {
+                        let s = origin_ref[x];
+                        if model.is_goal(s) {
+                            continue;
+                        }
+                        let qs = &dfa_ref[x * k..(x + 1) * k];
+                        for c in model.choice_range(s) {
+                            let (ts, _) = model.successors(ChoiceId::new(c));
+                            for &t in ts {
+                                let y = model.labels().symbol(StateId(t)).as_usize();
+                                for j in 0..k {
+                                    q2[j] = this.next[j][qs[j] as usize * this.num_symbols + y];
+                                }
+                                out.push(this.code(t, &q2));
+                            }
                         }
                     }
                     out
@@ -326,8 +332,10 @@ impl Product {
                 .collect();
             let start = origin.len();
             for list in succ {
-                for (code, t, q2) in list {
-                    insert(code, t, &q2, &mut origin, &mut dfa_states);
+                for code in list {
+                    let t = (code / tuples) as u32;
+                    self.decode_tuple(code % tuples, &mut tuple);
+                    insert(code, t, &tuple, &mut origin, &mut dfa_states);
                 }
             }
             if origin.len() as u64 > u32::MAX as u64 - 1 {
