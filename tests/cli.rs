@@ -313,7 +313,7 @@ enabled = false
     assert_eq!(report.pointer("/model/states").unwrap(), 9);
     // Four moves at least (Manhattan distance), and failed moves only add to it.
     let length = report.pointer("/lp/costs/length").unwrap().as_f64().unwrap();
-    assert!(length >= 4.0 - 1e-9 && length < 4.5, "{length}");
+    assert!((4.0 - 1e-9..4.5).contains(&length), "{length}");
     // A code that the table does not know is an input error naming the raster cell.
     d.write("labels.asc", &format!("{header}2 1 1\n2 7 1\n2 2 2\n"));
     let (code, err) = run(&t);
