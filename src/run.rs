@@ -57,7 +57,8 @@ pub struct Outcome {
     pub experiment: Experiment,
     /// The model.
     pub model: Lcmdp,
-    /// The grid world the model was built from (terrain runs).
+    /// The grid world the model was built from (terrain runs). Its `model` field is left empty: the model
+    /// moved to [`Outcome::model`].
     pub world: Option<World>,
     /// The DFA of every spec, in the order of the experiment file.
     pub dfas: Vec<Dfa>,
@@ -269,7 +270,8 @@ fn build_dfas(path: &Path, exp: &Experiment, model: &Lcmdp, model_file: &str) ->
 }
 
 /// Loads the model of `exp`: a DRN file, or a grid world built over a terrain map. Returns the model, the
-/// world (terrain runs) and the name of the file the model came from (for error messages).
+/// world (terrain runs; its `model` field is left empty, the model is the first value) and the name of the
+/// file the model came from (for error messages).
 pub fn load_model(path: &Path, exp: &Experiment) -> Result<(Lcmdp, Option<World>, String), RunError> {
     let base = path.parent().unwrap_or(Path::new("."));
     let input = |e: &dyn std::fmt::Display| RunError::Input(e.to_string());
@@ -317,8 +319,12 @@ pub fn load_model(path: &Path, exp: &Experiment) -> Result<(Lcmdp, Option<World>
     };
     let risk = RiskModel { p_min: t.risk.p_min, gain: t.risk.gain, p_max: t.risk.p_max, risk_scale: t.risk.risk_scale };
     let config = WorldConfig { risk, regions, start: Cell::new(t.start.row, t.start.col), goal, cell_size_m: None };
-    let world = terrain::build_world(&grid, &config).map_err(|e| RunError::Input(format!("{file}: terrain: {e}")))?;
-    let model = world.model.clone();
+    let mut world =
+        terrain::build_world(&grid, &config).map_err(|e| RunError::Input(format!("{file}: terrain: {e}")))?;
+    // Move the model out rather than copy it (it is the largest thing a run holds); the world keeps its maps.
+    let empty = lcmdp::LcmdpParts { row_groups: vec![0], row_ptr: vec![0], ..Default::default() };
+    let empty = Lcmdp::from_parts_unvalidated(empty).map_err(|e| RunError::Internal(e.to_string()))?;
+    let model = std::mem::replace(&mut world.model, empty);
     Ok((model, Some(world), map_path.display().to_string()))
 }
 
