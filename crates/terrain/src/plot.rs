@@ -153,7 +153,9 @@ impl MapFigure<'_> {
             }
         }
     }
+}
 
+impl Figure for MapFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
         root.fill(&WHITE)?;
         let (width, _) = root.dim_in_pixel();
@@ -439,9 +441,14 @@ fn hillshade(grid: &Grid, (dx, dy): (f64, f64)) -> Vec<f64> {
         .collect()
 }
 
-fn render(fig: &MapFigure<'_>, stem: &Path) -> Result<Vec<PathBuf>, Error> {
+/// A figure that draws itself on any plotters backend, so one code path writes both the PNG and the SVG.
+trait Figure {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError>;
+}
+
+/// Draws `fig` at `size` pixels into `stem.png` and `stem.svg`.
+fn render(fig: &impl Figure, size: (u32, u32), stem: &Path) -> Result<Vec<PathBuf>, Error> {
     ensure_font();
-    let size = fig.size();
     let png = with_ext(stem, "png");
     let svg = with_ext(stem, "svg");
     let fail = |file: &Path, e: DrawError| Error::Plot { file: file.display().to_string(), msg: e.0 };
@@ -472,7 +479,7 @@ pub fn plot_terrain(grid: &Grid, stem: &Path) -> Result<Vec<PathBuf>, Error> {
         title: format!("Terrain: {} x {} cells of {dx:.0} m x {dy:.0} m", grid.nrows, grid.ncols),
         shade: hillshade(grid, (dx, dy)),
     };
-    render(&fig, stem)
+    render(&fig, fig.size(), stem)
 }
 
 /// Figure (b): the risk map, each cell coloured by the mean failure probability of its moves (cold = low,
@@ -487,7 +494,7 @@ pub fn plot_risk(world: &World, stem: &Path) -> Result<Vec<PathBuf>, Error> {
         title: "Risk: mean failure probability of a move".into(),
         shade: vec![1.0; world.nrows * world.ncols],
     };
-    render(&fig, stem)
+    render(&fig, fig.size(), stem)
 }
 
 /// Figure (c): the regions, one colour per letter over a light hillshade, with a legend, start and goal.
@@ -502,7 +509,7 @@ pub fn plot_regions(world: &World, stem: &Path) -> Result<Vec<PathBuf>, Error> {
         title: "Regions, start and goal".into(),
         shade: hillshade(&world.elevation, world.cell_size_m),
     };
-    render(&fig, stem)
+    render(&fig, fig.size(), stem)
 }
 
 /// Figure (d): trajectories (cell paths, e.g. from [`World::path_cells`]) drawn over the terrain through
@@ -534,7 +541,7 @@ pub fn plot_trajectories(world: &World, paths: &[Vec<Cell>], stem: &Path) -> Res
         title,
         shade: hillshade(&world.elevation, world.cell_size_m),
     };
-    render(&fig, stem)
+    render(&fig, fig.size(), stem)
 }
 
 /// Line colours of [`plot_loglog`], one per series (cycling).
@@ -580,7 +587,7 @@ struct LogLog<'a> {
     y_range: (f64, f64),
 }
 
-impl LogLog<'_> {
+impl Figure for LogLog<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
         let (x_range, y_range) = (self.x_range, self.y_range);
         root.fill(&WHITE)?;
@@ -665,20 +672,8 @@ pub fn plot_loglog(
         return Err(bad(format!("no points to plot in {} series, expected at least one", series.len())));
     };
     let (x_range, y_range) = (decades(x0, x1), decades(y0, y1));
-    ensure_font();
-    let size = (960, 640);
     let fig = LogLog { title, x_label, y_label, series, x_range, y_range };
-    let svg = with_ext(stem, "svg");
-    let fail = |file: &Path, e: DrawError| Error::Plot { file: file.display().to_string(), msg: e.0 };
-    {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
-        fig.draw(&root).and_then(|()| Ok(root.present()?)).map_err(|e| fail(&png, e))?;
-    }
-    {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
-        fig.draw(&root).and_then(|()| Ok(root.present()?)).map_err(|e| fail(&svg, e))?;
-    }
-    Ok(vec![png, svg])
+    render(&fig, (960, 640), stem)
 }
 
 #[cfg(test)]
