@@ -340,15 +340,7 @@ impl Grid {
                 values.push(if (bad && poison) || weight == 0.0 { None } else { Some(sum / weight) });
             }
         }
-        Ok(Grid {
-            nrows,
-            ncols,
-            cellsize: self.cellsize * self.ncols as f64 / ncols as f64,
-            cellsize_y: self.cellsize_y * self.nrows as f64 / nrows as f64,
-            xll: self.xll,
-            yll: self.yll,
-            values,
-        })
+        Ok(self.rescaled(nrows, ncols, values))
     }
 
     /// The same extent at `nrows x ncols` cells by nearest-neighbour sampling (each new cell takes the value of
@@ -365,7 +357,13 @@ impl Grid {
             let sr = nearest(r, nrows, self.nrows);
             values.extend((0..ncols).map(|c| self.values[sr * self.ncols + nearest(c, ncols, self.ncols)]));
         }
-        Ok(Grid {
+        Ok(self.rescaled(nrows, ncols, values))
+    }
+
+    /// The same extent as `self` divided into `nrows x ncols` cells holding `values` (cell sizes rescaled,
+    /// corner kept).
+    fn rescaled(&self, nrows: usize, ncols: usize, values: Vec<Option<f64>>) -> Grid {
+        Grid {
             nrows,
             ncols,
             cellsize: self.cellsize * self.ncols as f64 / ncols as f64,
@@ -373,7 +371,7 @@ impl Grid {
             xll: self.xll,
             yll: self.yll,
             values,
-        })
+        }
     }
 }
 
