@@ -332,15 +332,43 @@ pub enum PruneModeConfig {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolverConfig {
-    /// Interior-point tolerance (gap and feasibility).
+    /// `"lp"` (clarabel on the whole LP, the exact reference), `"decomposition"` (column generation priced by
+    /// value iteration) or `"auto"` (the default: the decomposition when minimising an LP of more than
+    /// 5,000 variables, the LP otherwise).
+    #[serde(default)]
+    pub method: MethodConfig,
+    /// Interior-point tolerance (gap and feasibility) of the LP.
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
-    /// Iteration limit.
+    /// Iteration limit: interior-point iterations (LP) or column-generation iterations (decomposition).
     #[serde(default = "default_max_iter")]
     pub max_iter: u32,
+    /// Decomposition: stop when the relative gap to the certified lower bound is at most this.
+    #[serde(default = "default_gap_tolerance")]
+    pub gap_tolerance: f64,
+    /// Decomposition: the most Gauss-Seidel sweeps of one value iteration or occupation solve.
+    #[serde(default = "default_max_sweeps")]
+    pub max_sweeps: usize,
+    /// The certificate's tolerance: the report flags an answer whose relative optimality gap (exact evaluation
+    /// of the policy against the certified lower bound) or relative bound violation exceeds it.
+    #[serde(default = "default_certificate_tolerance")]
+    pub certificate_tolerance: f64,
     /// Print the solver's log.
     #[serde(default)]
     pub verbose: bool,
+}
+
+/// `solver.method`.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum MethodConfig {
+    /// The LP (clarabel).
+    Lp,
+    /// Column generation.
+    Decomposition,
+    /// Chosen by size and sense.
+    #[default]
+    Auto,
 }
 
 fn default_tolerance() -> f64 {
@@ -349,10 +377,27 @@ fn default_tolerance() -> f64 {
 fn default_max_iter() -> u32 {
     200
 }
+fn default_gap_tolerance() -> f64 {
+    1e-7
+}
+fn default_max_sweeps() -> usize {
+    100_000
+}
+fn default_certificate_tolerance() -> f64 {
+    1e-6
+}
 
 impl Default for SolverConfig {
     fn default() -> Self {
-        SolverConfig { tolerance: default_tolerance(), max_iter: default_max_iter(), verbose: false }
+        SolverConfig {
+            method: MethodConfig::default(),
+            tolerance: default_tolerance(),
+            max_iter: default_max_iter(),
+            gap_tolerance: default_gap_tolerance(),
+            max_sweeps: default_max_sweeps(),
+            certificate_tolerance: default_certificate_tolerance(),
+            verbose: false,
+        }
     }
 }
 
@@ -455,6 +500,17 @@ pub fn load(path: &Path) -> Result<Experiment, String> {
     }
     if !(exp.solver.tolerance > 0.0 && exp.solver.tolerance < 1.0) {
         return field("solver.tolerance", &format!("{} is not in (0, 1)", exp.solver.tolerance));
+    }
+    for (name, v) in [
+        ("solver.gap_tolerance", exp.solver.gap_tolerance),
+        ("solver.certificate_tolerance", exp.solver.certificate_tolerance),
+    ] {
+        if !(v > 0.0 && v < 1.0) {
+            return field(name, &format!("{v} is not in (0, 1)"));
+        }
+    }
+    if exp.solver.max_sweeps == 0 {
+        return field("solver.max_sweeps", "expected a number >= 1");
     }
     if exp.simulation.max_steps == 0 {
         return field("simulation.max_steps", "expected a number >= 1");

@@ -36,6 +36,16 @@ enum Command {
         /// Also write DIR/lp.mps: the LP that was solved, in free MPS format (for checking with another solver).
         #[arg(long)]
         export_lp: bool,
+        /// Rescale a terrain experiment to ROWS,COLS cells first (start, goal, regions and cost bounds move with
+        /// the grid, as in `lcmdp sweep`).
+        #[arg(long, value_name = "ROWS,COLS", value_parser = parse_size)]
+        size: Option<(usize, usize)>,
+        /// Override `solver.method`: lp, decomposition or auto.
+        #[arg(long)]
+        method: Option<String>,
+        /// Do not draw the figures.
+        #[arg(long)]
+        no_figures: bool,
     },
     /// Rescale one terrain experiment to several grid sizes and write the pruning table (Markdown, CSV) and
     /// log-log plots of LP time against LP variables, with and without pruning.
@@ -54,11 +64,32 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { experiment, out, quiet, export_product, export_model, export_lp } => {
-            run_one(experiment, out, quiet, Exports { product: export_product, model: export_model, lp: export_lp })
+        Command::Run { experiment, out, quiet, export_product, export_model, export_lp, size, method, no_figures } => {
+            let overrides = Overrides { size, method, no_figures };
+            let exports = Exports { product: export_product, model: export_model, lp: export_lp };
+            run_one(experiment, out, quiet, exports, overrides)
         }
         Command::Sweep { config, out, quiet } => sweep::cli(config, out, quiet),
     }
+}
+
+/// `--size ROWS,COLS`.
+fn parse_size(s: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("'{s}': expected ROWS,COLS, two positive integers such as 100,100");
+    let (r, c) = s.split_once(',').ok_or_else(bad)?;
+    let r: usize = r.trim().parse().map_err(|_| bad())?;
+    let c: usize = c.trim().parse().map_err(|_| bad())?;
+    if r == 0 || c == 0 {
+        return Err(bad());
+    }
+    Ok((r, c))
+}
+
+/// Command-line changes to the experiment.
+struct Overrides {
+    size: Option<(usize, usize)>,
+    method: Option<String>,
+    no_figures: bool,
 }
 
 /// Which extra files `lcmdp run` writes.
@@ -68,14 +99,34 @@ struct Exports {
     lp: bool,
 }
 
-fn run_one(path: PathBuf, out: Option<PathBuf>, quiet: bool, exports: Exports) -> ExitCode {
-    let exp = match config::load(&path) {
+fn run_one(path: PathBuf, out: Option<PathBuf>, quiet: bool, exports: Exports, overrides: Overrides) -> ExitCode {
+    let mut exp = match config::load(&path) {
         Ok(e) => e,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
     };
+    if let Some((rows, cols)) = overrides.size
+        && let Err(e) = sweep::rescale(&mut exp, rows, cols, true, &path.display().to_string())
+    {
+        eprintln!("error: --size: {e}");
+        return ExitCode::from(2);
+    }
+    if let Some(m) = &overrides.method {
+        exp.solver.method = match m.as_str() {
+            "lp" => config::MethodConfig::Lp,
+            "decomposition" => config::MethodConfig::Decomposition,
+            "auto" => config::MethodConfig::Auto,
+            other => {
+                eprintln!("error: --method: '{other}' is not a method; expected lp, decomposition or auto");
+                return ExitCode::from(2);
+            }
+        };
+    }
+    if overrides.no_figures {
+        exp.figures.enabled = false;
+    }
     let progress = !quiet && std::io::stderr().is_terminal();
     let outcome = match run::run_with_progress(&path, exp, progress) {
         Ok(o) => o,

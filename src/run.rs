@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use automaton::Dfa;
 use lcmdp::{CostId, Lcmdp};
-use lp_solver::{CostBound, LpProblem, LpSettings, LpSolution, LpStatus, ReachBound, Sense};
+use lp_solver::{CostBound, LpProblem, LpSettings, LpSolution, LpStatus, Method, ReachBound, Sense};
 use product::{Product, ProductMode, SpecAutomaton};
 use prune::{PruneMode, Pruned};
 use serde_json::{Value, json};
@@ -13,7 +13,7 @@ use sim::{Evaluation, SimConfig, SimResult};
 
 use terrain::{Cell, Grid, LabelRaster, Rect, Region, Regions, RiskModel, World, WorldConfig};
 
-use crate::config::{Experiment, GoalConfig, PruneModeConfig};
+use crate::config::{Experiment, GoalConfig, MethodConfig, PruneModeConfig};
 
 /// Why a run did not produce an answer: bad input (exit 2) or a failure inside the pipeline (exit 3).
 #[derive(Debug)]
@@ -78,6 +78,8 @@ pub struct Outcome {
     pub evaluation: Option<Evaluation>,
     /// Simulation (if the LP gave a policy and trajectories > 0).
     pub simulation: Option<SimResult>,
+    /// The certificate of the answer (with the exact evaluation).
+    pub certificate: Option<Certificate>,
     /// Phase timings.
     pub timings: Timings,
 }
@@ -154,14 +156,21 @@ pub fn run_with_progress(path: &Path, exp: Experiment, progress: bool) -> Result
         tol: exp.solver.tolerance,
         max_iter: exp.solver.max_iter,
         verbose: exp.solver.verbose,
+        method: match exp.solver.method {
+            MethodConfig::Lp => Method::Lp,
+            MethodConfig::Decomposition => Method::Decomposition,
+            MethodConfig::Auto => Method::Auto,
+        },
+        gap_tolerance: exp.solver.gap_tolerance,
+        max_sweeps: exp.solver.max_sweeps,
         ..LpSettings::default()
     };
-    let p = phase(format!("solving the LP ({} variables)", pruned.stats.variables_after));
+    let p = phase(format!("solving ({} LP variables, method {})", pruned.stats.variables_after, settings.method));
     let lp = lp_solver::solve(&problem, &settings).map_err(|e| input(&e))?;
     drop(p);
     timings.lp = t.elapsed().as_secs_f64();
 
-    let (mut evaluation, mut simulation) = (None, None);
+    let (mut evaluation, mut simulation, mut certificate) = (None, None, None);
     if let Some(policy) = lp.policy.as_ref().filter(|_| lp.status == LpStatus::Optimal) {
         let t = Instant::now();
         let p = phase("evaluating the policy".into());
@@ -169,6 +178,7 @@ pub fn run_with_progress(path: &Path, exp: Experiment, progress: bool) -> Result
             .map_err(|e| RunError::Internal(format!("exact evaluation of the policy failed: {e}")))?;
         drop(p);
         timings.evaluation = t.elapsed().as_secs_f64();
+        certificate = Some(Certificate::new(&lp, &e, objective, &bounds, &exp, sense));
         evaluation = Some(e);
         if exp.simulation.trajectories > 0 {
             let t = Instant::now();
@@ -200,8 +210,58 @@ pub fn run_with_progress(path: &Path, exp: Experiment, progress: bool) -> Result
         lp,
         evaluation,
         simulation,
+        certificate,
         timings,
     })
+}
+
+/// What proves an answer right: a certified lower bound from the dual side against the exact evaluation of
+/// the returned policy.
+#[derive(Debug, Clone)]
+pub struct Certificate {
+    /// The solver's certified lower bound on the optimum (see `lp_solver::LpSolution::lower_bound`).
+    pub lower_bound: f64,
+    /// The objective of the returned policy, evaluated exactly.
+    pub objective: f64,
+    /// `(objective - lower_bound) / max(1, |objective|)`: how far from optimal the policy can be.
+    pub gap: f64,
+    /// Per cost bound: `max(0, E[C] - max) / max(1, |max|)` under the exact evaluation.
+    pub bound_violations: Vec<f64>,
+    /// Per spec: `max(0, min_probability - Pr)` under the exact evaluation.
+    pub spec_violations: Vec<f64>,
+    /// The tolerance the numbers are checked against (`solver.certificate_tolerance`).
+    pub tolerance: f64,
+    /// Whether the gap and every violation are within the tolerance.
+    pub certified: bool,
+}
+
+impl Certificate {
+    fn new(
+        lp: &LpSolution,
+        e: &Evaluation,
+        objective: CostId,
+        bounds: &[CostBound],
+        exp: &Experiment,
+        sense: Sense,
+    ) -> Self {
+        let value = e.costs[objective.as_usize()];
+        let gap = if sense == Sense::Minimize { (value - lp.lower_bound) / value.abs().max(1.0) } else { f64::NAN };
+        let bound_violations: Vec<f64> =
+            bounds.iter().map(|b| (e.costs[b.cost.as_usize()] - b.max).max(0.0) / b.max.abs().max(1.0)).collect();
+        let spec_violations: Vec<f64> =
+            exp.spec.0.iter().zip(&e.reach_probabilities).map(|(s, &p)| (s.min_probability - p).max(0.0)).collect();
+        let tolerance = exp.solver.certificate_tolerance;
+        let certified = gap <= tolerance && bound_violations.iter().chain(&spec_violations).all(|&v| v <= tolerance);
+        Certificate {
+            lower_bound: lp.lower_bound,
+            objective: value,
+            gap,
+            bound_violations,
+            spec_violations,
+            tolerance,
+            certified,
+        }
+    }
 }
 
 /// The occupation-measure LP of a pruned product: objective, cost bounds, one probability bound per spec.
@@ -347,6 +407,15 @@ pub fn figures(o: &Outcome, dir: &Path) -> Result<Vec<PathBuf>, RunError> {
     Ok(files)
 }
 
+/// The peak resident memory of this process so far in MB (`VmHWM` of /proc/self/status; `None` where that
+/// does not exist).
+pub fn peak_rss_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
 /// The status string of the report.
 pub fn status_name(s: LpStatus) -> &'static str {
     match s {
@@ -410,7 +479,12 @@ pub fn report(o: &Outcome) -> Value {
             "duals": duals,
             "variables": lp.num_variables,
             "constraints": lp.num_constraints,
+            "method": lp.method.to_string(),
             "iterations": lp.iterations,
+            "columns": lp.columns,
+            "sweeps": lp.sweeps,
+            "lower_bound": lp.lower_bound,
+            "solve_seconds": lp.solve_seconds,
             "randomized_states": lp.policy.as_ref().map(|p| p.num_randomized()),
             "fallback_states": lp.fallback_states,
             "diagnosis": lp.diagnosis.as_ref().map(|d| d.message.clone()),
@@ -452,6 +526,7 @@ pub fn report(o: &Outcome) -> Value {
             "transient_states_pruned": stats.transient_after,
             "rounds": stats.rounds,
         },
+        "memory": { "peak_rss_mb": peak_rss_mb() },
         "timings": {
             "model": o.timings.model,
             "dfa": o.timings.dfa,
@@ -468,6 +543,17 @@ pub fn report(o: &Outcome) -> Value {
             "spec_probability": e.reach_probabilities.first(),
             "spec_probabilities": by_spec(&e.reach_probabilities),
             "absorption_probability": e.absorption_probability,
+        });
+    }
+    if let Some(c) = &o.certificate {
+        report["certificate"] = json!({
+            "lower_bound": c.lower_bound,
+            "objective": c.objective,
+            "gap": c.gap,
+            "bound_violations": Value::Object(exp.bound.iter().zip(&c.bound_violations).map(|(b, &v)| (b.cost.clone(), json!(v))).collect()),
+            "spec_violations": by_spec(&c.spec_violations),
+            "tolerance": c.tolerance,
+            "certified": c.certified,
         });
     }
     if let Some(s) = &o.simulation {
@@ -521,7 +607,17 @@ pub fn summary(o: &Outcome) -> String {
         stats.variables_after,
         format!("{:?}", o.experiment.prune.mode).to_lowercase()
     );
-    let _ = writeln!(out, "lp: {} (objective {:.6})", status_name(lp.status), lp.objective);
+    let how = match lp.method {
+        Method::Decomposition => format!("decomposition, {} iterations, {} columns", lp.iterations, lp.columns),
+        _ => format!("lp, {} iterations", lp.iterations),
+    };
+    let _ = writeln!(
+        out,
+        "solver: {} (objective {:.6}; {how}, {:.3} s)",
+        status_name(lp.status),
+        lp.objective,
+        lp.solve_seconds
+    );
     if let Some(d) = &lp.diagnosis {
         let _ = writeln!(out, "diagnosis: {}", d.message);
     }
@@ -567,6 +663,18 @@ pub fn summary(o: &Outcome) -> String {
                 }
             );
         }
+    }
+    if let Some(c) = &o.certificate {
+        let worst = c.bound_violations.iter().chain(&c.spec_violations).copied().fold(0.0, f64::max);
+        let _ = writeln!(
+            out,
+            "  certificate: lower bound {:.6}, gap {:.2e}, worst bound violation {:.2e} (tolerance {:.0e}){}",
+            c.lower_bound,
+            c.gap,
+            worst,
+            c.tolerance,
+            if c.certified { "" } else { ": NOT CERTIFIED" }
+        );
     }
     for (b, d) in o.experiment.bound.iter().zip(&lp.bound_duals) {
         let _ = writeln!(out, "  dual of {} <= {}: {:.6}", b.cost, b.max, d);

@@ -58,6 +58,7 @@
 //! ```
 #![deny(missing_docs)]
 
+mod decomp;
 mod error;
 mod lp;
 mod mps;
@@ -67,6 +68,7 @@ mod solve;
 pub use error::Error;
 pub use mps::{LpExportInfo, write_mps};
 pub use problem::{
-    CostBound, Diagnosis, ENTRY_THRESHOLD, LpProblem, LpSettings, LpSolution, LpStatus, ReachBound, Sense,
+    AUTO_DECOMPOSITION_VARIABLES, CostBound, Diagnosis, ENTRY_THRESHOLD, LpProblem, LpSettings, LpSolution, LpStatus,
+    Method, ReachBound, Sense,
 };
 pub use solve::solve;

@@ -67,6 +67,33 @@ impl<'a> LpProblem<'a> {
     }
 }
 
+/// Which algorithm [`crate::solve`] runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Method {
+    /// The occupation-measure LP, solved by clarabel's interior-point method: the exact reference.
+    #[default]
+    Lp,
+    /// Dantzig-Wolfe column generation: a master LP over deterministic policies (one row per bound) priced
+    /// by value iteration on the product. Minimisation only.
+    Decomposition,
+    /// [`Method::Decomposition`] when minimising with more than [`AUTO_DECOMPOSITION_VARIABLES`] LP
+    /// variables, [`Method::Lp`] otherwise.
+    Auto,
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Method::Lp => "lp",
+            Method::Decomposition => "decomposition",
+            Method::Auto => "auto",
+        })
+    }
+}
+
+/// Above this many LP variables, [`Method::Auto`] picks the decomposition (when minimising).
+pub const AUTO_DECOMPOSITION_VARIABLES: usize = 5_000;
+
 /// Solver settings. `LpSettings::default()` is what the planner uses.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LpSettings {
@@ -89,6 +116,14 @@ pub struct LpSettings {
     /// ~1e-5 relative on the paper's terrain, while with these thresholds the LP and the exact evaluation
     /// agree to ~1e-8 there). Must be in `[0, 1)`.
     pub zero_occupation: f64,
+    /// The algorithm (default [`Method::Lp`]).
+    pub method: Method,
+    /// Decomposition: stop when `(objective - certified lower bound) / max(1, |objective|)` is at most this
+    /// (default `1e-7`). Must be in `(0, 1)`.
+    pub gap_tolerance: f64,
+    /// Decomposition: the most Gauss-Seidel sweeps of one value iteration or occupation solve (default
+    /// 100,000). At least 1.
+    pub max_sweeps: usize,
 }
 
 /// Within a visited state, choices whose occupation is at most this fraction of the state's occupation are
@@ -97,7 +132,16 @@ pub const ENTRY_THRESHOLD: f64 = 1e-6;
 
 impl Default for LpSettings {
     fn default() -> Self {
-        LpSettings { tol: 1e-9, max_iter: 200, time_limit: f64::INFINITY, verbose: false, zero_occupation: 1e-12 }
+        LpSettings {
+            tol: 1e-9,
+            max_iter: 200,
+            time_limit: f64::INFINITY,
+            verbose: false,
+            zero_occupation: 1e-12,
+            method: Method::Lp,
+            gap_tolerance: 1e-7,
+            max_sweeps: 100_000,
+        }
     }
 }
 
@@ -186,7 +230,7 @@ impl std::fmt::Display for LpStatus {
 
 /// The answer of [`crate::solve`].
 ///
-/// For an optimal status every number is the LP's; for `MaxIterations`, `MaxTime`, `InsufficientProgress` and
+/// For an optimal status every number is the solver's (the LP's, or the decomposition's mixture); for `MaxIterations`, `MaxTime`, `InsufficientProgress` and
 /// `NumericalError` the numbers come from clarabel's last iterate (not certified) and there is no policy; for
 /// infeasible and unbounded outcomes the numbers are NaN (the objective is `+-inf` when unbounded) and the
 /// occupation is zero.
@@ -216,12 +260,25 @@ pub struct LpSolution {
     pub num_variables: usize,
     /// LP constraints other than `rho >= 0`: flow, cost bound and reach rows.
     pub num_constraints: usize,
-    /// Interior-point iterations of the main solve.
+    /// Interior-point iterations of the main solve; for the decomposition, master LP solves (column-generation
+    /// iterations, both phases).
     pub iterations: u32,
     /// Wall-clock seconds of the main solve (as clarabel measures it).
     pub solve_seconds: f64,
     /// Why the outcome is not optimal (`None` when it is).
     pub diagnosis: Option<Diagnosis>,
+    /// A certified lower bound on the optimum (minimisation; NaN when none was computed): the Lagrangian dual
+    /// function at the solution's prices (`bound_duals` = lambda, `reach_duals` = mu),
+    /// `min_pi E[C_obj + sum lambda (C - B)] - sum mu (P - P_l)`, evaluated at a value vector that satisfies the
+    /// dual constraints exactly (up to floating-point rounding). With an exact evaluation of the policy it bounds the optimality gap.
+    pub lower_bound: f64,
+    /// The algorithm that produced the answer ([`Method::Lp`] or [`Method::Decomposition`]).
+    pub method: Method,
+    /// Decomposition: columns (deterministic policies) generated; 0 for the LP.
+    pub columns: usize,
+    /// Decomposition: Gauss-Seidel sweeps over the product in all (value iteration and occupation measures);
+    /// for the LP, the sweeps of the lower bound's value iteration.
+    pub sweeps: usize,
 }
 
 impl LpSolution {

@@ -3,7 +3,9 @@
 use lcmdp::{ChoiceId, CostId, Lcmdp, Policy, StateId};
 
 use crate::lp::{self, LpIndex, NONE, Objective, RawReach, RawSolution};
-use crate::{Diagnosis, Error, LpProblem, LpSettings, LpSolution, LpStatus, Sense};
+use crate::{
+    AUTO_DECOMPOSITION_VARIABLES, Diagnosis, Error, LpProblem, LpSettings, LpSolution, LpStatus, Method, Sense,
+};
 
 /// Solves the occupation-measure LP of `problem` (see [`LpProblem`] for which variables exist).
 ///
@@ -24,6 +26,17 @@ pub fn solve(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<LpSolutio
     validate(problem, settings)?;
     let model = problem.model;
     let index = LpIndex::new(model, problem.keep_choice);
+    let method = match settings.method {
+        Method::Auto if problem.sense == Sense::Minimize && index.num_vars() > AUTO_DECOMPOSITION_VARIABLES => {
+            Method::Decomposition
+        }
+        Method::Auto => Method::Lp,
+        m => m,
+    };
+    if method == Method::Decomposition {
+        drop(index);
+        return crate::decomp::solve(problem, settings);
+    }
     let reach: Vec<RawReach<'_>> =
         problem.reach.iter().map(|r| RawReach { target: r.target, min: r.min_probability }).collect();
     let sign = match problem.sense {
@@ -49,6 +62,10 @@ pub fn solve(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<LpSolutio
         iterations: raw.iterations,
         solve_seconds: raw.seconds,
         diagnosis: None,
+        lower_bound: f64::NAN,
+        method: Method::Lp,
+        columns: 0,
+        sweeps: 0,
     };
     let has_iterate = matches!(
         raw.status,
@@ -74,6 +91,12 @@ pub fn solve(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<LpSolutio
         let (policy, fallback) = extract_policy(model, &index, problem.keep_choice, &raw.x, settings.zero_occupation)?;
         sol.policy = Some(policy);
         sol.fallback_states = fallback;
+        if problem.sense == Sense::Minimize {
+            let (lb, sweeps) =
+                crate::decomp::lagrangian_bound(problem, &index, &sol.bound_duals, &sol.reach_duals, settings);
+            sol.lower_bound = lb;
+            sol.sweeps = sweeps;
+        }
     }
     sol.diagnosis = match raw.status {
         LpStatus::Optimal => None,
@@ -129,6 +152,15 @@ fn validate(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<(), Error>
     }
     if settings.time_limit.is_nan() || settings.time_limit < 0.0 {
         return Err(Error::Settings(format!("time_limit is {}, expected a number >= 0", settings.time_limit)));
+    }
+    if !(settings.gap_tolerance > 0.0 && settings.gap_tolerance < 1.0) {
+        return Err(Error::Settings(format!(
+            "gap_tolerance is {}, expected a number in (0, 1)",
+            settings.gap_tolerance
+        )));
+    }
+    if settings.max_sweeps == 0 {
+        return Err(Error::Settings("max_sweeps is 0, expected at least 1".into()));
     }
     if !(0.0..1.0).contains(&settings.zero_occupation) {
         return Err(Error::Settings(format!(
@@ -258,12 +290,12 @@ fn extract_policy(
 }
 
 /// Tolerance for "the bound is violated" comparisons in the diagnosis.
-fn slack(v: f64) -> f64 {
+pub(crate) fn slack(v: f64) -> f64 {
     1e-7 * v.abs().max(1.0)
 }
 
 /// A number for messages: up to 6 decimals, trailing zeros trimmed.
-fn num(v: f64) -> String {
+pub(crate) fn num(v: f64) -> String {
     let s = format!("{v:.6}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     if s == "-0" { "0".into() } else { s.into() }
@@ -348,4 +380,4 @@ fn diagnose_infeasible(problem: &LpProblem<'_>, index: &LpIndex, settings: &LpSe
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

@@ -87,6 +87,26 @@ pub enum Error {
         /// Unknowns of the system.
         size: usize,
     },
+    /// The iterative evaluation hit its sweep limit before its rigorous error bound reached the tolerance.
+    #[error(
+        "the iterative evaluation of the {size}-state {system} system did not converge within {sweeps} sweeps: \
+         its error bound reached {bound:.3e}, expected at most {tol:e} (raise max_sweeps or use the lu)"
+    )]
+    NotConverged {
+        /// Which system: `occupation` or `expected-steps`.
+        system: &'static str,
+        /// Unknowns of the system.
+        size: usize,
+        /// Sweeps done.
+        sweeps: usize,
+        /// The (relative) bound reached at the last check.
+        bound: f64,
+        /// The bound asked for.
+        tol: f64,
+    },
+    /// An evaluation setting is out of range.
+    #[error("evaluation settings: {0}")]
+    Settings(String),
     /// The product does not belong to the model handed to the simulator.
     #[error("the product does not fit the model: {0}")]
     ProductMismatch(String),

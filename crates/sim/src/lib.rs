@@ -1,13 +1,16 @@
-//! Checking a policy: exact evaluation by a sparse LU solve, and seeded parallel Monte Carlo simulation
-//! (DESIGN.md section 6).
+//! Checking a policy: exact evaluation by a sparse LU solve or by Gauss-Seidel sweeps with a rigorous error
+//! bound, and seeded parallel Monte Carlo simulation (DESIGN.md section 6).
 //!
 //! Two independent ways to compute what a stationary randomized policy ([`lcmdp::Policy`]) achieves:
 //!
-//! - [`evaluate`] solves the induced absorbing Markov chain exactly: the expected occupation `y` of the
-//!   transient states reachable under the policy solves `(I - P_pi)^T y = beta` (faer's sparse LU), and every
-//!   expected cost and reach probability is a weighted sum over `y`. The result is an [`Evaluation`]. It works
-//!   on any model; in the planner, on the product. An improper policy (one that can get stuck away from the
-//!   goal) is an [`Error::Improper`] naming a state, found by a graph search before factorising.
+//! - [`evaluate`] solves the induced absorbing Markov chain: the expected occupation `y` of the transient
+//!   states reachable under the policy solves `(I - P_pi)^T y = beta`, and every expected cost and reach
+//!   probability is a weighted sum over `y`. The result is an [`Evaluation`], with rigorous a-posteriori
+//!   [`ErrorBounds`] on every number. [`evaluate_with`] takes [`EvalSettings`]: the [`EvalMethod`] (faer's
+//!   sparse LU, Gauss-Seidel sweeps that stop once the bound is below a relative tolerance, or `Auto`: the LU
+//!   for systems of up to 200 000 unknowns, the sweeps above, where the LU's time and memory grow
+//!   superlinearly). It works on any model; in the planner, on the product. An improper policy (one that can
+//!   get stuck away from the goal) is an [`Error::Improper`] naming a state, found by a graph search first.
 //! - [`simulate`] runs trajectories on the ORIGINAL model with each spec's DFA run as a monitor on the label
 //!   word, looking the product state up only to query the policy, so it checks the product construction end
 //!   to end. It is configured by a [`SimConfig`] and returns a [`SimResult`] with means and 95% intervals
@@ -24,7 +27,7 @@
 //! use automaton::Dfa;
 //! use lcmdp::{LcmdpBuilder, Policy, StateId};
 //! use product::{Product, ProductMode, SpecAutomaton};
-//! use sim::{SimConfig, evaluate, simulate, within};
+//! use sim::{EvalMethod, EvalSettings, SimConfig, evaluate, evaluate_with, simulate, within};
 //!
 //! let mut b = LcmdpBuilder::new(4, &["length"]);
 //! b.add_choice(StateId(0), "go", &[(StateId(1), 0.3), (StateId(2), 0.7)], &[1.0]);
@@ -42,6 +45,13 @@
 //! let exact = evaluate(pm, &policy, &[product.accepting(0)])?;
 //! assert!((exact.costs[0] - 2.0).abs() < 1e-12); // two steps, length 1 each
 //! assert!((exact.reach_probabilities[0] - 0.3).abs() < 1e-12);
+//! // The same by sweeps, certified: the distance to the exact value is within the reported bound.
+//! let swept = evaluate_with(pm, &policy, &[product.accepting(0)], &EvalSettings {
+//!     method: EvalMethod::Iterative,
+//!     ..EvalSettings::default()
+//! })?;
+//! assert!((swept.reach_probabilities[0] - 0.3).abs() <= swept.error_bounds.reach_probabilities[0].max(1e-15));
+//! assert!(swept.error_bounds.costs[0] <= 1e-10 * 2.0);
 //!
 //! let run = simulate(&model, &product, &policy, &SimConfig { trajectories: 500, seed: 7, ..Default::default() })?;
 //! assert_eq!(run.costs[0].mean, 2.0); // every trajectory takes two steps
@@ -58,9 +68,11 @@ mod simulate;
 mod stats;
 
 pub use error::Error;
-pub use eval::{Evaluation, evaluate};
+pub use eval::{ErrorBounds, EvalMethod, EvalSettings, Evaluation, evaluate, evaluate_with};
 pub use simulate::{SimConfig, SimResult, simulate};
 pub use stats::{Proportion, Summary, Z95, within};
 
+#[cfg(test)]
+mod scale;
 #[cfg(test)]
 mod tests;

@@ -110,7 +110,7 @@ fn sample_row(probs: &[f64], rng: &mut Pcg64Mcg) -> usize {
 }
 
 /// How a trajectory ended.
-#[derive(Clone, Copy, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum End {
     /// In a goal state; the product state reached there.
     Goal(StateId),
@@ -133,48 +133,144 @@ struct Sim<'a> {
     max_steps: usize,
 }
 
+/// One trajectory in flight: its generator, model state, DFA states, accumulated costs and steps.
+struct Lane {
+    /// Index of the trajectory.
+    traj: usize,
+    rng: Pcg64Mcg,
+    s: StateId,
+    steps: usize,
+    qs: Vec<u32>,
+    cost: Vec<f64>,
+    path: Option<Vec<StateId>>,
+}
+
+/// Trajectories a thread advances in turn, one step each: their steps are independent, so the processor
+/// overlaps their memory accesses (a large product's step is bound by cache misses). Each has its own generator,
+/// so the interleaving does not change any draw.
+const LANES: usize = 16;
+
 impl Sim<'_> {
-    /// Runs one trajectory; `qs` (one entry per spec) and `cost` (one per cost) are caller-owned buffers.
+    /// Starts trajectory `traj` in `lane`: draws `s_0` and reads its label.
+    fn begin(&self, lane: &mut Lane, traj: usize, seed: u64, keep_paths: usize) {
+        lane.traj = traj;
+        lane.rng = trajectory_rng(seed, traj as u64);
+        lane.cost.iter_mut().for_each(|c| *c = 0.0);
+        lane.steps = 0;
+        lane.s = self.initial_states[sample_row(&self.initial_probs, &mut lane.rng)];
+        self.product.start_dfa_states(self.symbol[lane.s.as_usize()], &mut lane.qs);
+        lane.path = (traj < keep_paths).then(|| vec![lane.s]);
+    }
+
+    /// Ends the trajectory of `lane` if it is over (off the product, in a goal, at the cap), else takes one step.
     #[inline]
-    fn run(
-        &self,
-        rng: &mut Pcg64Mcg,
-        qs: &mut [u32],
-        cost: &mut [f64],
-        mut path: Option<&mut Vec<StateId>>,
-    ) -> (End, usize) {
-        cost.iter_mut().for_each(|c| *c = 0.0);
-        let mut s = self.initial_states[sample_row(&self.initial_probs, rng)];
-        self.product.start_dfa_states(self.symbol[s.as_usize()], qs);
-        if let Some(p) = path.as_deref_mut() {
-            p.push(s);
+    fn step(&self, lane: &mut Lane) -> Option<End> {
+        let s = lane.s;
+        let Some(x) = self.product.lookup_raw(s, &lane.qs) else {
+            return Some(End::OffPolicy);
+        };
+        if self.goal[s.as_usize()] {
+            return Some(End::Goal(x));
         }
-        let mut steps = 0usize;
-        loop {
-            let Some(x) = self.product.lookup_raw(s, qs) else {
-                return (End::OffPolicy, steps);
+        if lane.steps >= self.max_steps {
+            return Some(End::Truncated);
+        }
+        let (choices, probs) = self.policy.distribution(x);
+        let c = choices[sample_row(probs, &mut lane.rng)];
+        let mc: ChoiceId = self.product.model_choice(x, c);
+        let row = &self.costs[mc.as_usize() * self.num_costs..(mc.as_usize() + 1) * self.num_costs];
+        for (acc, &v) in lane.cost.iter_mut().zip(row) {
+            *acc += v;
+        }
+        let (ts, ps) = self.model.successors(mc);
+        let next = StateId(ts[sample_row(ps, &mut lane.rng)]);
+        self.product.advance(&mut lane.qs, self.symbol[next.as_usize()]);
+        lane.s = next;
+        lane.steps += 1;
+        if let Some(p) = lane.path.as_mut() {
+            p.push(next);
+        }
+        None
+    }
+
+    /// Runs trajectories `range` (up to [`LANES`] at a time, interleaved step by step) and returns their block
+    /// statistics, accumulated in trajectory order.
+    fn run_block(&self, range: std::ops::Range<usize>, config: &SimConfig, num_specs: usize) -> Block {
+        let num_costs = self.num_costs;
+        let len = range.len();
+        let mut ends = vec![End::Truncated; len];
+        let mut steps = vec![0usize; len];
+        let mut costs = vec![0.0; len * num_costs];
+        let mut paths: Vec<Option<Vec<StateId>>> = (0..len).map(|_| None).collect();
+        let mut lanes: Vec<Lane> = Vec::with_capacity(LANES);
+        let mut next = range.start;
+        while lanes.len() < LANES && next < range.end {
+            let mut lane = Lane {
+                traj: next,
+                rng: trajectory_rng(0, 0),
+                s: StateId(0),
+                steps: 0,
+                qs: vec![0; num_specs],
+                cost: vec![0.0; num_costs],
+                path: None,
             };
-            if self.goal[s.as_usize()] {
-                return (End::Goal(x), steps);
-            }
-            if steps >= self.max_steps {
-                return (End::Truncated, steps);
-            }
-            let (choices, probs) = self.policy.distribution(x);
-            let c = choices[sample_row(probs, rng)];
-            let mc: ChoiceId = self.product.model_choice(x, c);
-            let row = &self.costs[mc.as_usize() * self.num_costs..(mc.as_usize() + 1) * self.num_costs];
-            for (acc, &v) in cost.iter_mut().zip(row) {
-                *acc += v;
-            }
-            let (ts, ps) = self.model.successors(mc);
-            s = StateId(ts[sample_row(ps, rng)]);
-            self.product.advance(qs, self.symbol[s.as_usize()]);
-            steps += 1;
-            if let Some(p) = path.as_deref_mut() {
-                p.push(s);
+            self.begin(&mut lane, next, config.seed, config.keep_paths);
+            lanes.push(lane);
+            next += 1;
+        }
+        while !lanes.is_empty() {
+            let mut li = 0;
+            while li < lanes.len() {
+                let lane = &mut lanes[li];
+                let Some(end) = self.step(lane) else {
+                    li += 1;
+                    continue;
+                };
+                let slot = lane.traj - range.start;
+                ends[slot] = end;
+                steps[slot] = lane.steps;
+                costs[slot * num_costs..(slot + 1) * num_costs].copy_from_slice(&lane.cost);
+                paths[slot] = lane.path.take();
+                if next < range.end {
+                    self.begin(lane, next, config.seed, config.keep_paths);
+                    next += 1;
+                    li += 1;
+                } else {
+                    lanes.swap_remove(li);
+                }
             }
         }
+        let mut block = Block {
+            costs: vec![Moments::default(); num_costs],
+            steps: Moments::default(),
+            goal_reached: 0,
+            satisfied: vec![0; num_specs],
+            truncated: 0,
+            off_policy: 0,
+            total_steps: 0,
+            paths: Vec::new(),
+        };
+        for slot in 0..len {
+            match ends[slot] {
+                End::Goal(x) => {
+                    block.goal_reached += 1;
+                    for (j, sat) in block.satisfied.iter_mut().enumerate() {
+                        *sat += usize::from(self.product.accepting(j)[x.as_usize()]);
+                    }
+                }
+                End::Truncated => block.truncated += 1,
+                End::OffPolicy => block.off_policy += 1,
+            }
+            for (m, &c) in block.costs.iter_mut().zip(&costs[slot * num_costs..(slot + 1) * num_costs]) {
+                m.push(c);
+            }
+            block.steps.push(steps[slot] as f64);
+            block.total_steps += steps[slot] as u64;
+            if let Some(p) = paths[slot].take() {
+                block.paths.push(p);
+            }
+        }
+        block
     }
 }
 
@@ -245,7 +341,9 @@ fn check_inputs(model: &Lcmdp, product: &Product, policy: &Policy) -> Result<(),
 ///
 /// Trajectories run in parallel (rayon) in fixed blocks; trajectory `i` draws from its own generator
 /// (Pcg64Mcg seeded from SplitMix64 of `seed ^ i * golden`), so a seed gives the same result whatever the
-/// number of threads. The step loop does not allocate (except to record a kept path).
+/// number of threads. Within a block a thread advances up to 16 trajectories in turn, one step each, so that
+/// the cache misses of their independent steps overlap on large products; since every trajectory draws from its
+/// own generator this changes no draw. The step loop does not allocate (except to record a kept path).
 ///
 /// # Errors
 /// [`Error::Config`] for zero trajectories; [`Error::ProductMismatch`] if `product` was not built from
@@ -283,44 +381,7 @@ pub fn simulate(model: &Lcmdp, product: &Product, policy: &Policy, config: &SimC
     let n_traj = config.trajectories;
     let blocks: Vec<Block> = (0..n_traj.div_ceil(BLOCK))
         .into_par_iter()
-        .map(|b| {
-            let mut block = Block {
-                costs: vec![Moments::default(); num_costs],
-                steps: Moments::default(),
-                goal_reached: 0,
-                satisfied: vec![0; k],
-                truncated: 0,
-                off_policy: 0,
-                total_steps: 0,
-                paths: Vec::new(),
-            };
-            let mut qs = vec![0u32; k];
-            let mut cost = vec![0.0; num_costs];
-            for i in b * BLOCK..((b + 1) * BLOCK).min(n_traj) {
-                let mut rng = trajectory_rng(config.seed, i as u64);
-                let mut path = (i < config.keep_paths).then(Vec::new);
-                let (end, steps) = sim.run(&mut rng, &mut qs, &mut cost, path.as_mut());
-                match end {
-                    End::Goal(x) => {
-                        block.goal_reached += 1;
-                        for (j, sat) in block.satisfied.iter_mut().enumerate() {
-                            *sat += usize::from(product.accepting(j)[x.as_usize()]);
-                        }
-                    }
-                    End::Truncated => block.truncated += 1,
-                    End::OffPolicy => block.off_policy += 1,
-                }
-                for (m, &c) in block.costs.iter_mut().zip(&cost) {
-                    m.push(c);
-                }
-                block.steps.push(steps as f64);
-                block.total_steps += steps as u64;
-                if let Some(p) = path {
-                    block.paths.push(p);
-                }
-            }
-            block
-        })
+        .map(|b| sim.run_block(b * BLOCK..((b + 1) * BLOCK).min(n_traj), config, k))
         .collect();
 
     let mut cost_m = vec![Moments::default(); num_costs];
@@ -357,4 +418,96 @@ pub fn simulate(model: &Lcmdp, product: &Product, policy: &Policy, config: &SimC
         seconds,
         steps_per_second: if seconds > 0.0 { total_steps as f64 / seconds } else { f64::INFINITY },
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tests::{grid, paper_product};
+
+    /// The simulator before interleaving: one trajectory at a time, start to end, written out plainly.
+    /// Returns, per trajectory, (end, steps, costs, path).
+    fn one_at_a_time(
+        model: &Lcmdp,
+        product: &Product,
+        policy: &Policy,
+        config: &SimConfig,
+    ) -> Vec<(End, usize, Vec<f64>, Vec<StateId>)> {
+        let symbol = model.labels().state_symbols();
+        let initial_probs: Vec<f64> = model.initial().iter().map(|&(_, p)| p).collect();
+        (0..config.trajectories)
+            .map(|i| {
+                let mut rng = trajectory_rng(config.seed, i as u64);
+                let mut s = model.initial()[sample_row(&initial_probs, &mut rng)].0;
+                let mut qs = vec![0u32; product.num_specs()];
+                product.start_dfa_states(symbol[s.as_usize()], &mut qs);
+                let mut cost = vec![0.0; model.cost_names().len()];
+                let mut path = vec![s];
+                let mut steps = 0;
+                let end = loop {
+                    let Some(x) = product.lookup_raw(s, &qs) else { break End::OffPolicy };
+                    if model.is_goal(s) {
+                        break End::Goal(x);
+                    }
+                    if steps >= config.max_steps {
+                        break End::Truncated;
+                    }
+                    let (choices, probs) = policy.distribution(x);
+                    let mc = product.model_choice(x, choices[sample_row(probs, &mut rng)]);
+                    for (k, c) in cost.iter_mut().enumerate() {
+                        *c += model.cost(mc, lcmdp::CostId::new(k));
+                    }
+                    let (ts, ps) = model.successors(mc);
+                    s = StateId(ts[sample_row(ps, &mut rng)]);
+                    product.advance(&mut qs, symbol[s.as_usize()]);
+                    path.push(s);
+                    steps += 1;
+                };
+                (end, steps, cost, path)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn interleaved_lanes_draw_exactly_what_one_trajectory_at_a_time_draws() {
+        // 600 trajectories (more than two blocks, lanes refilled many times, lengths varying) with a step cap
+        // that truncates some: every statistic must be bitwise that of the plain sequential loop.
+        let m = grid(9, 7);
+        let (_, p) = paper_product(&m);
+        let pi = crate::tests::random_policy(p.model(), 5);
+        let cfg = SimConfig { trajectories: 600, seed: 21, max_steps: 60, keep_paths: 300 };
+        let got = simulate(&m, &p, &pi, &cfg).unwrap();
+        let want = one_at_a_time(&m, &p, &pi, &cfg);
+        // Moments per block of BLOCK trajectories, merged in block order, as the simulator does.
+        let mut cost_m = vec![Moments::default(); 2];
+        let mut steps_m = Moments::default();
+        let (mut block_cost, mut block_steps) = (cost_m.clone(), steps_m);
+        let (mut goal, mut truncated, mut sat) = (0, 0, 0);
+        for (i, (end, steps, cost, _)) in want.iter().enumerate() {
+            if i % BLOCK == 0 && i > 0 {
+                cost_m.iter_mut().zip(&block_cost).for_each(|(a, b)| a.merge(b));
+                steps_m.merge(&block_steps);
+                (block_cost, block_steps) = (vec![Moments::default(); 2], Moments::default());
+            }
+            match end {
+                End::Goal(x) => {
+                    goal += 1;
+                    sat += usize::from(p.accepting(0)[x.as_usize()]);
+                }
+                End::Truncated => truncated += 1,
+                End::OffPolicy => {}
+            }
+            block_cost.iter_mut().zip(cost).for_each(|(mo, &c)| mo.push(c));
+            block_steps.push(*steps as f64);
+        }
+        cost_m.iter_mut().zip(&block_cost).for_each(|(a, b)| a.merge(b));
+        steps_m.merge(&block_steps);
+        assert!(truncated > 0 && goal > 0, "the cap should truncate some runs: {truncated} of 600");
+        assert_eq!((got.goal_reached, got.truncated, got.satisfied[0]), (goal, truncated, sat));
+        assert_eq!(got.total_steps, want.iter().map(|w| w.1 as u64).sum::<u64>());
+        assert_eq!(got.costs, cost_m.iter().map(Moments::summary).collect::<Vec<_>>());
+        assert_eq!(got.steps, steps_m.summary());
+        let want_paths: Vec<Vec<StateId>> = want.iter().take(300).map(|w| w.3.clone()).collect();
+        assert_eq!(got.paths, want_paths);
+    }
 }

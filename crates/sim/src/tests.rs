@@ -199,7 +199,7 @@ pub(crate) fn dense_evaluate(m: &Lcmdp, pi: &Policy, targets: &[&[bool]]) -> Res
 }
 
 /// The paper's DFA over the model's region letters and the reachable product.
-fn paper_product(m: &Lcmdp) -> (Dfa, Product) {
+pub(crate) fn paper_product(m: &Lcmdp) -> (Dfa, Product) {
     let dfa = Dfa::from_language(PAPER_SPEC, &m.labels().region_letters().unwrap()).unwrap();
     let p = Product::build(m, &[SpecAutomaton::new(&dfa, m).unwrap()], ProductMode::Reachable).unwrap();
     (dfa, p)
@@ -439,7 +439,7 @@ fn simulation_input_errors() {
 
 /// A `w x h` grid with four moves that succeed with probability 0.9 (else a uniform other neighbour), labelled
 /// by quadrant (A top left, B top right, C bottom right, D bottom left), start top right, goal bottom left.
-fn grid(w: usize, h: usize) -> Lcmdp {
+pub(crate) fn grid(w: usize, h: usize) -> Lcmdp {
     let id = |x: usize, y: usize| StateId::new(y * w + x);
     let goal = id(0, h - 1);
     let mut b = LcmdpBuilder::new(w * h, &["risk", "length"]);
@@ -492,23 +492,38 @@ fn grid_simulation_agrees_with_exact_evaluation() {
     assert!(near(sim.satisfaction[0].p, want, (want * (1.0 - want) / 4000.0).sqrt(), 4.5));
 }
 
-/// Throughput on a 50 x 51 grid (the paper's window). Run with
+/// Throughput on a 50 x 51 grid (the paper's window) and on a 300 x 300 grid (trajectories of about 700
+/// steps), on one and on two threads. Run with
 /// `cargo test -p sim --release -- --ignored --nocapture simulation_speed`.
 #[test]
 #[ignore]
 fn simulation_speed() {
-    let m = grid(50, 51);
-    let (_, p) = paper_product(&m);
-    let pi = Policy::toward_goal(p.model(), None);
-    let cfg = SimConfig { trajectories: 100_000, seed: 1, ..Default::default() };
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    let sim = pool.install(|| simulate(&m, &p, &pi, &cfg).unwrap());
-    println!(
-        "one thread: {} steps in {:.3} s: {:.3e} steps/s (mean length {:.2})",
-        sim.total_steps, sim.seconds, sim.steps_per_second, sim.costs[1].mean
-    );
-    let exact = evaluate(p.model(), &pi, &[p.accepting(0)]).unwrap();
-    println!("exact evaluation of {} states in {:.4} s", exact.system_size, exact.seconds);
+    for (w, h, trajectories) in [(50, 51, 200_000), (300, 300, 20_000), (1000, 1000, 4_000)] {
+        let m = grid(w, h);
+        let (_, p) = paper_product(&m);
+        let pi = Policy::toward_goal(p.model(), None);
+        let cfg = SimConfig { trajectories, seed: 1, ..Default::default() };
+        let mut prints = Vec::new();
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let sim = pool.install(|| simulate(&m, &p, &pi, &cfg).unwrap());
+            println!(
+                "{w} x {h} grid ({} product states), {threads} thread(s): {} steps in {:.3} s: {:.3e} steps/s, \
+                 {:.3e} steps/s/core (mean length {:.2})",
+                p.model().num_states(),
+                sim.total_steps,
+                sim.seconds,
+                sim.steps_per_second,
+                sim.steps_per_second / threads as f64,
+                sim.costs[1].mean
+            );
+            prints.push(fingerprint(&sim));
+        }
+        assert_eq!(prints[0], prints[1]);
+        // The fixed cost inside `seconds` (input checks, cost table): one trajectory of one step at most.
+        let one = simulate(&m, &p, &pi, &SimConfig { trajectories: 1, max_steps: 1, ..cfg }).unwrap();
+        println!("{w} x {h} grid: setup inside seconds {:.3} s", one.seconds);
+    }
 }
 
 /// Exact evaluation on a 300 x 300 grid product (about 200 000 product states). Run with

@@ -8,7 +8,7 @@ use crate::{CostBound, Error, LpProblem, LpSettings, LpSolution, LpStatus, Reach
 const RISK: CostId = CostId(0);
 const LENGTH: CostId = CostId(1);
 
-fn close(a: f64, b: f64, tol: f64) -> bool {
+pub(crate) fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * b.abs().max(1.0)
 }
 
@@ -27,7 +27,7 @@ fn prob_of(sol: &LpSolution, s: u32, c: u32) -> f64 {
 }
 
 /// s0 --a--> s1 (risk 0.2, length 1); s1 --b--> s1 w.p. 1/2, goal s2 w.p. 1/2 (risk 0.3, length 2).
-fn chain() -> Lcmdp {
+pub(crate) fn chain() -> Lcmdp {
     let mut b = LcmdpBuilder::new(3, &["risk", "length"]);
     b.add_choice(StateId(0), "a", &[(StateId(1), 1.0)], &[0.2, 1.0]);
     b.add_choice(StateId(1), "b", &[(StateId(1), 0.5), (StateId(2), 0.5)], &[0.3, 2.0]);
@@ -57,7 +57,7 @@ fn chain_costs_are_exact() {
 
 /// From s0: `safe` (choice 0) reaches the goal s1 at risk 0, length 4; `fast` (choice 1) costs risk 1 and
 /// length 1 and reaches the goal w.p. 1/2, else stays in s0.
-fn two_way() -> Lcmdp {
+pub(crate) fn two_way() -> Lcmdp {
     let mut b = LcmdpBuilder::new(2, &["risk", "length"]);
     b.add_choice(StateId(0), "safe", &[(StateId(1), 1.0)], &[0.0, 4.0]);
     b.add_choice(StateId(0), "fast", &[(StateId(0), 0.5), (StateId(1), 0.5)], &[1.0, 1.0]);
@@ -65,7 +65,7 @@ fn two_way() -> Lcmdp {
     b.build().unwrap()
 }
 
-fn min_risk_with_length(m: &Lcmdp, max: f64) -> LpProblem<'_> {
+pub(crate) fn min_risk_with_length(m: &Lcmdp, max: f64) -> LpProblem<'_> {
     let mut p = LpProblem::new(m, RISK);
     p.bounds.push(CostBound { cost: LENGTH, max });
     p
@@ -198,7 +198,7 @@ fn two_bounds_feasible_alone_but_not_together() {
 
 /// From s0: `a` (choice 0) ends in target g1 (state 1) w.p. 0.6, in g2 (state 2) w.p. 0.4, length 1; `b`
 /// (choice 1) ends in g1 w.p. 0.9, in g2 w.p. 0.1, length 3.
-fn two_goals() -> (Lcmdp, Vec<bool>) {
+pub(crate) fn two_goals() -> (Lcmdp, Vec<bool>) {
     let mut b = LcmdpBuilder::new(3, &["risk", "length"]);
     b.add_choice(StateId(0), "a", &[(StateId(1), 0.6), (StateId(2), 0.4)], &[0.0, 1.0]);
     b.add_choice(StateId(0), "b", &[(StateId(1), 0.9), (StateId(2), 0.1)], &[0.0, 3.0]);
@@ -207,7 +207,7 @@ fn two_goals() -> (Lcmdp, Vec<bool>) {
     (b.build().unwrap(), vec![true, true, false])
 }
 
-fn reach_problem<'a>(m: &'a Lcmdp, target: &'a [bool], length: f64, p_l: f64) -> LpProblem<'a> {
+pub(crate) fn reach_problem<'a>(m: &'a Lcmdp, target: &'a [bool], length: f64, p_l: f64) -> LpProblem<'a> {
     let mut p = LpProblem::new(m, LENGTH);
     p.bounds.push(CostBound { cost: LENGTH, max: length });
     p.reach.push(ReachBound { name: "acc".into(), target, min_probability: p_l });
@@ -495,7 +495,7 @@ fn gauss(mut a: Vec<f64>, mut b: Vec<f64>) -> Option<Vec<f64>> {
 /// Exact evaluation of a stationary policy given as `(choice, probability)` lists per state: the expected
 /// costs and the probability of ending in `target`, or `None` if some state reachable from the initial states
 /// does not reach a goal (an improper policy). Solves `(I - P) v = c` on the reachable transient states.
-fn evaluate(m: &Lcmdp, pi: &[Vec<(usize, f64)>], target: &[bool]) -> Option<(Vec<f64>, f64)> {
+pub(crate) fn evaluate(m: &Lcmdp, pi: &[Vec<(usize, f64)>], target: &[bool]) -> Option<(Vec<f64>, f64)> {
     let n = m.num_states();
     // Reachable transient states under pi.
     let mut reach = vec![false; n];
@@ -548,7 +548,7 @@ fn evaluate(m: &Lcmdp, pi: &[Vec<(usize, f64)>], target: &[bool]) -> Option<(Vec
 /// A tiny random model: `nt` transient states (0..nt), goals `nt` (the target) and `nt + 1`; state `s` has
 /// `acts[s]` choices; a choice's successor weights are `w` where `on` (the first choice of every state always
 /// moves to goal `nt` with weight >= 0.2, so every state can reach the goal); objective cost in [0.1, 2].
-fn random_model(nt: usize, acts: &[usize], w: &[f64], on: &[bool], c: &[f64], split: bool) -> Lcmdp {
+pub(crate) fn random_model(nt: usize, acts: &[usize], w: &[f64], on: &[bool], c: &[f64], split: bool) -> Lcmdp {
     let n = nt + 2;
     let mut b = LcmdpBuilder::new(n, &["c0", "c1"]);
     let mut k = 0;
@@ -584,7 +584,7 @@ fn random_model(nt: usize, acts: &[usize], w: &[f64], on: &[bool], c: &[f64], sp
 }
 
 /// Every deterministic policy over the kept choices, with its exact evaluation (improper ones skipped).
-fn all_deterministic(m: &Lcmdp, keep: &[bool], target: &[bool]) -> Vec<(Vec<usize>, Vec<f64>, f64)> {
+pub(crate) fn all_deterministic(m: &Lcmdp, keep: &[bool], target: &[bool]) -> Vec<(Vec<usize>, Vec<f64>, f64)> {
     let n = m.num_states();
     let options: Vec<Vec<usize>> =
         (0..n).map(|s| m.choice_range(StateId::new(s)).filter(|&c| keep[c]).collect()).collect();

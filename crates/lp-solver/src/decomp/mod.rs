@@ -1,0 +1,693 @@
+//! Dantzig-Wolfe column generation for the occupation-measure LP: the few coupling rows (one per cost bound,
+//! one per reach bound) go to a tiny master LP over deterministic policies; the flow equations never become an
+//! LP. The pricing step is an unconstrained stochastic shortest-path problem on the product, with the pricing
+//! cost `C_obj + sum_b lambda_b C_b` and the terminal reward `sum_j mu_j [accepting_j]`, solved by Gauss-Seidel
+//! value iteration warm-started between iterations. Every pricing solve also yields a certified lower bound
+//! (the Lagrangian dual function at the master's prices, evaluated at a value vector that satisfies the dual
+//! constraints exactly); the method stops when the master's objective is within `gap_tolerance` of it. The
+//! mixture of the final columns becomes a stationary randomized policy through the columns' occupation
+//! measures.
+//!
+//! Infeasibility is decided by a phase 1 over the same columns (minimise the total relative violation): a
+//! positive certified lower bound on it proves the bounds infeasible.
+// Slot-indexed loops over several parallel arrays read better with the index.
+#![allow(clippy::needless_range_loop)]
+
+mod master;
+pub(crate) mod ssp;
+#[cfg(test)]
+mod tests;
+
+use std::time::Instant;
+
+use lcmdp::{ChoiceId, Lcmdp, Policy, StateId};
+use rayon::prelude::*;
+
+use crate::lp::LpIndex;
+use crate::{Diagnosis, Error, LpProblem, LpSettings, LpSolution, LpStatus, Method, Sense};
+use master::{MasterSolution, Row, solve_master};
+use ssp::Ssp;
+
+/// Weights above this fraction of the largest are kept in the final mixture; the rest are interior-point
+/// residue of the master LP.
+const MIN_WEIGHT: f64 = 1e-9;
+
+/// Phase 1 calls a mixture feasible when its total relative violation is at most this.
+const PHASE1_FEASIBLE: f64 = 1e-9;
+
+/// A column: a deterministic proper policy and what it achieves.
+struct Column {
+    /// Local choice per transient slot.
+    pick: Vec<u32>,
+    /// `E[sum C_k]` for every cost.
+    costs: Vec<f64>,
+    /// Probability of each reach target.
+    reach: Vec<f64>,
+}
+
+/// The problem in slot form, with the pricing state (the warm-start values).
+struct Ctx<'a> {
+    problem: &'a LpProblem<'a>,
+    ssp: Ssp,
+    /// Per reach bound, per goal slot: is it a target.
+    acc: Vec<Vec<bool>>,
+    /// Values of the last pricing solve (warm start), if its costs were all positive.
+    warm: Option<Vec<f64>>,
+    /// Sweeps spent in value iteration and in occupation measures.
+    sweeps: usize,
+    /// Pricing solves.
+    pricings: usize,
+    settings: &'a LpSettings,
+    start: Instant,
+    /// A bounded cost that every choice pays (`(bound index, smallest cost)`): adding a little of it to a
+    /// pricing cost that is zero somewhere keeps the pricing problem well posed (see [`Ctx::regularize`]).
+    reg: Option<(usize, f64)>,
+}
+
+/// One pricing solve: the greedy proper policy and the certified value of the Lagrangian's inner minimum.
+struct Priced {
+    pick: Vec<u32>,
+    /// The values of the solve (all slots).
+    values: Vec<f64>,
+    /// `sum beta w` for a value vector `w` feasible for the dual constraints (a certified lower bound on
+    /// `min_pi E[pricing cost]`), `-inf` when none was found.
+    certified: f64,
+}
+
+/// A constrained problem in weight form: minimise `sum_k obj_cost[k] E[C_k] - sum_j obj_reach[j] P_j` under the
+/// problem's cost bounds and (if `with_reach`) its reach bounds.
+#[derive(Clone)]
+struct Goal {
+    obj_cost: Vec<f64>,
+    obj_reach: Vec<f64>,
+    with_reach: bool,
+}
+
+/// How a column-generation run ended.
+struct CgOutcome {
+    /// The last master solution (None if the master failed).
+    master: Option<MasterSolution>,
+    /// The best certified lower bound on the (phase's) objective.
+    lower_bound: f64,
+    /// Master objective including slack costs.
+    total: f64,
+    iterations: u32,
+    converged: bool,
+}
+
+impl<'a> Ctx<'a> {
+    fn nk(&self) -> usize {
+        self.ssp.nk
+    }
+
+    fn nr(&self) -> usize {
+        self.problem.reach.len()
+    }
+
+    /// If the pricing cost `cost_w` is zero on some choice, adds `eta` to the weight of the regularizing bounded
+    /// cost (a strictly positive one) and returns `eta * B` to subtract from the Lagrangian's constant, or 0.
+    ///
+    /// With zero-cost choices the SSP has many optimal policies, some of them proper but arbitrarily slow, and
+    /// value iteration crawls; a small price per step breaks those ties toward short policies. It is a valid
+    /// multiplier change (the bound's multiplier becomes `lambda + eta >= 0`), so the certified lower bound
+    /// stays valid: it is the Lagrangian at the shifted multipliers.
+    fn regularize(&self, cost_w: &mut [f64], reach_w: &[f64], relative: f64) -> f64 {
+        let Some((b, min_cost)) = self.reg else { return 0.0 };
+        let cc = self.ssp.combined_cost(cost_w);
+        if Ssp::positive_costs(&cc) {
+            return 0.0;
+        }
+        let scale = reach_w.iter().map(|w| w.abs()).sum::<f64>().max(1.0);
+        let eta = relative * scale / min_cost;
+        let bound = &self.problem.bounds[b];
+        cost_w[bound.cost.as_usize()] += eta;
+        eta * bound.max
+    }
+
+    /// Solves the unconstrained SSP `min E[sum_k cost_w[k] C_k] - sum_j reach_w[j] P_j`.
+    fn price(&mut self, cost_w: &[f64], reach_w: &[f64], tol: f64) -> Priced {
+        self.pricings += 1;
+        let ssp = &self.ssp;
+        let n = ssp.n;
+        let cc = ssp.combined_cost(cost_w);
+        let mut v = vec![0.0; ssp.slots()];
+        for g in 0..ssp.goals.len() {
+            v[n + g] = -(0..self.acc.len()).map(|j| if self.acc[j][g] { reach_w[j] } else { 0.0 }).sum::<f64>();
+        }
+        let low = v[n..].iter().copied().fold(0.0f64, f64::min);
+        let high = v[n..].iter().copied().fold(0.0f64, f64::max);
+        // With every choice costing something the SSP has one fixed point: start from the last solve's values,
+        // or far above (value iteration from above converges geometrically, while from below it climbs through
+        // cycles by about `kappa` per sweep); the certificate does not need the iterate to be feasible. With
+        // zero-cost choices start below the fixed point, where value iteration climbs monotonically and every
+        // iterate is dual feasible.
+        let monotone = !Ssp::positive_costs(&cc);
+        match (&self.warm, monotone) {
+            (Some(w), false) => v[..n].copy_from_slice(&w[..n]),
+            (None, false) => {
+                let max_cost = cc.iter().copied().fold(0.0f64, f64::max);
+                let top = high + max_cost * 10.0 * (n as f64).max(1.0);
+                v[..n].iter_mut().for_each(|x| *x = top);
+            }
+            _ => v[..n].iter_mut().for_each(|x| *x = low),
+        }
+        let max_sweeps = self.settings.max_sweeps;
+        // Zero-cost end components would stall the iteration from below: collapse them.
+        let mecs = if monotone { ssp.zero_cost_mecs(&cc) } else { None };
+        let done = ssp.value_iteration(&cc, &mut v, tol, max_sweeps, mecs.as_ref());
+        self.sweeps += done.unwrap_or(max_sweeps);
+        let pick = ssp.greedy_proper(&cc, &v, 1e-9, max_sweeps);
+        let certified = match ssp.dual_feasible_value(&cc, &v) {
+            Some(x) => x,
+            // Zero-cost choices: the monotone iterate is dual feasible in exact arithmetic.
+            None if monotone => ssp.initial_value(&v),
+            None => f64::NEG_INFINITY,
+        };
+        self.warm = (!monotone).then_some(v);
+        Priced { pick, certified, values: self.warm.clone().unwrap_or_default() }
+    }
+
+    /// Evaluates a deterministic proper policy.
+    fn column(&mut self, pick: Vec<u32>) -> Option<Column> {
+        let occ = self.ssp.occupation(&pick, 1e-11, self.settings.max_sweeps);
+        let (x, sweeps) = occ?;
+        self.sweeps += sweeps;
+        let values = self.ssp.values(&pick, &x);
+        let reach = self
+            .acc
+            .iter()
+            .map(|a| a.iter().zip(&values.goal_mass).filter(|(t, _)| **t).map(|(_, m)| m).sum())
+            .collect();
+        Some(Column { pick, costs: values.costs, reach })
+    }
+
+    /// The master's rows for `goal` with slack costs `penalty` (per unit of relative violation).
+    fn rows(&self, columns: &[Column], goal: &Goal, penalty: f64) -> Vec<Row> {
+        let mut rows = Vec::new();
+        for b in &self.problem.bounds {
+            let k = b.cost.as_usize();
+            rows.push(Row {
+                a: columns.iter().map(|c| c.costs[k]).collect(),
+                rhs: b.max,
+                ge: false,
+                slack_cost: penalty / b.max.abs().max(1.0),
+            });
+        }
+        if goal.with_reach {
+            for (j, r) in self.problem.reach.iter().enumerate() {
+                rows.push(Row {
+                    a: columns.iter().map(|c| c.reach[j]).collect(),
+                    rhs: r.min_probability,
+                    ge: true,
+                    slack_cost: penalty,
+                });
+            }
+        }
+        rows
+    }
+
+    fn objective_of(goal: &Goal, c: &Column) -> f64 {
+        let cost: f64 = goal.obj_cost.iter().zip(&c.costs).map(|(w, v)| w * v).sum();
+        let reach: f64 = goal.obj_reach.iter().zip(&c.reach).map(|(w, v)| w * v).sum();
+        cost - reach
+    }
+
+    /// Column generation on `goal` (phase 1 if `phase1`: the objective is the slack alone). Adds columns.
+    fn generate(&mut self, columns: &mut Vec<Column>, goal: &Goal, phase1: bool) -> Result<CgOutcome, Error> {
+        let nb = self.problem.bounds.len();
+        let gap_tol = self.settings.gap_tolerance;
+        let mut penalty = if phase1 {
+            1.0
+        } else {
+            let scale = columns.iter().map(|c| Self::objective_of(goal, c).abs()).fold(1.0, f64::max);
+            1e3 * scale
+        };
+        let mut best_lb = f64::NEG_INFINITY;
+        let mut vi_tol = 1e-6;
+        let mut tightened = false;
+        let mut out =
+            CgOutcome { master: None, lower_bound: best_lb, total: f64::INFINITY, iterations: 0, converged: false };
+        let limit = self.settings.max_iter.max(1);
+        while out.iterations < limit {
+            if self.start.elapsed().as_secs_f64() > self.settings.time_limit {
+                break;
+            }
+            out.iterations += 1;
+            let obj: Vec<f64> =
+                columns.iter().map(|c| if phase1 { 0.0 } else { Self::objective_of(goal, c) }).collect();
+            let rows = self.rows(columns, goal, penalty);
+            let Some(ms) = solve_master(&obj, &rows)? else { break };
+            let total = ms.objective + rows.iter().zip(&ms.slack).map(|(r, s)| r.slack_cost * s).sum::<f64>();
+            // Pricing weights: the objective plus the master's prices.
+            let mut cost_w = if phase1 { vec![0.0; self.nk()] } else { goal.obj_cost.clone() };
+            let mut reach_w = if phase1 { vec![0.0; self.nr()] } else { goal.obj_reach.clone() };
+            let mut constant = 0.0;
+            for (b, bound) in self.problem.bounds.iter().enumerate() {
+                cost_w[bound.cost.as_usize()] += ms.price[b];
+                constant -= ms.price[b] * bound.max;
+            }
+            if goal.with_reach {
+                for (j, r) in self.problem.reach.iter().enumerate() {
+                    reach_w[j] += ms.price[nb + j];
+                    constant += ms.price[nb + j] * r.min_probability;
+                }
+            }
+            out.master = Some(ms);
+            out.total = total;
+            if phase1 && total <= PHASE1_FEASIBLE {
+                out.converged = true;
+                out.lower_bound = 0.0;
+                break;
+            }
+            constant -= self.regularize(&mut cost_w, &reach_w, 1e-7);
+            let priced = self.price(&cost_w, &reach_w, vi_tol);
+            let lb = priced.certified + constant;
+            best_lb = best_lb.max(lb);
+            out.lower_bound = best_lb;
+            let rel = (total - best_lb) / total.abs().max(1.0);
+            if phase1 && best_lb > PHASE1_FEASIBLE {
+                // Certified: every mixture violates the bounds.
+                break;
+            }
+            if rel <= gap_tol {
+                let ms = out.master.as_ref().expect("set above");
+                let violated = rows.iter().zip(&ms.slack).any(|(r, &s)| s > 1e-10 * r.rhs.abs().max(1.0));
+                if phase1 || !violated {
+                    out.converged = true;
+                    break;
+                }
+                // The penalty is too small for the bounds' true prices: raise it and go on.
+                penalty *= 100.0;
+                continue;
+            }
+            if columns.iter().any(|c| c.pick == priced.pick) {
+                // No new column at this accuracy: solve the pricing problem to the finest tolerance once.
+                if !tightened {
+                    tightened = true;
+                    vi_tol = 1e-16;
+                    continue;
+                }
+                break;
+            }
+            if !tightened {
+                vi_tol = (rel * 1e-3).clamp(1e-13, 1e-6);
+            }
+            match self.column(priced.pick) {
+                Some(c) => columns.push(c),
+                None => {
+                    return Err(Error::Solver(
+                        "decomposition: the occupation measure of a pricing policy did not converge (raise \
+                         max_sweeps)"
+                            .into(),
+                    ));
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Solves `problem` by column generation (see the module doc). Minimisation only.
+pub(crate) fn solve(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<LpSolution, Error> {
+    let start = Instant::now();
+    if problem.sense == Sense::Maximize {
+        return Err(Error::Settings(
+            "method 'decomposition' minimises only (its pricing step is a shortest-path problem); use method \
+             'lp' or 'auto' to maximise"
+                .into(),
+        ));
+    }
+    let model = problem.model;
+    let index = LpIndex::new(model, problem.keep_choice);
+    let ssp = Ssp::new(model, &index);
+    let acc: Vec<Vec<bool>> =
+        problem.reach.iter().map(|r| ssp.goals.iter().map(|&g| r.target[g as usize]).collect()).collect();
+    let nk = model.cost_names().len();
+    let (nb, nr) = (problem.bounds.len(), problem.reach.len());
+    let mut sol = LpSolution {
+        status: LpStatus::Infeasible,
+        objective: f64::NAN,
+        costs: vec![f64::NAN; nk],
+        reach_probabilities: vec![f64::NAN; nr],
+        bound_duals: vec![f64::NAN; nb],
+        reach_duals: vec![f64::NAN; nr],
+        occupation: vec![0.0; model.num_choices()],
+        policy: None,
+        fallback_states: 0,
+        num_variables: index.num_vars(),
+        num_constraints: index.num_rows + nb + nr,
+        iterations: 0,
+        solve_seconds: 0.0,
+        diagnosis: None,
+        lower_bound: f64::NAN,
+        method: Method::Decomposition,
+        columns: 0,
+        sweeps: 0,
+    };
+    let stuck = ssp.stuck_initial;
+    let reg = regularizer(problem, &ssp);
+    let mut ctx = Ctx { problem, ssp, acc, warm: None, sweeps: 0, pricings: 0, settings, start, reg };
+    if stuck > 0.0 {
+        sol.diagnosis = Some(Diagnosis {
+            message: "no occupation measure satisfies the flow constraints even without bounds: from the initial \
+                      states the kept choices never reach a goal state"
+                .into(),
+            flow_feasible: false,
+            cost_bounds_feasible: None,
+            max_reach_probability: vec![None; nr],
+            min_costs: Vec::new(),
+        });
+        sol.solve_seconds = start.elapsed().as_secs_f64();
+        return Ok(sol);
+    }
+    let unit = |len: usize, i: usize| -> Vec<f64> { (0..len).map(|k| if k == i { 1.0 } else { 0.0 }).collect() };
+    let goal = Goal { obj_cost: unit(nk, problem.objective.as_usize()), obj_reach: vec![0.0; nr], with_reach: true };
+
+    // Initial columns: the objective alone, each bounded cost alone (their certified values are the exact
+    // minima that the diagnosis of an infeasible problem needs), and for each spec the objective with a large
+    // reward for meeting it (ten times the objective's unconstrained optimum), a policy that meets the spec
+    // as well as it can while paying the objective for every step (a pure reach reward would leave
+    // zero-cost ties, whose slow policies make value iteration crawl).
+    let mut columns: Vec<Column> = Vec::new();
+    let mut min_costs = Vec::new();
+    let mut reward = 1.0f64;
+    for i in 0..1 + nb + nr {
+        let (mut cw, rw) = if i == 0 {
+            (goal.obj_cost.clone(), goal.obj_reach.clone())
+        } else if i <= nb {
+            (unit(nk, problem.bounds[i - 1].cost.as_usize()), vec![0.0; nr])
+        } else {
+            let rw: Vec<f64> = unit(nr, i - 1 - nb).iter().map(|u| u * reward).collect();
+            (goal.obj_cost.clone(), rw)
+        };
+        if !(1..=nb).contains(&i) {
+            ctx.regularize(&mut cw, &rw, 1e-4);
+        }
+        let mut priced = ctx.price(&cw, &rw, 1e-10);
+        if i == 0 {
+            reward = 10.0 * priced.certified.abs().max(1.0);
+            // Store the states in the order of the objective's values (how good policies flow): every later
+            // sweep then reads memory in sequence and carries information along whole routes.
+            if !priced.values.is_empty() {
+                let order = ctx.ssp.value_order(&priced.values);
+                let (ssp, choice_map) = ctx.ssp.permuted(&order);
+                priced.pick = order.iter().map(|&old| choice_map[priced.pick[old as usize] as usize]).collect();
+                ctx.ssp = ssp;
+            }
+        }
+        if (1..=nb).contains(&i) {
+            min_costs.push((problem.bounds[i - 1].cost, priced.certified));
+        }
+        if !columns.iter().any(|c| c.pick == priced.pick) {
+            let Some(c) = ctx.column(priced.pick) else {
+                return Err(Error::Solver("decomposition: an initial policy is not proper".into()));
+            };
+            columns.push(c);
+        }
+        // Each seed has its own costs: do not warm-start the next one from it.
+        ctx.warm = None;
+    }
+
+    // Phase 1: find a mixture that meets every bound, or prove that none exists.
+    let p1 = ctx.generate(&mut columns, &goal, true)?;
+    let mut iterations = p1.iterations;
+    if !p1.converged || p1.total > PHASE1_FEASIBLE {
+        sol.iterations = iterations;
+        sol.columns = columns.len();
+        sol.sweeps = ctx.sweeps;
+        if p1.lower_bound > PHASE1_FEASIBLE || p1.converged {
+            sol.status = LpStatus::Infeasible;
+            sol.diagnosis = Some(diagnose(&mut ctx, min_costs)?);
+        } else {
+            sol.status = if p1.iterations >= settings.max_iter {
+                LpStatus::MaxIterations
+            } else if start.elapsed().as_secs_f64() > settings.time_limit {
+                LpStatus::MaxTime
+            } else {
+                LpStatus::InsufficientProgress
+            };
+            sol.diagnosis = Some(stalled("phase 1", &p1, &ctx));
+        }
+        sol.solve_seconds = start.elapsed().as_secs_f64();
+        return Ok(sol);
+    }
+
+    // Phase 2: optimise.
+    ctx.warm = None;
+    let p2 = ctx.generate(&mut columns, &goal, false)?;
+    iterations += p2.iterations;
+    sol.iterations = iterations;
+    sol.columns = columns.len();
+    let Some(ms) = p2.master.as_ref() else {
+        sol.status = LpStatus::NumericalError;
+        sol.diagnosis = Some(stalled("phase 2", &p2, &ctx));
+        sol.sweeps = ctx.sweeps;
+        sol.solve_seconds = start.elapsed().as_secs_f64();
+        return Ok(sol);
+    };
+    let wmax = ms.w.iter().copied().fold(0.0, f64::max);
+    let support: Vec<(usize, f64)> =
+        ms.w.iter().enumerate().filter(|&(_, &w)| w > MIN_WEIGHT * wmax).map(|(i, &w)| (i, w)).collect();
+    let total_w: f64 = support.iter().map(|(_, w)| w).sum();
+    let support: Vec<(usize, f64)> = support.into_iter().map(|(i, w)| (i, w / total_w)).collect();
+    sol.costs = (0..nk).map(|k| support.iter().map(|&(i, w)| w * columns[i].costs[k]).sum()).collect();
+    sol.reach_probabilities = (0..nr).map(|j| support.iter().map(|&(i, w)| w * columns[i].reach[j]).sum()).collect();
+    sol.objective = sol.costs[problem.objective.as_usize()];
+    sol.bound_duals = ms.price[..nb].to_vec();
+    sol.reach_duals = ms.price[nb..nb + nr].to_vec();
+    sol.lower_bound = p2.lower_bound;
+    let rel_gap = (sol.objective - p2.lower_bound) / sol.objective.abs().max(1.0);
+    sol.status = if p2.converged {
+        LpStatus::Optimal
+    } else if rel_gap <= 100.0 * settings.gap_tolerance {
+        LpStatus::AlmostOptimal
+    } else if start.elapsed().as_secs_f64() > settings.time_limit {
+        LpStatus::MaxTime
+    } else if p2.iterations >= settings.max_iter {
+        LpStatus::MaxIterations
+    } else {
+        LpStatus::InsufficientProgress
+    };
+    if sol.status != LpStatus::Optimal {
+        sol.diagnosis = Some(stalled("phase 2", &p2, &ctx));
+    }
+    if sol.status.is_optimal() {
+        let (policy, occupation, fallback) = mixture(&mut ctx, &columns, &support)?;
+        sol.policy = Some(policy);
+        sol.occupation = occupation;
+        sol.fallback_states = fallback;
+    }
+    sol.sweeps = ctx.sweeps;
+    sol.solve_seconds = start.elapsed().as_secs_f64();
+    Ok(sol)
+}
+
+/// The bounded cost with the largest smallest value over the choices of the solve, if that is positive.
+fn regularizer(problem: &LpProblem<'_>, ssp: &Ssp) -> Option<(usize, f64)> {
+    problem
+        .bounds
+        .iter()
+        .enumerate()
+        .map(|(b, bound)| {
+            let k = bound.cost.as_usize();
+            (b, (0..ssp.num_choices()).map(|c| ssp.cost(c, k)).fold(f64::INFINITY, f64::min))
+        })
+        .filter(|&(_, m)| m > 0.0 && m.is_finite())
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+/// The diagnosis of a stalled run.
+fn stalled(phase: &str, out: &CgOutcome, ctx: &Ctx<'_>) -> Diagnosis {
+    let nr = ctx.nr();
+    Diagnosis {
+        message: format!(
+            "column generation stopped in {phase} after {} iterations with objective {:.9} and certified lower \
+             bound {:.9}; raise max_iter or time_limit, or loosen gap_tolerance",
+            out.iterations, out.total, out.lower_bound
+        ),
+        flow_feasible: true,
+        cost_bounds_feasible: None,
+        max_reach_probability: vec![None; nr],
+        min_costs: Vec::new(),
+    }
+}
+
+/// Explains an infeasible problem: the minimum of each bounded cost (from the initial columns) and the largest
+/// probability of each spec that the cost bounds allow (a column generation each).
+fn diagnose(ctx: &mut Ctx<'_>, min_costs: Vec<(lcmdp::CostId, f64)>) -> Result<Diagnosis, Error> {
+    let problem = ctx.problem;
+    let names = problem.model.cost_names();
+    let (nk, nr) = (ctx.nk(), ctx.nr());
+    let mut lines = Vec::new();
+    for (b, &(k, v)) in problem.bounds.iter().zip(&min_costs) {
+        if v > b.max + crate::solve::slack(b.max) {
+            let name = &names[k.as_usize()];
+            lines.push(format!(
+                "bound on '{name}' cannot be met: the minimum expected {name} is {} > {}",
+                crate::solve::num(v),
+                crate::solve::num(b.max)
+            ));
+        }
+    }
+    let mut max_reach = vec![None; nr];
+    let mut cost_bounds_feasible = Some(nr > 0);
+    for j in 0..nr {
+        let goal = Goal {
+            obj_cost: vec![0.0; nk],
+            obj_reach: (0..nr).map(|i| if i == j { 1.0 } else { 0.0 }).collect(),
+            with_reach: false,
+        };
+        // Columns that maximise P_j alone and meet the cost bounds alone seed this run.
+        let mut columns: Vec<Column> = Vec::new();
+        let mut seeds: Vec<(Vec<f64>, Vec<f64>)> = vec![(goal.obj_cost.clone(), goal.obj_reach.clone())];
+        seeds.extend(
+            problem
+                .bounds
+                .iter()
+                .map(|b| ((0..nk).map(|k| if k == b.cost.as_usize() { 1.0 } else { 0.0 }).collect(), vec![0.0; nr])),
+        );
+        for (cw, rw) in &seeds {
+            ctx.warm = None;
+            let mut cw = cw.clone();
+            ctx.regularize(&mut cw, rw, 1e-4);
+            let priced = ctx.price(&cw, rw, 1e-12);
+            if !columns.iter().any(|c| c.pick == priced.pick)
+                && let Some(c) = ctx.column(priced.pick)
+            {
+                columns.push(c);
+            }
+        }
+        ctx.warm = None;
+        let p1 = ctx.generate(&mut columns, &goal, true)?;
+        if !(p1.converged && p1.total <= PHASE1_FEASIBLE) {
+            cost_bounds_feasible = Some(false);
+            break;
+        }
+        ctx.warm = None;
+        let p2 = ctx.generate(&mut columns, &goal, false)?;
+        // The objective is -P_j: the master's value is the best probability found.
+        let p = -p2.master.as_ref().map_or(f64::NAN, |m| m.objective);
+        let p = p.clamp(0.0, 1.0);
+        max_reach[j] = Some(p);
+        let r = &problem.reach[j];
+        if p < r.min_probability - crate::solve::slack(1.0) {
+            lines.push(format!(
+                "reach bound '{}' cannot be met: the largest probability that the cost bounds allow is {} < {}",
+                r.name,
+                crate::solve::num(p),
+                crate::solve::num(r.min_probability)
+            ));
+        }
+    }
+    if lines.is_empty() {
+        lines.push(if cost_bounds_feasible == Some(false) && problem.bounds.len() > 1 {
+            let list: Vec<String> = problem.bounds.iter().map(|b| format!("'{}'", names[b.cost.as_usize()])).collect();
+            format!("the bounds on {} can each be met alone but not together", list.join(", "))
+        } else if cost_bounds_feasible == Some(false) {
+            "the cost bounds cannot be met".to_string()
+        } else {
+            "every bound can be met alone, but not all of them together".to_string()
+        });
+    }
+    Ok(Diagnosis {
+        message: lines.join("\n"),
+        flow_feasible: true,
+        cost_bounds_feasible,
+        max_reach_probability: max_reach,
+        min_costs,
+    })
+}
+
+/// The stationary randomized policy of the mixture `support` (column, weight) of deterministic columns:
+/// `pi(a|x) = sum_i w_i y_i(x) [pick_i(x) = a] / sum_i w_i y_i(x)` with `y_i` the columns' occupation measures, so
+/// that it has the mixture's occupation measure (Altman 1999, Thm 6.1). Unvisited states take the heaviest
+/// column's choice; states outside the solve take [`Policy::toward_goal`]. Returns the policy, the occupation
+/// per model choice and the number of states that did not get the mixture.
+fn mixture(
+    ctx: &mut Ctx<'_>,
+    columns: &[Column],
+    support: &[(usize, f64)],
+) -> Result<(Policy, Vec<f64>, usize), Error> {
+    let model: &Lcmdp = ctx.problem.model;
+    let ssp = &ctx.ssp;
+    let max_sweeps = ctx.settings.max_sweeps;
+    let occupations: Vec<Option<(Vec<f64>, usize)>> =
+        support.par_iter().map(|&(i, _)| ssp.occupation(&columns[i].pick, 1e-13, max_sweeps)).collect();
+    let mut ys = Vec::with_capacity(support.len());
+    for o in occupations {
+        let (y, sweeps) =
+            o.ok_or_else(|| Error::Solver("decomposition: a column's occupation did not converge".into()))?;
+        ctx.sweeps += sweeps;
+        ys.push(y);
+    }
+    let heaviest = support.iter().enumerate().max_by(|a, b| a.1.1.total_cmp(&b.1.1)).map(|(k, _)| k).unwrap_or(0);
+    let n = ssp.n;
+    let mut occupation = vec![0.0; model.num_choices()];
+    let mut lists: Vec<Vec<(ChoiceId, f64)>> = vec![Vec::new(); model.num_states()];
+    let mut fallback = 0;
+    for i in 0..n {
+        let s = ssp.state[i] as usize;
+        let list = &mut lists[s];
+        for (k, &(col, w)) in support.iter().enumerate() {
+            let mass = w * ys[k][i];
+            if mass > 0.0 {
+                let c = ssp.ch_model[columns[col].pick[i] as usize];
+                occupation[c as usize] += mass;
+                match list.iter_mut().find(|(x, _)| x.0 == c) {
+                    Some(e) => e.1 += mass,
+                    None => list.push((ChoiceId(c), mass)),
+                }
+            }
+        }
+        if list.is_empty() {
+            let col = support.get(heaviest).map(|&(c, _)| c).unwrap_or(0);
+            list.push((ChoiceId(ssp.ch_model[columns[col].pick[i] as usize]), 1.0));
+            fallback += 1;
+        }
+        list.sort_by_key(|(c, _)| c.0);
+    }
+    let mut toward: Option<Policy> = None;
+    for s in 0..model.num_states() {
+        let sid = StateId::new(s);
+        if model.is_goal(sid) || !lists[s].is_empty() {
+            continue;
+        }
+        let fb = toward.get_or_insert_with(|| Policy::toward_goal(model, ctx.problem.keep_choice));
+        lists[s].extend(fb.entries(sid));
+        fallback += 1;
+    }
+    Ok((Policy::from_lists(model, &lists)?, occupation, fallback))
+}
+
+/// The certified Lagrangian lower bound of `problem` at the prices `lambda` (cost bounds) and `mu` (reach
+/// bounds), for answers that come from another solver (the LP). Returns the bound and the sweeps spent.
+pub(crate) fn lagrangian_bound(
+    problem: &LpProblem<'_>,
+    index: &LpIndex,
+    lambda: &[f64],
+    mu: &[f64],
+    settings: &LpSettings,
+) -> (f64, usize) {
+    let model = problem.model;
+    let ssp = Ssp::new(model, index);
+    if ssp.stuck_initial > 0.0 {
+        return (f64::NAN, 0);
+    }
+    let acc: Vec<Vec<bool>> =
+        problem.reach.iter().map(|r| ssp.goals.iter().map(|&g| r.target[g as usize]).collect()).collect();
+    let mut cost_w = vec![0.0; model.cost_names().len()];
+    cost_w[problem.objective.as_usize()] = 1.0;
+    let mut constant = 0.0;
+    for (b, &l) in problem.bounds.iter().zip(lambda) {
+        cost_w[b.cost.as_usize()] += l.max(0.0);
+        constant -= l.max(0.0) * b.max;
+    }
+    for (r, &m) in problem.reach.iter().zip(mu) {
+        constant += m.max(0.0) * r.min_probability;
+    }
+    let reach_w: Vec<f64> = mu.iter().map(|m| m.max(0.0)).collect();
+    let start = Instant::now();
+    let mut ctx = Ctx { problem, ssp, acc, warm: None, sweeps: 0, pricings: 0, settings, start, reg: None };
+    let priced = ctx.price(&cost_w, &reach_w, 1e-16);
+    (priced.certified + constant, ctx.sweeps)
+}

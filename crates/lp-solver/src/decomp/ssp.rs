@@ -1,0 +1,1011 @@
+//! The problem's MDP as a stochastic shortest-path (SSP) problem: a compact copy of the kept choices in sweep
+//! order, and the kernels the decomposition runs on it (Gauss-Seidel value iteration, proper greedy policies,
+//! occupation measures of deterministic policies, the certified Lagrangian value).
+//!
+//! # Slots
+//! Values live in one array of `n + goals + 1` slots: the `n` transient states of the solve (numbered in
+//! breadth-first order of their hop distance to a terminal, closest first), one slot per goal state of the
+//! model, and one *sink* slot for the mass that a kept choice sends to a transient state outside the LP (the
+//! LP ignores that mass: it leaves without cost and without reaching a target, see [`crate::LpProblem`]).
+// Slot-indexed loops over several parallel arrays read better with the index.
+#![allow(clippy::needless_range_loop)]
+
+use lcmdp::{ChoiceId, CostId, Lcmdp, StateId};
+
+use crate::lp::{LpIndex, NONE};
+
+/// Pricing costs at most this fraction of the largest are zero for the choice of method (a master price of
+/// 1e-16 would otherwise pass for a cost and wreck the certificate's `kappa`).
+pub(crate) const ZERO_COST: f64 = 1e-12;
+
+/// Self-loop probabilities at least this close to 1 make a choice a pure self-loop (never proper).
+const PURE_LOOP: f64 = 1.0 - 1e-12;
+
+/// The kept part of the model, restricted to the states from which a terminal slot can be reached.
+///
+/// # Invariants
+/// - every choice's transitions lead to transient slots (`< n`), goal slots or the sink; self-loops are not in
+///   the lists but in `self_p`;
+/// - from every transient state some choice sequence reaches a terminal slot with positive probability;
+/// - state `i`'s choices have at least one successor slot `< i` or terminal (the breadth-first numbering).
+pub(crate) struct Ssp {
+    /// Transient states of the solve.
+    pub(crate) n: usize,
+    /// Model state of each transient slot.
+    pub(crate) state: Vec<u32>,
+    /// Choice range of each transient slot: `ch_ptr[i]..ch_ptr[i + 1]`.
+    pub(crate) ch_ptr: Vec<u32>,
+    /// Model choice of each local choice.
+    pub(crate) ch_model: Vec<u32>,
+    /// Slot of the state of each local choice.
+    ch_state: Vec<u32>,
+    /// Transition range of each local choice.
+    tr_ptr: Vec<u32>,
+    /// Successor slot of each transition.
+    tr_to: Vec<u32>,
+    /// Probability of each transition.
+    tr_p: Vec<f64>,
+    /// Self-loop probability of each local choice.
+    self_p: Vec<f64>,
+    /// Local choices with a transition into each transient slot (CSR over slots `0..n`).
+    rev_ptr: Vec<u32>,
+    rev_choice: Vec<u32>,
+    /// Model state of each goal slot.
+    pub(crate) goals: Vec<u32>,
+    /// Number of costs, and the costs of each local choice (`nk` per choice).
+    pub(crate) nk: usize,
+    costs: Vec<f64>,
+    /// Initial mass per transient slot and per goal slot.
+    beta: Vec<f64>,
+    beta_goal: Vec<f64>,
+    /// Initial mass on transient states in the LP from which no terminal can be reached (the LP is then
+    /// infeasible).
+    pub(crate) stuck_initial: f64,
+    /// Kept choices (of the LP) that no policy of the solve can use because they risk a state from which no
+    /// terminal can be reached.
+    pub(crate) dropped_choices: usize,
+}
+
+/// What an occupation measure says about a deterministic policy.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Values {
+    /// `E[sum C_k]` for every cost of the model.
+    pub(crate) costs: Vec<f64>,
+    /// Probability of absorption in each goal slot.
+    pub(crate) goal_mass: Vec<f64>,
+}
+
+impl Ssp {
+    /// The SSP of the LP's kept choices (`index`).
+    pub(crate) fn new(model: &Lcmdp, index: &LpIndex) -> Ssp {
+        let ns = model.num_states();
+        let in_lp = |s: usize| index.state_row[s] != NONE;
+        let mut allowed: Vec<bool> = (0..model.num_choices()).map(|c| index.choice_var[c] != NONE).collect();
+        let kept = allowed.iter().filter(|&&a| a).count();
+        // Fixpoint: `alive` = in-LP states that can reach a terminal (goal, or a state outside the LP) through
+        // allowed choices; choices that risk a non-alive in-LP state are disallowed.
+        let (order, alive) = loop {
+            let (order, alive) = backward_bfs(model, &allowed, &in_lp);
+            let mut changed = false;
+            for s in (0..ns).filter(|&s| in_lp(s)) {
+                for c in model.choice_range(StateId::new(s)) {
+                    if !allowed[c] {
+                        continue;
+                    }
+                    let (ts, ps) = model.successors(ChoiceId::new(c));
+                    let bad = !alive[s]
+                        || ts.iter().zip(ps).any(|(&t, &p)| p > 0.0 && in_lp(t as usize) && !alive[t as usize]);
+                    if bad {
+                        allowed[c] = false;
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                break (order, alive);
+            }
+        };
+        let n = order.len();
+        let goals: Vec<u32> = (0..ns as u32).filter(|&s| model.is_goal(StateId(s))).collect();
+        let sink = (n + goals.len()) as u32;
+        let mut slot = vec![sink; ns];
+        for (i, &s) in order.iter().enumerate() {
+            slot[s as usize] = i as u32;
+        }
+        for (g, &s) in goals.iter().enumerate() {
+            slot[s as usize] = (n + g) as u32;
+        }
+        let nk = model.cost_names().len();
+        let mut ssp = Ssp {
+            n,
+            state: order,
+            ch_ptr: Vec::with_capacity(n + 1),
+            ch_model: Vec::new(),
+            ch_state: Vec::new(),
+            tr_ptr: vec![0],
+            tr_to: Vec::new(),
+            tr_p: Vec::new(),
+            self_p: Vec::new(),
+            rev_ptr: Vec::new(),
+            rev_choice: Vec::new(),
+            goals,
+            nk,
+            costs: Vec::new(),
+            beta: vec![0.0; n],
+            beta_goal: Vec::new(),
+            stuck_initial: 0.0,
+            dropped_choices: 0,
+        };
+        ssp.ch_ptr.push(0);
+        for i in 0..n {
+            let s = ssp.state[i] as usize;
+            for c in model.choice_range(StateId::new(s)).filter(|&c| allowed[c]) {
+                let (ts, ps) = model.successors(ChoiceId::new(c));
+                let mut self_p = 0.0;
+                for (&t, &p) in ts.iter().zip(ps) {
+                    if p == 0.0 {
+                        continue;
+                    }
+                    if t as usize == s {
+                        self_p += p;
+                    } else {
+                        ssp.tr_to.push(slot[t as usize]);
+                        ssp.tr_p.push(p);
+                    }
+                }
+                ssp.tr_ptr.push(ssp.tr_to.len() as u32);
+                ssp.self_p.push(self_p);
+                ssp.ch_model.push(c as u32);
+                ssp.ch_state.push(i as u32);
+                ssp.costs.extend((0..nk).map(|k| model.cost(ChoiceId::new(c), CostId::new(k))));
+            }
+            ssp.ch_ptr.push(ssp.ch_model.len() as u32);
+        }
+        ssp.dropped_choices = kept - ssp.ch_model.len();
+        ssp.beta_goal = vec![0.0; ssp.goals.len()];
+        for &(s, p) in model.initial() {
+            let s = s.as_usize();
+            let k = slot[s] as usize;
+            if model.is_goal(StateId::new(s)) {
+                ssp.beta_goal[k - n] += p;
+            } else if k < n {
+                ssp.beta[k] += p;
+            } else if in_lp(s) && !alive[s] {
+                ssp.stuck_initial += p;
+            }
+        }
+        ssp.build_reverse();
+        ssp
+    }
+
+    /// Number of value slots (`n + goals + 1`).
+    pub(crate) fn slots(&self) -> usize {
+        self.n + self.goals.len() + 1
+    }
+
+    /// Number of local choices.
+    pub(crate) fn num_choices(&self) -> usize {
+        self.ch_model.len()
+    }
+
+    /// `sum_k weights[k] * C_k` for every local choice (the pricing cost).
+    pub(crate) fn combined_cost(&self, weights: &[f64]) -> Vec<f64> {
+        self.costs.chunks_exact(self.nk.max(1)).map(|c| c.iter().zip(weights).map(|(a, w)| a * w).sum()).collect()
+    }
+
+    /// Cost `k` of local choice `c`.
+    pub(crate) fn cost(&self, c: usize, k: usize) -> f64 {
+        self.costs[c * self.nk + k]
+    }
+
+    /// `Q(c) = cc[c] + sum P v`, self-loop included (the plain Bellman term).
+    #[inline]
+    fn q_plain(&self, cc: &[f64], v: &[f64], c: usize, vi: f64) -> f64 {
+        let mut q = cc[c] + self.self_p[c] * vi;
+        for e in self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize {
+            q += self.tr_p[e] * v[self.tr_to[e] as usize];
+        }
+        q
+    }
+
+    /// `Q(c)` with the self-loop solved out: `(cc[c] + sum_{t != s} P v(t)) / (1 - P(s|c))`; infinite for a pure
+    /// self-loop.
+    #[inline]
+    fn q_solved(&self, cc: &[f64], v: &[f64], c: usize) -> f64 {
+        let sp = self.self_p[c];
+        if sp >= PURE_LOOP {
+            return f64::INFINITY;
+        }
+        let mut q = cc[c];
+        for e in self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize {
+            q += self.tr_p[e] * v[self.tr_to[e] as usize];
+        }
+        q / (1.0 - sp)
+    }
+
+    /// Gauss-Seidel value iteration for `v = min_c (cc + P v)` on the transient slots (terminal slots of `v` are
+    /// fixed by the caller), closest-to-terminal first. Stops when a sweep changes no value by more than
+    /// `tol * max(1, max |v|)`; returns the number of sweeps, or `None` if `max_sweeps` passed first.
+    ///
+    /// Started below the fixed point (for example at `min terminal` with `cc >= 0`) every sweep stays below it
+    /// and `v <= T v` holds throughout: each iterate is then feasible for the dual LP. With zero-cost choices,
+    /// pass their end components (`mecs`): each is updated as one state (its best exit), which is what makes the
+    /// iteration from below climb to the optimum over proper policies instead of stalling in a cycle.
+    pub(crate) fn value_iteration(
+        &self,
+        cc: &[f64],
+        v: &mut [f64],
+        tol: f64,
+        max_sweeps: usize,
+        mecs: Option<&Mecs>,
+    ) -> Option<usize> {
+        if let Some(m) = mecs {
+            return self.value_iteration_mecs(cc, v, tol, max_sweeps, m);
+        }
+        let (mut smallest, mut stalled) = (f64::INFINITY, 0);
+        for sweep in 1..=max_sweeps {
+            let mut change = 0.0f64;
+            let mut scale = 1.0f64;
+            for i in 0..self.n {
+                let mut best = f64::INFINITY;
+                for c in self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize {
+                    let q = self.q_solved(cc, v, c);
+                    if q < best {
+                        best = q;
+                    }
+                }
+                change = change.max((best - v[i]).abs());
+                scale = scale.max(best.abs());
+                v[i] = best;
+            }
+            if change <= tol * scale {
+                return Some(sweep);
+            }
+            // At the rounding floor the change stops shrinking: that is as converged as doubles get.
+            if change < smallest {
+                smallest = change;
+                stalled = 0;
+            } else {
+                stalled += 1;
+                if stalled >= 8 && change <= 1e-12 * scale {
+                    return Some(sweep);
+                }
+            }
+        }
+        None
+    }
+
+    /// [`Ssp::value_iteration`] with zero-cost end components, each updated as one state (full sweeps).
+    fn value_iteration_mecs(&self, cc: &[f64], v: &mut [f64], tol: f64, max_sweeps: usize, m: &Mecs) -> Option<usize> {
+        let (mut smallest, mut stalled) = (f64::INFINITY, 0);
+        let mut seen = vec![0usize; m.first.len()];
+        for sweep in 1..=max_sweeps {
+            let mut change = 0.0f64;
+            let mut scale = 1.0f64;
+            for i in 0..self.n {
+                let best = if m.class[i] != NONE {
+                    let k = m.class[i] as usize;
+                    if seen[k] == sweep {
+                        continue;
+                    }
+                    seen[k] = sweep;
+                    let best = m.best_exit(self, cc, v, k);
+                    for &j in m.members(k) {
+                        change = change.max((best - v[j as usize]).abs());
+                        v[j as usize] = best;
+                    }
+                    scale = scale.max(best.abs());
+                    continue;
+                } else {
+                    let mut best = f64::INFINITY;
+                    for c in self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize {
+                        let q = self.q_solved(cc, v, c);
+                        if q < best {
+                            best = q;
+                        }
+                    }
+                    best
+                };
+                change = change.max((best - v[i]).abs());
+                scale = scale.max(best.abs());
+                v[i] = best;
+            }
+            if change <= tol * scale {
+                return Some(sweep);
+            }
+            // At the rounding floor the change stops shrinking: that is as converged as doubles get.
+            if change < smallest {
+                smallest = change;
+                stalled = 0;
+            } else {
+                stalled += 1;
+                if stalled >= 8 && change <= 1e-12 * scale {
+                    return Some(sweep);
+                }
+            }
+        }
+        None
+    }
+
+    /// The transient slots sorted by increasing `v` (ties by slot, so the order is deterministic): the direction
+    /// in which a policy that is greedy for `v` flows, and hence a good Gauss-Seidel order (see [`Ssp::permuted`]).
+    pub(crate) fn value_order(&self, v: &[f64]) -> Vec<u32> {
+        let mut keyed: Vec<(f64, u32)> = (0..self.n as u32).map(|i| (v[i as usize], i)).collect();
+        keyed.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        keyed.into_iter().map(|(_, i)| i).collect()
+    }
+
+    /// The same SSP with its transient slots renumbered: new slot `k` is old slot `order[k]` (terminal slots keep
+    /// their numbers). Value iteration sweeps slots in increasing order and reads them sequentially, so storing
+    /// the states in the order of increasing value (the way the optimal policy flows) makes every sweep carry
+    /// information much farther at the same memory speed. Returns the SSP and the new number of every old local
+    /// choice.
+    pub(crate) fn permuted(&self, order: &[u32]) -> (Ssp, Vec<u32>) {
+        let n = self.n;
+        let mut new_of = vec![0u32; n];
+        for (k, &i) in order.iter().enumerate() {
+            new_of[i as usize] = k as u32;
+        }
+        let map = |t: u32| if (t as usize) < n { new_of[t as usize] } else { t };
+        let mut choice_map = vec![0u32; self.num_choices()];
+        let mut out = Ssp {
+            n,
+            state: order.iter().map(|&i| self.state[i as usize]).collect(),
+            ch_ptr: Vec::with_capacity(n + 1),
+            ch_model: Vec::with_capacity(self.num_choices()),
+            ch_state: Vec::with_capacity(self.num_choices()),
+            tr_ptr: Vec::with_capacity(self.tr_ptr.len()),
+            tr_to: Vec::with_capacity(self.tr_to.len()),
+            tr_p: Vec::with_capacity(self.tr_p.len()),
+            self_p: Vec::with_capacity(self.num_choices()),
+            rev_ptr: Vec::new(),
+            rev_choice: Vec::new(),
+            goals: self.goals.clone(),
+            nk: self.nk,
+            costs: Vec::with_capacity(self.costs.len()),
+            beta: order.iter().map(|&i| self.beta[i as usize]).collect(),
+            beta_goal: self.beta_goal.clone(),
+            stuck_initial: self.stuck_initial,
+            dropped_choices: self.dropped_choices,
+        };
+        out.ch_ptr.push(0);
+        out.tr_ptr.push(0);
+        for (k, &i) in order.iter().enumerate() {
+            let i = i as usize;
+            for c in self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize {
+                choice_map[c] = out.ch_model.len() as u32;
+                out.ch_model.push(self.ch_model[c]);
+                out.ch_state.push(k as u32);
+                out.self_p.push(self.self_p[c]);
+                out.costs.extend_from_slice(&self.costs[c * self.nk..(c + 1) * self.nk]);
+                for e in self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize {
+                    out.tr_to.push(map(self.tr_to[e]));
+                    out.tr_p.push(self.tr_p[e]);
+                }
+                out.tr_ptr.push(out.tr_to.len() as u32);
+            }
+            out.ch_ptr.push(out.ch_model.len() as u32);
+        }
+        out.build_reverse();
+        (out, choice_map)
+    }
+
+    /// Builds the reverse adjacency (`rev_ptr`, `rev_choice`) from the transitions.
+    fn build_reverse(&mut self) {
+        let n = self.n;
+        let mut count = vec![0u32; n + 1];
+        for &t in &self.tr_to {
+            if (t as usize) < n {
+                count[t as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            count[i + 1] += count[i];
+        }
+        let mut fill = count.clone();
+        let mut rev = vec![0u32; count[n] as usize];
+        for c in 0..self.ch_model.len() {
+            for e in self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize {
+                let t = self.tr_to[e] as usize;
+                if t < n {
+                    rev[fill[t] as usize] = c as u32;
+                    fill[t] += 1;
+                }
+            }
+        }
+        self.rev_ptr = count;
+        self.rev_choice = rev;
+    }
+
+    /// The end components of the sub-MDP of zero-cost choices with at least two states (maximal), or `None`
+    /// if there is none. Found by the classic refinement: strongly connected components of the zero-cost
+    /// choices that stay among transient states, minus the choices that leave their component, until stable.
+    pub(crate) fn zero_cost_mecs(&self, cc: &[f64]) -> Option<Mecs> {
+        let n = self.n;
+        let zero = Self::zero_threshold(cc);
+        let mut inside: Vec<bool> = (0..self.num_choices())
+            .map(|c| {
+                cc[c] <= zero
+                    && self.self_p[c] < PURE_LOOP
+                    && (self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize).all(|e| (self.tr_to[e] as usize) < n)
+            })
+            .collect();
+        if !inside.iter().any(|&x| x) {
+            return None;
+        }
+        // States with no inside choice cannot be in an end component, nor can any choice that may enter one:
+        // peel them off by a worklist (linear), and recompute components only when a choice left its component.
+        let mut count = vec![0u32; n];
+        for c in 0..self.num_choices() {
+            if inside[c] {
+                count[self.ch_state[c] as usize] += 1;
+            }
+        }
+        let mut queue: Vec<u32> = (0..n as u32).filter(|&i| count[i as usize] == 0).collect();
+        loop {
+            let mut head = 0;
+            while head < queue.len() {
+                let t = queue[head] as usize;
+                head += 1;
+                for &c in &self.rev_choice[self.rev_ptr[t] as usize..self.rev_ptr[t + 1] as usize] {
+                    let c = c as usize;
+                    if inside[c] {
+                        inside[c] = false;
+                        let i = self.ch_state[c] as usize;
+                        count[i] -= 1;
+                        if count[i] == 0 {
+                            queue.push(i as u32);
+                        }
+                    }
+                }
+            }
+            queue.clear();
+            let comp = self.scc(&inside);
+            let mut changed = false;
+            for c in 0..self.num_choices() {
+                if !inside[c] {
+                    continue;
+                }
+                let i = self.ch_state[c] as usize;
+                let leaves = (self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize)
+                    .any(|e| comp[self.tr_to[e] as usize] != comp[i]);
+                if leaves {
+                    inside[c] = false;
+                    changed = true;
+                    count[i] -= 1;
+                    if count[i] == 0 {
+                        queue.push(i as u32);
+                    }
+                }
+            }
+            if changed {
+                continue;
+            }
+            // Components of at least two states whose states all keep an inside choice.
+            let mut size = vec![0u32; n];
+            let mut has = vec![false; n];
+            for c in 0..self.num_choices() {
+                if inside[c] {
+                    has[self.ch_state[c] as usize] = true;
+                }
+            }
+            for i in 0..n {
+                if has[i] {
+                    size[comp[i] as usize] += 1;
+                }
+            }
+            let mut id = vec![NONE; n];
+            let mut class = vec![NONE; n];
+            let mut count = 0u32;
+            for i in 0..n {
+                let k = comp[i] as usize;
+                if has[i] && size[k] >= 2 {
+                    if id[k] == NONE {
+                        id[k] = count;
+                        count += 1;
+                    }
+                    class[i] = id[k];
+                }
+            }
+            if count == 0 {
+                return None;
+            }
+            let mut ptr = vec![0u32; count as usize + 1];
+            for &k in &class {
+                if k != NONE {
+                    ptr[k as usize + 1] += 1;
+                }
+            }
+            for k in 0..count as usize {
+                ptr[k + 1] += ptr[k];
+            }
+            let mut fill = ptr.clone();
+            let mut list = vec![0u32; ptr[count as usize] as usize];
+            let mut first = vec![NONE; count as usize];
+            for (i, &k) in class.iter().enumerate() {
+                if k != NONE {
+                    list[fill[k as usize] as usize] = i as u32;
+                    fill[k as usize] += 1;
+                    if first[k as usize] == NONE {
+                        first[k as usize] = i as u32;
+                    }
+                }
+            }
+            return Some(Mecs { class, ptr, list, first });
+        }
+    }
+
+    /// Strongly connected components (Tarjan, iterative) of the graph on transient slots whose edges are the
+    /// transitions of the `inside` choices. Returns a component id per slot.
+    fn scc(&self, inside: &[bool]) -> Vec<u32> {
+        let n = self.n;
+        let mut index = vec![NONE; n];
+        let mut low = vec![0u32; n];
+        let mut on_stack = vec![false; n];
+        let mut comp = vec![NONE; n];
+        let mut stack: Vec<u32> = Vec::new();
+        // Call stack: (node, next choice, next transition within that choice).
+        let mut calls: Vec<(u32, u32, u32)> = Vec::new();
+        let mut next = 0u32;
+        let mut ncomp = 0u32;
+        for root in 0..n {
+            if index[root] != NONE {
+                continue;
+            }
+            calls.push((root as u32, self.ch_ptr[root], 0));
+            index[root] = next;
+            low[root] = next;
+            next += 1;
+            stack.push(root as u32);
+            on_stack[root] = true;
+            while let Some(&mut (v, ref mut c, ref mut e)) = calls.last_mut() {
+                let v = v as usize;
+                let mut descend = None;
+                while (*c as usize) < self.ch_ptr[v + 1] as usize {
+                    let ch = *c as usize;
+                    if !inside[ch] {
+                        *c += 1;
+                        *e = 0;
+                        continue;
+                    }
+                    let start = self.tr_ptr[ch] as usize;
+                    let end = self.tr_ptr[ch + 1] as usize;
+                    if start + (*e as usize) >= end {
+                        *c += 1;
+                        *e = 0;
+                        continue;
+                    }
+                    let w = self.tr_to[start + *e as usize] as usize;
+                    *e += 1;
+                    if index[w] == NONE {
+                        descend = Some(w);
+                        break;
+                    } else if on_stack[w] {
+                        low[v] = low[v].min(index[w]);
+                    }
+                }
+                if let Some(w) = descend {
+                    index[w] = next;
+                    low[w] = next;
+                    next += 1;
+                    stack.push(w as u32);
+                    on_stack[w] = true;
+                    calls.push((w as u32, self.ch_ptr[w], 0));
+                    continue;
+                }
+                // v is finished.
+                calls.pop();
+                if low[v] == index[v] {
+                    loop {
+                        let w = stack.pop().expect("tarjan stack") as usize;
+                        on_stack[w] = false;
+                        comp[w] = ncomp;
+                        if w == v {
+                            break;
+                        }
+                    }
+                    ncomp += 1;
+                }
+                if let Some(&(u, _, _)) = calls.last() {
+                    let u = u as usize;
+                    low[u] = low[u].min(low[v]);
+                }
+            }
+        }
+        comp
+    }
+
+    /// `max_i (v(i) - (T v)(i))^+`: by how much `v` fails the dual constraints `v(i) <= cc(c) + sum P v`.
+    pub(crate) fn dual_violation(&self, cc: &[f64], v: &[f64]) -> f64 {
+        let mut worst = 0.0f64;
+        for i in 0..self.n {
+            let mut best = f64::INFINITY;
+            for c in self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize {
+                best = best.min(self.q_plain(cc, v, c, v[i]));
+            }
+            worst = worst.max(v[i] - best);
+        }
+        worst
+    }
+
+    /// The smallest pricing cost of any choice (`kappa` of the certificate).
+    pub(crate) fn min_cost(cc: &[f64]) -> f64 {
+        cc.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    /// Pricing costs at or below this are treated as zero (a relative [`ZERO_COST`] of the largest one).
+    pub(crate) fn zero_threshold(cc: &[f64]) -> f64 {
+        ZERO_COST * cc.iter().copied().fold(0.0f64, f64::max)
+    }
+
+    /// Whether every choice costs something (more than [`Ssp::zero_threshold`]).
+    pub(crate) fn positive_costs(cc: &[f64]) -> bool {
+        Self::min_cost(cc) > Self::zero_threshold(cc)
+    }
+
+    /// A proper deterministic policy that is greedy for `v` (one local choice per transient slot).
+    ///
+    /// With every pricing cost positive the greedy choice is proper whenever `v` is close to the fixed point
+    /// (an improper policy has infinite cost). With zero-cost choices ties can hide cycles and very slow
+    /// policies: among the choices whose `Q` is within `tie` of the best, take the one with the fewest expected
+    /// steps to a terminal (a second, lexicographic shortest-path problem with unit costs on those choices).
+    /// States that are still not proper (value iteration stopped early) get a choice toward the proper ones
+    /// (an attractor computed backward from the terminals), so the result is always proper.
+    pub(crate) fn greedy_proper(&self, cc: &[f64], v: &[f64], tie: f64, max_sweeps: usize) -> Vec<u32> {
+        let n = self.n;
+        let mut best = vec![f64::INFINITY; n];
+        let mut pick = vec![NONE; n];
+        for i in 0..n {
+            for c in self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize {
+                let q = self.q_solved(cc, v, c);
+                if q < best[i] {
+                    best[i] = q;
+                    pick[i] = c as u32;
+                }
+            }
+        }
+        let near: Vec<bool> = (0..self.num_choices())
+            .map(|c| {
+                let i = self.ch_state[c] as usize;
+                self.q_solved(cc, v, c) <= best[i] + tie * best[i].abs().max(1.0)
+            })
+            .collect();
+        if !Self::positive_costs(cc) {
+            // Expected steps to a terminal over the near-optimal choices, by value iteration from below.
+            let unit: Vec<f64> = near.iter().map(|&x| if x { 1.0 } else { f64::INFINITY }).collect();
+            let mut t = vec![0.0; self.slots()];
+            for _ in 0..max_sweeps {
+                let mut change = 0.0f64;
+                let mut scale = 1.0f64;
+                for i in 0..n {
+                    let mut b = f64::INFINITY;
+                    for c in self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize {
+                        b = b.min(self.q_solved(&unit, &t, c));
+                    }
+                    if b.is_finite() {
+                        change = change.max(b - t[i]);
+                        scale = scale.max(b);
+                        t[i] = b;
+                    }
+                }
+                if change <= 1e-9 * scale {
+                    break;
+                }
+            }
+            for i in 0..n {
+                let mut b = f64::INFINITY;
+                for c in self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize {
+                    let q = self.q_solved(&unit, &t, c);
+                    if q < b {
+                        b = q;
+                        pick[i] = c as u32;
+                    }
+                }
+            }
+        }
+        let proper = self.proper_states(&pick);
+        if proper.iter().all(|&p| p) {
+            return pick;
+        }
+        for i in 0..n {
+            if !proper[i] {
+                pick[i] = NONE;
+            }
+        }
+        // Backward from the proper states and the terminals: a newly reached state takes, among its near-optimal
+        // choices (else among all), the one most likely to move into the assigned set.
+        let into_assigned = |c: usize, pick: &[u32]| -> f64 {
+            (self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize)
+                .filter(|&e| {
+                    let t = self.tr_to[e] as usize;
+                    t >= n || pick[t] != NONE
+                })
+                .map(|e| self.tr_p[e])
+                .sum()
+        };
+        let mut queue: Vec<u32> = (0..n as u32).filter(|&i| pick[i as usize] != NONE).collect();
+        for i in 0..n {
+            if pick[i] == NONE
+                && (self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize).any(|c| {
+                    (self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize).any(|e| self.tr_to[e] as usize >= n)
+                })
+            {
+                queue.push(i as u32);
+                pick[i] = NONE - 1; // placeholder: assigned below
+            }
+        }
+        for &i in &queue {
+            let i = i as usize;
+            if pick[i] == NONE - 1 {
+                pick[i] = NONE;
+                pick[i] = self.attract(i, &pick, &near, &into_assigned);
+            }
+        }
+        let mut head = 0;
+        while head < queue.len() {
+            let t = queue[head] as usize;
+            head += 1;
+            for &c in &self.rev_choice[self.rev_ptr[t] as usize..self.rev_ptr[t + 1] as usize] {
+                let i = self.ch_state[c as usize] as usize;
+                if pick[i] == NONE {
+                    pick[i] = self.attract(i, &pick, &near, &into_assigned);
+                    queue.push(i as u32);
+                }
+            }
+        }
+        pick
+    }
+
+    /// The choice of state `i` most likely to move into the assigned set, near-optimal ones first.
+    fn attract(&self, i: usize, pick: &[u32], near: &[bool], into: &dyn Fn(usize, &[u32]) -> f64) -> u32 {
+        let range = self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize;
+        let score = |c: usize| (into(c, pick) > 0.0, near[c], into(c, pick));
+        range
+            .max_by(|&a, &b| {
+                let (x, y) = (score(a), score(b));
+                (x.0, x.1).cmp(&(y.0, y.1)).then(x.2.total_cmp(&y.2))
+            })
+            .expect("a transient slot has a choice") as u32
+    }
+
+    /// Which transient slots reach a terminal with positive probability under the deterministic policy `pick`
+    /// (a backward search over the policy's transitions).
+    pub(crate) fn proper_states(&self, pick: &[u32]) -> Vec<bool> {
+        let n = self.n;
+        let mut ok = vec![false; n];
+        let mut queue: Vec<u32> = Vec::new();
+        for i in 0..n {
+            let c = pick[i] as usize;
+            if pick[i] != NONE
+                && (self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize).any(|e| self.tr_to[e] as usize >= n)
+            {
+                ok[i] = true;
+                queue.push(i as u32);
+            }
+        }
+        let mut head = 0;
+        while head < queue.len() {
+            let t = queue[head] as usize;
+            head += 1;
+            for &c in &self.rev_choice[self.rev_ptr[t] as usize..self.rev_ptr[t + 1] as usize] {
+                let i = self.ch_state[c as usize] as usize;
+                if !ok[i] && pick[i] == c {
+                    ok[i] = true;
+                    queue.push(i as u32);
+                }
+            }
+        }
+        ok
+    }
+
+    /// The expected visits `x` of every transient slot under the deterministic policy `pick`, by Gauss-Seidel on
+    /// `x = beta + P_pi^T x`, in decreasing slot order (the direction of the flow: slots are numbered from the
+    /// terminals outward). Stops when a sweep changes no value by more than
+    /// `tol * max(1, max x)`; `None` if `max_sweeps` passed first (an improper policy never converges).
+    pub(crate) fn occupation(&self, pick: &[u32], tol: f64, max_sweeps: usize) -> Option<(Vec<f64>, usize)> {
+        let n = self.n;
+        // Incoming transitions of P_pi, CSR over transient slots.
+        let mut ptr = vec![0u32; n + 1];
+        for &c in pick {
+            for e in self.tr_ptr[c as usize] as usize..self.tr_ptr[c as usize + 1] as usize {
+                let t = self.tr_to[e] as usize;
+                if t < n {
+                    ptr[t + 1] += 1;
+                }
+            }
+        }
+        for i in 0..n {
+            ptr[i + 1] += ptr[i];
+        }
+        let mut fill = ptr.clone();
+        let mut from = vec![0u32; ptr[n] as usize];
+        let mut prob = vec![0.0f64; ptr[n] as usize];
+        for (j, &c) in pick.iter().enumerate() {
+            for e in self.tr_ptr[c as usize] as usize..self.tr_ptr[c as usize + 1] as usize {
+                let t = self.tr_to[e] as usize;
+                if t < n {
+                    let k = fill[t] as usize;
+                    from[k] = j as u32;
+                    prob[k] = self.tr_p[e];
+                    fill[t] += 1;
+                }
+            }
+        }
+        let mut x = vec![0.0f64; n];
+        for sweep in 1..=max_sweeps {
+            let mut change = 0.0f64;
+            let mut scale = 1.0f64;
+            for i in (0..n).rev() {
+                let mut inflow = self.beta[i];
+                for k in ptr[i] as usize..ptr[i + 1] as usize {
+                    inflow += prob[k] * x[from[k] as usize];
+                }
+                let sp = self.self_p[pick[i] as usize];
+                let xi = if sp >= PURE_LOOP { f64::INFINITY } else { inflow / (1.0 - sp) };
+                if !xi.is_finite() {
+                    return None;
+                }
+                change = change.max((xi - x[i]).abs());
+                scale = scale.max(xi);
+                x[i] = xi;
+            }
+            if change <= tol * scale {
+                return Some((x, sweep));
+            }
+        }
+        None
+    }
+
+    /// Every cost and the absorption probability of every goal slot, from the occupation `x` of `pick`.
+    pub(crate) fn values(&self, pick: &[u32], x: &[f64]) -> Values {
+        let n = self.n;
+        let mut costs = vec![0.0; self.nk];
+        let mut goal_mass = self.beta_goal.clone();
+        for (i, &c) in pick.iter().enumerate() {
+            let c = c as usize;
+            for (k, total) in costs.iter_mut().enumerate() {
+                *total += x[i] * self.cost(c, k);
+            }
+            for e in self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize {
+                let t = self.tr_to[e] as usize;
+                if t >= n && t < n + self.goals.len() {
+                    goal_mass[t - n] += x[i] * self.tr_p[e];
+                }
+            }
+        }
+        Values { costs, goal_mass }
+    }
+
+    /// `sum beta v` over transient and goal slots (the sink's value is 0).
+    pub(crate) fn initial_value(&self, v: &[f64]) -> f64 {
+        let n = self.n;
+        let transient: f64 = self.beta.iter().zip(&v[..n]).map(|(b, x)| b * x).sum();
+        let goal: f64 = self.beta_goal.iter().zip(&v[n..n + self.goals.len()]).map(|(b, x)| b * x).sum();
+        transient + goal
+    }
+
+    /// A value vector that satisfies the dual constraints `w(i) <= cc(c) + sum P w` exactly (up to rounding), made
+    /// from the approximate fixed point `v`, and `sum beta w`; `None` when no such vector follows from `v`.
+    ///
+    /// With `eps = dual_violation(v)`, `kappa = min cc > 0` and `M >= -min terminal` (so that `u = v + M` is
+    /// non-negative on the terminal slots), `w = alpha (v + M) - M` with `alpha = kappa / (kappa + eps)` is
+    /// feasible: `(T w)(i) >= alpha (T u)(i) + (1 - alpha) kappa - M >= alpha (u(i) - eps) + (1 - alpha) kappa - M
+    /// = w(i)`, because `cc >= kappa` and the terminal values are unchanged. With `eps = 0` it is `v` itself.
+    pub(crate) fn dual_feasible_value(&self, cc: &[f64], v: &[f64]) -> Option<f64> {
+        let eps = self.dual_violation(cc, v);
+        if eps == 0.0 {
+            return Some(self.initial_value(v));
+        }
+        let kappa = Self::min_cost(cc);
+        if !Self::positive_costs(cc) {
+            return None;
+        }
+        let n = self.n;
+        let m = v[n..].iter().fold(0.0f64, |a, &t| a.max(-t));
+        let alpha = kappa / (kappa + eps);
+        let mut w = v.to_vec();
+        for x in &mut w[..n] {
+            *x = alpha * (*x + m) - m;
+        }
+        Some(self.initial_value(&w))
+    }
+}
+
+/// Breadth-first search backward from the terminals (goal states and transient states outside the LP) over the
+/// allowed choices of in-LP states. Returns the in-LP states reached, in order of discovery (hop distance to a
+/// terminal), and the reached mask.
+fn backward_bfs(model: &Lcmdp, allowed: &[bool], in_lp: &dyn Fn(usize) -> bool) -> (Vec<u32>, Vec<bool>) {
+    let ns = model.num_states();
+    // Predecessor states through allowed choices (CSR by target), in-LP sources only.
+    let mut ptr = vec![0u32; ns + 1];
+    let each = |f: &mut dyn FnMut(usize, usize)| {
+        for s in (0..ns).filter(|&s| in_lp(s)) {
+            for c in model.choice_range(StateId::new(s)).filter(|&c| allowed[c]) {
+                let (ts, ps) = model.successors(ChoiceId::new(c));
+                for (&t, &p) in ts.iter().zip(ps) {
+                    if p > 0.0 && t as usize != s {
+                        f(s, t as usize);
+                    }
+                }
+            }
+        }
+    };
+    each(&mut |_, t| ptr[t + 1] += 1);
+    for i in 0..ns {
+        ptr[i + 1] += ptr[i];
+    }
+    let mut fill = ptr.clone();
+    let mut pred = vec![0u32; ptr[ns] as usize];
+    each(&mut |s, t| {
+        pred[fill[t] as usize] = s as u32;
+        fill[t] += 1;
+    });
+    let mut reached = vec![false; ns];
+    let mut frontier: Vec<u32> = (0..ns as u32).filter(|&s| !in_lp(s as usize)).collect();
+    for &t in &frontier {
+        reached[t as usize] = true;
+    }
+    let mut order = Vec::new();
+    let mut head = 0;
+    while head < frontier.len() {
+        let t = frontier[head] as usize;
+        head += 1;
+        for &s in &pred[ptr[t] as usize..ptr[t + 1] as usize] {
+            if !reached[s as usize] {
+                reached[s as usize] = true;
+                order.push(s);
+                frontier.push(s);
+            }
+        }
+    }
+    let alive = (0..ns).map(|s| in_lp(s) && reached[s]).collect();
+    (order, alive)
+}
+
+/// Zero-cost end components of an [`Ssp`] (at least two states each), as classes of transient slots.
+pub(crate) struct Mecs {
+    /// Component of each transient slot, or [`NONE`].
+    class: Vec<u32>,
+    /// Members of each component (CSR), in slot order.
+    ptr: Vec<u32>,
+    list: Vec<u32>,
+    /// The first member of each component in sweep order.
+    first: Vec<u32>,
+}
+
+impl Mecs {
+    /// Whether transient slot `i` is in a component.
+    #[cfg(test)]
+    pub(crate) fn contains(&self, i: usize) -> bool {
+        self.class[i] != NONE
+    }
+
+    fn members(&self, k: usize) -> &[u32] {
+        &self.list[self.ptr[k] as usize..self.ptr[k + 1] as usize]
+    }
+
+    /// The value of component `k` as one state: the best choice of any member that can leave it, with the mass
+    /// that stays inside solved out (`(cc + sum_out P v) / (1 - P(inside))`).
+    fn best_exit(&self, ssp: &Ssp, cc: &[f64], v: &[f64], k: usize) -> f64 {
+        let mut best = f64::INFINITY;
+        for &i in self.members(k) {
+            let i = i as usize;
+            for c in ssp.ch_ptr[i] as usize..ssp.ch_ptr[i + 1] as usize {
+                let mut stay = ssp.self_p[c];
+                let mut q = cc[c];
+                for e in ssp.tr_ptr[c] as usize..ssp.tr_ptr[c + 1] as usize {
+                    let t = ssp.tr_to[e] as usize;
+                    if t < ssp.n && self.class[t] == k as u32 {
+                        stay += ssp.tr_p[e];
+                    } else {
+                        q += ssp.tr_p[e] * v[t];
+                    }
+                }
+                if stay < PURE_LOOP {
+                    best = best.min(q / (1.0 - stay));
+                }
+            }
+        }
+        best
+    }
+}

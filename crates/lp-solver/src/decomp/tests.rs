@@ -1,0 +1,273 @@
+//! The decomposition against hand-derived answers and against the clarabel LP (the exact reference) on random
+//! models, with one and two reach bounds, feasible and infeasible.
+
+use lcmdp::{CostId, LcmdpBuilder, StateId};
+use proptest::prelude::*;
+
+use crate::solve::tests::{
+    all_deterministic, chain, close, evaluate, min_risk_with_length, random_model, reach_problem, two_goals, two_way,
+};
+use crate::{CostBound, Error, LpProblem, LpSettings, LpSolution, LpStatus, Method, ReachBound, Sense, solve};
+
+const RISK: CostId = CostId(0);
+const LENGTH: CostId = CostId(1);
+
+fn settings(method: Method) -> LpSettings {
+    LpSettings { method, ..LpSettings::default() }
+}
+
+fn cg(p: &LpProblem<'_>) -> LpSolution {
+    solve(p, &settings(Method::Decomposition)).unwrap()
+}
+
+#[track_caller]
+fn assert_close(a: f64, b: f64, tol: f64) {
+    assert!(close(a, b, tol), "{a} != {b} (tol {tol})");
+}
+
+/// The policy as `(choice, probability)` lists, for the brute-force evaluator.
+fn lists(sol: &LpSolution, n: usize) -> Vec<Vec<(usize, f64)>> {
+    let policy = sol.policy.as_ref().expect("a policy");
+    (0..n).map(|s| policy.entries(StateId::new(s)).map(|(c, q)| (c.as_usize(), q)).collect()).collect()
+}
+
+#[test]
+fn chain_is_exact_and_certified() {
+    // By hand: risk 0.2 + 0.3 * 2 visits = 0.8, length 1 + 2 * 2 = 5; no choice, so the bound is the value.
+    let m = chain();
+    let sol = cg(&LpProblem::new(&m, RISK));
+    assert_eq!((sol.status, sol.method), (LpStatus::Optimal, Method::Decomposition));
+    assert_close(sol.objective, 0.8, 1e-12);
+    assert_close(sol.costs[1], 5.0, 1e-12);
+    assert_close(sol.lower_bound, 0.8, 1e-9);
+    assert!(sol.lower_bound <= sol.objective + 1e-12);
+}
+
+#[test]
+fn mixing_two_policies_meets_the_budget_exactly() {
+    // The crate example: safe (risk 0, length 4) and fast (risk 1, length 2 in expectation). With length <= 3
+    // the optimum mixes them half and half as policies; as a stationary policy pi(safe) = 1/3 (the fast
+    // policy's occupation of state 0 is 2, the safe one's is 1: 0.5 * 1 / (0.5 * 1 + 0.5 * 2)). Risk 1, dual 1.
+    let m = two_way();
+    let sol = cg(&min_risk_with_length(&m, 3.0));
+    assert_eq!(sol.status, LpStatus::Optimal);
+    assert_close(sol.objective, 1.0, 1e-9);
+    assert_close(sol.costs[1], 3.0, 1e-9);
+    assert_close(sol.bound_duals[0], 1.0, 1e-6);
+    assert!(sol.lower_bound <= sol.objective + 1e-9 && sol.lower_bound >= sol.objective - 1e-8);
+    let pi = lists(&sol, 2);
+    let safe = pi[0].iter().find(|(c, _)| *c == 0).map_or(0.0, |x| x.1);
+    assert_close(safe, 1.0 / 3.0, 1e-9);
+    let (costs, _) = evaluate(&m, &pi, &[false, true]).unwrap();
+    assert_close(costs[0], 1.0, 1e-9);
+    assert_close(costs[1], 3.0, 1e-9);
+}
+
+#[test]
+fn reach_price_matches_the_hand_slope() {
+    // As in the LP test: length 5/3 at P_l = 0.7, reach price 20/3, the length bound slack.
+    let (m, target) = two_goals();
+    let sol = cg(&reach_problem(&m, &target, 10.0, 0.7));
+    assert_eq!(sol.status, LpStatus::Optimal);
+    assert_close(sol.objective, 5.0 / 3.0, 1e-9);
+    assert_close(sol.reach_probabilities[0], 0.7, 1e-9);
+    assert_close(sol.reach_duals[0], 20.0 / 3.0, 1e-6);
+    assert!(sol.bound_duals[0].abs() < 1e-6);
+}
+
+#[test]
+fn infeasible_problems_get_the_lps_diagnosis() {
+    let m = two_way();
+    let (g, target) = two_goals();
+    let mut both = LpProblem::new(&m, RISK);
+    both.bounds.push(CostBound { cost: LENGTH, max: 3.0 });
+    both.bounds.push(CostBound { cost: RISK, max: 0.5 });
+    let cases = [
+        (min_risk_with_length(&m, 1.5), "bound on 'length' cannot be met: the minimum expected length is 2 > 1.5"),
+        (both, "the bounds on 'length', 'risk' can each be met alone but not together"),
+        (
+            reach_problem(&g, &target, 2.0, 0.8),
+            "reach bound 'acc' cannot be met: the largest probability that the cost bounds allow is 0.75 < 0.8",
+        ),
+        (
+            reach_problem(&g, &target, 0.5, 0.7),
+            "bound on 'length' cannot be met: the minimum expected length is 1 > 0.5",
+        ),
+    ];
+    for (p, message) in &cases {
+        let lp = solve(p, &LpSettings::default()).unwrap();
+        let dc = cg(p);
+        assert_eq!(lp.status, LpStatus::Infeasible);
+        assert_eq!(dc.status, LpStatus::Infeasible);
+        let (a, b) = (lp.diagnosis.unwrap(), dc.diagnosis.unwrap());
+        assert_eq!(a.message, *message);
+        assert_eq!(b.message, *message);
+        assert_eq!(a.cost_bounds_feasible, b.cost_bounds_feasible);
+        for (x, y) in a.min_costs.iter().zip(&b.min_costs) {
+            assert_eq!(x.0, y.0);
+            assert_close(x.1, y.1, 1e-6);
+        }
+        for (x, y) in a.max_reach_probability.iter().zip(&b.max_reach_probability) {
+            assert_eq!(x.is_some(), y.is_some());
+            if let (Some(x), Some(y)) = (x, y) {
+                assert_close(*x, *y, 1e-6);
+            }
+        }
+    }
+}
+
+#[test]
+fn no_way_to_the_goal_is_a_flow_infeasibility() {
+    // 0 -> 1 -> 0 forever: the kept choices never reach the goal 2.
+    let mut b = LcmdpBuilder::new(3, &["risk", "length"]);
+    b.add_choice(StateId(0), "go", &[(StateId(1), 1.0)], &[1.0, 1.0]);
+    b.add_choice(StateId(0), "exit", &[(StateId(2), 1.0)], &[1.0, 1.0]);
+    b.add_choice(StateId(1), "back", &[(StateId(0), 1.0)], &[1.0, 1.0]);
+    b.set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
+    let m = b.build().unwrap();
+    let keep = [true, false, true];
+    let mut p = LpProblem::new(&m, RISK);
+    p.keep_choice = Some(&keep);
+    let sol = cg(&p);
+    assert_eq!(sol.status, LpStatus::Infeasible);
+    assert!(!sol.diagnosis.unwrap().flow_feasible);
+    assert!(solve(&p, &LpSettings::default()).unwrap().status.is_infeasible());
+}
+
+#[test]
+fn maximising_is_left_to_the_lp() {
+    // The unbounded case of the LP tests: a free cycle of positive length. The decomposition refuses to
+    // maximise with a clear error; `auto` hands the problem to the LP, which reports it unbounded.
+    let mut b = LcmdpBuilder::new(3, &["risk", "length"]);
+    b.add_choice(StateId(0), "go", &[(StateId(2), 1.0)], &[0.0, 1.0]);
+    b.add_choice(StateId(0), "loop", &[(StateId(1), 1.0)], &[0.0, 1.0]);
+    b.add_choice(StateId(1), "back", &[(StateId(0), 1.0)], &[0.0, 1.0]);
+    b.set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
+    let m = b.build().unwrap();
+    let mut p = LpProblem::new(&m, LENGTH);
+    p.sense = Sense::Maximize;
+    let err = solve(&p, &settings(Method::Decomposition)).unwrap_err();
+    assert!(matches!(err, Error::Settings(_)));
+    assert!(err.to_string().contains("minimises only"), "{err}");
+    let auto = solve(&p, &settings(Method::Auto)).unwrap();
+    assert_eq!((auto.status, auto.method), (LpStatus::Unbounded, Method::Lp));
+    // Minimising it works: `go` at once, length 1, and zero-cost-free cycles are no trap.
+    p.sense = Sense::Minimize;
+    assert_close(cg(&p).objective, 1.0, 1e-12);
+}
+
+#[test]
+fn zero_cost_cycles_do_not_trap_the_pricing_policy() {
+    // 0 <-> 1 at zero cost, 1 -> goal at zero cost: every policy that eventually leaves is optimal (value 0),
+    // and the greedy pick must be the proper one (leave from 1), not the cycle.
+    let mut b = LcmdpBuilder::new(3, &["risk", "length"]);
+    b.add_choice(StateId(0), "to1", &[(StateId(1), 1.0)], &[0.0, 0.0]);
+    b.add_choice(StateId(1), "to0", &[(StateId(0), 1.0)], &[0.0, 0.0]);
+    b.add_choice(StateId(1), "exit", &[(StateId(2), 1.0)], &[0.0, 0.0]);
+    b.set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
+    let m = b.build().unwrap();
+    let sol = cg(&LpProblem::new(&m, RISK));
+    assert_eq!(sol.status, LpStatus::Optimal);
+    let pi = lists(&sol, 3);
+    assert_eq!(pi[1], vec![(2, 1.0)]);
+    assert!(evaluate(&m, &pi, &[false, false, true]).is_some());
+}
+
+#[test]
+fn the_lp_answer_is_certified_too() {
+    let m = two_way();
+    let lp = solve(&min_risk_with_length(&m, 3.0), &LpSettings::default()).unwrap();
+    assert_eq!(lp.method, Method::Lp);
+    // The Lagrangian at the LP's dual (1): min over policies of risk + (length - 3) = 1 (both policies tie).
+    assert_close(lp.lower_bound, 1.0, 1e-6);
+    assert!(lp.lower_bound <= 1.0 + 1e-9);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 192, ..ProptestConfig::default() })]
+
+    /// The decomposition and the LP agree on status and objective; the decomposition's policy, evaluated
+    /// exactly, has the reported numbers and meets the bounds; both certified lower bounds are below the LP's
+    /// optimum and within the gap of it. Bounds come from a reference deterministic policy, loosened or
+    /// tightened (`tight`) so that some cases are infeasible; `two` adds a second reach bound on the other goal.
+    #[test]
+    fn decomposition_matches_the_lp(
+        nt in 1usize..=4,
+        acts in proptest::collection::vec(1usize..=3, 4),
+        w in proptest::collection::vec(0.0f64..1.0, 72),
+        on in proptest::collection::vec(proptest::bool::weighted(0.4), 72),
+        c in proptest::collection::vec(0.0f64..1.0, 24),
+        split in any::<bool>(),
+        reference in 0usize..64,
+        slack in -0.2f64..0.3,
+        two in any::<bool>(),
+    ) {
+        let m = random_model(nt, &acts, &w, &on, &c, split);
+        let keep = vec![true; m.num_choices()];
+        let target: Vec<bool> = (0..nt + 2).map(|s| s == nt).collect();
+        let other: Vec<bool> = (0..nt + 2).map(|s| s == nt + 1).collect();
+        let det = all_deterministic(&m, &keep, &target);
+        prop_assume!(!det.is_empty());
+        let (_, rc, rr) = &det[reference % det.len()];
+        let mut p = LpProblem::new(&m, CostId(0));
+        p.bounds.push(CostBound { cost: CostId(1), max: rc[1] + slack });
+        p.reach.push(ReachBound { name: "t".into(), target: &target, min_probability: (rr - slack).clamp(0.0, 1.0) });
+        if two {
+            p.reach.push(ReachBound { name: "u".into(), target: &other, min_probability: ((1.0 - rr) * 0.5).clamp(0.0, 1.0) });
+        }
+        let lp = solve(&p, &LpSettings::default()).unwrap();
+        let dc = solve(&p, &settings(Method::Decomposition)).unwrap();
+        prop_assert!(lp.status.is_optimal() || lp.status.is_infeasible(), "lp {:?}", lp.status);
+        prop_assert_eq!(lp.status.is_infeasible(), dc.status.is_infeasible(), "lp {:?} vs decomposition {:?} {:?}",
+            lp.status, dc.status, dc.diagnosis);
+        if lp.status.is_infeasible() {
+            return Ok(());
+        }
+        prop_assert!(dc.status.is_optimal(), "{:?}", dc.diagnosis);
+        prop_assert!(close(dc.objective, lp.objective, 1e-6), "decomposition {} vs lp {}", dc.objective, lp.objective);
+        let scale = lp.objective.abs().max(1.0);
+        prop_assert!(dc.lower_bound <= lp.objective + 1e-7 * scale, "bound {} above the optimum {}", dc.lower_bound, lp.objective);
+        // Optimal: within gap_tolerance (1e-7); almost optimal: within 100 times that.
+        prop_assert!(dc.objective - dc.lower_bound <= 1e-5 * scale, "gap {} - {}", dc.objective, dc.lower_bound);
+        if dc.status == LpStatus::Optimal {
+            prop_assert!(dc.objective - dc.lower_bound <= 1e-7 * scale, "gap {} - {}", dc.objective, dc.lower_bound);
+        }
+        prop_assert!(lp.lower_bound <= lp.objective + 1e-7 * scale && lp.lower_bound >= lp.objective - 1e-5 * scale,
+            "lp bound {} vs lp {}", lp.lower_bound, lp.objective);
+        // The mixture's stationary policy, evaluated exactly by elimination.
+        let pi = lists(&dc, m.num_states());
+        let (ec, er) = evaluate(&m, &pi, &target).expect("proper");
+        for (k, (&e, &d)) in ec.iter().zip(&dc.costs).enumerate() {
+            prop_assert!(close(e, d, 1e-8), "cost {}: evaluated {} vs reported {}", k, e, d);
+        }
+        prop_assert!(close(er, dc.reach_probabilities[0], 1e-8));
+        prop_assert!(ec[1] <= p.bounds[0].max + 1e-8 * p.bounds[0].max.abs().max(1.0));
+        prop_assert!(er >= p.reach[0].min_probability - 1e-8);
+        if two {
+            let (_, eu) = evaluate(&m, &pi, &other).expect("proper");
+            prop_assert!(eu >= p.reach[1].min_probability - 1e-8, "second spec {} < {}", eu, p.reach[1].min_probability);
+        }
+    }
+}
+
+#[test]
+fn zero_cost_end_components_are_found() {
+    // 0 <-> 1 at zero cost (an end component); 1 -> goal 3 and 2 -> goal 3 at zero cost; 2 -> 0 costs 1.
+    let mut b = LcmdpBuilder::new(4, &["risk", "length"]);
+    b.add_choice(StateId(0), "to1", &[(StateId(1), 1.0)], &[0.0, 0.0]);
+    b.add_choice(StateId(1), "to0", &[(StateId(0), 1.0)], &[0.0, 0.0]);
+    b.add_choice(StateId(1), "exit", &[(StateId(3), 1.0)], &[0.0, 0.0]);
+    b.add_choice(StateId(2), "in", &[(StateId(0), 1.0)], &[1.0, 0.0]);
+    b.add_choice(StateId(2), "out", &[(StateId(3), 0.5), (StateId(2), 0.5)], &[0.0, 0.0]);
+    b.set_goal(StateId(3)).set_initial(&[(StateId(2), 1.0)]);
+    let m = b.build().unwrap();
+    let index = crate::lp::LpIndex::new(&m, None);
+    let ssp = super::ssp::Ssp::new(&m, &index);
+    let cc = ssp.combined_cost(&[1.0, 0.0]);
+    let mecs = ssp.zero_cost_mecs(&cc).expect("the 0 <-> 1 cycle");
+    let class: Vec<bool> = (0..ssp.n).map(|i| mecs.contains(i)).collect();
+    let states: Vec<u32> = (0..ssp.n).filter(|&i| class[i]).map(|i| ssp.state[i]).collect();
+    let mut states = states;
+    states.sort();
+    assert_eq!(states, vec![0, 1]);
+}
