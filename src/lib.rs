@@ -7,4 +7,5 @@
 pub mod config;
 pub mod progress;
 pub mod run;
+pub mod scaling;
 pub mod sweep;

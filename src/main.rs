@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use lcmdp_planner::{config, run, sweep};
+use lcmdp_planner::{config, run, scaling, sweep};
 
 #[derive(Parser)]
 #[command(name = "lcmdp", version, about = "Risk-aware planning with temporal-logic tasks on labeled constrained MDPs")]
@@ -59,6 +59,19 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run one terrain experiment end to end at several grid sizes with each solver method (each run in its
+    /// own process) and write the phase timings, peak memory and certificate table and a log-log plot of solve
+    /// time against LP variables.
+    Scaling {
+        /// The scaling file (TOML, a `[scaling]` table).
+        config: PathBuf,
+        /// Output folder (default: beside the scaling file, named after it).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print nothing but errors.
+        #[arg(long)]
+        quiet: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -70,6 +83,7 @@ fn main() -> ExitCode {
             run_one(experiment, out, quiet, exports, overrides)
         }
         Command::Sweep { config, out, quiet } => sweep::cli(config, out, quiet),
+        Command::Scaling { config, out, quiet } => scaling::cli(config, out, quiet),
     }
 }
 

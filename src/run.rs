@@ -223,6 +223,9 @@ pub struct Certificate {
     pub lower_bound: f64,
     /// The objective of the returned policy, evaluated exactly.
     pub objective: f64,
+    /// A rigorous bound on the error of that evaluation (an iterative evaluation's a-posteriori bound, or the
+    /// LU's residual-based one; see `sim::Evaluation::error_bounds`). The gap and the violations include it.
+    pub evaluation_error: f64,
     /// `(objective - lower_bound) / max(1, |objective|)`: how far from optimal the policy can be.
     pub gap: f64,
     /// Per cost bound: `max(0, E[C] - max) / max(1, |max|)` under the exact evaluation.
@@ -245,16 +248,33 @@ impl Certificate {
         sense: Sense,
     ) -> Self {
         let value = e.costs[objective.as_usize()];
-        let gap = if sense == Sense::Minimize { (value - lp.lower_bound) / value.abs().max(1.0) } else { f64::NAN };
-        let bound_violations: Vec<f64> =
-            bounds.iter().map(|b| (e.costs[b.cost.as_usize()] - b.max).max(0.0) / b.max.abs().max(1.0)).collect();
-        let spec_violations: Vec<f64> =
-            exp.spec.0.iter().zip(&e.reach_probabilities).map(|(s, &p)| (s.min_probability - p).max(0.0)).collect();
+        let err = &e.error_bounds;
+        let evaluation_error = err.costs[objective.as_usize()];
+        let gap = if sense == Sense::Minimize {
+            (value + evaluation_error - lp.lower_bound) / value.abs().max(1.0)
+        } else {
+            f64::NAN
+        };
+        let bound_violations: Vec<f64> = bounds
+            .iter()
+            .map(|b| {
+                let k = b.cost.as_usize();
+                (e.costs[k] + err.costs[k] - b.max).max(0.0) / b.max.abs().max(1.0)
+            })
+            .collect();
+        let spec_violations: Vec<f64> = exp
+            .spec
+            .0
+            .iter()
+            .zip(e.reach_probabilities.iter().zip(&err.reach_probabilities))
+            .map(|(s, (&p, &ep))| (s.min_probability - (p - ep)).max(0.0))
+            .collect();
         let tolerance = exp.solver.certificate_tolerance;
         let certified = gap <= tolerance && bound_violations.iter().chain(&spec_violations).all(|&v| v <= tolerance);
         Certificate {
             lower_bound: lp.lower_bound,
             objective: value,
+            evaluation_error,
             gap,
             bound_violations,
             spec_violations,
@@ -549,6 +569,8 @@ pub fn report(o: &Outcome) -> Value {
         report["certificate"] = json!({
             "lower_bound": c.lower_bound,
             "objective": c.objective,
+            "evaluation_error": c.evaluation_error,
+            "evaluation_method": o.evaluation.as_ref().map(|e| format!("{:?}", e.method).to_lowercase()),
             "gap": c.gap,
             "bound_violations": Value::Object(exp.bound.iter().zip(&c.bound_violations).map(|(b, &v)| (b.cost.clone(), json!(v))).collect()),
             "spec_violations": by_spec(&c.spec_violations),

@@ -320,3 +320,79 @@ enabled = false
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("row 1, column 1") && err.contains("7"), "{err}");
 }
+
+/// Runs `lcmdp run FILE --quiet` with extra arguments; returns (exit code, stderr).
+fn run_with(toml: &Path, args: &[&str]) -> (i32, String) {
+    let out =
+        Command::new(env!("CARGO_BIN_EXE_lcmdp")).arg("run").arg(toml).arg("--quiet").args(args).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn decomposition_gives_the_fork_optimum_with_a_certificate() {
+    // The fork's closed form (hand.rs): risk 3.8 at Pr(spec) = 0.7, spec dual 4; the decomposition mixes the
+    // `short` and `long` policies 0.3 / 0.7 and must land on the same numbers, certified.
+    let d = Dir::new("decomposition");
+    d.write("fork.drn", FORK_DRN);
+    let t = d.write("exp.toml", &format!("{FORK_TOML}\n[solver]\nmethod = \"decomposition\"\n"));
+    let (code, err) = run(&t);
+    assert_eq!(code, 0, "{err}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.0.join("exp/report.json")).unwrap()).unwrap();
+    let num = |p: &str| report.pointer(p).and_then(|v| v.as_f64()).unwrap_or_else(|| panic!("{p} missing"));
+    assert_eq!(report.pointer("/lp/method").unwrap(), "decomposition");
+    assert!((num("/lp/objective") - 3.8).abs() < 1e-9);
+    assert!((num("/evaluation/costs/risk") - 3.8).abs() < 1e-9);
+    assert!((num("/lp/duals/spec") - 4.0).abs() < 1e-6);
+    assert!((num("/certificate/lower_bound") - 3.8).abs() < 1e-6);
+    assert!(num("/certificate/gap") <= 1e-6);
+    assert_eq!(report.pointer("/certificate/certified").unwrap(), true);
+    assert!(num("/memory/peak_rss_mb").is_finite() || report.pointer("/memory/peak_rss_mb").unwrap().is_null());
+    // `--method lp` on the same file: the LP's answer, certified by the same Lagrangian bound.
+    let (code, err) = run_with(&t, &["--method", "lp"]);
+    assert_eq!(code, 0, "{err}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.0.join("exp/report.json")).unwrap()).unwrap();
+    assert_eq!(report.pointer("/lp/method").unwrap(), "lp");
+    assert_eq!(report.pointer("/certificate/certified").unwrap(), true);
+}
+
+#[test]
+fn bad_command_line_overrides_are_one_line_errors() {
+    let d = Dir::new("overrides");
+    d.write("fork.drn", FORK_DRN);
+    let t = d.write("exp.toml", FORK_TOML);
+    let (code, err) = run_with(&t, &["--method", "simplex"]);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(err.trim(), "error: --method: 'simplex' is not a method; expected lp, decomposition or auto");
+    // --size rescales terrain experiments only.
+    let (code, err) = run_with(&t, &["--size", "10,10"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.starts_with("error: --size:") && err.contains("[model]"), "{err}");
+    let out =
+        Command::new(env!("CARGO_BIN_EXE_lcmdp")).args(["run"]).arg(&t).args(["--size", "10x10"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("expected ROWS,COLS"));
+}
+
+#[test]
+fn solver_settings_are_checked() {
+    expect_input_error(
+        "gap",
+        &format!("{FORK_TOML}\n[solver]\ngap_tolerance = 0.0\n"),
+        FORK_DRN,
+        &["exp.toml", "solver.gap_tolerance", "not in (0, 1)"],
+    );
+    expect_input_error(
+        "method",
+        &format!("{FORK_TOML}\n[solver]\nmethod = \"simplex\"\n"),
+        FORK_DRN,
+        &["exp.toml", "method", "simplex"],
+    );
+    expect_input_error(
+        "sweeps",
+        &format!("{FORK_TOML}\n[solver]\nmax_sweeps = 0\n"),
+        FORK_DRN,
+        &["solver.max_sweeps", "expected a number >= 1"],
+    );
+}

@@ -9,8 +9,11 @@
 //!
 //! Two constructions ([`ProductMode`]): the *full* product with `|S| * |Q_1| * ... * |Q_k|` states (the
 //! paper's "no pruning" size) and the *reachable* one, explored breadth-first from the initial states (the
-//! fast path). Both build their transition rows in parallel with rayon; results do not depend on the number
-//! of threads (states are numbered in a fixed order).
+//! fast path). Both run in parallel with rayon: the reachable exploration is level-synchronous (each
+//! breadth-first layer is expanded in parallel chunks that claim new states in an atomic index; the claims
+//! reproduce the sequential first-discovery order), and the transition rows are written in place, each chunk
+//! of states filling its own slice of the final arrays. Results do not depend on the number of threads: the
+//! states are numbered in breadth-first order of first discovery, whatever the thread count.
 //!
 //! # Example
 //! A 3-state DFA like the paper's (`A*DD*`: no D yet, D seen, dead) on a 3-state chain `A -> D -> goal(D)`.
@@ -38,6 +41,8 @@
 //! ```
 
 use std::collections::HashMap;
+use std::sync::atomic::AtomicU32;
+use std::sync::atomic::Ordering::Relaxed;
 
 use automaton::{Dfa, DfaState, Letter};
 use lcmdp::{ChoiceId, Lcmdp, LcmdpParts, StateId, SymbolId};
@@ -140,6 +145,58 @@ enum Index {
     Sparse(HashMap<u64, u32>),
 }
 
+/// All successors of all choices of `s`, in choice order (the choices of a state are consecutive CSR rows).
+#[inline]
+fn successors_of_state(model: &Lcmdp, s: StateId) -> (&[u32], &[f64]) {
+    let range = model.choice_range(s);
+    let t = model.transitions();
+    let ptr = t.symbolic().row_ptr();
+    let (a, b) = (ptr[range.start] as usize, ptr[range.end] as usize);
+    (&t.symbolic().col_idx()[a..b], &t.val()[a..b])
+}
+
+/// The `n + 1` exclusive prefix sums of `len(0), .., len(n - 1)`, computed in parallel blocks; `Err(total)` if
+/// the total does not fit a u32.
+fn offsets(n: usize, len: impl Fn(usize) -> u32 + Sync) -> Result<Vec<u32>, u64> {
+    const BLOCK: usize = 1 << 14;
+    let sums: Vec<u64> = (0..n.div_ceil(BLOCK))
+        .into_par_iter()
+        .map(|b| (b * BLOCK..((b + 1) * BLOCK).min(n)).map(|i| len(i) as u64).sum())
+        .collect();
+    let total: u64 = sums.iter().sum();
+    if total > u32::MAX as u64 {
+        return Err(total);
+    }
+    let mut bases = Vec::with_capacity(sums.len());
+    let mut acc = 0u32;
+    for &s in &sums {
+        bases.push(acc);
+        acc += s as u32;
+    }
+    let mut out = vec![0u32; n + 1];
+    out[1..].par_chunks_mut(BLOCK).zip(bases).enumerate().for_each(|(b, (chunk, mut acc))| {
+        for (j, o) in chunk.iter_mut().enumerate() {
+            acc += len(b * BLOCK + j);
+            *o = acc;
+        }
+    });
+    Ok(out)
+}
+
+/// Cuts `v` into consecutive pieces `bounds[i]..bounds[i + 1]` (`bounds` increasing, from 0 to `v.len()`).
+fn split_at_offsets<'a, T>(mut v: &'a mut [T], bounds: &[usize]) -> Vec<&'a mut [T]> {
+    let mut out = Vec::with_capacity(bounds.len().saturating_sub(1));
+    for w in bounds.windows(2) {
+        let (piece, rest) = std::mem::take(&mut v).split_at_mut(w[1] - w[0]);
+        out.push(piece);
+        v = rest;
+    }
+    out
+}
+
+/// Fewest states of a layer chunk in the parallel exploration (small in tests, to exercise many chunks).
+const MIN_CHUNK: usize = if cfg!(test) { 2 } else { 64 };
+
 /// Largest full product for which the reachable construction keeps a dense code -> id table (4 bytes each).
 const DENSE_INDEX_LIMIT: u64 = 1 << 27;
 
@@ -171,6 +228,17 @@ impl Product {
     /// # Errors
     /// A letter map that does not fit, or a product too large for u32 ids.
     pub fn build(model: &Lcmdp, specs: &[SpecAutomaton<'_>], mode: ProductMode) -> Result<Self, Error> {
+        Self::build_with(model, specs, mode, false)
+    }
+
+    /// [`Product::build`]; `force_sequential` numbers reachable states with the sequential reference
+    /// exploration instead of the parallel one (the tests compare the two).
+    fn build_with(
+        model: &Lcmdp,
+        specs: &[SpecAutomaton<'_>],
+        mode: ProductMode,
+        force_sequential: bool,
+    ) -> Result<Self, Error> {
         let num_symbols = model.labels().symbols().len();
         let mut next = Vec::with_capacity(specs.len());
         for (j, spec) in specs.iter().enumerate() {
@@ -227,20 +295,23 @@ impl Product {
                     return Err(Error::TooLarge(full.choices, "choices"));
                 }
                 let k = specs.len();
-                p.origin = (0..full.states).map(|x| StateId((x / tuples) as u32)).collect();
-                p.dfa_states = vec![0u32; full.states as usize * k];
-                let mut tuple = vec![0u32; k];
-                for x in 0..full.states as usize {
-                    p.decode_tuple((x as u64) % tuples, &mut tuple);
-                    p.dfa_states[x * k..(x + 1) * k].copy_from_slice(&tuple);
+                p.origin = (0..full.states).into_par_iter().map(|x| StateId((x / tuples) as u32)).collect();
+                let mut dfa_states = vec![0u32; full.states as usize * k];
+                if k > 0 {
+                    dfa_states
+                        .par_chunks_mut(k)
+                        .enumerate()
+                        .for_each(|(x, out)| p.decode_tuple(x as u64 % tuples, out));
                 }
+                p.dfa_states = dfa_states;
                 p.index = Index::Identity;
             }
-            ProductMode::Reachable => p.explore(model)?,
+            ProductMode::Reachable => p.explore(model, force_sequential)?,
         }
         p.accepting = (0..specs.len())
             .map(|j| {
                 (0..p.origin.len())
+                    .into_par_iter()
                     .map(|x| model.is_goal(p.origin[x]) && accepting_q[j][p.dfa_states[x * specs.len() + j] as usize])
                     .collect()
             })
@@ -273,10 +344,133 @@ impl Product {
         }
     }
 
-    /// Breadth-first exploration from the initial states; fills origin, dfa_states and the index.
-    fn explore(&mut self, model: &Lcmdp) -> Result<(), Error> {
-        let k = self.radix.len();
+    /// Breadth-first exploration from the initial states; fills origin, dfa_states and the index. States are
+    /// numbered layer by layer in order of first discovery (layer order, then choice order, then successor
+    /// order), whatever the number of threads.
+    fn explore(&mut self, model: &Lcmdp, force_sequential: bool) -> Result<(), Error> {
         let dense = self.full.states <= DENSE_INDEX_LIMIT;
+        if dense && !force_sequential { self.explore_dense(model) } else { self.explore_sequential(model, dense) }
+    }
+
+    /// The code of the successor `(t, delta(qs, L(t)))` of a state with DFA states `qs`.
+    #[inline]
+    fn successor_code(&self, qs: &[u32], t: u32, y: usize) -> u64 {
+        let mut c = t as u64;
+        for (j, &q) in qs.iter().enumerate() {
+            c = c * self.radix[j] as u64 + self.next[j][q as usize * self.num_symbols + y] as u64;
+        }
+        c
+    }
+
+    /// Level-synchronous parallel exploration with a dense atomic index (code -> id).
+    ///
+    /// Each layer is cut into chunks processed in parallel. An index entry holds a final id (`< CLAIM`), a
+    /// claim `CLAIM + chunk` by the lowest chunk of the current layer that reached the code so far
+    /// (`fetch_min`), or `u32::MAX` (unseen). A chunk lists the codes it claimed, in its own order of first
+    /// occurrence; after the layer, a code is kept in the list of the chunk whose claim survived (the lowest
+    /// chunk that reaches it), and lists are numbered in chunk order. This is exactly the sequential
+    /// first-discovery order, so the numbering does not depend on the chunking or the number of threads.
+    fn explore_dense(&mut self, model: &Lcmdp) -> Result<(), Error> {
+        // Ids of a dense product are below DENSE_INDEX_LIMIT = CLAIM, so ids, claims and "unseen" are ordered.
+        const CLAIM: u32 = DENSE_INDEX_LIMIT as u32;
+        const UNSEEN: u32 = u32::MAX;
+        let k = self.radix.len();
+        let tuples: u64 = self.radix.iter().map(|&r| r as u64).product();
+        let index: Vec<AtomicU32> = (0..self.full.states).into_par_iter().map(|_| AtomicU32::new(UNSEEN)).collect();
+        let mut origin: Vec<StateId> = Vec::new();
+        let mut dfa_states: Vec<u32> = Vec::new();
+        let mut tuple = vec![0u32; k];
+        for &(s, _) in model.initial() {
+            self.start_tuple(model.labels().symbol(s), &mut tuple);
+            let code = self.code(s.0, &tuple) as usize;
+            if index[code].load(Relaxed) == UNSEEN {
+                index[code].store(origin.len() as u32, Relaxed);
+                origin.push(s);
+                dfa_states.extend_from_slice(&tuple);
+            }
+        }
+        let symbols = model.labels().state_symbols();
+        let threads = rayon::current_num_threads();
+        let mut layer = 0..origin.len();
+        while !layer.is_empty() {
+            // A few chunks per thread (none below 64 states, to keep the per-chunk overhead small).
+            let chunk = if threads == 1 { layer.len() } else { layer.len().div_ceil(4 * threads).max(MIN_CHUNK) };
+            let num_chunks = layer.len().div_ceil(chunk);
+            if num_chunks as u64 >= (UNSEEN - CLAIM) as u64 {
+                return Err(Error::TooLarge(layer.len() as u64, "states in one layer"));
+            }
+            let this = &*self;
+            let (origin_ref, dfa_ref, index_ref) = (&origin, &dfa_states, &index);
+            let start = layer.start;
+            let mut lists: Vec<Vec<u64>> = (0..num_chunks)
+                .into_par_iter()
+                .map(|ci| {
+                    let claim = CLAIM + ci as u32;
+                    let mut out = Vec::new();
+                    for x in start + ci * chunk..(start + (ci + 1) * chunk).min(layer.end) {
+                        let s = origin_ref[x];
+                        if model.is_goal(s) {
+                            continue;
+                        }
+                        let qs = &dfa_ref[x * k..(x + 1) * k];
+                        let (ts, _) = successors_of_state(model, s);
+                        for &t in ts {
+                            let code = this.successor_code(qs, t, symbols[t as usize].as_usize());
+                            let slot = &index_ref[code as usize];
+                            // Final ids and claims of this or a lower chunk are <= claim: nothing to do.
+                            if slot.load(Relaxed) > claim && slot.fetch_min(claim, Relaxed) > claim {
+                                out.push(code);
+                            }
+                        }
+                    }
+                    out
+                })
+                .collect();
+            // Keep each code only in the list of the chunk whose claim survived.
+            lists.par_iter_mut().enumerate().for_each(|(ci, list)| {
+                let claim = CLAIM + ci as u32;
+                list.retain(|&code| index_ref[code as usize].load(Relaxed) == claim);
+            });
+            let start = origin.len();
+            let added: usize = lists.iter().map(Vec::len).sum();
+            if (start + added) as u64 > u32::MAX as u64 - 1 {
+                return Err(Error::TooLarge((start + added) as u64, "states"));
+            }
+            // Number the kept codes in chunk order, each chunk writing its own slice.
+            let mut bounds = vec![0usize];
+            bounds.extend(lists.iter().scan(0, |acc, l| {
+                *acc += l.len();
+                Some(*acc)
+            }));
+            origin.resize(start + added, StateId(0));
+            dfa_states.resize((start + added) * k, 0);
+            let dfa_bounds: Vec<usize> = bounds.iter().map(|&b| b * k).collect();
+            let this = &*self;
+            split_at_offsets(&mut origin[start..], &bounds)
+                .into_par_iter()
+                .zip(split_at_offsets(&mut dfa_states[start * k..], &dfa_bounds))
+                .zip(&lists)
+                .enumerate()
+                .for_each(|(ci, ((orig, dfa), list))| {
+                    for (i, &code) in list.iter().enumerate() {
+                        index_ref[code as usize].store((start + bounds[ci] + i) as u32, Relaxed);
+                        orig[i] = StateId((code / tuples) as u32);
+                        this.decode_tuple(code % tuples, &mut dfa[i * k..(i + 1) * k]);
+                    }
+                });
+            layer = start..origin.len();
+        }
+        self.origin = origin;
+        self.dfa_states = dfa_states;
+        self.index = Index::Dense(index.into_par_iter().map(AtomicU32::into_inner).collect());
+        Ok(())
+    }
+
+    /// Breadth-first exploration with a dense table or (products too large for one) a hash-map index:
+    /// successor codes are generated in parallel, states are numbered sequentially in order of first
+    /// discovery. The reference for [`Product::explore_dense`].
+    fn explore_sequential(&mut self, model: &Lcmdp, dense: bool) -> Result<(), Error> {
+        let k = self.radix.len();
         let tuples: u64 = self.radix.iter().map(|&r| r as u64).product();
         let mut dense_index = if dense { vec![u32::MAX; self.full.states as usize] } else { Vec::new() };
         let mut sparse_index: HashMap<u64, u32> = HashMap::new();
@@ -359,94 +553,89 @@ impl Product {
         }
     }
 
-    /// Builds the product's transition rows (in parallel, in chunks of states) and wraps them as an Lcmdp.
+    /// Builds the product's transition rows and wraps them as an Lcmdp. The sizes are known up front (a
+    /// product state has the choices of its model state, a product choice the row length of its model
+    /// choice: `t -> (t, delta(q, L(t)))` is injective), so every array is allocated once and filled in
+    /// parallel in chunks of states, each chunk writing its own slice.
     fn build_model(&self, model: &Lcmdp) -> Result<Lcmdp, Error> {
+        const CHUNK: usize = 4096;
         let n = self.origin.len();
         let k = self.radix.len();
         let num_costs = model.cost_names().len();
-        const CHUNK: usize = 4096;
-        struct Chunk {
-            groups: Vec<u32>,
-            row_len: Vec<u32>,
-            col_idx: Vec<u32>,
-            values: Vec<f64>,
-            model_choice: Vec<u32>,
+        let model_groups = model.row_groups();
+        let model_ptr = model.transitions().symbolic().row_ptr();
+        let too_large = |what| move |total| Error::TooLarge(total, what);
+        let row_groups = offsets(n, |x| {
+            let s = self.origin[x];
+            if model.is_goal(s) { 0 } else { model_groups[s.as_usize() + 1] - model_groups[s.as_usize()] }
+        })
+        .map_err(too_large("choices"))?;
+        if row_groups[n] == u32::MAX {
+            return Err(Error::TooLarge(u32::MAX as u64, "choices"));
         }
-        let chunks: Vec<Chunk> = (0..n.div_ceil(CHUNK))
+        let num_choices = row_groups[n] as usize;
+        let state_bounds: Vec<usize> = (0..n.div_ceil(CHUNK)).map(|ci| ci * CHUNK).chain([n]).collect();
+        let choice_bounds: Vec<usize> = state_bounds.iter().map(|&x| row_groups[x] as usize).collect();
+        let mut model_choice = vec![0u32; num_choices];
+        split_at_offsets(&mut model_choice, &choice_bounds).into_par_iter().enumerate().for_each(|(ci, out)| {
+            let mut i = 0;
+            for x in state_bounds[ci]..state_bounds[ci + 1] {
+                let s = self.origin[x].as_usize();
+                let len = (row_groups[x + 1] - row_groups[x]) as usize;
+                for (o, slot) in out[i..i + len].iter_mut().enumerate() {
+                    *slot = model_groups[s] + o as u32;
+                }
+                i += len;
+            }
+        });
+        let row_ptr = offsets(num_choices, |c| {
+            let mc = model_choice[c] as usize;
+            model_ptr[mc + 1] - model_ptr[mc]
+        })
+        .map_err(too_large("transitions"))?;
+        let nnz = row_ptr[num_choices] as usize;
+        let nnz_bounds: Vec<usize> = choice_bounds.iter().map(|&c| row_ptr[c] as usize).collect();
+        let mut col_idx = vec![0u32; nnz];
+        let mut values = vec![0.0f64; nnz];
+        let symbols = model.labels().state_symbols();
+        split_at_offsets(&mut col_idx, &nnz_bounds)
             .into_par_iter()
-            .map(|ci| {
-                let mut ch = Chunk {
-                    groups: Vec::new(),
-                    row_len: Vec::new(),
-                    col_idx: Vec::new(),
-                    values: Vec::new(),
-                    model_choice: Vec::new(),
-                };
-                let mut q2 = vec![0u32; k];
+            .zip(split_at_offsets(&mut values, &nnz_bounds))
+            .enumerate()
+            .for_each(|(ci, (cols, vals))| {
                 let mut row: Vec<(u32, f64)> = Vec::new();
-                for x in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
-                    let s = self.origin[x];
-                    if model.is_goal(s) {
-                        ch.groups.push(0);
-                        continue;
-                    }
+                let mut i = 0;
+                for x in state_bounds[ci]..state_bounds[ci + 1] {
                     let qs = &self.dfa_states[x * k..(x + 1) * k];
-                    let range = model.choice_range(s);
-                    ch.groups.push(range.len() as u32);
-                    for c in range {
-                        let (ts, ps) = model.successors(ChoiceId::new(c));
+                    for c in row_groups[x]..row_groups[x + 1] {
+                        let (ts, ps) = model.successors(ChoiceId(model_choice[c as usize]));
                         row.clear();
-                        for (&t, &p) in ts.iter().zip(ps) {
-                            let y = model.labels().symbol(StateId(t)).as_usize();
-                            for j in 0..k {
-                                q2[j] = self.next[j][qs[j] as usize * self.num_symbols + y];
-                            }
-                            let id = self.id_of_code(self.code(t, &q2)).expect("successor of an explored state");
-                            row.push((id, p));
-                        }
+                        row.extend(ts.iter().zip(ps).map(|(&t, &p)| {
+                            let code = self.successor_code(qs, t, symbols[t as usize].as_usize());
+                            (self.id_of_code(code).expect("successor of an explored state"), p)
+                        }));
                         row.sort_unstable_by_key(|&(t, _)| t);
-                        ch.row_len.push(row.len() as u32);
-                        ch.col_idx.extend(row.iter().map(|&(t, _)| t));
-                        ch.values.extend(row.iter().map(|&(_, p)| p));
-                        ch.model_choice.push(c as u32);
+                        for (j, &(t, p)) in row.iter().enumerate() {
+                            cols[i + j] = t;
+                            vals[i + j] = p;
+                        }
+                        i += row.len();
                     }
                 }
-                ch
-            })
-            .collect();
-        let num_choices: usize = chunks.iter().map(|c| c.row_len.len()).sum();
-        if num_choices as u64 > u32::MAX as u64 - 1 {
-            return Err(Error::TooLarge(num_choices as u64, "choices"));
-        }
-        let nnz: usize = chunks.iter().map(|c| c.col_idx.len()).sum();
-        if nnz as u64 > u32::MAX as u64 {
-            return Err(Error::TooLarge(nnz as u64, "transitions"));
-        }
-        let mut row_groups = Vec::with_capacity(n + 1);
-        row_groups.push(0u32);
-        let mut row_ptr = Vec::with_capacity(num_choices + 1);
-        row_ptr.push(0u32);
-        let mut col_idx = Vec::with_capacity(nnz);
-        let mut values = Vec::with_capacity(nnz);
-        let mut model_choice = Vec::with_capacity(num_choices);
-        for ch in chunks {
-            for g in ch.groups {
-                row_groups.push(row_groups.last().unwrap() + g);
-            }
-            for l in ch.row_len {
-                row_ptr.push(row_ptr.last().unwrap() + l);
-            }
-            col_idx.extend_from_slice(&ch.col_idx);
-            values.extend_from_slice(&ch.values);
-            model_choice.extend_from_slice(&ch.model_choice);
-        }
-        let mut costs = Vec::with_capacity(num_choices * num_costs);
+            });
+        let mut costs = vec![0.0f64; num_choices * num_costs];
         let mc = model.costs();
-        for kk in 0..num_costs {
-            costs.extend(model_choice.iter().map(|&c| mc[(c as usize, kk)]));
+        if num_choices > 0 {
+            for (kk, column) in costs.chunks_mut(num_choices).enumerate() {
+                column.par_chunks_mut(CHUNK).enumerate().for_each(|(ci, out)| {
+                    for (o, &c) in out.iter_mut().zip(&model_choice[ci * CHUNK..]) {
+                        *o = mc[(c as usize, kk)];
+                    }
+                });
+            }
         }
-        let choice_action = model_choice.iter().map(|&c| model.action(ChoiceId(c))).collect();
-        let state_symbol: Vec<SymbolId> = self.origin.iter().map(|&s| model.labels().symbol(s)).collect();
+        let choice_action = model_choice.par_iter().map(|&c| model.action(ChoiceId(c))).collect();
+        let state_symbol: Vec<SymbolId> = self.origin.par_iter().map(|&s| model.labels().symbol(s)).collect();
         let labels = lcmdp::Labels::from_parts(
             model.labels().props().to_vec(),
             model.labels().symbols().to_vec(),
@@ -461,7 +650,7 @@ impl Product {
                 (StateId(self.id_of_code(self.code(s.0, &tuple)).expect("initial state explored")), p)
             })
             .collect();
-        let goal = self.origin.iter().map(|&s| model.is_goal(s)).collect();
+        let goal = self.origin.par_iter().map(|&s| model.is_goal(s)).collect();
         Ok(Lcmdp::from_parts_unvalidated(LcmdpParts {
             row_groups,
             row_ptr,
@@ -602,5 +791,127 @@ mod tests {
         assert_eq!(p.accepting(0).iter().filter(|&&a| a).count(), 2);
         assert_eq!(p.accepting(1).iter().filter(|&&a| a).count(), 1);
         assert_eq!(p.full_size().states, 4 * (d1.num_states() * d2.num_states()) as u64);
+    }
+
+    /// A small deterministic generator (xorshift64*), so that the random models need no extra dependency.
+    struct Rng(u64);
+
+    impl Rng {
+        fn below(&mut self, n: usize) -> usize {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 33) as usize % n
+        }
+    }
+
+    /// A random model over letters A-D: 1-3 choices per transient state, 1-4 successors each (mostly nearby
+    /// states, so that breadth-first layers are wide but overlap), one probability in ten zero, ~4% goals.
+    fn random_model(seed: u64, n: usize) -> Lcmdp {
+        let mut rng = Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
+        let mut b = LcmdpBuilder::new(n, &["c"]);
+        let goal: Vec<bool> = (0..n).map(|s| s > 0 && rng.below(25) == 0).collect();
+        for (s, &g) in goal.iter().enumerate() {
+            b.add_label(StateId::new(s), ["A", "B", "C", "D"][rng.below(4)]);
+            if g {
+                b.set_goal(StateId::new(s));
+                continue;
+            }
+            for a in 0..1 + rng.below(3) {
+                let mut succ: Vec<(StateId, f64)> = Vec::new();
+                for _ in 0..1 + rng.below(4) {
+                    let t = if rng.below(4) == 0 { rng.below(n) } else { (s + rng.below(40)) % n };
+                    if succ.iter().all(|&(u, _)| u.as_usize() != t) {
+                        succ.push((StateId::new(t), if rng.below(10) == 0 { 0.0 } else { 1.0 + rng.below(5) as f64 }));
+                    }
+                }
+                let total: f64 = succ.iter().map(|&(_, p)| p).sum();
+                if total == 0.0 {
+                    succ[0].1 = 1.0;
+                }
+                let total: f64 = succ.iter().map(|&(_, p)| p).sum();
+                succ.iter_mut().for_each(|(_, p)| *p /= total);
+                b.add_choice(StateId::new(s), ["n", "e", "s"][a], &succ, &[rng.below(7) as f64]);
+            }
+        }
+        b.set_initial(&[(StateId(0), 0.75), (StateId::new(n / 2), 0.25)]);
+        b.build_unvalidated().unwrap()
+    }
+
+    /// Every array of a product, as text (`{:?}` of f64 round-trips, so equal text means equal bits).
+    fn dump(p: &Product) -> String {
+        let n = p.model().num_states();
+        let origin: Vec<StateId> = (0..n).map(|x| p.origin(StateId::new(x))).collect();
+        let dfa: Vec<u32> = (0..n)
+            .flat_map(|x| (0..p.num_specs()).map(move |j| (x, j)))
+            .map(|(x, j)| p.dfa_state(StateId::new(x), j).0)
+            .collect();
+        let acc: Vec<&[bool]> = (0..p.num_specs()).map(|j| p.accepting(j)).collect();
+        format!("{:?}\n{origin:?}\n{dfa:?}\n{acc:?}\n{:?}", p.model().clone().into_parts(), p.full_size())
+    }
+
+    fn pool(threads: usize) -> rayon::ThreadPool {
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
+    }
+
+    /// The parallel exploration numbers states exactly like the sequential reference (the original
+    /// single-queue breadth-first numbering), with one or two specs, on one or two threads.
+    #[test]
+    fn parallel_exploration_matches_the_sequential_reference() {
+        for seed in 1..=6 {
+            let m = random_model(seed, 1500);
+            let letters = m.labels().region_letters().unwrap();
+            let d1 = Dfa::from_language("(A+B)*C(C+D)*", &letters).unwrap();
+            let d2 = Dfa::from_regex(".*B.*", &letters).unwrap();
+            let one = [SpecAutomaton::new(&d1, &m).unwrap()];
+            let two = [SpecAutomaton::new(&d1, &m).unwrap(), SpecAutomaton::new(&d2, &m).unwrap()];
+            for specs in [&one[..], &two[..]] {
+                let reference = dump(&Product::build_with(&m, specs, ProductMode::Reachable, true).unwrap());
+                for threads in [1, 2, 3] {
+                    let p = pool(threads).install(|| Product::build(&m, specs, ProductMode::Reachable).unwrap());
+                    assert!(p.model().num_states() > 1000, "seed {seed}: a product worth splitting");
+                    assert_eq!(dump(&p), reference, "seed {seed}, {} specs, {threads} threads", specs.len());
+                    // The rows are a valid CSR over the explored states, and each copies its model choice.
+                    for x in 0..p.model().num_states() {
+                        let x = StateId::new(x);
+                        for c in p.model().choice_range(x) {
+                            let (ts, ps) = p.model().successors(ChoiceId::new(c));
+                            let (mts, mps) = m.successors(p.model_choice(x, ChoiceId::new(c)));
+                            let mut pairs: Vec<(u32, f64)> =
+                                ts.iter().zip(ps).map(|(&t, &q)| (p.origin(StateId(t)).0, q)).collect();
+                            pairs.sort_by_key(|&(t, _)| t);
+                            let model_pairs: Vec<(u32, f64)> = mts.iter().copied().zip(mps.iter().copied()).collect();
+                            assert_eq!(pairs, model_pairs);
+                        }
+                    }
+                }
+                let full =
+                    [1, 2].map(|t| pool(t).install(|| dump(&Product::build(&m, specs, ProductMode::Full).unwrap())));
+                assert_eq!(full[0], full[1]);
+            }
+        }
+    }
+
+    /// Product construction followed by pruning (every mode) gives identical results on 1 and 2 threads.
+    #[test]
+    fn product_and_pruning_do_not_depend_on_the_thread_count() {
+        for seed in 10..14 {
+            let m = random_model(seed, 4000);
+            let letters = m.labels().region_letters().unwrap();
+            let dfa = Dfa::from_language("(A+B+C)*D(D+C)*", &letters).unwrap();
+            let specs = [SpecAutomaton::new(&dfa, &m).unwrap()];
+            let run = |threads: usize| {
+                pool(threads).install(|| {
+                    let p = Product::build(&m, &specs, ProductMode::Reachable).unwrap();
+                    let acc = p.accepting(0);
+                    let pruned = [prune::PruneMode::Exact, prune::PruneMode::Paper, prune::PruneMode::None]
+                        .map(|mode| prune::prune(p.model(), Some(&[acc]), mode));
+                    (dump(&p), pruned)
+                })
+            };
+            let (one, two) = (run(1), run(2));
+            assert_eq!(one.0, two.0, "seed {seed}: product");
+            assert_eq!(one.1, two.1, "seed {seed}: pruning");
+        }
     }
 }

@@ -16,8 +16,12 @@
 //!   measurable.
 //! - [`PruneMode::None`] keeps everything.
 //!
-//! Graph searches run through petgraph's visitor traits ([`petgraph::visit::Bfs`]) on views of the model's own
-//! CSR arrays ([`ForwardView`], [`ReverseView`]): no copy into a pointer-based graph.
+//! The searches run in parallel with rayon on the model's own CSR arrays and one transposed copy of its
+//! transition graph (built once per call, in parallel): forward and backward reachability by rounds of
+//! budgeted breadth-first tasks over a shared atomic visited set, and the choice-mask updates as a parallel
+//! sweep over choices. Only reachable *sets* are computed, so the masks and stats are identical whatever the
+//! number of threads (run inside a `rayon::ThreadPool::install` to choose it). [`ForwardView`] and
+//! [`ReverseView`] expose the same graphs to petgraph's visitor traits (e.g. [`petgraph::visit::Bfs`]).
 //!
 //! # Example
 //! ```
@@ -41,7 +45,13 @@
 //! ```
 
 use lcmdp::{ChoiceId, Lcmdp, StateId};
-use petgraph::visit::{Bfs, GraphBase, IntoNeighbors, VisitMap, Visitable};
+use std::collections::VecDeque;
+use std::ops::Range;
+use std::sync::atomic::Ordering::Relaxed;
+use std::sync::atomic::{AtomicBool, AtomicU32};
+
+use petgraph::visit::{GraphBase, IntoNeighbors, VisitMap, Visitable};
+use rayon::prelude::*;
 
 /// Which pruning rule to apply.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -150,35 +160,12 @@ pub struct ReverseView {
 
 impl ReverseView {
     /// The predecessor graph of `model` through the choice mask: `t`'s neighbours are the states with a kept
-    /// choice that moves to `t` with positive probability. O(states + transitions).
+    /// choice that moves to `t` with positive probability, in increasing order (one entry per such
+    /// transition). O(states + transitions), built in parallel; the result does not depend on the number of
+    /// threads.
     pub fn new(model: &Lcmdp, keep_choice: &[bool]) -> Self {
-        let n = model.num_states();
-        let mut ptr = vec![0u32; n + 1];
-        let each = |f: &mut dyn FnMut(u32, u32)| {
-            for s in 0..n {
-                for c in model.choice_range(StateId::new(s)) {
-                    if keep_choice[c] {
-                        let (ts, ps) = model.successors(ChoiceId::new(c));
-                        for (&t, &p) in ts.iter().zip(ps) {
-                            if p > 0.0 {
-                                f(s as u32, t);
-                            }
-                        }
-                    }
-                }
-            }
-        };
-        each(&mut |_, t| ptr[t as usize + 1] += 1);
-        for i in 0..n {
-            ptr[i + 1] += ptr[i];
-        }
-        let mut fill = ptr.clone();
-        let mut src = vec![0u32; ptr[n] as usize];
-        each(&mut |s, t| {
-            src[fill[t as usize] as usize] = s;
-            fill[t as usize] += 1;
-        });
-        ReverseView { ptr, src }
+        let (ptr, src) = transpose(model, |c| keep_choice[c], |s, _| s);
+        ReverseView { ptr, src: src.into_par_iter().map(AtomicU32::into_inner).collect() }
     }
 }
 
@@ -205,37 +192,219 @@ impl Visitable for ReverseView {
     }
 }
 
-/// Breadth-first search from several start nodes; returns the visited set.
-fn bfs_from<G>(graph: G, starts: impl IntoIterator<Item = u32>) -> Vec<bool>
-where
-    G: IntoNeighbors<NodeId = u32> + Visitable<NodeId = u32, Map = Marks>,
-{
-    let mut bfs = Bfs { stack: Default::default(), discovered: graph.visit_map() };
-    for s in starts {
-        if bfs.discovered.visit(s) {
-            bfs.stack.push_back(s);
+/// The transposed transition graph of `model`: for every state `t`, one entry `entry(s, c)` per transition of
+/// a choice `c` of state `s` with `keep(c)` that moves to `t` with positive probability, ordered by `c`.
+/// Returns the `n + 1` offsets and the entries.
+///
+/// The states are cut into one block per thread; each block counts its transitions per target in a private
+/// histogram, the histograms are turned into per-block write offsets (block order within each target), and
+/// each block writes its entries at its own offsets. The entries of a target thus appear in choice order
+/// whatever the number of threads. The entries are atomics only so that blocks can write disjoint, interleaved
+/// positions in safe code (relaxed stores and loads are plain moves).
+fn transpose(
+    model: &Lcmdp,
+    keep: impl Fn(usize) -> bool + Sync,
+    entry: impl Fn(u32, u32) -> u32 + Sync,
+) -> (Vec<u32>, Vec<AtomicU32>) {
+    let n = model.num_states();
+    let blocks = rayon::current_num_threads().clamp(1, n.max(1));
+    let block = n.div_ceil(blocks).max(1);
+    // Per block, per target: the number of entries, later the block's next write position.
+    let mut cursor: Vec<Vec<u32>> = (0..blocks)
+        .into_par_iter()
+        .map(|b| {
+            let mut count = vec![0u32; n];
+            for_each_edge(model, b * block..((b + 1) * block).min(n), &keep, |_, _, t| count[t as usize] += 1);
+            count
+        })
+        .collect();
+    let mut ptr = vec![0u32; n + 1];
+    for t in 0..n {
+        ptr[t + 1] = ptr[t] + cursor.iter().map(|c| c[t]).sum::<u32>();
+    }
+    let mut next = ptr[..n].to_vec();
+    for c in &mut cursor {
+        c.par_iter_mut().zip(next.par_iter_mut()).for_each(|(c, next)| {
+            let count = *c;
+            *c = *next;
+            *next += count;
+        });
+    }
+    let entries: Vec<AtomicU32> = (0..ptr[n]).into_par_iter().map(|_| AtomicU32::new(0)).collect();
+    cursor.par_iter_mut().enumerate().for_each(|(b, cur)| {
+        for_each_edge(model, b * block..((b + 1) * block).min(n), &keep, |s, c, t| {
+            entries[cur[t as usize] as usize].store(entry(s, c), Relaxed);
+            cur[t as usize] += 1;
+        })
+    });
+    (ptr, entries)
+}
+
+/// Calls `f(s, c, t)` for every transition `s -c-> t` with positive probability of a state in `states` and a
+/// choice with `keep(c)`.
+#[inline]
+fn for_each_edge(model: &Lcmdp, states: Range<usize>, keep: impl Fn(usize) -> bool, mut f: impl FnMut(u32, u32, u32)) {
+    for s in states {
+        for c in model.choice_range(StateId::new(s)) {
+            if keep(c) {
+                let (ts, ps) = model.successors(ChoiceId::new(c));
+                for (&t, &p) in ts.iter().zip(ps) {
+                    if p > 0.0 {
+                        f(s as u32, c as u32, t);
+                    }
+                }
+            }
         }
     }
-    while bfs.next(graph).is_some() {}
-    bfs.discovered.0
 }
 
-/// States reachable from the initial support through kept choices.
-fn forward(model: &Lcmdp, keep_choice: &[bool]) -> Vec<bool> {
-    bfs_from(&ForwardView::new(model, keep_choice), model.initial().iter().map(|(s, _)| s.0))
+/// A directed graph over `u32` nodes for [`reach`]: calls `f` on every successor of `s`.
+trait Successors: Sync {
+    fn for_each(&self, s: u32, f: impl FnMut(u32));
 }
 
-/// States from which a state of `targets` is reachable through kept choices.
-fn backward(model: &Lcmdp, keep_choice: &[bool], targets: impl Fn(usize) -> bool) -> Vec<bool> {
-    let rev = ReverseView::new(model, keep_choice);
-    bfs_from(&rev, (0..model.num_states()).filter(|&s| targets(s)).map(|s| s as u32))
+/// The state graph through kept choices, forwards.
+struct Forward<'a> {
+    model: &'a Lcmdp,
+    keep_choice: &'a [bool],
+}
+
+impl Successors for Forward<'_> {
+    #[inline]
+    fn for_each(&self, s: u32, mut f: impl FnMut(u32)) {
+        for c in self.model.choice_range(StateId(s)) {
+            if self.keep_choice[c] {
+                let (ts, ps) = self.model.successors(ChoiceId::new(c));
+                for (&t, &p) in ts.iter().zip(ps) {
+                    if p > 0.0 {
+                        f(t);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The state graph through kept choices, backwards: the predecessors of `t` are the states of the kept
+/// choices among `t`'s incoming choices (`rev`, from [`transpose`] with `entry = c`).
+struct Backward<'a> {
+    ptr: &'a [u32],
+    rev: &'a [AtomicU32],
+    choice_state: &'a [u32],
+    keep_choice: &'a [bool],
+}
+
+impl Successors for Backward<'_> {
+    #[inline]
+    fn for_each(&self, t: u32, mut f: impl FnMut(u32)) {
+        for e in &self.rev[self.ptr[t as usize] as usize..self.ptr[t as usize + 1] as usize] {
+            let c = e.load(Relaxed) as usize;
+            if self.keep_choice[c] {
+                f(self.choice_state[c]);
+            }
+        }
+    }
+}
+
+/// Node expansions of one task of [`reach`] per round (small in tests, to exercise many rounds).
+const BUDGET: usize = if cfg!(test) { 8 } else { 1 << 16 };
+
+/// The nodes of `graph` (with `n` nodes) reachable from `starts`, in parallel.
+///
+/// Rounds of parallel tasks: each task takes a slice of the pending nodes and runs a depth-first search from
+/// them, marking nodes with an atomic swap (so each node is expanded once), for at most `BUDGET` expansions;
+/// what is left on its stack becomes pending for the next round. The reachable set does not depend on the
+/// order of the search, hence not on the number of threads. With one thread this is a plain depth-first
+/// search.
+fn reach(graph: &impl Successors, n: usize, starts: impl IntoIterator<Item = u32>) -> Vec<bool> {
+    let marks: Vec<AtomicBool> = (0..n).into_par_iter().map(|_| AtomicBool::new(false)).collect();
+    let mut pending: Vec<u32> = starts.into_iter().filter(|&s| !marks[s as usize].swap(true, Relaxed)).collect();
+    let threads = rayon::current_num_threads();
+    let budget = if threads == 1 { usize::MAX } else { BUDGET };
+    while !pending.is_empty() {
+        let piece = pending.len().div_ceil(threads).max(1);
+        let rest: Vec<Vec<u32>> = pending
+            .par_chunks(piece)
+            .map(|part| {
+                let mut queue: VecDeque<u32> = part.iter().copied().collect();
+                let mut left = budget;
+                while left > 0 {
+                    let Some(s) = queue.pop_front() else { break };
+                    left -= 1;
+                    graph.for_each(s, |t| {
+                        let m = &marks[t as usize];
+                        if !m.load(Relaxed) && !m.swap(true, Relaxed) {
+                            queue.push_back(t);
+                        }
+                    });
+                }
+                Vec::from(queue)
+            })
+            .collect();
+        pending = rest.concat();
+    }
+    marks.into_par_iter().map(AtomicBool::into_inner).collect()
+}
+
+/// The graphs pruning searches: the model and its transposed transition graph over all positive-probability
+/// transitions (built once; a search filters it by the current choice mask).
+struct Graphs<'a> {
+    model: &'a Lcmdp,
+    ptr: Vec<u32>,
+    rev: Vec<AtomicU32>,
+    choice_state: Vec<u32>,
+}
+
+impl<'a> Graphs<'a> {
+    fn new(model: &'a Lcmdp) -> Self {
+        let (ptr, rev) = transpose(model, |_| true, |_, c| c);
+        Graphs { model, ptr, rev, choice_state: choice_states(model) }
+    }
+
+    /// States reachable from the initial support through kept choices.
+    fn forward(&self, keep_choice: &[bool]) -> Vec<bool> {
+        let g = Forward { model: self.model, keep_choice };
+        reach(&g, self.model.num_states(), self.model.initial().iter().map(|(s, _)| s.0))
+    }
+
+    /// States from which a state of `targets` is reachable through kept choices.
+    fn backward(&self, keep_choice: &[bool], targets: impl Fn(usize) -> bool + Sync) -> Vec<bool> {
+        let g = Backward { ptr: &self.ptr, rev: &self.rev, choice_state: &self.choice_state, keep_choice };
+        let n = self.model.num_states();
+        let starts: Vec<u32> = (0..n as u32).into_par_iter().filter(|&s| targets(s as usize)).collect();
+        reach(&g, n, starts)
+    }
+}
+
+/// The state of every choice.
+fn choice_states(model: &Lcmdp) -> Vec<u32> {
+    const BLOCK: usize = 1 << 14;
+    let n = model.num_states();
+    let groups = model.row_groups();
+    let mut out = vec![0u32; model.num_choices()];
+    let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
+    let mut rest = out.as_mut_slice();
+    for b in 0..n.div_ceil(BLOCK) {
+        let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+        let (piece, tail) = std::mem::take(&mut rest).split_at_mut((groups[hi] - groups[lo]) as usize);
+        pieces.push((lo..hi, piece));
+        rest = tail;
+    }
+    pieces.into_par_iter().for_each(|(states, piece)| {
+        let base = groups[states.start] as usize;
+        for s in states {
+            piece[groups[s] as usize - base..groups[s + 1] as usize - base].fill(s as u32);
+        }
+    });
+    out
 }
 
 /// Prunes `model` with the given rule. `accepting` (one mask per specification, over the model's states) is
 /// used only by [`PruneMode::Paper`]; `None` means no specification (every goal state counts as accepting).
 ///
 /// # Complexity
-/// O(rounds * (states + transitions)) time, O(states + transitions) extra memory (one reversed graph).
+/// O(rounds * (states + transitions)) work, spread over the rayon threads; O(states + transitions) extra memory
+/// (one reversed graph, plus one count per state and thread while it is built).
 pub fn prune(model: &Lcmdp, accepting: Option<&[&[bool]]>, mode: PruneMode) -> Pruned {
     let n = model.num_states();
     let m = model.num_choices();
@@ -243,43 +412,45 @@ pub fn prune(model: &Lcmdp, accepting: Option<&[&[bool]]>, mode: PruneMode) -> P
     let mut rounds = 0;
     let keep_state = match mode {
         PruneMode::None => vec![true; n],
-        PruneMode::Exact => loop {
-            rounds += 1;
-            let reach = forward(model, &keep_choice);
-            let live = backward(model, &keep_choice, |s| model.is_goal(StateId::new(s)));
-            let keep: Vec<bool> = (0..n).map(|s| reach[s] && live[s]).collect();
-            let mut changed = false;
-            for s in 0..n {
-                for c in model.choice_range(StateId::new(s)) {
-                    if !keep_choice[c] {
-                        continue;
-                    }
-                    let (ts, ps) = model.successors(ChoiceId::new(c));
-                    let ok = keep[s] && ts.iter().zip(ps).all(|(&t, &p)| p == 0.0 || keep[t as usize]);
-                    if !ok {
-                        keep_choice[c] = false;
-                        changed = true;
-                    }
+        PruneMode::Exact => {
+            let graphs = Graphs::new(model);
+            let choice_state = &graphs.choice_state;
+            loop {
+                rounds += 1;
+                let reach = graphs.forward(&keep_choice);
+                let live = graphs.backward(&keep_choice, |s| model.is_goal(StateId::new(s)));
+                let keep: Vec<bool> = reach.par_iter().zip(&live).map(|(&r, &l)| r && l).collect();
+                let changed = keep_choice
+                    .par_iter_mut()
+                    .enumerate()
+                    .map(|(c, kc)| {
+                        if !*kc {
+                            return false;
+                        }
+                        let (ts, ps) = model.successors(ChoiceId::new(c));
+                        let ok = keep[choice_state[c] as usize]
+                            && ts.iter().zip(ps).all(|(&t, &p)| p == 0.0 || keep[t as usize]);
+                        *kc = ok;
+                        !ok
+                    })
+                    .reduce(|| false, |a, b| a || b);
+                if !changed {
+                    break keep;
                 }
             }
-            if !changed {
-                break keep;
-            }
-        },
+        }
         PruneMode::Paper => {
-            let reach = forward(model, &keep_choice);
-            let live = backward(model, &keep_choice, |s| model.is_goal(StateId::new(s)));
-            let to_acc = backward(model, &keep_choice, |s| {
+            let graphs = Graphs::new(model);
+            let reach = graphs.forward(&keep_choice);
+            let live = graphs.backward(&keep_choice, |s| model.is_goal(StateId::new(s)));
+            let to_acc = graphs.backward(&keep_choice, |s| {
                 model.is_goal(StateId::new(s)) && accepting.is_none_or(|acc| acc.iter().any(|a| a[s]))
             });
             // Accepting states absorb, so "reached from an accepting state" holds only for themselves, and they
             // already "reach" themselves: the third condition is `to_acc`.
-            let keep: Vec<bool> = (0..n).map(|s| reach[s] && live[s] && to_acc[s]).collect();
-            for (s, &k) in keep.iter().enumerate() {
-                for c in model.choice_range(StateId::new(s)) {
-                    keep_choice[c] = k;
-                }
-            }
+            let keep: Vec<bool> = (0..n).into_par_iter().map(|s| reach[s] && live[s] && to_acc[s]).collect();
+            let choice_state = &graphs.choice_state;
+            keep_choice.par_iter_mut().enumerate().for_each(|(c, kc)| *kc = keep[choice_state[c] as usize]);
             keep
         }
     };
@@ -289,9 +460,9 @@ pub fn prune(model: &Lcmdp, accepting: Option<&[&[bool]]>, mode: PruneMode) -> P
     let stats = PruneStats {
         states_before: n,
         variables_before: m,
-        states_after: keep_state.iter().filter(|&&k| k).count(),
-        transient_after: (0..n).filter(|&s| keep_state[s] && !model.is_goal(StateId::new(s))).count(),
-        variables_after: keep_choice.iter().filter(|&&k| k).count(),
+        states_after: keep_state.par_iter().filter(|&&k| k).count(),
+        transient_after: (0..n).into_par_iter().filter(|&s| keep_state[s] && !model.is_goal(StateId::new(s))).count(),
+        variables_after: keep_choice.par_iter().filter(|&&k| k).count(),
         rounds,
     };
     Pruned { keep_state, keep_choice, stats }
@@ -343,5 +514,166 @@ mod tests {
         // Exact keeps both choices: the non-accepting goal is still a legal place to end.
         let e = prune(&m, Some(&[&acc]), PruneMode::Exact);
         assert_eq!(e.keep_choice, vec![true, true]);
+    }
+
+    /// A small deterministic generator (xorshift64*), so that the random models need no extra dependency.
+    struct Rng(u64);
+
+    impl Rng {
+        fn below(&mut self, n: usize) -> usize {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 33) as usize % n
+        }
+    }
+
+    /// A random model: 1-3 choices per transient state, 1-3 successors each (mostly nearby states), one
+    /// probability in eight zero, ~3% goals, and a few trap states that only loop, so that exact pruning needs
+    /// several rounds.
+    fn random_model(seed: u64, n: usize) -> Lcmdp {
+        let mut rng = Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
+        let mut b = LcmdpBuilder::new(n, &["c"]);
+        for s in 0..n {
+            if s > 0 && rng.below(33) == 0 {
+                b.set_goal(StateId::new(s));
+                continue;
+            }
+            if rng.below(40) == 0 {
+                b.add_choice(StateId::new(s), "loop", &[(StateId::new(s), 1.0)], &[0.0]);
+                continue;
+            }
+            for _ in 0..1 + rng.below(3) {
+                let mut succ: Vec<(StateId, f64)> = Vec::new();
+                for _ in 0..1 + rng.below(3) {
+                    let t = if rng.below(5) == 0 { rng.below(n) } else { (s + rng.below(30)) % n };
+                    if succ.iter().all(|&(u, _)| u.as_usize() != t) {
+                        succ.push((StateId::new(t), if rng.below(8) == 0 { 0.0 } else { 1.0 }));
+                    }
+                }
+                if succ.iter().all(|&(_, p)| p == 0.0) {
+                    succ[0].1 = 1.0;
+                }
+                let total: f64 = succ.iter().map(|&(_, p)| p).sum();
+                succ.iter_mut().for_each(|(_, p)| *p /= total);
+                b.add_choice(StateId::new(s), "go", &succ, &[1.0]);
+            }
+        }
+        b.set_initial(&[(StateId(0), 0.5), (StateId::new(n / 3), 0.5)]);
+        b.build_unvalidated().unwrap()
+    }
+
+    /// The exact rule written out plainly (queue-based forward search, backward fixpoint by repeated sweeps
+    /// over all choices), as an independent reference.
+    fn exact_reference(m: &Lcmdp) -> (Vec<bool>, Vec<bool>, usize) {
+        let n = m.num_states();
+        let mut keep_choice = vec![true; m.num_choices()];
+        let mut rounds = 0;
+        loop {
+            rounds += 1;
+            let mut reach = vec![false; n];
+            let mut queue: VecDeque<usize> = VecDeque::new();
+            for &(s, _) in m.initial() {
+                if !std::mem::replace(&mut reach[s.as_usize()], true) {
+                    queue.push_back(s.as_usize());
+                }
+            }
+            while let Some(s) = queue.pop_front() {
+                for c in m.choice_range(StateId::new(s)).filter(|&c| keep_choice[c]) {
+                    let (ts, ps) = m.successors(ChoiceId::new(c));
+                    for (&t, &p) in ts.iter().zip(ps) {
+                        if p > 0.0 && !std::mem::replace(&mut reach[t as usize], true) {
+                            queue.push_back(t as usize);
+                        }
+                    }
+                }
+            }
+            let mut live: Vec<bool> = m.goal_mask().to_vec();
+            let mut grew = true;
+            while grew {
+                grew = false;
+                for s in 0..n {
+                    let reaches = m.choice_range(StateId::new(s)).filter(|&c| keep_choice[c]).any(|c| {
+                        let (ts, ps) = m.successors(ChoiceId::new(c));
+                        ts.iter().zip(ps).any(|(&t, &p)| p > 0.0 && live[t as usize])
+                    });
+                    if !live[s] && reaches {
+                        live[s] = true;
+                        grew = true;
+                    }
+                }
+            }
+            let keep: Vec<bool> = (0..n).map(|s| reach[s] && live[s]).collect();
+            let mut changed = false;
+            for s in 0..n {
+                for c in m.choice_range(StateId::new(s)) {
+                    let (ts, ps) = m.successors(ChoiceId::new(c));
+                    if keep_choice[c] && !(keep[s] && ts.iter().zip(ps).all(|(&t, &p)| p == 0.0 || keep[t as usize])) {
+                        keep_choice[c] = false;
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                return (keep, keep_choice, rounds);
+            }
+        }
+    }
+
+    fn pool(threads: usize) -> rayon::ThreadPool {
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
+    }
+
+    /// Exact pruning agrees with the plain reference, and every mode gives identical masks and stats on 1, 2
+    /// and 3 threads.
+    #[test]
+    fn parallel_pruning_matches_the_reference_on_any_thread_count() {
+        let mut multi_round = 0;
+        for seed in 1..=8 {
+            let m = random_model(seed, 3000);
+            let (keep, keep_choice, rounds) = exact_reference(&m);
+            let acc: Vec<bool> = (0..m.num_states()).map(|s| m.is_goal(StateId::new(s)) && s % 2 == 0).collect();
+            let runs: Vec<[Pruned; 3]> = [1, 2, 3]
+                .into_iter()
+                .map(|t| {
+                    pool(t).install(|| {
+                        [PruneMode::Exact, PruneMode::Paper, PruneMode::None].map(|mode| prune(&m, Some(&[&acc]), mode))
+                    })
+                })
+                .collect();
+            assert_eq!(runs[0][0].keep_state, keep, "seed {seed}");
+            assert_eq!(runs[0][0].keep_choice, keep_choice, "seed {seed}");
+            assert_eq!(runs[0][0].stats.rounds, rounds, "seed {seed}");
+            assert!(keep.iter().any(|&k| k) && keep.iter().any(|&k| !k), "seed {seed}: a non-trivial pruning");
+            multi_round += usize::from(rounds > 2);
+            assert_eq!(runs[0], runs[1], "seed {seed}: 1 vs 2 threads");
+            assert_eq!(runs[0], runs[2], "seed {seed}: 1 vs 3 threads");
+        }
+        assert!(multi_round > 0, "some model needs more than two rounds");
+    }
+
+    /// The reversed view lists, for every state, its predecessors through kept choices in increasing order
+    /// with one entry per transition (checked against a direct scan), whatever the number of threads.
+    #[test]
+    fn reverse_view_matches_a_direct_scan() {
+        let m = random_model(99, 2000);
+        let keep: Vec<bool> = (0..m.num_choices()).map(|c| c % 3 != 0).collect();
+        let mut expected: Vec<Vec<u32>> = vec![Vec::new(); m.num_states()];
+        for s in 0..m.num_states() {
+            for c in m.choice_range(StateId::new(s)).filter(|&c| keep[c]) {
+                let (ts, ps) = m.successors(ChoiceId::new(c));
+                for (&t, &p) in ts.iter().zip(ps) {
+                    if p > 0.0 {
+                        expected[t as usize].push(s as u32);
+                    }
+                }
+            }
+        }
+        for threads in [1, 2, 3] {
+            let rev = pool(threads).install(|| ReverseView::new(&m, &keep));
+            for (t, e) in expected.iter().enumerate() {
+                assert_eq!(&(&rev).neighbors(t as u32).collect::<Vec<_>>(), e, "state {t}, {threads} threads");
+            }
+        }
     }
 }

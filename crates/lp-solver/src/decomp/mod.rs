@@ -37,7 +37,8 @@ const PHASE1_FEASIBLE: f64 = 1e-9;
 
 /// A column: a deterministic proper policy and what it achieves.
 struct Column {
-    /// Local choice per transient slot.
+    /// The model choice of every model state in the solve (`u32::MAX` elsewhere): independent of the slot
+    /// numbering, which changes when the states are renumbered.
     pick: Vec<u32>,
     /// `E[sum C_k]` for every cost.
     costs: Vec<f64>,
@@ -66,6 +67,7 @@ struct Ctx<'a> {
 
 /// One pricing solve: the greedy proper policy and the certified value of the Lagrangian's inner minimum.
 struct Priced {
+    /// The greedy policy, as model choices per model state (see [`Column::pick`]).
     pick: Vec<u32>,
     /// The values of the solve (all slots).
     values: Vec<f64>,
@@ -127,11 +129,11 @@ impl<'a> Ctx<'a> {
     /// Solves the unconstrained SSP `min E[sum_k cost_w[k] C_k] - sum_j reach_w[j] P_j`.
     fn price(&mut self, cost_w: &[f64], reach_w: &[f64], tol: f64) -> Priced {
         self.pricings += 1;
-        let ssp = &self.ssp;
-        let n = ssp.n;
-        let cc = ssp.combined_cost(cost_w);
-        let mut v = vec![0.0; ssp.slots()];
-        for g in 0..ssp.goals.len() {
+        let n = self.ssp.n;
+        let cc = self.ssp.combined_cost(cost_w);
+        let mut v = vec![0.0; self.ssp.slots()];
+        let warm = self.warm.take();
+        for g in 0..self.ssp.goals.len() {
             v[n + g] = -(0..self.acc.len()).map(|j| if self.acc[j][g] { reach_w[j] } else { 0.0 }).sum::<f64>();
         }
         let low = v[n..].iter().copied().fold(0.0f64, f64::min);
@@ -142,7 +144,7 @@ impl<'a> Ctx<'a> {
         // zero-cost choices start below the fixed point, where value iteration climbs monotonically and every
         // iterate is dual feasible.
         let monotone = !Ssp::positive_costs(&cc);
-        match (&self.warm, monotone) {
+        match (&warm, monotone) {
             (Some(w), false) => v[..n].copy_from_slice(&w[..n]),
             (None, false) => {
                 let max_cost = cc.iter().copied().fold(0.0f64, f64::max);
@@ -153,9 +155,11 @@ impl<'a> Ctx<'a> {
         }
         let max_sweeps = self.settings.max_sweeps;
         // Zero-cost end components would stall the iteration from below: collapse them.
+        let ssp = &self.ssp;
         let mecs = if monotone { ssp.zero_cost_mecs(&cc) } else { None };
         let done = ssp.value_iteration(&cc, &mut v, tol, max_sweeps, mecs.as_ref());
         self.sweeps += done.unwrap_or(max_sweeps);
+        let ssp = &self.ssp;
         let pick = ssp.greedy_proper(&cc, &v, 1e-9, max_sweeps);
         let certified = match ssp.dual_feasible_value(&cc, &v) {
             Some(x) => x,
@@ -164,15 +168,17 @@ impl<'a> Ctx<'a> {
             None => f64::NEG_INFINITY,
         };
         self.warm = (!monotone).then_some(v);
-        Priced { pick, certified, values: self.warm.clone().unwrap_or_default() }
+        Priced { pick: ssp.to_model(&pick), certified, values: self.warm.clone().unwrap_or_default() }
     }
 
-    /// Evaluates a deterministic proper policy.
+    /// Evaluates a deterministic proper policy (model choices per model state) through its occupation measure
+    /// (only the states it reaches from the initial distribution matter, which is what makes this converge
+    /// faster than the value side).
     fn column(&mut self, pick: Vec<u32>) -> Option<Column> {
-        let occ = self.ssp.occupation(&pick, 1e-11, self.settings.max_sweeps);
-        let (x, sweeps) = occ?;
+        let local = self.ssp.to_local(&pick);
+        let (x, sweeps) = self.ssp.occupation(&local, 1e-11, self.settings.max_sweeps)?;
         self.sweeps += sweeps;
-        let values = self.ssp.values(&pick, &x);
+        let values = self.ssp.values(&local, &x);
         let reach = self
             .acc
             .iter()
@@ -383,15 +389,14 @@ pub(crate) fn solve(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<Lp
         if !(1..=nb).contains(&i) {
             ctx.regularize(&mut cw, &rw, 1e-4);
         }
-        let mut priced = ctx.price(&cw, &rw, 1e-10);
+        let priced = ctx.price(&cw, &rw, 1e-10);
         if i == 0 {
             reward = 10.0 * priced.certified.abs().max(1.0);
             // Store the states in the order of the objective's values (how good policies flow): every later
             // sweep then reads memory in sequence and carries information along whole routes.
             if !priced.values.is_empty() {
                 let order = ctx.ssp.value_order(&priced.values);
-                let (ssp, choice_map) = ctx.ssp.permuted(&order);
-                priced.pick = order.iter().map(|&old| choice_map[priced.pick[old as usize] as usize]).collect();
+                let (ssp, _) = ctx.ssp.permuted(&order);
                 ctx.ssp = ssp;
             }
         }
@@ -404,7 +409,8 @@ pub(crate) fn solve(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<Lp
             };
             columns.push(c);
         }
-        // Each seed has its own costs: do not warm-start the next one from it.
+        // Each seed has its own costs; starting the next solve below its fixed point (as a seed with a large
+        // reward would leave it) makes value iteration climb by only about the smallest cost per sweep.
         ctx.warm = None;
     }
 
@@ -432,7 +438,8 @@ pub(crate) fn solve(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<Lp
         return Ok(sol);
     }
 
-    // Phase 2: optimise.
+    // Phase 2: optimise, from a cold start (see the seeds); within the phase the prices change little and
+    // each pricing solve starts from the last one's values.
     ctx.warm = None;
     let p2 = ctx.generate(&mut columns, &goal, false)?;
     iterations += p2.iterations;
@@ -612,7 +619,7 @@ fn mixture(
     let ssp = &ctx.ssp;
     let max_sweeps = ctx.settings.max_sweeps;
     let occupations: Vec<Option<(Vec<f64>, usize)>> =
-        support.par_iter().map(|&(i, _)| ssp.occupation(&columns[i].pick, 1e-13, max_sweeps)).collect();
+        support.par_iter().map(|&(i, _)| ssp.occupation(&ssp.to_local(&columns[i].pick), 1e-13, max_sweeps)).collect();
     let mut ys = Vec::with_capacity(support.len());
     for o in occupations {
         let (y, sweeps) =
@@ -631,7 +638,7 @@ fn mixture(
         for (k, &(col, w)) in support.iter().enumerate() {
             let mass = w * ys[k][i];
             if mass > 0.0 {
-                let c = ssp.ch_model[columns[col].pick[i] as usize];
+                let c = columns[col].pick[s];
                 occupation[c as usize] += mass;
                 match list.iter_mut().find(|(x, _)| x.0 == c) {
                     Some(e) => e.1 += mass,
@@ -641,7 +648,7 @@ fn mixture(
         }
         if list.is_empty() {
             let col = support.get(heaviest).map(|&(c, _)| c).unwrap_or(0);
-            list.push((ChoiceId(ssp.ch_model[columns[col].pick[i] as usize]), 1.0));
+            list.push((ChoiceId(columns[col].pick[s]), 1.0));
             fallback += 1;
         }
         list.sort_by_key(|(c, _)| c.0);

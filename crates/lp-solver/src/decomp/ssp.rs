@@ -10,6 +10,8 @@
 // Slot-indexed loops over several parallel arrays read better with the index.
 #![allow(clippy::needless_range_loop)]
 
+use std::ops::Range;
+
 use lcmdp::{ChoiceId, CostId, Lcmdp, StateId};
 
 use crate::lp::{LpIndex, NONE};
@@ -17,6 +19,12 @@ use crate::lp::{LpIndex, NONE};
 /// Pricing costs at most this fraction of the largest are zero for the choice of method (a master price of
 /// 1e-16 would otherwise pass for a cost and wreck the certificate's `kappa`).
 pub(crate) const ZERO_COST: f64 = 1e-12;
+
+/// From this many transient slots on, value iteration sweeps the two halves of the slots on two threads at
+/// once (rayon), each half reading the other's values from the start of the sweep (Gauss-Seidel within a half,
+/// Jacobi between them). The split depends only on the size, so the results do not depend on the number of
+/// threads. On the 300 x 300 terrain the whole solve took 12.0 s this way against 14.8 s with one block.
+pub(crate) const PARALLEL_SLOTS: usize = 100_000;
 
 /// Self-loop probabilities at least this close to 1 make a choice a pure self-loop (never proper).
 const PURE_LOOP: f64 = 1.0 - 1e-12;
@@ -33,6 +41,9 @@ pub(crate) struct Ssp {
     pub(crate) n: usize,
     /// Model state of each transient slot.
     pub(crate) state: Vec<u32>,
+    /// Slot of each model state (transient slots only; others `NONE`).
+    slot_of_state: Vec<u32>,
+
     /// Choice range of each transient slot: `ch_ptr[i]..ch_ptr[i + 1]`.
     pub(crate) ch_ptr: Vec<u32>,
     /// Model choice of each local choice.
@@ -116,9 +127,15 @@ impl Ssp {
             slot[s as usize] = (n + g) as u32;
         }
         let nk = model.cost_names().len();
+        let mut slot_of_state = vec![NONE; ns];
+        for (i, &st) in order.iter().enumerate() {
+            slot_of_state[st as usize] = i as u32;
+        }
         let mut ssp = Ssp {
             n,
             state: order,
+            slot_of_state,
+
             ch_ptr: Vec::with_capacity(n + 1),
             ch_model: Vec::new(),
             ch_state: Vec::new(),
@@ -242,22 +259,22 @@ impl Ssp {
         if let Some(m) = mecs {
             return self.value_iteration_mecs(cc, v, tol, max_sweeps, m);
         }
+        let n = self.n;
+        // Large problems sweep two halves of the slots at once (see [`PARALLEL_SLOTS`]).
+        let mid = if n >= PARALLEL_SLOTS { n / 2 } else { n };
+        let mut prev = if mid < n { v.to_vec() } else { Vec::new() };
         let (mut smallest, mut stalled) = (f64::INFINITY, 0);
         for sweep in 1..=max_sweeps {
-            let mut change = 0.0f64;
-            let mut scale = 1.0f64;
-            for i in 0..self.n {
-                let mut best = f64::INFINITY;
-                for c in self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize {
-                    let q = self.q_solved(cc, v, c);
-                    if q < best {
-                        best = q;
-                    }
-                }
-                change = change.max((best - v[i]).abs());
-                scale = scale.max(best.abs());
-                v[i] = best;
-            }
+            let (change, scale) = if mid < n {
+                prev.copy_from_slice(v);
+                let (lo, hi) = v.split_at_mut(mid);
+                let prev = &prev;
+                let (a, b) =
+                    rayon::join(|| self.vi_block(cc, 0..mid, lo, 0, prev), || self.vi_block(cc, mid..n, hi, mid, prev));
+                (a.0.max(b.0), a.1.max(b.1))
+            } else {
+                self.vi_block(cc, 0..n, v, 0, &[])
+            };
             if change <= tol * scale {
                 return Some(sweep);
             }
@@ -273,6 +290,38 @@ impl Ssp {
             }
         }
         None
+    }
+
+    /// One Gauss-Seidel pass of value iteration over the transient slots `range`, updating `own` (the values of
+    /// slots `offset..offset + own.len()`) in place and reading every other slot from `prev` (the values at the
+    /// start of the sweep). Returns the largest change and the largest magnitude (at least 1).
+    fn vi_block(&self, cc: &[f64], range: Range<usize>, own: &mut [f64], offset: usize, prev: &[f64]) -> (f64, f64) {
+        let (mut change, mut scale) = (0.0f64, 1.0f64);
+        let len = own.len();
+        for i in range {
+            let mut best = f64::INFINITY;
+            for c in self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize {
+                let sp = self.self_p[c];
+                if sp >= PURE_LOOP {
+                    continue;
+                }
+                let mut q = cc[c];
+                for e in self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize {
+                    let t = self.tr_to[e] as usize;
+                    let x = if t.wrapping_sub(offset) < len { own[t - offset] } else { prev[t] };
+                    q += self.tr_p[e] * x;
+                }
+                let q = q / (1.0 - sp);
+                if q < best {
+                    best = q;
+                }
+            }
+            let slot = &mut own[i - offset];
+            change = change.max((best - *slot).abs());
+            scale = scale.max(best.abs());
+            *slot = best;
+        }
+        (change, scale)
     }
 
     /// [`Ssp::value_iteration`] with zero-cost end components, each updated as one state (full sweeps).
@@ -327,6 +376,26 @@ impl Ssp {
         None
     }
 
+    /// A policy in local choices (one per slot) as model choices per model state (`u32::MAX` elsewhere).
+    pub(crate) fn to_model(&self, pick: &[u32]) -> Vec<u32> {
+        let mut out = vec![u32::MAX; self.slot_of_state.len()];
+        for (i, &c) in pick.iter().enumerate() {
+            out[self.state[i] as usize] = self.ch_model[c as usize];
+        }
+        out
+    }
+
+    /// The inverse of [`Ssp::to_model`].
+    pub(crate) fn to_local(&self, pick: &[u32]) -> Vec<u32> {
+        (0..self.n)
+            .map(|i| {
+                let mc = pick[self.state[i] as usize];
+                let range = self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize;
+                range.clone().find(|&c| self.ch_model[c] == mc).unwrap_or(range.start) as u32
+            })
+            .collect()
+    }
+
     /// The transient slots sorted by increasing `v` (ties by slot, so the order is deterministic): the direction
     /// in which a policy that is greedy for `v` flows, and hence a good Gauss-Seidel order (see [`Ssp::permuted`]).
     pub(crate) fn value_order(&self, v: &[f64]) -> Vec<u32> {
@@ -351,6 +420,14 @@ impl Ssp {
         let mut out = Ssp {
             n,
             state: order.iter().map(|&i| self.state[i as usize]).collect(),
+            slot_of_state: {
+                let mut m = vec![NONE; self.slot_of_state.len()];
+                for (k, &i) in order.iter().enumerate() {
+                    m[self.state[i as usize] as usize] = k as u32;
+                }
+                m
+            },
+
             ch_ptr: Vec::with_capacity(n + 1),
             ch_model: Vec::with_capacity(self.num_choices()),
             ch_state: Vec::with_capacity(self.num_choices()),
@@ -799,8 +876,8 @@ impl Ssp {
     }
 
     /// The expected visits `x` of every transient slot under the deterministic policy `pick`, by Gauss-Seidel on
-    /// `x = beta + P_pi^T x`, in decreasing slot order (the direction of the flow: slots are numbered from the
-    /// terminals outward). Stops when a sweep changes no value by more than
+    /// `x = beta + P_pi^T x`, in decreasing slot order (slots are numbered by increasing value, so this follows
+    /// the flow). Stops when a sweep changes no value by more than
     /// `tol * max(1, max x)`; `None` if `max_sweeps` passed first (an improper policy never converges).
     pub(crate) fn occupation(&self, pick: &[u32], tol: f64, max_sweeps: usize) -> Option<(Vec<f64>, usize)> {
         let n = self.n;
@@ -833,15 +910,20 @@ impl Ssp {
         }
         let mut x = vec![0.0f64; n];
         for sweep in 1..=max_sweeps {
-            let mut change = 0.0f64;
-            let mut scale = 1.0f64;
+            let (mut change, mut scale) = (0.0f64, 1.0f64);
+            // Decreasing slot order: slots are numbered by increasing value, the flow runs the other way. (A
+            // sweep in the policy's own flow order is robust to ties but reads memory at random: on the 300 x 300
+            // terrain it made the whole solve 3.5x slower.)
             for i in (0..n).rev() {
                 let mut inflow = self.beta[i];
                 for k in ptr[i] as usize..ptr[i + 1] as usize {
                     inflow += prob[k] * x[from[k] as usize];
                 }
                 let sp = self.self_p[pick[i] as usize];
-                let xi = if sp >= PURE_LOOP { f64::INFINITY } else { inflow / (1.0 - sp) };
+                if sp >= PURE_LOOP {
+                    return None;
+                }
+                let xi = inflow / (1.0 - sp);
                 if !xi.is_finite() {
                     return None;
                 }

@@ -271,3 +271,38 @@ fn zero_cost_end_components_are_found() {
     states.sort();
     assert_eq!(states, vec![0, 1]);
 }
+
+#[test]
+fn a_long_chain_is_solved_by_halves_identically_on_one_and_two_threads() {
+    // N = 120,000 transient states (above PARALLEL_SLOTS, so value iteration sweeps two halves at once) and
+    // the goal N. From state i > 0, `walk` goes to i - 1 (risk 0, length 1); from 0 it reaches the goal. `fly`
+    // goes to the goal from anywhere (risk 1, length 1). The start is N - 1. A deterministic policy either
+    // walks to the end (risk 0, length N) or flies at some point (risk 1, length >= 1), so with length <= B the
+    // optimum mixes "walk all" with "fly at once": w N + (1 - w) = B, risk 1 - w = (N - B) / (N - 1), and the
+    // price of the budget is 1 / (N - 1).
+    const N: usize = 120_000;
+    let b_max = 60_000.0;
+    let mut b = LcmdpBuilder::new(N + 1, &["risk", "length"]);
+    for i in 0..N {
+        let next = if i == 0 { N } else { i - 1 };
+        b.add_choice(StateId::new(i), "walk", &[(StateId::new(next), 1.0)], &[0.0, 1.0]);
+        b.add_choice(StateId::new(i), "fly", &[(StateId::new(N), 1.0)], &[1.0, 1.0]);
+    }
+    b.set_goal(StateId::new(N)).set_initial(&[(StateId::new(N - 1), 1.0)]);
+    let m = b.build().unwrap();
+    let p = min_risk_with_length(&m, b_max);
+    let solve_on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| cg(&p))
+    };
+    let (one, two) = (solve_on(1), solve_on(2));
+    let n = N as f64;
+    assert_eq!(two.status, LpStatus::Optimal);
+    assert_close(two.objective, (n - b_max) / (n - 1.0), 1e-9);
+    assert_close(two.costs[1], b_max, 1e-9);
+    assert_close(two.bound_duals[0], 1.0 / (n - 1.0), 1e-6);
+    assert!(two.lower_bound <= two.objective + 1e-12 && two.objective - two.lower_bound <= 1e-7);
+    assert_eq!(one.objective.to_bits(), two.objective.to_bits());
+    assert_eq!(one.lower_bound.to_bits(), two.lower_bound.to_bits());
+    assert_eq!(one.occupation, two.occupation);
+}

@@ -1,0 +1,335 @@
+//! `lcmdp scaling`: the solver benchmark of issue 5. One terrain experiment is rescaled to several grid sizes
+//! (as in `lcmdp sweep`) and run end to end at each size with each solver method, every run in its own
+//! process (`lcmdp run --size R,C --method M --no-figures`), so that its peak memory (`VmHWM`, recorded in its
+//! report) is its own. The table has every phase's time, the LP size, the objective, the certificate's gap and
+//! the peak memory; the plot is total solve time against LP variables, one series per method.
+//!
+//! ```toml
+//! [scaling]
+//! base = "paper.toml"
+//! sizes = [[50, 51], [100, 100], [300, 300]]
+//! methods = ["decomposition", "lp"]
+//! lp_max_variables = 100000
+//! ```
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+use serde::Deserialize;
+use serde_json::Value;
+
+/// The scaling file: one `[scaling]` table.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScalingFile {
+    scaling: ScalingConfig,
+}
+
+/// `[scaling]`.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct ScalingConfig {
+    /// The terrain experiment to rescale, relative to the scaling file.
+    pub base: PathBuf,
+    /// Grid sizes `[rows, cols]`, run in this order.
+    pub sizes: Vec<[usize; 2]>,
+    /// Methods to run at each size (`"decomposition"`, `"lp"`, `"auto"`), in this order.
+    pub methods: Vec<String>,
+    /// Do not run the `lp` method on LPs with more variables than this (the count is taken from an earlier
+    /// method's run at the same size, or the previous size's).
+    #[serde(default = "default_lp_max")]
+    pub lp_max_variables: u64,
+}
+
+fn default_lp_max() -> u64 {
+    100_000
+}
+
+/// One run of the table.
+#[derive(Debug, Clone)]
+pub struct Row {
+    /// Grid rows and columns.
+    pub size: (usize, usize),
+    /// The method.
+    pub method: String,
+    /// The run's report (None when the run was skipped).
+    pub report: Option<Value>,
+    /// Why it was skipped or failed.
+    pub note: String,
+}
+
+fn num(v: &Value, path: &[&str]) -> Option<f64> {
+    let mut x = v;
+    for p in path {
+        x = x.get(p)?;
+    }
+    x.as_f64()
+}
+
+/// Reads the scaling file; errors name the file and the key.
+pub fn load(path: &Path) -> Result<ScalingConfig, String> {
+    let file = path.display();
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+    let cfg: ScalingFile = toml::from_str(&text).map_err(|e| format!("{file}: {}", e.message().trim()))?;
+    let cfg = cfg.scaling;
+    if cfg.sizes.iter().any(|s| s[0] == 0 || s[1] == 0) {
+        return Err(format!("{file}: scaling.sizes: every size needs rows and columns >= 1"));
+    }
+    if let Some(m) = cfg.methods.iter().find(|m| !["lp", "decomposition", "auto"].contains(&m.as_str())) {
+        return Err(format!("{file}: scaling.methods: '{m}' is not a method; expected lp, decomposition or auto"));
+    }
+    Ok(cfg)
+}
+
+/// Runs every size and method as a child process of this executable, writing each run into `dir/RxC_METHOD`.
+pub fn run_all(config: &Path, cfg: &ScalingConfig, dir: &Path, mut progress: impl FnMut(&str)) -> Vec<Row> {
+    let base = config.parent().unwrap_or(Path::new(".")).join(&cfg.base);
+    let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("lcmdp"));
+    let mut rows = Vec::new();
+    let mut known_vars: Option<f64> = None;
+    for &[r, c] in &cfg.sizes {
+        let mut vars_here: Option<f64> = None;
+        for m in &cfg.methods {
+            let size = (r, c);
+            let vars = vars_here.or(known_vars);
+            if m == "lp" && vars.is_some_and(|v| v > cfg.lp_max_variables as f64) {
+                let note = format!("skipped: more than {} LP variables", cfg.lp_max_variables);
+                progress(&format!("{r} x {c} {m}: {note}"));
+                rows.push(Row { size, method: m.clone(), report: None, note });
+                continue;
+            }
+            let out = dir.join(format!("{r}x{c}_{m}"));
+            progress(&format!("{r} x {c} {m}: running"));
+            let status = Command::new(&exe)
+                .arg("run")
+                .arg(&base)
+                .args(["--size", &format!("{r},{c}"), "--method", m, "--no-figures", "--quiet", "--out"])
+                .arg(&out)
+                .status();
+            let report = std::fs::read_to_string(out.join("report.json"))
+                .ok()
+                .and_then(|t| serde_json::from_str::<Value>(&t).ok());
+            let note = match (&status, &report) {
+                (Ok(s), Some(_)) if s.success() => String::new(),
+                (Ok(s), Some(_)) => format!("exit {}", s.code().unwrap_or(-1)),
+                (Ok(s), None) => format!("failed (exit {}), no report", s.code().unwrap_or(-1)),
+                (Err(e), _) => format!("could not start: {e}"),
+            };
+            if let Some(v) = report.as_ref().and_then(|rep| num(rep, &["lp", "variables"])) {
+                vars_here = Some(v);
+            }
+            if let Some(rep) = &report {
+                progress(&format!(
+                    "{r} x {c} {m}: solve {:.3} s, total {:.3} s, peak {:.0} MB",
+                    num(rep, &["timings", "lp"]).unwrap_or(f64::NAN),
+                    total_seconds(rep),
+                    num(rep, &["memory", "peak_rss_mb"]).unwrap_or(f64::NAN)
+                ));
+            }
+            rows.push(Row { size, method: m.clone(), report, note });
+        }
+        known_vars = vars_here.or(known_vars);
+    }
+    rows
+}
+
+/// Model, DFA, product, pruning, solve, evaluation and simulation seconds added up.
+fn total_seconds(rep: &Value) -> f64 {
+    ["model", "dfa", "product", "prune", "lp", "evaluation", "simulation"]
+        .iter()
+        .map(|k| num(rep, &["timings", k]).unwrap_or(0.0))
+        .sum()
+}
+
+/// The CSV of the runs (one line per run; empty cells for skipped runs).
+pub fn csv(rows: &[Row]) -> String {
+    let mut out = String::from(
+        "rows,cols,method,product_states,lp_variables,model_s,product_s,prune_s,solve_s,evaluation_s,simulation_s,\
+         total_s,peak_rss_mb,objective,lower_bound,gap,certified,iterations,columns,sim_steps_per_s,note\n",
+    );
+    for row in rows {
+        let (r, c) = row.size;
+        let _ = write!(out, "{r},{c},{}", row.method);
+        match &row.report {
+            Some(rep) => {
+                let f = |p: &[&str]| num(rep, p).map_or(String::new(), |v| format!("{v}"));
+                let _ = write!(
+                    out,
+                    ",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    f(&["product", "states_built"]),
+                    f(&["lp", "variables"]),
+                    f(&["timings", "model"]),
+                    f(&["timings", "product"]),
+                    f(&["timings", "prune"]),
+                    f(&["timings", "lp"]),
+                    f(&["timings", "evaluation"]),
+                    f(&["timings", "simulation"]),
+                    total_seconds(rep),
+                    f(&["memory", "peak_rss_mb"]),
+                    f(&["lp", "objective"]),
+                    f(&["certificate", "lower_bound"]),
+                    f(&["certificate", "gap"]),
+                    rep.pointer("/certificate/certified")
+                        .and_then(Value::as_bool)
+                        .map_or(String::new(), |b| b.to_string()),
+                    f(&["lp", "iterations"]),
+                    f(&["lp", "columns"]),
+                    f(&["simulation", "steps_per_second"]),
+                    row.note
+                );
+            }
+            None => {
+                let _ = write!(out, "{}{}", ",".repeat(18), row.note);
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// The Markdown table.
+pub fn markdown(rows: &[Row]) -> String {
+    let mut out = String::from(
+        "| grid | method | LP variables | product s | prune s | solve s | evaluation s | simulation s | total s | \
+         peak MB | objective | certified gap |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for row in rows {
+        let (r, c) = row.size;
+        match &row.report {
+            Some(rep) => {
+                let t = |k: &str| num(rep, &["timings", k]).map_or("-".into(), |v| format!("{v:.3}"));
+                let _ = writeln!(
+                    out,
+                    "| {r} x {c} | {} | {} | {} | {} | {} | {} | {} | {:.3} | {} | {} | {} |",
+                    row.method,
+                    num(rep, &["lp", "variables"]).map_or("-".into(), |v| format!("{v:.0}")),
+                    t("product"),
+                    t("prune"),
+                    t("lp"),
+                    t("evaluation"),
+                    t("simulation"),
+                    total_seconds(rep),
+                    num(rep, &["memory", "peak_rss_mb"]).map_or("-".into(), |v| format!("{v:.0}")),
+                    num(rep, &["lp", "objective"]).map_or("-".into(), |v| format!("{v:.6}")),
+                    num(rep, &["certificate", "gap"]).map_or("-".into(), |v| format!("{v:.1e}")),
+                );
+            }
+            None => {
+                let _ = writeln!(out, "| {r} x {c} | {} | {} |||||||||", row.method, row.note);
+            }
+        }
+    }
+    out
+}
+
+/// The `lcmdp scaling CONFIG [--out DIR] [--quiet]` command: runs everything, writes `DIR/scaling.{md,csv}`
+/// and the log-log plot `DIR/scaling.{png,svg}` (solve time against LP variables, per method).
+pub fn cli(config: PathBuf, out: Option<PathBuf>, quiet: bool) -> ExitCode {
+    let cfg = match load(&config) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let dir = out.unwrap_or_else(|| config.with_extension(""));
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        eprintln!("error: {}: cannot create: {e}", dir.display());
+        return ExitCode::from(3);
+    }
+    let rows = run_all(&config, &cfg, &dir, |line| {
+        if !quiet {
+            eprintln!("scaling: {line}");
+        }
+    });
+    let write = |name: &str, text: String| std::fs::write(dir.join(name), text);
+    if let Err(e) = write("scaling.md", markdown(&rows)).and_then(|_| write("scaling.csv", csv(&rows))) {
+        eprintln!("error: {}: cannot write the table: {e}", dir.display());
+        return ExitCode::from(3);
+    }
+    let mut series: Vec<(&str, Vec<(f64, f64)>)> = Vec::new();
+    for m in &cfg.methods {
+        let points: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| &r.method == m)
+            .filter_map(|r| r.report.as_ref())
+            .filter_map(|rep| Some((num(rep, &["lp", "variables"])?, num(rep, &["timings", "lp"])?)))
+            .filter(|&(x, y)| x > 0.0 && y > 0.0)
+            .collect();
+        if !points.is_empty() {
+            series.push((m.as_str(), points));
+        }
+    }
+    if !series.is_empty()
+        && let Err(e) = terrain::plot::plot_loglog(
+            "Solve time against LP size",
+            "LP variables (pruned product choices)",
+            "solve time (s)",
+            &series,
+            &dir.join("scaling"),
+        )
+    {
+        eprintln!("error: {e}");
+        return ExitCode::from(3);
+    }
+    if !quiet {
+        print!("{}", markdown(&rows));
+        println!("written: scaling.md, scaling.csv, scaling.png, scaling.svg in {}", dir.display());
+    }
+    if rows.iter().any(|r| r.report.is_none() && !r.note.starts_with("skipped")) {
+        ExitCode::from(3)
+    } else {
+        ExitCode::SUCCESS
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(name: &str, text: &str) -> PathBuf {
+        let p = std::env::temp_dir().join(format!("lcmdp-scaling-{name}-{}.toml", std::process::id()));
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn scaling_file_errors_name_the_key() {
+        let p = write("method", "[scaling]\nbase = \"paper.toml\"\nsizes = [[10, 10]]\nmethods = [\"simplex\"]\n");
+        let e = load(&p).unwrap_err();
+        assert!(e.contains("scaling.methods") && e.contains("'simplex'"), "{e}");
+        let p = write("size", "[scaling]\nbase = \"paper.toml\"\nsizes = [[0, 10]]\nmethods = [\"lp\"]\n");
+        assert!(load(&p).unwrap_err().contains("scaling.sizes"));
+        let p = write("key", "[scaling]\nbase = \"paper.toml\"\nsizes = []\nmethods = []\nrepeat = 3\n");
+        assert!(load(&p).unwrap_err().contains("repeat"));
+    }
+
+    #[test]
+    fn table_cells_come_from_the_report() {
+        let rep: Value = serde_json::json!({
+            "lp": { "variables": 1000.0, "objective": 2.5, "iterations": 3.0, "columns": 4.0 },
+            "timings": { "model": 0.5, "product": 0.25, "prune": 0.125, "lp": 1.0, "evaluation": 0.0625,
+                         "simulation": 0.0625, "dfa": 0.0 },
+            "memory": { "peak_rss_mb": 12.0 },
+            "certificate": { "gap": 1e-9, "lower_bound": 2.5, "certified": true },
+        });
+        let rows = vec![
+            Row { size: (10, 10), method: "decomposition".into(), report: Some(rep), note: String::new() },
+            Row { size: (10, 10), method: "lp".into(), report: None, note: "skipped: more than 5 LP variables".into() },
+        ];
+        // Total = 0.5 + 0.25 + 0.125 + 1 + 0.0625 + 0.0625 = 2.
+        let md = markdown(&rows);
+        assert!(
+            md.contains("| 10 x 10 | decomposition | 1000 | 0.250 | 0.125 | 1.000 | 0.062 | 0.062 | 2.000 | 12 |"),
+            "{md}"
+        );
+        assert!(md.contains("| 10 x 10 | lp | skipped: more than 5 LP variables |"), "{md}");
+        let csv = csv(&rows);
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines.len(), 3);
+        assert_eq!(lines[0].split(',').count(), lines[1].split(',').count());
+        assert_eq!(lines[0].split(',').count(), lines[2].split(',').count());
+        assert!(lines[1].contains(",2,12,2.5,2.5,0.000000001,true,3,4,"), "{}", lines[1]);
+    }
+}
