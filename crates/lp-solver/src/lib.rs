@@ -16,10 +16,18 @@
 //! unbounded problems are statuses with a [`Diagnosis`] ("bound on 'length' cannot be met: the minimum expected
 //! length is 2 > 1.5"), not errors; [`Error`] is for malformed problems.
 //!
+//! With [`LpSettings::method`] = [`Method::Decomposition`] the same problem is solved by Dantzig-Wolfe column
+//! generation instead: a tiny master LP mixes deterministic policies under the bound rows, each new policy comes
+//! from value iteration on the model (an unconstrained shortest-path problem at the master's prices), and the
+//! mixture becomes a stationary policy through the policies' occupation measures. Both methods fill
+//! [`LpSolution::lower_bound`], a certified lower bound on the optimum (the Lagrangian at the solution's
+//! prices); with an exact evaluation of the policy it bounds the optimality gap.
+//!
 //! [`write_mps`] writes exactly the LP that [`solve`] solves (unscaled) as free MPS, with an [`LpExportInfo`],
 //! so that another solver can check it (`scripts/check_lp_with_highs.py` runs HiGHS on it).
 //!
-//! Core types: [`LpProblem`], [`LpSettings`], [`LpSolution`], [`LpStatus`], [`Diagnosis`], [`LpExportInfo`].
+//! Core types: [`LpProblem`], [`LpSettings`], [`Method`], [`LpSolution`], [`LpStatus`], [`Diagnosis`],
+//! [`LpExportInfo`].
 //!
 //! # Example
 //! From state 0, `safe` reaches the goal at risk 0 and length 4; `fast` costs risk 1 and length 1, and reaches
@@ -27,7 +35,7 @@
 //! `rho(fast) = 4 - B = 1`, `rho(safe) = 1 - rho(fast) / 2 = 1/2`, so risk 1 and `pi(safe | 0) = 1/3`.
 //! ```
 //! use lcmdp::{CostId, LcmdpBuilder, StateId};
-//! use lp_solver::{CostBound, LpProblem, LpSettings, LpStatus, solve};
+//! use lp_solver::{CostBound, LpProblem, LpSettings, LpStatus, Method, solve};
 //!
 //! let mut b = LcmdpBuilder::new(2, &["risk", "length"]);
 //! b.add_choice(StateId(0), "safe", &[(StateId(1), 1.0)], &[0.0, 4.0]);
@@ -54,6 +62,13 @@
 //! assert_eq!(sol.status, LpStatus::Infeasible);
 //! let why = sol.diagnosis.unwrap().message;
 //! assert_eq!(why, "bound on 'length' cannot be met: the minimum expected length is 2 > 1.5");
+//!
+//! // Column generation finds the same optimum, certified: its lower bound is the optimum.
+//! problem.bounds[0].max = 3.0;
+//! let settings = LpSettings { method: Method::Decomposition, ..LpSettings::default() };
+//! let sol = solve(&problem, &settings)?;
+//! assert_eq!((sol.status, sol.method), (LpStatus::Optimal, Method::Decomposition));
+//! assert!((sol.objective - 1.0).abs() < 1e-9 && (sol.lower_bound - 1.0).abs() < 1e-7);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 #![deny(missing_docs)]
