@@ -7,7 +7,10 @@ use crate::{
     AUTO_DECOMPOSITION_VARIABLES, Diagnosis, Error, LpProblem, LpSettings, LpSolution, LpStatus, Method, Sense,
 };
 
-/// Solves the occupation-measure LP of `problem` (see [`LpProblem`] for which variables exist).
+/// Solves the occupation-measure LP of `problem` (see [`LpProblem`] for which variables exist) with the
+/// method of [`LpSettings::method`]: clarabel on the whole LP (described below), or column generation (see
+/// [`Method::Decomposition`]; same answer fields, the policy a mixture of deterministic ones, unvisited states
+/// take the heaviest column's choice). Both set [`LpSolution::lower_bound`] when minimising.
 ///
 /// On an optimal outcome the solution carries every cost of the model, the reach probabilities, the duals of
 /// the bounds, the occupation measure and the extracted policy: `pi(a|x) = rho(x,a) / sum_b rho(x,b)` on
@@ -17,11 +20,12 @@ use crate::{
 ///
 /// # Errors
 /// A malformed problem or setting (unknown cost id, NaN or infinite bound, probability outside `[0, 1]`, mask
-/// of the wrong length), never an infeasible one.
+/// of the wrong length; a maximisation with [`Method::Decomposition`]), never an infeasible one.
 ///
 /// # Complexity
-/// Assembly is one pass over the kept choices' transitions; the solve is clarabel's interior-point method with
-/// its sparse LDL factorisation of the KKT system.
+/// LP: assembly is one pass over the kept choices' transitions; the solve is clarabel's interior-point method
+/// with its sparse LDL factorisation of the KKT system. Decomposition: a few dozen to a few thousand
+/// Gauss-Seidel sweeps over the kept transitions (docs/benchmarks.md), memory linear in the transitions.
 pub fn solve(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<LpSolution, Error> {
     validate(problem, settings)?;
     let model = problem.model;
