@@ -305,6 +305,38 @@ pub(crate) fn num(v: f64) -> String {
     if s == "-0" { "0".into() } else { s.into() }
 }
 
+/// The diagnosis when not even the flow constraints can be met.
+pub(crate) const FLOW_INFEASIBLE: &str = "no occupation measure satisfies the flow constraints even without bounds: \
+                                          from the initial states the kept choices never reach a goal state";
+
+/// The diagnosis line of a cost bound below its cost's minimum.
+pub(crate) fn min_cost_line(name: &str, min: f64, max: f64) -> String {
+    format!("bound on '{name}' cannot be met: the minimum expected {name} is {} > {}", num(min), num(max))
+}
+
+/// The diagnosis line of a reach bound above the largest probability the cost bounds allow.
+pub(crate) fn max_reach_line(name: &str, p: f64, min: f64) -> String {
+    format!(
+        "reach bound '{name}' cannot be met: the largest probability that the cost bounds allow is {} < {}",
+        num(p),
+        num(min)
+    )
+}
+
+/// The diagnosis line when every bound can be met alone (`cost_bounds_feasible`: whether the cost bounds
+/// can be met together).
+pub(crate) fn together_line(problem: &LpProblem<'_>, cost_bounds_feasible: Option<bool>) -> String {
+    let names = problem.model.cost_names();
+    if cost_bounds_feasible == Some(false) && problem.bounds.len() > 1 {
+        let list: Vec<String> = problem.bounds.iter().map(|b| format!("'{}'", names[b.cost.as_usize()])).collect();
+        format!("the bounds on {} can each be met alone but not together", list.join(", "))
+    } else if cost_bounds_feasible == Some(false) {
+        "the cost bounds cannot be met".to_string()
+    } else {
+        "every bound can be met alone, but not all of them together".to_string()
+    }
+}
+
 /// Explains an infeasible LP by auxiliary solves: the flow alone, each cost's minimum, each reach probability's
 /// maximum under the cost bounds.
 fn diagnose_infeasible(problem: &LpProblem<'_>, index: &LpIndex, settings: &LpSettings) -> Result<Diagnosis, Error> {
@@ -327,18 +359,12 @@ fn diagnose_infeasible(problem: &LpProblem<'_>, index: &LpIndex, settings: &LpSe
         min_costs.push((b.cost, v));
         if v > b.max + slack(b.max) {
             let name = &names[b.cost.as_usize()];
-            lines.push(format!(
-                "bound on '{name}' cannot be met: the minimum expected {name} is {} > {}",
-                num(v),
-                num(b.max)
-            ));
+            lines.push(min_cost_line(name, v, b.max));
         }
     }
     if !flow_feasible {
         return Ok(Diagnosis {
-            message: "no occupation measure satisfies the flow constraints even without bounds: from the initial \
-                      states the kept choices never reach a goal state"
-                .into(),
+            message: FLOW_INFEASIBLE.into(),
             flow_feasible,
             cost_bounds_feasible: None,
             max_reach_probability: vec![None; nr],
@@ -356,23 +382,11 @@ fn diagnose_infeasible(problem: &LpProblem<'_>, index: &LpIndex, settings: &LpSe
         let p = reach_probability(model, index, &raw.x, r.target).clamp(0.0, 1.0);
         max_reach[j] = Some(p);
         if p < r.min_probability - slack(1.0) {
-            lines.push(format!(
-                "reach bound '{}' cannot be met: the largest probability that the cost bounds allow is {} < {}",
-                r.name,
-                num(p),
-                num(r.min_probability)
-            ));
+            lines.push(max_reach_line(&r.name, p, r.min_probability));
         }
     }
     if lines.is_empty() {
-        lines.push(if cost_bounds_feasible == Some(false) && problem.bounds.len() > 1 {
-            let list: Vec<String> = problem.bounds.iter().map(|b| format!("'{}'", names[b.cost.as_usize()])).collect();
-            format!("the bounds on {} can each be met alone but not together", list.join(", "))
-        } else if cost_bounds_feasible == Some(false) {
-            "the cost bounds cannot be met".to_string()
-        } else {
-            "every bound can be met alone, but not all of them together".to_string()
-        });
+        lines.push(together_line(problem, cost_bounds_feasible));
     }
     Ok(Diagnosis {
         message: lines.join("\n"),

@@ -56,8 +56,6 @@ struct Ctx<'a> {
     warm: Option<Vec<f64>>,
     /// Sweeps spent in value iteration and in occupation measures.
     sweeps: usize,
-    /// Pricing solves.
-    pricings: usize,
     settings: &'a LpSettings,
     start: Instant,
     /// A bounded cost that every choice pays (`(bound index, smallest cost)`): adding a little of it to a
@@ -128,7 +126,6 @@ impl<'a> Ctx<'a> {
 
     /// Solves the unconstrained SSP `min E[sum_k cost_w[k] C_k] - sum_j reach_w[j] P_j`.
     fn price(&mut self, cost_w: &[f64], reach_w: &[f64], tol: f64) -> Priced {
-        self.pricings += 1;
         let n = self.ssp.n;
         let cc = self.ssp.combined_cost(cost_w);
         let mut v = vec![0.0; self.ssp.slots()];
@@ -352,12 +349,10 @@ pub(crate) fn solve(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<Lp
     };
     let stuck = ssp.stuck_initial;
     let reg = regularizer(problem, &ssp);
-    let mut ctx = Ctx { problem, ssp, acc, warm: None, sweeps: 0, pricings: 0, settings, start, reg };
+    let mut ctx = Ctx { problem, ssp, acc, warm: None, sweeps: 0, settings, start, reg };
     if stuck > 0.0 {
         sol.diagnosis = Some(Diagnosis {
-            message: "no occupation measure satisfies the flow constraints even without bounds: from the initial \
-                      states the kept choices never reach a goal state"
-                .into(),
+            message: crate::solve::FLOW_INFEASIBLE.into(),
             flow_feasible: false,
             cost_bounds_feasible: None,
             max_reach_probability: vec![None; nr],
@@ -529,11 +524,7 @@ fn diagnose(ctx: &mut Ctx<'_>, min_costs: Vec<(lcmdp::CostId, f64)>) -> Result<D
     for (b, &(k, v)) in problem.bounds.iter().zip(&min_costs) {
         if v > b.max + crate::solve::slack(b.max) {
             let name = &names[k.as_usize()];
-            lines.push(format!(
-                "bound on '{name}' cannot be met: the minimum expected {name} is {} > {}",
-                crate::solve::num(v),
-                crate::solve::num(b.max)
-            ));
+            lines.push(crate::solve::min_cost_line(name, v, b.max));
         }
     }
     let mut max_reach = vec![None; nr];
@@ -578,23 +569,11 @@ fn diagnose(ctx: &mut Ctx<'_>, min_costs: Vec<(lcmdp::CostId, f64)>) -> Result<D
         max_reach[j] = Some(p);
         let r = &problem.reach[j];
         if p < r.min_probability - crate::solve::slack(1.0) {
-            lines.push(format!(
-                "reach bound '{}' cannot be met: the largest probability that the cost bounds allow is {} < {}",
-                r.name,
-                crate::solve::num(p),
-                crate::solve::num(r.min_probability)
-            ));
+            lines.push(crate::solve::max_reach_line(&r.name, p, r.min_probability));
         }
     }
     if lines.is_empty() {
-        lines.push(if cost_bounds_feasible == Some(false) && problem.bounds.len() > 1 {
-            let list: Vec<String> = problem.bounds.iter().map(|b| format!("'{}'", names[b.cost.as_usize()])).collect();
-            format!("the bounds on {} can each be met alone but not together", list.join(", "))
-        } else if cost_bounds_feasible == Some(false) {
-            "the cost bounds cannot be met".to_string()
-        } else {
-            "every bound can be met alone, but not all of them together".to_string()
-        });
+        lines.push(crate::solve::together_line(problem, cost_bounds_feasible));
     }
     Ok(Diagnosis {
         message: lines.join("\n"),
@@ -694,7 +673,7 @@ pub(crate) fn lagrangian_bound(
     }
     let reach_w: Vec<f64> = mu.iter().map(|m| m.max(0.0)).collect();
     let start = Instant::now();
-    let mut ctx = Ctx { problem, ssp, acc, warm: None, sweeps: 0, pricings: 0, settings, start, reg: None };
+    let mut ctx = Ctx { problem, ssp, acc, warm: None, sweeps: 0, settings, start, reg: None };
     let priced = ctx.price(&cost_w, &reach_w, 1e-16);
     (priced.certified + constant, ctx.sweeps)
 }

@@ -72,9 +72,6 @@ pub(crate) struct Ssp {
     /// Initial mass on transient states in the LP from which no terminal can be reached (the LP is then
     /// infeasible).
     pub(crate) stuck_initial: f64,
-    /// Kept choices (of the LP) that no policy of the solve can use because they risk a state from which no
-    /// terminal can be reached.
-    pub(crate) dropped_choices: usize,
 }
 
 /// What an occupation measure says about a deterministic policy.
@@ -92,7 +89,6 @@ impl Ssp {
         let ns = model.num_states();
         let in_lp = |s: usize| index.state_row[s] != NONE;
         let mut allowed: Vec<bool> = (0..model.num_choices()).map(|c| index.choice_var[c] != NONE).collect();
-        let kept = allowed.iter().filter(|&&a| a).count();
         // Fixpoint: `alive` = in-LP states that can reach a terminal (goal, or a state outside the LP) through
         // allowed choices; choices that risk a non-alive in-LP state are disallowed.
         let (order, alive) = loop {
@@ -151,7 +147,6 @@ impl Ssp {
             beta: vec![0.0; n],
             beta_goal: Vec::new(),
             stuck_initial: 0.0,
-            dropped_choices: 0,
         };
         ssp.ch_ptr.push(0);
         for i in 0..n {
@@ -178,7 +173,6 @@ impl Ssp {
             }
             ssp.ch_ptr.push(ssp.ch_model.len() as u32);
         }
-        ssp.dropped_choices = kept - ssp.ch_model.len();
         ssp.beta_goal = vec![0.0; ssp.goals.len()];
         for &(s, p) in model.initial() {
             let s = s.as_usize();
@@ -443,7 +437,6 @@ impl Ssp {
             beta: order.iter().map(|&i| self.beta[i as usize]).collect(),
             beta_goal: self.beta_goal.clone(),
             stuck_initial: self.stuck_initial,
-            dropped_choices: self.dropped_choices,
         };
         out.ch_ptr.push(0);
         out.tr_ptr.push(0);
