@@ -1,79 +1,65 @@
-//! Phases of the pipeline on the paper's experiment (configs/paper.toml): product, pruning, LP, exact
-//! evaluation, simulation. Run: `cargo bench --bench pipeline`; figures are recorded in docs/results.md.
+//! Stages of the pipeline on the paper's experiment (configs/paper.toml): product, pruning, LP, exact
+//! evaluation, simulation, each timed alone through `planner::Pipeline`. Run: `cargo bench --bench pipeline`;
+//! figures are recorded in docs/results.md and docs/benchmarks.md.
 #![allow(missing_docs)] // criterion_group! generates an undocumented public function.
 
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use lcmdp_planner::{config, run};
-use lp_solver::{CostBound, LpProblem, LpSettings, Method, ReachBound, Sense};
-use product::{Product, ProductMode, SpecAutomaton};
-use prune::PruneMode;
+use lp_solver::{LpSettings, Method};
+use planner::{Experiment, Pipeline, PruneMode};
+use product::ProductMode;
+
+fn paper() -> Experiment {
+    Experiment::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/paper.toml")).expect("configs/paper.toml")
+}
 
 fn pipeline(c: &mut Criterion) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/paper.toml");
-    let exp = config::load(&path).expect("configs/paper.toml");
-    let (model, _, _) = run::load_model(&path, &exp).map_err(|e| e.to_string()).unwrap();
-    let letters = model.labels().region_letters().unwrap();
-    let dfa = automaton::Dfa::from_language(exp.spec.language.as_deref().unwrap(), &letters).unwrap();
-    let spec = SpecAutomaton::new(&dfa, &model).unwrap();
-    let specs = [spec];
+    let exp = paper();
+    let mut p = Pipeline::new(&exp);
+    let model = p.model().unwrap();
+    let automata = p.automata(&model).unwrap();
 
     let mut g = c.benchmark_group("paper");
     g.sample_size(10);
-    g.bench_function("product_reachable", |b| {
-        b.iter(|| Product::build(&model, &specs, ProductMode::Reachable).unwrap())
-    });
-    g.bench_function("product_full", |b| b.iter(|| Product::build(&model, &specs, ProductMode::Full).unwrap()));
-    let product = Product::build(&model, &specs, ProductMode::Reachable).unwrap();
-    let acc = product.accepting(0).to_vec();
-    g.bench_function("prune_exact", |b| b.iter(|| prune::prune(product.model(), Some(&[&acc]), PruneMode::Exact)));
-    let pruned = prune::prune(product.model(), Some(&[&acc]), PruneMode::Exact);
-    let length = model.cost_id("length").unwrap();
-    let problem = LpProblem {
-        model: product.model(),
-        keep_choice: Some(&pruned.keep_choice),
-        objective: model.cost_id("risk").unwrap(),
-        sense: Sense::Minimize,
-        bounds: vec![CostBound { cost: length, max: 140.0 }],
-        reach: vec![ReachBound { name: "task".into(), target: &acc, min_probability: 0.7 }],
-    };
-    g.bench_function("lp_pruned", |b| b.iter(|| lp_solver::solve(&problem, &LpSettings::default()).unwrap()));
-    let decomposition = LpSettings { method: Method::Decomposition, ..LpSettings::default() };
-    g.bench_function("decomposition_pruned", |b| b.iter(|| lp_solver::solve(&problem, &decomposition).unwrap()));
-    let lp = lp_solver::solve(&problem, &LpSettings::default()).unwrap();
-    let policy = lp.policy.unwrap();
-    g.bench_function("evaluation", |b| b.iter(|| sim::evaluate(product.model(), &policy, &[&acc]).unwrap()));
-    let config = sim::SimConfig { trajectories: 1000, seed: 1, max_steps: 100_000, keep_paths: 0 };
-    g.bench_function("simulation_1000", |b| b.iter(|| sim::simulate(&model, &product, &policy, &config).unwrap()));
+    g.bench_function("product_reachable", |b| b.iter(|| p.product(&model, &automata, ProductMode::Reachable).unwrap()));
+    g.bench_function("product_full", |b| b.iter(|| p.product(&model, &automata, ProductMode::Full).unwrap()));
+    let product = p.product(&model, &automata, ProductMode::Reachable).unwrap();
+    g.bench_function("prune_exact", |b| b.iter(|| p.prune(&product, PruneMode::Exact)));
+    let pruned = p.prune(&product, PruneMode::Exact);
+    let problem = p.problem(&model, &product, Some(&pruned.keep_choice));
+    let lp = LpSettings { method: Method::Lp, ..exp.solver.lp_settings() };
+    let decomposition = LpSettings { method: Method::Decomposition, ..exp.solver.lp_settings() };
+    let mut q = Pipeline::new(&exp);
+    g.bench_function("lp_pruned", |b| b.iter(|| q.solve(&problem, &lp).unwrap()));
+    g.bench_function("decomposition_pruned", |b| b.iter(|| q.solve(&problem, &decomposition).unwrap()));
+    let solution = q.solve(&problem, &lp).unwrap();
+    let policy = solution.policy.unwrap();
+    g.bench_function("evaluation", |b| b.iter(|| q.evaluate(&product, &policy).unwrap()));
+    let mut thousand = exp.clone();
+    (thousand.simulation.trajectories, thousand.simulation.max_steps, thousand.simulation.keep_paths) =
+        (1000, 100_000, 0);
+    thousand.figures.trajectories = 0;
+    let mut s = Pipeline::new(&thousand);
+    g.bench_function("simulation_1000", |b| b.iter(|| s.simulate(&model, &product, &policy).unwrap()));
     g.finish();
 }
 
-/// The decomposition on the paper's experiment rescaled to 100 x 100 cells (the "100 x 100 window";
-/// the clarabel LP takes ~80 s there, so it is timed in the documented run of docs/benchmarks.md, not here).
+/// The decomposition on the paper's experiment rescaled to 100 x 100 cells (the clarabel LP takes ~80 s
+/// there, so it is timed in the documented run of docs/benchmarks.md, not here).
 fn window_100(c: &mut Criterion) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/paper.toml");
-    let mut exp = config::load(&path).expect("configs/paper.toml");
-    lcmdp_planner::sweep::rescale(&mut exp, 100, 100, true, "paper.toml").unwrap();
-    let (model, _, _) = run::load_model(&path, &exp).map_err(|e| e.to_string()).unwrap();
-    let letters = model.labels().region_letters().unwrap();
-    let dfa = automaton::Dfa::from_language(exp.spec.language.as_deref().unwrap(), &letters).unwrap();
-    let specs = [SpecAutomaton::new(&dfa, &model).unwrap()];
-    let product = Product::build(&model, &specs, ProductMode::Reachable).unwrap();
-    let acc = product.accepting(0).to_vec();
-    let pruned = prune::prune(product.model(), Some(&[&acc]), PruneMode::Exact);
-    let problem = LpProblem {
-        model: product.model(),
-        keep_choice: Some(&pruned.keep_choice),
-        objective: model.cost_id("risk").unwrap(),
-        sense: Sense::Minimize,
-        bounds: vec![CostBound { cost: model.cost_id("length").unwrap(), max: exp.bound[0].max }],
-        reach: vec![ReachBound { name: "task".into(), target: &acc, min_probability: 0.7 }],
-    };
-    let decomposition = LpSettings { method: Method::Decomposition, ..LpSettings::default() };
+    let mut exp = paper();
+    planner::rescale(&mut exp, 100, 100, true).unwrap();
+    let mut p = Pipeline::new(&exp);
+    let model = p.model().unwrap();
+    let automata = p.automata(&model).unwrap();
+    let product = p.product(&model, &automata, ProductMode::Reachable).unwrap();
+    let pruned = p.prune(&product, PruneMode::Exact);
+    let problem = p.problem(&model, &product, Some(&pruned.keep_choice));
+    let decomposition = LpSettings { method: Method::Decomposition, ..exp.solver.lp_settings() };
     let mut g = c.benchmark_group("window_100");
     g.sample_size(10);
-    g.bench_function("decomposition_pruned", |b| b.iter(|| lp_solver::solve(&problem, &decomposition).unwrap()));
+    g.bench_function("decomposition_pruned", |b| b.iter(|| p.solve(&problem, &decomposition).unwrap()));
     g.finish();
 }
 

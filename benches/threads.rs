@@ -1,6 +1,6 @@
 //! Thread scaling of the product construction and exact pruning on large terrain products: the paper's
 //! experiment (configs/paper.toml) resampled to 300 x 300 and 1000 x 1000 cells (start, goal and regions
-//! rescaled with `sweep::rescale`), timed in 1-thread and 2-thread rayon pools side by side.
+//! rescaled with `planner::rescale`), timed in 1-thread and 2-thread rayon pools side by side.
 //! Run: `cargo bench --bench threads` (or `-- 300x300` for the smaller size only). The ratio of interest is
 //! `both/1` over `both/2` (medians in target/criterion/threads_<size>/both/<k>/new/estimates.json).
 #![allow(missing_docs)] // criterion_group! generates an undocumented public function.
@@ -9,9 +9,8 @@ use std::path::Path;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, SamplingMode, criterion_group, criterion_main};
-use lcmdp_planner::{config, run, sweep};
-use product::{Product, ProductMode, SpecAutomaton};
-use prune::PruneMode;
+use planner::{Experiment, Pipeline, PruneMode};
+use product::ProductMode;
 
 /// Grid sizes (rows, cols).
 const SIZES: [(usize, usize); 2] = [(300, 300), (1000, 1000)];
@@ -26,17 +25,15 @@ fn threads(c: &mut Criterion) {
         if !sized.is_empty() && !sized.iter().any(|a| a.contains(&name)) {
             continue;
         }
-        let mut exp = config::load(&path).expect("configs/paper.toml");
-        sweep::rescale(&mut exp, rows, cols, false, "configs/paper.toml").unwrap();
-        let (model, _, _) = run::load_model(&path, &exp).map_err(|e| e.to_string()).unwrap();
-        let letters = model.labels().region_letters().unwrap();
-        let dfa = automaton::Dfa::from_language(exp.spec.language.as_deref().unwrap(), &letters).unwrap();
-        let specs = [SpecAutomaton::new(&dfa, &model).unwrap()];
-        let product = Product::build(&model, &specs, ProductMode::Reachable).unwrap();
-        let acc = product.accepting(0).to_vec();
+        let mut exp = Experiment::load(&path).expect("configs/paper.toml");
+        planner::rescale(&mut exp, rows, cols, false).unwrap();
+        let mut p = Pipeline::new(&exp);
+        let model = p.model().unwrap();
+        let automata = p.automata(&model).unwrap();
+        let product = p.product(&model, &automata, ProductMode::Reachable).unwrap();
         eprintln!(
             "{name}: model {} states, product {} states, {} choices, {} transitions",
-            model.num_states(),
+            model.model.num_states(),
             product.model().num_states(),
             product.model().num_choices(),
             product.model().num_transitions()
@@ -52,17 +49,16 @@ fn threads(c: &mut Criterion) {
         for k in [1usize, 2] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(k).build().unwrap();
             g.bench_function(BenchmarkId::new("product", k), |b| {
-                b.iter(|| pool.install(|| Product::build(&model, &specs, ProductMode::Reachable).unwrap()))
+                b.iter(|| pool.install(|| p.product(&model, &automata, ProductMode::Reachable).unwrap()))
             });
             g.bench_function(BenchmarkId::new("prune", k), |b| {
-                b.iter(|| pool.install(|| prune::prune(product.model(), Some(&[&acc]), PruneMode::Exact)))
+                b.iter(|| pool.install(|| p.prune(&product, PruneMode::Exact)))
             });
             g.bench_function(BenchmarkId::new("both", k), |b| {
                 b.iter(|| {
                     pool.install(|| {
-                        let p = Product::build(&model, &specs, ProductMode::Reachable).unwrap();
-                        let acc = p.accepting(0);
-                        prune::prune(p.model(), Some(&[acc]), PruneMode::Exact)
+                        let built = p.product(&model, &automata, ProductMode::Reachable).unwrap();
+                        p.prune(&built, PruneMode::Exact)
                     })
                 })
             });

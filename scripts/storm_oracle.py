@@ -34,10 +34,12 @@ def main():
     exp = report["experiment"]
     product = stormpy.build_model_from_drn(f"{args.dir}/product.drn")
     init = product.initial_states[0]
-    acc = f'"accepting_{exp["spec"]}"'
-    specs = exp.get("specs") or [{"name": exp["spec"], "min_probability": exp["min_probability"]}]
-    sense = "min" if exp["sense"] == "minimize" else "max"
-    parts = [f'R{{"{exp["objective"]}"}}{sense}=? [C]']
+    if report.get("schema_version") != 1:
+        sys.exit(f"error: {args.dir}/report.json: expected schema_version 1 (rerun lcmdp run)")
+    specs = exp["specs"]
+    acc = f'"accepting_{specs[0]["name"]}"'
+    sense = "min" if exp["objective"]["sense"] == "minimize" else "max"
+    parts = [f'R{{"{exp["objective"]["cost"]}"}}{sense}=? [C]']
     parts += [f'R{{"{b["cost"]}"}}<={b["max"]} [C]' for b in exp["bounds"]]
     parts += [f'P>={s["min_probability"]} [F "accepting_{s["name"]}"]' for s in specs]
     query = "multi(" + ", ".join(parts) + ")"

@@ -1,11 +1,18 @@
-//! The experiment runner behind the `lcmdp` binary: reads a TOML experiment, runs the planning pipeline
-//! (model -> DFA -> product -> pruning -> LP -> policy -> exact evaluation -> simulation) and writes the report.
-//!
-//! This is the only crate that knows TOML, files and terminals; the library crates under `crates/` know none
-//! of them.
+//! The command line behind the `lcmdp` binary: reads the command, calls the planner library (`planner`), writes
+//! the files and talks to the terminal. The pipeline itself lives in `crates/planner`; nothing here chains its
+//! stages.
 
-pub mod config;
+#![deny(missing_docs)]
+
 pub mod progress;
 pub mod run;
 pub mod scaling;
 pub mod sweep;
+
+/// Prints `text` on stdout; a closed or full stdout ends the output quietly instead of panicking (the report
+/// and the figures are written before anything is printed).
+pub fn print_stdout(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes()).and_then(|_| out.flush());
+}

@@ -44,3 +44,32 @@ impl Drop for Phase {
         }
     }
 }
+
+/// The planner observer of the command line: each stage that lasts longer than a second shows on stderr,
+/// when stderr is a terminal and the run is not `--quiet`.
+pub struct Progress {
+    enabled: bool,
+    current: std::sync::Mutex<Option<Phase>>,
+}
+
+impl Progress {
+    /// Shows progress if `wanted` and stderr is a terminal.
+    pub fn new(wanted: bool) -> Self {
+        use std::io::IsTerminal;
+        Progress { enabled: wanted && std::io::stderr().is_terminal(), current: std::sync::Mutex::new(None) }
+    }
+}
+
+impl planner::Observer for Progress {
+    fn started(&self, _stage: planner::Stage, what: &str) {
+        if let Ok(mut c) = self.current.lock() {
+            *c = Some(Phase::start(self.enabled, what.to_string()));
+        }
+    }
+
+    fn finished(&self, _stage: planner::Stage, _seconds: f64) {
+        if let Ok(mut c) = self.current.lock() {
+            c.take();
+        }
+    }
+}

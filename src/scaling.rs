@@ -16,8 +16,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
+use planner::Report;
 use serde::Deserialize;
-use serde_json::Value;
 
 /// The scaling file: one `[scaling]` table.
 #[derive(Debug, Deserialize)]
@@ -53,18 +53,10 @@ pub struct Row {
     pub size: (usize, usize),
     /// The method.
     pub method: String,
-    /// The run's report (None when the run was skipped).
-    pub report: Option<Value>,
+    /// The run's report (None when the run was skipped or failed).
+    pub report: Option<Report>,
     /// Why it was skipped or failed.
     pub note: String,
-}
-
-fn num(v: &Value, path: &[&str]) -> Option<f64> {
-    let mut x = v;
-    for p in path {
-        x = x.get(p)?;
-    }
-    x.as_f64()
 }
 
 /// Reads the scaling file; errors name the file and the key.
@@ -109,22 +101,22 @@ pub fn run_all(config: &Path, cfg: &ScalingConfig, dir: &Path, mut progress: imp
                 .status();
             let report = std::fs::read_to_string(out.join("report.json"))
                 .ok()
-                .and_then(|t| serde_json::from_str::<Value>(&t).ok());
+                .and_then(|t| serde_json::from_str::<Report>(&t).ok());
             let note = match (&status, &report) {
                 (Ok(s), Some(_)) if s.success() => String::new(),
                 (Ok(s), Some(_)) => format!("exit {}", s.code().unwrap_or(-1)),
                 (Ok(s), None) => format!("failed (exit {}), no report", s.code().unwrap_or(-1)),
                 (Err(e), _) => format!("could not start: {e}"),
             };
-            if let Some(v) = report.as_ref().and_then(|rep| num(rep, &["lp", "variables"])) {
-                vars_here = Some(v);
+            if let Some(rep) = &report {
+                vars_here = Some(rep.lp.variables as f64);
             }
             if let Some(rep) = &report {
                 progress(&format!(
                     "{r} x {c} {m}: solve {:.3} s, total {:.3} s, peak {:.0} MB",
-                    num(rep, &["timings", "lp"]).unwrap_or(f64::NAN),
+                    rep.timings.solve,
                     total_seconds(rep),
-                    num(rep, &["memory", "peak_rss_mb"]).unwrap_or(f64::NAN)
+                    rep.memory.peak_rss_mb.unwrap_or(f64::NAN)
                 ));
             }
             rows.push(Row { size, method: m.clone(), report, note });
@@ -135,11 +127,12 @@ pub fn run_all(config: &Path, cfg: &ScalingConfig, dir: &Path, mut progress: imp
 }
 
 /// Model, DFA, product, pruning, solve, evaluation and simulation seconds added up.
-fn total_seconds(rep: &Value) -> f64 {
-    ["model", "dfa", "product", "prune", "lp", "evaluation", "simulation"]
-        .iter()
-        .map(|k| num(rep, &["timings", k]).unwrap_or(0.0))
-        .sum()
+fn total_seconds(rep: &Report) -> f64 {
+    planner::Stage::ALL.iter().map(|&s| rep.timings.get(s)).sum()
+}
+
+fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
+    v.map_or(String::new(), |v| v.to_string())
 }
 
 /// The CSV of the runs (one line per run; empty cells for skipped runs).
@@ -153,29 +146,28 @@ pub fn csv(rows: &[Row]) -> String {
         let _ = write!(out, "{r},{c},{}", row.method);
         match &row.report {
             Some(rep) => {
-                let f = |p: &[&str]| num(rep, p).map_or(String::new(), |v| format!("{v}"));
+                let t = &rep.timings;
+                let cert = rep.certificate.as_ref();
                 let _ = write!(
                     out,
                     ",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                    f(&["product", "states_built"]),
-                    f(&["lp", "variables"]),
-                    f(&["timings", "model"]),
-                    f(&["timings", "product"]),
-                    f(&["timings", "prune"]),
-                    f(&["timings", "lp"]),
-                    f(&["timings", "evaluation"]),
-                    f(&["timings", "simulation"]),
+                    rep.product.states_built,
+                    rep.lp.variables,
+                    t.model,
+                    t.product,
+                    t.prune,
+                    t.solve,
+                    t.evaluation,
+                    t.simulation,
                     total_seconds(rep),
-                    f(&["memory", "peak_rss_mb"]),
-                    f(&["lp", "objective"]),
-                    f(&["certificate", "lower_bound"]),
-                    f(&["certificate", "gap"]),
-                    rep.pointer("/certificate/certified")
-                        .and_then(Value::as_bool)
-                        .map_or(String::new(), |b| b.to_string()),
-                    f(&["lp", "iterations"]),
-                    f(&["lp", "columns"]),
-                    f(&["simulation", "steps_per_second"]),
+                    opt(rep.memory.peak_rss_mb),
+                    opt(rep.lp.objective),
+                    opt(cert.and_then(|c| c.lower_bound)),
+                    opt(cert.and_then(|c| c.gap)),
+                    opt(cert.map(|c| c.certified)),
+                    rep.lp.iterations,
+                    opt(rep.lp.decomposition.as_ref().map(|d| d.columns)),
+                    opt(rep.simulation.as_ref().map(|s| s.steps_per_second)),
                     row.note
                 );
             }
@@ -198,21 +190,21 @@ pub fn markdown(rows: &[Row]) -> String {
         let (r, c) = row.size;
         match &row.report {
             Some(rep) => {
-                let t = |k: &str| num(rep, &["timings", k]).map_or("-".into(), |v| format!("{v:.3}"));
+                let t = &rep.timings;
                 let _ = writeln!(
                     out,
-                    "| {r} x {c} | {} | {} | {} | {} | {} | {} | {} | {:.3} | {} | {} | {} |",
+                    "| {r} x {c} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} | {} |",
                     row.method,
-                    num(rep, &["lp", "variables"]).map_or("-".into(), |v| format!("{v:.0}")),
-                    t("product"),
-                    t("prune"),
-                    t("lp"),
-                    t("evaluation"),
-                    t("simulation"),
+                    rep.lp.variables,
+                    t.product,
+                    t.prune,
+                    t.solve,
+                    t.evaluation,
+                    t.simulation,
                     total_seconds(rep),
-                    num(rep, &["memory", "peak_rss_mb"]).map_or("-".into(), |v| format!("{v:.0}")),
-                    num(rep, &["lp", "objective"]).map_or("-".into(), |v| format!("{v:.6}")),
-                    num(rep, &["certificate", "gap"]).map_or("-".into(), |v| format!("{v:.1e}")),
+                    rep.memory.peak_rss_mb.map_or("-".into(), |v| format!("{v:.0}")),
+                    rep.lp.objective.map_or("-".into(), |v| format!("{v:.6}")),
+                    rep.certificate.as_ref().and_then(|c| c.gap).map_or("-".into(), |v| format!("{v:.1e}")),
                 );
             }
             None => {
@@ -254,7 +246,7 @@ pub fn cli(config: PathBuf, out: Option<PathBuf>, quiet: bool) -> ExitCode {
             .iter()
             .filter(|r| &r.method == m)
             .filter_map(|r| r.report.as_ref())
-            .filter_map(|rep| Some((num(rep, &["lp", "variables"])?, num(rep, &["timings", "lp"])?)))
+            .map(|rep| (rep.lp.variables as f64, rep.timings.solve))
             .filter(|&(x, y)| x > 0.0 && y > 0.0)
             .collect();
         if !points.is_empty() {
@@ -305,15 +297,34 @@ mod tests {
         assert!(load(&p).unwrap_err().contains("repeat"));
     }
 
+    /// The fork's report, with the numbers the table reads set by hand.
+    fn report() -> Report {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/fork.toml");
+        let mut exp = planner::Experiment::load(&path).unwrap();
+        exp.simulation.trajectories = 10;
+        let mut rep = planner::plan(&exp).unwrap().report();
+        rep.lp.variables = 1000;
+        rep.lp.objective = Some(2.5);
+        rep.lp.iterations = 3;
+        rep.lp.decomposition = Some(planner::report::DecompositionReport { columns: 4, sweeps: 7 });
+        rep.timings = planner::Timings {
+            model: 0.5,
+            automata: 0.0,
+            product: 0.25,
+            prune: 0.125,
+            solve: 1.0,
+            evaluation: 0.0625,
+            simulation: 0.0625,
+        };
+        rep.memory.peak_rss_mb = Some(12.0);
+        let c = rep.certificate.as_mut().unwrap();
+        (c.gap, c.lower_bound, c.certified) = (Some(1e-9), Some(2.5), true);
+        rep
+    }
+
     #[test]
     fn table_cells_come_from_the_report() {
-        let rep: Value = serde_json::json!({
-            "lp": { "variables": 1000.0, "objective": 2.5, "iterations": 3.0, "columns": 4.0 },
-            "timings": { "model": 0.5, "product": 0.25, "prune": 0.125, "lp": 1.0, "evaluation": 0.0625,
-                         "simulation": 0.0625, "dfa": 0.0 },
-            "memory": { "peak_rss_mb": 12.0 },
-            "certificate": { "gap": 1e-9, "lower_bound": 2.5, "certified": true },
-        });
+        let rep = report();
         let rows = vec![
             Row { size: (10, 10), method: "decomposition".into(), report: Some(rep), note: String::new() },
             Row { size: (10, 10), method: "lp".into(), report: None, note: "skipped: more than 5 LP variables".into() },

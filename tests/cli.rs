@@ -76,6 +76,34 @@ impl Drop for Dir {
 }
 
 /// Runs `lcmdp run FILE --quiet`; returns (exit code, stderr).
+/// The committed JSON Schema of report.json.
+fn schema() -> serde_json::Value {
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/report.schema.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+/// Reads a report.json and validates it against the committed schema.
+pub fn read_report(file: &Path) -> serde_json::Value {
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
+    let validator = jsonschema::validator_for(&schema()).unwrap();
+    let errors: Vec<String> =
+        validator.iter_errors(&report).map(|e| format!("{} at {}", e, e.instance_path())).collect();
+    assert!(errors.is_empty(), "{}: does not match docs/report.schema.json: {errors:?}", file.display());
+    assert_eq!(report["schema_version"], 1);
+    report
+}
+
+/// The committed schema is the one generated from the report types: a change of the types must come with a
+/// regenerated `docs/report.schema.json` (`cargo run -- schema > docs/report.schema.json`).
+#[test]
+fn committed_schema_is_the_generated_one() {
+    assert_eq!(
+        schema(),
+        planner::report::schema(),
+        "docs/report.schema.json is stale: run `cargo run -- schema > docs/report.schema.json`"
+    );
+}
+
 fn run(toml: &Path) -> (i32, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_lcmdp")).arg("run").arg(toml).arg("--quiet").output().unwrap();
     (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
@@ -103,27 +131,26 @@ fn optimal_run_writes_the_report() {
     let t = d.write("exp.toml", FORK_TOML);
     let (code, err) = run(&t);
     assert_eq!(code, 0, "{err}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.0.join("exp/report.json")).unwrap()).unwrap();
+    let report = read_report(&d.0.join("exp/report.json"));
     // Closed form of the fork (hand.rs): risk 1 + 4 * 0.7 = 3.8, length 1.7, Pr(spec) = 0.7, spec dual 4.
     let num = |p: &str| report.pointer(p).and_then(|v| v.as_f64()).unwrap_or_else(|| panic!("{p} missing"));
     assert_eq!(report.pointer("/lp/status").unwrap(), "optimal");
     assert!((num("/lp/objective") - 3.8).abs() < 1e-6);
     assert!((num("/lp/costs/length") - 1.7).abs() < 1e-6);
-    assert!((num("/lp/spec_probability") - 0.7).abs() < 1e-6);
+    assert!((num("/lp/specs/spec/probability") - 0.7).abs() < 1e-6);
     assert!((num("/evaluation/costs/risk") - 3.8).abs() < 1e-6);
-    assert!((num("/evaluation/spec_probability") - 0.7).abs() < 1e-6);
-    assert!(num("/lp/duals/length").abs() < 1e-6, "the length bound is slack");
-    assert!((num("/lp/duals/spec").abs() - 4.0).abs() < 1e-4);
+    assert!((num("/evaluation/specs/spec/probability") - 0.7).abs() < 1e-6);
+    assert!(num("/lp/duals/bounds/length").abs() < 1e-6, "the length bound is slack");
+    assert!((num("/lp/duals/specs/spec").abs() - 4.0).abs() < 1e-4);
     assert_eq!(num("/prune/variables_unpruned"), 3.0 * 3.0); // 3 DFA states x 3 choices of non-goal states
     assert_eq!(num("/prune/variables_pruned"), 3.0);
     assert_eq!(num("/simulation/trajectories"), 2000.0);
     let ci = report.pointer("/simulation/costs/risk/ci95").unwrap().as_array().unwrap();
     assert_eq!(ci.len(), 2);
-    for key in ["model", "dfa", "product", "prune", "lp", "evaluation", "simulation"] {
+    for key in ["model", "automata", "product", "prune", "solve", "evaluation", "simulation"] {
         assert!(report.pointer(&format!("/timings/{key}")).is_some(), "timings.{key}");
     }
-    let satisfied = num("/simulation/satisfied");
+    let satisfied = report.pointer("/simulation/specs/spec/satisfied").unwrap().as_u64().unwrap() as f64;
     // 2000 draws of a 0.7 coin: 1400 +- 4.5 sd (sd = 20.5).
     assert!((satisfied - 1400.0).abs() < 4.5 * 20.5, "{satisfied}");
 }
@@ -135,11 +162,18 @@ fn infeasible_run_exits_1_with_a_report() {
     let t = d.write("exp.toml", &FORK_TOML.replace("max = 140.0", "max = 1.6"));
     let (code, err) = run(&t);
     assert_eq!(code, 1, "{err}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.0.join("exp/report.json")).unwrap()).unwrap();
+    let report = read_report(&d.0.join("exp/report.json"));
     assert_eq!(report.pointer("/lp/status").unwrap(), "infeasible");
-    let diag = report.pointer("/lp/diagnosis").unwrap().as_str().unwrap();
+    let diag = report.pointer("/lp/diagnosis/message").unwrap().as_str().unwrap();
     assert!(diag.contains("0.6"), "{diag}");
+    // The typed diagnosis: the spec cannot reach 0.7 under the length bound 1.6; the best is 0.6 (pi(long) =
+    // 0.6 gives length 1.6).
+    assert_eq!(report.pointer("/lp/diagnosis/kind").unwrap(), "infeasible");
+    let v = report.pointer("/lp/diagnosis/violations").unwrap().as_array().unwrap();
+    assert_eq!(v.len(), 1, "{v:?}");
+    assert_eq!((v[0]["constraint"].as_str(), v[0]["name"].as_str()), (Some("spec"), Some("spec")));
+    assert!((v[0]["required"].as_f64().unwrap() - 0.7).abs() < 1e-12);
+    assert!((v[0]["best"].as_f64().unwrap() - 0.6).abs() < 1e-6, "{v:?}");
 }
 
 #[test]
@@ -209,8 +243,7 @@ fn regex_plus_is_not_union() {
     let t = d.write("exp.toml", &FORK_TOML.replace("language = \"(A+B+C)*D(D+C)*\"", "regex = \"A+(B|CD)\""));
     let (code, err) = run(&t);
     assert_eq!(code, 0, "{err}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.0.join("exp/report.json")).unwrap()).unwrap();
+    let report = read_report(&d.0.join("exp/report.json"));
     assert!((report.pointer("/lp/objective").unwrap().as_f64().unwrap() - 1.0).abs() < 1e-6);
 }
 
@@ -224,10 +257,9 @@ fn ltl_spec_gives_the_regex_optimum() {
     let t = d.write("exp.toml", &toml);
     let (code, err) = run(&t);
     assert_eq!(code, 0, "{err}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.0.join("exp/report.json")).unwrap()).unwrap();
+    let report = read_report(&d.0.join("exp/report.json"));
     assert!((report.pointer("/lp/objective").unwrap().as_f64().unwrap() - 3.8).abs() < 1e-6);
-    assert_eq!(report.pointer("/dfa/states").unwrap(), 3);
+    assert_eq!(report.pointer("/automata/spec/states").unwrap(), 3);
 }
 
 #[test]
@@ -253,17 +285,16 @@ fn several_specs_are_reported_by_name() {
     let t = d.write("exp.toml", &toml);
     let (code, err) = run(&t);
     assert_eq!(code, 0, "{err}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.0.join("exp/report.json")).unwrap()).unwrap();
+    let report = read_report(&d.0.join("exp/report.json"));
     let num = |p: &str| report.pointer(p).and_then(|v| v.as_f64()).unwrap_or_else(|| panic!("{p} missing"));
     assert!((num("/lp/objective") - 3.8).abs() < 1e-6);
-    assert!((num("/lp/spec_probabilities/paper") - 0.7).abs() < 1e-6);
-    assert!((num("/lp/spec_probabilities/short") - 0.3).abs() < 1e-6);
-    assert!((num("/evaluation/spec_probabilities/short") - 0.3).abs() < 1e-6);
-    assert!((num("/lp/duals/paper") - 4.0).abs() < 1e-4);
-    assert!(num("/lp/duals/short").abs() < 1e-5);
+    assert!((num("/lp/specs/paper/probability") - 0.7).abs() < 1e-6);
+    assert!((num("/lp/specs/short/probability") - 0.3).abs() < 1e-6);
+    assert!((num("/evaluation/specs/short/probability") - 0.3).abs() < 1e-6);
+    assert!((num("/lp/duals/specs/paper") - 4.0).abs() < 1e-4);
+    assert!(num("/lp/duals/specs/short").abs() < 1e-5);
     assert_eq!(num("/product/states_full"), 4.0 * 3.0 * 2.0); // 4 states x 3 x 2 DFA states
-    let short = num("/simulation/satisfied_by_spec/short");
+    let short = report.pointer("/simulation/specs/short/satisfied").unwrap().as_u64().unwrap() as f64;
     // 2000 draws at 0.3: 600 +- 4.5 sd (sd = 20.5).
     assert!((short - 600.0).abs() < 4.5 * 20.5, "{short}");
 }
@@ -308,8 +339,7 @@ enabled = false
     let t = d.write("exp.toml", toml);
     let (code, err) = run(&t);
     assert_eq!(code, 0, "{err}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.0.join("exp/report.json")).unwrap()).unwrap();
+    let report = read_report(&d.0.join("exp/report.json"));
     assert_eq!(report.pointer("/model/states").unwrap(), 9);
     // Four moves at least (Manhattan distance), and failed moves only add to it.
     let length = report.pointer("/lp/costs/length").unwrap().as_f64().unwrap();
@@ -337,13 +367,12 @@ fn decomposition_gives_the_fork_optimum_with_a_certificate() {
     let t = d.write("exp.toml", &format!("{FORK_TOML}\n[solver]\nmethod = \"decomposition\"\n"));
     let (code, err) = run(&t);
     assert_eq!(code, 0, "{err}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.0.join("exp/report.json")).unwrap()).unwrap();
+    let report = read_report(&d.0.join("exp/report.json"));
     let num = |p: &str| report.pointer(p).and_then(|v| v.as_f64()).unwrap_or_else(|| panic!("{p} missing"));
     assert_eq!(report.pointer("/lp/method").unwrap(), "decomposition");
     assert!((num("/lp/objective") - 3.8).abs() < 1e-9);
     assert!((num("/evaluation/costs/risk") - 3.8).abs() < 1e-9);
-    assert!((num("/lp/duals/spec") - 4.0).abs() < 1e-6);
+    assert!((num("/lp/duals/specs/spec") - 4.0).abs() < 1e-6);
     assert!((num("/certificate/lower_bound") - 3.8).abs() < 1e-6);
     assert!(num("/certificate/gap") <= 1e-6);
     assert_eq!(report.pointer("/certificate/certified").unwrap(), true);
@@ -351,8 +380,7 @@ fn decomposition_gives_the_fork_optimum_with_a_certificate() {
     // `--method lp` on the same file: the LP's answer, certified by the same Lagrangian bound.
     let (code, err) = run_with(&t, &["--method", "lp"]);
     assert_eq!(code, 0, "{err}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.0.join("exp/report.json")).unwrap()).unwrap();
+    let report = read_report(&d.0.join("exp/report.json"));
     assert_eq!(report.pointer("/lp/method").unwrap(), "lp");
     assert_eq!(report.pointer("/certificate/certified").unwrap(), true);
 }
@@ -395,4 +423,35 @@ fn solver_settings_are_checked() {
         FORK_DRN,
         &["solver.max_sweeps", "expected a number >= 1"],
     );
+}
+
+/// Every shipped experiment runs from the committed files alone and writes a report that matches the schema,
+/// certified, with the optimum another solver found: the fork's closed form 3.8 (hand.rs), and HiGHS 1.16's
+/// optima of the exported LPs for the paper experiment (564.2449319) and the two-task one (565.0144076),
+/// docs/results.md ("Another solver on the same LP"); HiGHS's simplex and our solvers agree to ~1e-7 there.
+#[test]
+fn shipped_experiments_run_from_the_committed_files() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let d = Dir::new("shipped");
+    for (name, optimum, figures) in
+        [("fork", 3.8, false), ("paper", 564.2449319, true), ("two_tasks", 565.0144076, false)]
+    {
+        let out = d.0.join(name);
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_lcmdp"));
+        cmd.arg("run").arg(root.join("configs").join(format!("{name}.toml"))).arg("--out").arg(&out).arg("--quiet");
+        if !figures {
+            cmd.arg("--no-figures");
+        }
+        let o = cmd.output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        let report = read_report(&out.join("report.json"));
+        let objective = report.pointer("/lp/objective").unwrap().as_f64().unwrap();
+        assert!((objective - optimum).abs() <= 1e-6 * optimum, "{name}: {objective} vs {optimum}");
+        assert_eq!(report.pointer("/certificate/certified").unwrap(), true, "{name}");
+        if figures {
+            for f in ["terrain.png", "risk.png", "regions.png", "trajectories.png"] {
+                assert!(out.join(f).metadata().unwrap().len() > 1000, "{name}: {f}");
+            }
+        }
+    }
 }

@@ -1,48 +1,47 @@
-//! Shared helpers of the integration tests: the whole pipeline on an in-memory model.
+//! Shared helpers of the integration tests: experiments over in-memory models, planned by the planner library.
 
-use automaton::Dfa;
+use std::sync::Arc;
+
 use lcmdp::{CostId, Lcmdp};
-use lp_solver::{CostBound, LpProblem, LpSettings, LpSolution, ReachBound, Sense};
-use product::{Product, ProductMode, SpecAutomaton};
-use prune::{PruneMode, Pruned};
+use planner::{Experiment, Method, ModelSource, Objective, Plan, PruneMode, Spec, SpecForm};
 
-/// Everything one pipeline run produces.
-pub struct Run {
-    pub product: Product,
-    pub pruned: Pruned,
-    pub lp: LpSolution,
+/// The paper's spec in its formal-language syntax.
+pub const PAPER: &str = "(A+B+C)*D(D+C)*";
+
+/// An experiment over `model` minimising cost `objective` subject to `bounds` and every spec of `specs`
+/// (name, form, min probability), pruned with `mode`, solved by the LP (clarabel), without simulation.
+pub fn experiment(
+    model: &Lcmdp,
+    specs: &[(&str, SpecForm, f64)],
+    objective: CostId,
+    bounds: &[(CostId, f64)],
+    mode: PruneMode,
+) -> Experiment {
+    let name = |k: CostId| model.cost_names()[k.as_usize()].clone();
+    let mut exp = Experiment::new(ModelSource::Given(Arc::new(model.clone())), Objective::Minimize(name(objective)));
+    for (n, form, p) in specs {
+        exp = exp.with_spec(Spec::new(n, form.clone(), *p));
+    }
+    for &(k, max) in bounds {
+        exp = exp.with_bound(&name(k), max);
+    }
+    exp.prune = mode;
+    exp.solver.method = Method::Lp;
+    exp.simulation.trajectories = 0;
+    exp
 }
 
-/// Product (full for `PruneMode::None`, reachable otherwise) -> prune -> LP, minimising cost `objective`
-/// subject to `bounds` and Pr(spec) >= `min_probability`.
+/// Plans one spec in the formal-language syntax (`language`) with Pr >= `min_probability`; see [`experiment`].
 pub fn plan(
     model: &Lcmdp,
-    dfa: &Dfa,
+    language: &str,
     objective: CostId,
     bounds: &[(CostId, f64)],
     min_probability: f64,
     mode: PruneMode,
-) -> Run {
-    let spec = SpecAutomaton::new(dfa, model).unwrap();
-    let pm = if mode == PruneMode::None { ProductMode::Full } else { ProductMode::Reachable };
-    let product = Product::build(model, &[spec], pm).unwrap();
-    let accepting = product.accepting(0).to_vec();
-    let pruned = prune::prune(product.model(), Some(&[&accepting]), mode);
-    let problem = LpProblem {
-        model: product.model(),
-        keep_choice: Some(&pruned.keep_choice),
-        objective,
-        sense: Sense::Minimize,
-        bounds: bounds.iter().map(|&(cost, max)| CostBound { cost, max }).collect(),
-        reach: vec![ReachBound { name: "spec".into(), target: &accepting, min_probability }],
-    };
-    let lp = lp_solver::solve(&problem, &LpSettings::default()).unwrap();
-    Run { product, pruned, lp }
-}
-
-/// The paper's spec over the model's region letters.
-pub fn paper_dfa(model: &Lcmdp) -> Dfa {
-    Dfa::from_language("(A+B+C)*D(D+C)*", &model.labels().region_letters().unwrap()).unwrap()
+) -> Plan {
+    let specs = [("spec", SpecForm::Language(language.into()), min_probability)];
+    planner::plan(&experiment(model, &specs, objective, bounds, mode)).unwrap()
 }
 
 /// |a - b| <= tol * max(1, |a|, |b|).

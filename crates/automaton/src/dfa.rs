@@ -62,7 +62,7 @@ impl fmt::Display for SpecSyntax {
 /// # Invariants
 /// - the transition table is flat and row-major: `transitions()[q * num_letters() + a]` is `next(q, a)`, and
 ///   every entry is a state `< num_states()` (the DFA is complete);
-/// - the initial state is `DfaState(0)` and states are numbered in breadth-first order from it, following
+/// - the initial state is `DfaState::new(0)` and states are numbered in breadth-first order from it, following
 ///   letters in alphabet order, so equal specs over equal alphabets give identical DFAs;
 /// - every state is reachable, no two states accept the same set of words (minimality);
 /// - `dead()` is the single state, if any, from which no accepting state is reachable;
@@ -132,7 +132,7 @@ impl Dfa {
 
     /// Builds the minimal DFA of an LTLf formula over named propositions (syntax and semantics in [`ltl`]),
     /// e.g. `F (A & F B)` or `!c U goal`. The alphabet is a list of proposition SETS, one per letter (for a
-    /// model: one per label symbol, the set of label names its states carry); `Letter(i)` reads
+    /// model: one per label symbol, the set of label names its states carry); `Letter::new(i)` reads
     /// `alphabet[i]`, and the DFA accepts a word `a_0 .. a_T` (at least one letter) iff the formula holds at
     /// position 0 of `alphabet[a_0] .. alphabet[a_T]`. The empty word is never accepted (the word of a
     /// trajectory contains at least its initial state). Names may repeat within a set; letters may repeat.
@@ -153,7 +153,7 @@ impl Dfa {
     /// let alphabet = [vec!["a".to_owned()], vec!["b".to_owned()], vec![]];
     /// let dfa = Dfa::from_ltl("F (a & F b)", &alphabet)?;
     /// assert_eq!(dfa.num_states(), 3); // waiting for a, waiting for b, done
-    /// let (a, b, none) = (Letter(0), Letter(1), Letter(2));
+    /// let (a, b, none) = (Letter::new(0), Letter::new(1), Letter::new(2));
     /// assert!(dfa.accepts(&[none, a, none, b]) && !dfa.accepts(&[b, a]));
     /// assert_eq!(dfa.letter_props(b), Some(&["b".to_owned()][..]));
     /// # Ok::<(), Box<dyn std::error::Error>>(())
@@ -236,7 +236,7 @@ impl Dfa {
         self.alphabet.len()
     }
 
-    /// The alphabet the DFA was built over: `Letter(i)` reads `alphabet()[i]`. For an LTL DFA, whose letters
+    /// The alphabet the DFA was built over: `Letter::new(i)` reads `alphabet()[i]`. For an LTL DFA, whose letters
     /// are proposition sets ([`Dfa::letter_props`]), every entry is the placeholder `b'?'`.
     pub fn alphabet(&self) -> &[u8] {
         &self.alphabet
@@ -277,9 +277,9 @@ impl Dfa {
         text.bytes().map(|b| self.letter(b)).collect()
     }
 
-    /// The initial state (always `DfaState(0)`).
+    /// The initial state (always `DfaState::new(0)`).
     pub fn initial(&self) -> DfaState {
-        DfaState(0)
+        DfaState::new(0)
     }
 
     /// The successor of `q` under letter `a`.
@@ -355,7 +355,7 @@ impl fmt::Debug for Dfa {
             .field("num_states", &self.num_states())
             .field("accepting", &self.accepting)
             .field("dead", &self.dead)
-            .field("transitions", &self.delta.iter().map(|q| q.0).collect::<Vec<_>>())
+            .field("transitions", &self.delta.iter().map(|q| q.as_u32()).collect::<Vec<_>>())
             .finish()
     }
 }
@@ -375,7 +375,7 @@ impl fmt::Display for Dfa {
             let acc = if self.is_accepting(s) { "*" } else { " " };
             write!(f, "\n{mark}{acc}{q:<2}")?;
             for (a, &w) in width.iter().enumerate() {
-                write!(f, " {:>w$}", self.next(s, Letter::new(a)).0)?;
+                write!(f, " {:>w$}", self.next(s, Letter::new(a)).as_u32())?;
             }
             if self.is_dead(s) {
                 write!(f, "  dead")?;
@@ -411,7 +411,7 @@ fn quotient(column: &[usize], k: usize, delta: &[u32], acc: &[bool], block: &[u3
                 id[t as usize] = (order.len() + queue.len()) as u32;
                 queue.push_back(t);
             }
-            table.push(DfaState(id[t as usize]));
+            table.push(DfaState::from_u32(id[t as usize]));
         }
     }
     let accepting: Vec<bool> = order.iter().map(|&b| acc[rep[b as usize] as usize]).collect();

@@ -9,7 +9,7 @@
 //!
 //! The core type is [`Dfa`]: a flat transition table indexed by [`DfaState`] and [`Letter`] (typed `u32`
 //! ids), the accepting flags and the dead state. A [`Letter`] is an index into the alphabet the DFA was
-//! built over, which may repeat bytes (several label symbols sharing a region letter): `Letter(i)` always reads
+//! built over, which may repeat bytes (several label symbols sharing a region letter): `Letter::new(i)` always reads
 //! `alphabet[i]`. The DFA accepts a word `a_0 .. a_T` iff the spec matches the whole string
 //! `alphabet[a_0] .. alphabet[a_T]` (the empty word included). Errors are one type, [`Error`].
 //!
@@ -19,7 +19,7 @@
 //! an anchored, minimised regex-automata dense DFA for `(?:SPEC)$`, explored from its anchored start over the
 //! alphabet's bytes (a state accepts iff its end-of-input transition is a match), minimised again over the
 //! alphabet with Hopcroft's algorithm (restricting the alphabet can merge states) and numbered in
-//! breadth-first order from the initial state `DfaState(0)`, so the output is deterministic.
+//! breadth-first order from the initial state `DfaState::new(0)`, so the output is deterministic.
 //!
 //! # LTL specs
 //! [`Dfa::from_ltl`] takes a formula over named atomic propositions, e.g. `F (A & F B)` or `!c U goal`
@@ -43,7 +43,7 @@
 //! let dfa = Dfa::from_ltl(spec, &alphabet)?;
 //! assert_eq!(dfa.transitions(), Dfa::from_regex("(A|B|C)*D(D|C)*", b"ABCD")?.transitions());
 //! let d = dfa.letter_with_props(&["goal", "D"]).unwrap();
-//! assert!(dfa.accepts(&[Letter(0), d]) && !dfa.accepts(&[d, Letter(0)]));
+//! assert!(dfa.accepts(&[Letter::new(0), d]) && !dfa.accepts(&[d, Letter::new(0)]));
 //!
 //! let err = Dfa::from_ltl("F E", &alphabet).unwrap_err().to_string();
 //! assert_eq!(err, "the spec names proposition 'E', which no state carries (propositions in the model: A, B, C, D, goal)");
@@ -61,14 +61,14 @@
 //! let dfa = Dfa::parse(SpecSyntax::Language, "(A+B+C)*D(D+C)*", b"ABCD")?;
 //! assert_eq!(dfa, Dfa::from_regex("(A|B|C)*D(D|C)*", b"ABCD")?);
 //! assert_eq!(dfa.num_states(), 3); // q0: no D yet, q1: accepting, and the dead state
-//! let (a, d) = (Letter(0), Letter(3));
-//! assert_eq!(dfa.next(dfa.initial(), d), DfaState(1));
+//! let (a, d) = (Letter::new(0), Letter::new(3));
+//! assert_eq!(dfa.next(dfa.initial(), d), DfaState::new(1));
 //! assert!(dfa.accepts(&[a, d, d]) && !dfa.accepts(&[a, d, a]) && !dfa.accepts(&[]));
 //! assert_eq!(dfa.dead(), Some(dfa.run(&[d, a])));
 //! assert_eq!(dfa.transitions().len(), dfa.num_states() * dfa.num_letters());
 //!
 //! // `A+` is one-or-more in a regex, but an incomplete union in the language form.
-//! assert!(Dfa::from_regex("A+", b"AB")?.accepts(&[Letter(0), Letter(0)]));
+//! assert!(Dfa::from_regex("A+", b"AB")?.accepts(&[Letter::new(0), Letter::new(0)]));
 //! let err = Dfa::from_language("A+", b"AB").unwrap_err().to_string();
 //! assert!(err.contains("column 3: expected a letter"), "{err}");
 //!

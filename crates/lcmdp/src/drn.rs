@@ -77,14 +77,14 @@
 //!             state 1 goal\n\taction 0 [0]\n\t\t1 : 1\n";
 //! let model = parse_drn(text, "tiny.drn", &DrnOptions::default())?;
 //! assert_eq!((model.num_states(), model.num_choices()), (2, 2)); // the goal's self-loop is dropped
-//! assert_eq!(model.successors(ChoiceId(0)), (&[0u32, 1][..], &[0.25, 0.75][..]));
-//! assert_eq!(model.action_name(ChoiceId(1)), "safe");
-//! assert!(model.is_goal(StateId(1)));
+//! assert_eq!(model.successors(ChoiceId::new(0)), (&[0u32, 1][..], &[0.25, 0.75][..]));
+//! assert_eq!(model.action_name(ChoiceId::new(1)), "safe");
+//! assert!(model.is_goal(StateId::new(1)));
 //!
 //! // Writing and reading back gives the same model.
 //! let again = parse_drn(&to_drn_string(&model), "again.drn", &DrnOptions::default())?;
-//! assert_eq!(again.successors(ChoiceId(0)), model.successors(ChoiceId(0)));
-//! assert_eq!(again.cost(ChoiceId(0), lcmdp::CostId(0)), 0.5);
+//! assert_eq!(again.successors(ChoiceId::new(0)), model.successors(ChoiceId::new(0)));
+//! assert_eq!(again.cost(ChoiceId::new(0), lcmdp::CostId::new(0)), 0.5);
 //!
 //! // Errors name the file and the line.
 //! let bad = text.replace("1 : 3/4", "1 : 0.5");
@@ -98,7 +98,7 @@ use std::fmt::Write as _;
 use std::io;
 use std::path::Path;
 
-use crate::{ActionId, Error, Labels, Lcmdp, LcmdpParts, PropId, ROW_SUM_TOLERANCE, StateId, SymbolId};
+use crate::{ActionId, Error, InitialError, Labels, Lcmdp, LcmdpParts, PropId, ROW_SUM_TOLERANCE, StateId, SymbolId};
 
 /// The label that marks initial states in DRN files.
 pub const INIT_LABEL: &str = "init";
@@ -1023,13 +1023,13 @@ impl<'o> Parser<'o> {
             _ => {}
         }
         if self.initial.is_empty() {
-            return Err(self.in_file(Error::Initial(format!("no state carries the label '{INIT_LABEL}'"))));
+            return Err(self.in_file(InitialError::NoLabel { label: INIT_LABEL }.into()));
         }
         if !self.goal.iter().any(|&g| g) {
-            return Err(self.in_file(Error::NoGoalLabel(self.goal_label.to_string())));
+            return Err(self.in_file(Error::NoGoalLabel { label: self.goal_label.to_string() }));
         }
         let p = 1.0 / self.initial.len() as f64;
-        let initial = self.initial.iter().map(|&s| (StateId(s), p)).collect();
+        let initial = self.initial.iter().map(|&s| (StateId::from_u32(s), p)).collect();
         let m = self.choice_action.len();
         let mut costs = Vec::with_capacity(m * self.cost_cols.len());
         for col in std::mem::take(&mut self.cost_cols) {

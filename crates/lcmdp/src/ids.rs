@@ -5,7 +5,7 @@ macro_rules! typed_id {
     ($(#[$doc:meta])* $name:ident) => {
         $(#[$doc])*
         #[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
-        pub struct $name(pub u32);
+        pub struct $name(u32);
 
         impl $name {
             /// The id with index `i`.
@@ -13,14 +13,33 @@ macro_rules! typed_id {
             /// # Panics
             /// If `i` does not fit in a `u32` (models are limited to 2^32 - 1 items of each kind).
             #[inline]
+            #[track_caller]
             pub fn new(i: usize) -> Self {
                 Self(u32::try_from(i).expect(concat!(stringify!($name), " overflows u32")))
+            }
+
+            /// The id with index `i`, or `None` if `i` does not fit in a `u32`.
+            #[inline]
+            pub fn try_new(i: usize) -> Option<Self> {
+                u32::try_from(i).ok().map(Self)
+            }
+
+            /// The id with index `i` (for constants and `u32` index arrays).
+            #[inline]
+            pub const fn from_u32(i: u32) -> Self {
+                Self(i)
             }
 
             /// The index as a `usize`, for indexing slices.
             #[inline]
             pub const fn as_usize(self) -> usize {
                 self.0 as usize
+            }
+
+            /// The index as a `u32`, as stored in index arrays.
+            #[inline]
+            pub const fn as_u32(self) -> u32 {
+                self.0
             }
         }
 

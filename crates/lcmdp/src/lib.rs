@@ -21,24 +21,25 @@
 //! use lcmdp::{LcmdpBuilder, StateId};
 //!
 //! let mut b = LcmdpBuilder::new(2, &["risk", "length"]);
-//! b.add_choice(StateId(0), "safe", &[(StateId(1), 1.0)], &[1.0, 1.0]);
-//! b.add_choice(StateId(0), "fast", &[(StateId(0), 0.5), (StateId(1), 0.5)], &[0.0, 1.0]);
-//! b.set_goal(StateId(1)).set_initial(&[(StateId(0), 1.0)]);
-//! b.add_label(StateId(0), "A").add_label(StateId(1), "B").add_label(StateId(1), "goal");
+//! b.add_choice(StateId::new(0), "safe", &[(StateId::new(1), 1.0)], &[1.0, 1.0]);
+//! b.add_choice(StateId::new(0), "fast", &[(StateId::new(0), 0.5), (StateId::new(1), 0.5)], &[0.0, 1.0]);
+//! b.set_goal(StateId::new(1)).set_initial(&[(StateId::new(0), 1.0)]);
+//! b.add_label(StateId::new(0), "A").add_label(StateId::new(1), "B").add_label(StateId::new(1), "goal");
 //! let model = b.build()?;
 //! assert_eq!(model.num_choices(), 2);
-//! assert_eq!(model.choice_range(StateId(0)), 0..2);
-//! assert_eq!(model.successors(lcmdp::ChoiceId(1)), (&[0u32, 1][..], &[0.5, 0.5][..]));
+//! assert_eq!(model.choice_range(StateId::new(0)), 0..2);
+//! assert_eq!(model.successors(lcmdp::ChoiceId::new(1)), (&[0u32, 1][..], &[0.5, 0.5][..]));
 //! assert_eq!(model.labels().region_letters()?, vec![b'A', b'B']);
 //!
 //! // A row that does not sum to one is an error that names the choice.
 //! let mut bad = LcmdpBuilder::new(2, &["risk"]);
-//! bad.add_choice(StateId(0), "go", &[(StateId(1), 0.9)], &[1.0]);
-//! bad.set_goal(StateId(1)).set_initial(&[(StateId(0), 1.0)]);
+//! bad.add_choice(StateId::new(0), "go", &[(StateId::new(1), 0.9)], &[1.0]);
+//! bad.set_goal(StateId::new(1)).set_initial(&[(StateId::new(0), 1.0)]);
 //! let err = bad.build().unwrap_err().to_string();
 //! assert!(err.contains("choice 0 of state 0") && err.contains("sum to 0.9"), "{err}");
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+#![deny(missing_docs)]
 
 pub mod drn;
 mod error;
@@ -46,7 +47,7 @@ mod ids;
 mod model;
 mod policy;
 
-pub use error::Error;
+pub use error::{Error, InitialError, ShapeError};
 pub use ids::{ActionId, ChoiceId, CostId, PropId, StateId, SymbolId};
 pub use model::{Labels, Lcmdp, LcmdpBuilder, LcmdpParts, ROW_SUM_TOLERANCE};
 pub use policy::{Policy, hop_distance_to_goal};

@@ -5,7 +5,7 @@ use std::ops::Range;
 use faer::sparse::{SparseRowMat, SparseRowMatRef, SymbolicSparseRowMat};
 use faer::{Mat, MatRef};
 
-use crate::{ActionId, ChoiceId, CostId, Error, PropId, StateId, SymbolId};
+use crate::{ActionId, ChoiceId, CostId, Error, InitialError, PropId, ShapeError, StateId, SymbolId};
 
 /// Tolerance on the sum of a choice's probabilities (and of the initial distribution).
 pub const ROW_SUM_TOLERANCE: f64 = 1e-9;
@@ -69,18 +69,17 @@ impl Labels {
             set.sort_unstable();
             set.dedup();
             if let Some(p) = set.iter().find(|p| p.as_usize() >= props.len()) {
-                return Err(Error::Shape(format!(
-                    "symbol names proposition {p} but there are {} propositions",
-                    props.len()
-                )));
+                return Err(ShapeError::UnknownProp { prop: *p, num_props: props.len() }.into());
             }
         }
         let mut seen = std::collections::HashSet::new();
         if !symbols.iter().all(|s| seen.insert(s.clone())) {
-            return Err(Error::Shape("two symbols have the same proposition set".into()));
+            return Err(ShapeError::DuplicateSymbol.into());
         }
         if let Some((s, sym)) = state_symbol.iter().enumerate().find(|(_, y)| y.as_usize() >= symbols.len()) {
-            return Err(Error::Shape(format!("state {s} has symbol {sym} but there are {} symbols", symbols.len())));
+            return Err(
+                ShapeError::UnknownSymbol { state: StateId::new(s), symbol: *sym, num_symbols: symbols.len() }.into()
+            );
         }
         Ok(Labels { props, symbols, state_symbol })
     }
@@ -236,48 +235,50 @@ impl Lcmdp {
             initial,
             goal,
         } = parts;
-        let shape = |m: String| Err(Error::Shape(m));
+        let shape = |e: ShapeError| Err(Error::Shape(e));
+        let length =
+            |what: &'static str, expected: usize, found: usize| shape(ShapeError::Length { what, expected, found });
         if row_groups.is_empty() || row_groups[0] != 0 || row_groups.windows(2).any(|w| w[0] > w[1]) {
-            return shape("row_groups must start at 0 and be non-decreasing".into());
+            return shape(ShapeError::RowGroups);
         }
         let n = row_groups.len() - 1;
         let m = *row_groups.last().unwrap() as usize;
         if row_ptr.len() != m + 1 {
-            return shape(format!("row_ptr has {} entries, expected {}", row_ptr.len(), m + 1));
+            return length("row_ptr", m + 1, row_ptr.len());
         }
         if choice_action.len() != m {
-            return shape(format!("choice_action has {} entries, expected {m}", choice_action.len()));
+            return length("choice_action", m, choice_action.len());
         }
         if let Some(a) = choice_action.iter().find(|a| a.as_usize() >= action_names.len()) {
-            return shape(format!("action id {a} out of range ({} names)", action_names.len()));
+            return shape(ShapeError::ActionOutOfRange { action: *a, num_actions: action_names.len() });
         }
         if costs.len() != m * cost_names.len() {
-            return shape(format!("costs has {} entries, expected {}", costs.len(), m * cost_names.len()));
+            return length("costs", m * cost_names.len(), costs.len());
         }
         if goal.len() != n {
-            return shape(format!("goal has {} entries, expected {n}", goal.len()));
+            return length("goal", n, goal.len());
         }
         let labels = labels.unwrap_or_else(|| Labels {
             props: vec![],
             symbols: vec![vec![]],
-            state_symbol: vec![SymbolId(0); n],
+            state_symbol: vec![SymbolId::new(0); n],
         });
         if labels.state_symbol.len() != n {
-            return shape(format!("labels cover {} states, expected {n}", labels.state_symbol.len()));
+            return shape(ShapeError::LabelledStates { expected: n, found: labels.state_symbol.len() });
         }
         if values.len() != col_idx.len() {
-            return shape("values and col_idx differ in length".into());
+            return shape(ShapeError::ValuesLength { values: values.len(), col_idx: col_idx.len() });
         }
         if row_ptr[0] != 0 || row_ptr.windows(2).any(|w| w[0] > w[1]) || row_ptr[m] as usize != col_idx.len() {
-            return shape("row_ptr must start at 0, be non-decreasing and end at the number of transitions".into());
+            return shape(ShapeError::RowPtr);
         }
         for c in 0..m {
             let row = &col_idx[row_ptr[c] as usize..row_ptr[c + 1] as usize];
             if row.windows(2).any(|w| w[0] >= w[1]) {
-                return shape(format!("successors of choice {c} are not sorted and unique"));
+                return shape(ShapeError::UnsortedRow { choice: ChoiceId::new(c) });
             }
             if let Some(&t) = row.last().filter(|&&t| t as usize >= n) {
-                return shape(format!("choice {c} moves to state {t}, outside the model ({n} states)"));
+                return shape(ShapeError::ChoiceTargetOutside { choice: ChoiceId::new(c), target: t, num_states: n });
             }
         }
         let symbolic = SymbolicSparseRowMat::new_checked(m, n, row_ptr, None, col_idx);
@@ -331,31 +332,31 @@ impl Lcmdp {
             }
         }
         if self.initial.is_empty() {
-            return Err(Error::Initial("no initial state".into()));
+            return Err(InitialError::Empty.into());
         }
         let mut total = 0.0;
         let mut seen = vec![false; n];
         for &(s, p) in &self.initial {
             if s.as_usize() >= n {
-                return Err(Error::Initial(format!("initial state {s} is outside the model ({n} states)")));
+                return Err(InitialError::Outside { state: s, num_states: n }.into());
             }
             if !(p.is_finite() && p > 0.0) {
-                return Err(Error::Initial(format!("initial state {s} has probability {p}, expected a number > 0")));
+                return Err(InitialError::Probability { state: s, prob: p }.into());
             }
             if std::mem::replace(&mut seen[s.as_usize()], true) {
-                return Err(Error::Initial(format!("initial state {s} is listed twice")));
+                return Err(InitialError::Duplicate { state: s }.into());
             }
             total += p;
         }
         if (total - 1.0).abs() > ROW_SUM_TOLERANCE {
-            return Err(Error::Initial(format!("probabilities sum to {total}, expected 1 (tolerance 1e-9)")));
+            return Err(InitialError::Sum { sum: total }.into());
         }
         if !self.goal.iter().any(|&g| g) {
             return Err(Error::NoGoal);
         }
         let can_reach = self.can_reach_goal();
         if let Some(&(s, _)) = self.initial.iter().find(|(s, _)| !can_reach[s.as_usize()]) {
-            return Err(Error::GoalUnreachable(s.0));
+            return Err(Error::GoalUnreachable(s.as_u32()));
         }
         Ok(())
     }
@@ -558,9 +559,9 @@ impl Lcmdp {
 /// ```
 /// use lcmdp::{LcmdpBuilder, StateId};
 /// let mut b = LcmdpBuilder::new(2, &["length"]);
-/// b.add_choice(StateId(0), "go", &[(StateId(1), 1.0)], &[1.0]);
-/// b.set_goal(StateId(1));
-/// b.set_initial(&[(StateId(0), 1.0)]);
+/// b.add_choice(StateId::new(0), "go", &[(StateId::new(1), 1.0)], &[1.0]);
+/// b.set_goal(StateId::new(1));
+/// b.set_initial(&[(StateId::new(0), 1.0)]);
 /// let m = b.build()?;
 /// assert_eq!((m.num_states(), m.num_choices()), (2, 1));
 /// # Ok::<(), lcmdp::Error>(())
@@ -604,7 +605,7 @@ impl LcmdpBuilder {
     /// If `s` is smaller than the state of the previous choice (choices must be added in state order), or
     /// `costs` does not have one entry per named cost. Both are programming errors, not input errors.
     pub fn add_choice(&mut self, s: StateId, action: &str, successors: &[(StateId, f64)], costs: &[f64]) -> &mut Self {
-        assert!(self.choice_state.last().is_none_or(|&p| p <= s.0), "choices must be added in state order");
+        assert!(self.choice_state.last().is_none_or(|&p| p <= s.as_u32()), "choices must be added in state order");
         assert_eq!(costs.len(), self.parts.cost_names.len(), "one cost per named cost");
         let next = self.action_index.len();
         let a = *self.action_index.entry(action.to_string()).or_insert_with(|| {
@@ -612,7 +613,7 @@ impl LcmdpBuilder {
             ActionId::new(next)
         });
         self.scratch.clear();
-        self.scratch.extend(successors.iter().map(|&(t, p)| (t.0, p)));
+        self.scratch.extend(successors.iter().map(|&(t, p)| (t.as_u32(), p)));
         self.scratch.sort_unstable_by_key(|&(t, _)| t);
         let mut last: Option<u32> = None;
         for &(t, p) in &self.scratch {
@@ -626,7 +627,7 @@ impl LcmdpBuilder {
         }
         self.parts.row_ptr.push(u32::try_from(self.parts.col_idx.len()).expect("too many transitions for u32"));
         self.parts.choice_action.push(a);
-        self.choice_state.push(s.0);
+        self.choice_state.push(s.as_u32());
         self.costs_row_major.extend_from_slice(costs);
         self
     }
@@ -675,10 +676,10 @@ impl LcmdpBuilder {
     pub fn build_unvalidated(mut self) -> Result<Lcmdp, Error> {
         let n = self.num_states;
         if let Some(&t) = self.parts.col_idx.iter().find(|&&t| t as usize >= n) {
-            return Err(Error::Shape(format!("a choice moves to state {t}, outside the model ({n} states)")));
+            return Err(ShapeError::TargetOutside { target: t, num_states: n }.into());
         }
         if let Some(&s) = self.choice_state.last().filter(|&&s| s as usize >= n) {
-            return Err(Error::Shape(format!("a choice of state {s}, outside the model ({n} states)")));
+            return Err(ShapeError::ChoiceStateOutside { state: s, num_states: n }.into());
         }
         // Drop the choices of goal states (they absorb), then group the rest by state.
         let goal = &self.parts.goal;

@@ -1,6 +1,6 @@
 //! Stationary randomized policies, and the fallback policy that walks toward the goal.
 
-use crate::{ChoiceId, Error, Lcmdp, StateId};
+use crate::{ChoiceId, Error, Lcmdp, ShapeError, StateId};
 
 /// A stationary randomized policy: for every transient state, a probability distribution over its choices.
 ///
@@ -26,11 +26,7 @@ impl Policy {
     /// a transient state gets no positive probability.
     pub fn from_lists(model: &Lcmdp, per_state: &[Vec<(ChoiceId, f64)>]) -> Result<Self, Error> {
         if per_state.len() != model.num_states() {
-            return Err(Error::Shape(format!(
-                "policy covers {} states, expected {}",
-                per_state.len(),
-                model.num_states()
-            )));
+            return Err(ShapeError::PolicyStates { expected: model.num_states(), found: per_state.len() }.into());
         }
         let mut offsets = Vec::with_capacity(per_state.len() + 1);
         offsets.push(0u32);
@@ -42,12 +38,10 @@ impl Policy {
                 let total: f64 = list.iter().map(|&(_, p)| p).sum();
                 for &(c, p) in list {
                     if !range.contains(&c.as_usize()) {
-                        return Err(Error::Shape(format!(
-                            "policy gives state {s} choice {c}, which belongs to another state"
-                        )));
+                        return Err(ShapeError::ForeignChoice { state: StateId::new(s), choice: c }.into());
                     }
                     if !p.is_finite() || p < 0.0 {
-                        return Err(Error::Shape(format!("policy gives choice {c} of state {s} probability {p}")));
+                        return Err(ShapeError::PolicyProbability { state: StateId::new(s), choice: c, prob: p }.into());
                     }
                     if p > 0.0 {
                         choices.push(c);
@@ -55,7 +49,7 @@ impl Policy {
                     }
                 }
                 if total.is_nan() || total <= 0.0 {
-                    return Err(Error::Shape(format!("policy gives transient state {s} no action")));
+                    return Err(ShapeError::PolicyNoAction { state: StateId::new(s) }.into());
                 }
             }
             offsets.push(choices.len() as u32);

@@ -19,7 +19,7 @@ fn err(text: &str) -> String {
 }
 
 fn props(m: &Lcmdp, s: u32) -> Vec<String> {
-    let mut v: Vec<String> = m.labels().state_props(StateId(s)).map(str::to_string).collect();
+    let mut v: Vec<String> = m.labels().state_props(StateId::from_u32(s)).map(str::to_string).collect();
     v.sort();
     v
 }
@@ -63,28 +63,28 @@ fn hand_written_file_every_number() {
     assert_eq!((m.num_states(), m.num_choices(), m.num_transitions()), (4, 4, 6));
     assert_eq!(m.row_groups(), &[0, 2, 3, 4, 4]);
     assert_eq!(m.cost_names(), &["length", "risk"]);
-    let (length, risk) = (CostId(0), CostId(1));
+    let (length, risk) = (CostId::new(0), CostId::new(1));
     // Choice 0: state 0, action '0': 1 : 0.5 and 2 : 1/2; costs = action [1, 2] + state [0, 0.5].
-    assert_eq!(m.action_name(ChoiceId(0)), "0");
-    assert_eq!(m.successors(ChoiceId(0)), (&[1u32, 2][..], &[0.5, 0.5][..]));
-    assert_eq!((m.cost(ChoiceId(0), length), m.cost(ChoiceId(0), risk)), (1.0, 2.5));
+    assert_eq!(m.action_name(ChoiceId::new(0)), "0");
+    assert_eq!(m.successors(ChoiceId::new(0)), (&[1u32, 2][..], &[0.5, 0.5][..]));
+    assert_eq!((m.cost(ChoiceId::new(0), length), m.cost(ChoiceId::new(0), risk)), (1.0, 2.5));
     // Choice 1: state 0, action 'up': 0 : 0.25, 3 : 3/4; costs [1, 0] + [0, 0.5].
-    assert_eq!(m.action_name(ChoiceId(1)), "up");
-    assert_eq!(m.successors(ChoiceId(1)), (&[0u32, 3][..], &[0.25, 0.75][..]));
-    assert_eq!((m.cost(ChoiceId(1), length), m.cost(ChoiceId(1), risk)), (1.0, 0.5));
+    assert_eq!(m.action_name(ChoiceId::new(1)), "up");
+    assert_eq!(m.successors(ChoiceId::new(1)), (&[0u32, 3][..], &[0.25, 0.75][..]));
+    assert_eq!((m.cost(ChoiceId::new(1), length), m.cost(ChoiceId::new(1), risk)), (1.0, 0.5));
     // Choice 2: state 1, action '0': 3 : 1, costs [2, 0] + [0, 0].
-    assert_eq!(m.action_name(ChoiceId(2)), "0");
-    assert_eq!(m.successors(ChoiceId(2)), (&[3u32][..], &[1.0][..]));
-    assert_eq!((m.cost(ChoiceId(2), length), m.cost(ChoiceId(2), risk)), (2.0, 0.0));
+    assert_eq!(m.action_name(ChoiceId::new(2)), "0");
+    assert_eq!(m.successors(ChoiceId::new(2)), (&[3u32][..], &[1.0][..]));
+    assert_eq!((m.cost(ChoiceId::new(2), length), m.cost(ChoiceId::new(2), risk)), (2.0, 0.0));
     // Choice 3: state 2, action 'right' without brackets: zero costs.
-    assert_eq!(m.action_name(ChoiceId(3)), "right");
-    assert_eq!((m.cost(ChoiceId(3), length), m.cost(ChoiceId(3), risk)), (0.0, 0.0));
+    assert_eq!(m.action_name(ChoiceId::new(3)), "right");
+    assert_eq!((m.cost(ChoiceId::new(3), length), m.cost(ChoiceId::new(3), risk)), (0.0, 0.0));
     // Action names are interned in first-seen order, goal actions excluded.
     assert_eq!(m.action_names(), &["0", "up", "right"]);
-    assert_eq!(m.choice_actions().iter().map(|a| a.0).collect::<Vec<_>>(), [0, 1, 0, 2]);
+    assert_eq!(m.choice_actions().iter().map(|a| a.as_u32()).collect::<Vec<_>>(), [0, 1, 0, 2]);
     // Goal: state 3 only; initial: state 0 with mass 1.
     assert_eq!(m.goal_mask(), &[false, false, false, true]);
-    assert_eq!(m.initial(), &[(StateId(0), 1.0)]);
+    assert_eq!(m.initial(), &[(StateId::new(0), 1.0)]);
     // Every label is a proposition (init and goal included), interned in first-seen order.
     assert_eq!(m.labels().props(), &["init", "A", "B", "my label", "C", "goal"]);
     assert_eq!(props(&m, 0), ["A", "init"]);
@@ -99,7 +99,7 @@ fn hand_written_file_every_number() {
 fn windows_line_endings_and_indented_comments() {
     let crlf = HAND.replace('\n', "\r\n").replace("state 2 C", "  // indented comment\r\nstate 2 C");
     let m = parse(&crlf).unwrap();
-    assert_eq!(m.successors(ChoiceId(1)), (&[0u32, 3][..], &[0.25, 0.75][..]));
+    assert_eq!(m.successors(ChoiceId::new(1)), (&[0u32, 3][..], &[0.25, 0.75][..]));
     assert_eq!(props(&m, 1), ["B", "my label"]);
 }
 
@@ -118,7 +118,7 @@ fn storm_export_shape() {
     assert_eq!((m.num_states(), m.num_choices()), (3, 3));
     assert_eq!(m.action_names(), &["up", "down", "__NOLABEL__"]);
     // Costs: 1.5 + state reward 0; 0 + 0; 0 + state reward 0.25.
-    let risk: Vec<f64> = (0..3).map(|c| m.cost(ChoiceId(c), CostId(0))).collect();
+    let risk: Vec<f64> = (0..3).map(|c| m.cost(ChoiceId::from_u32(c), CostId::new(0))).collect();
     assert_eq!(risk, [1.5, 0.0, 0.25]);
 }
 
@@ -130,10 +130,10 @@ fn dtmc_is_an_mdp_with_one_action_per_state() {
     let m = parse(text).unwrap();
     assert_eq!((m.num_states(), m.num_choices()), (3, 2));
     assert!(m.cost_names().is_empty());
-    assert_eq!(m.successors(ChoiceId(0)), (&[1u32, 2][..], &[0.833, 0.167][..]));
+    assert_eq!(m.successors(ChoiceId::new(0)), (&[1u32, 2][..], &[0.833, 0.167][..]));
     // State 1 lists its transition directly under the state line: an implicit action named '0'.
-    assert_eq!(m.action_name(ChoiceId(1)), "0");
-    assert_eq!(m.successors(ChoiceId(1)), (&[2u32][..], &[1.0][..]));
+    assert_eq!(m.action_name(ChoiceId::new(1)), "0");
+    assert_eq!(m.successors(ChoiceId::new(1)), (&[2u32][..], &[1.0][..]));
 }
 
 #[test]
@@ -143,11 +143,11 @@ fn placeholders_rationals_duplicates_and_unsorted_targets() {
                 \taction b\n\t\t2 : 1\nstate 2 goal\n\taction c\n\t\t2 : 1\n";
     let m = parse(text).unwrap();
     // Targets are sorted and the two entries for state 2 merged: 1/4 + 1/4.
-    assert_eq!(m.successors(ChoiceId(0)), (&[1u32, 2][..], &[0.5, 0.5][..]));
+    assert_eq!(m.successors(ChoiceId::new(0)), (&[1u32, 2][..], &[0.5, 0.5][..]));
     // Cost: action 1/2 plus state 0.25.
-    assert_eq!(m.cost(ChoiceId(0), CostId(0)), 0.75);
+    assert_eq!(m.cost(ChoiceId::new(0), CostId::new(0)), 0.75);
     // No bracket on state 1: zero cost.
-    assert_eq!(m.cost(ChoiceId(1), CostId(0)), 0.0);
+    assert_eq!(m.cost(ChoiceId::new(1), CostId::new(0)), 0.0);
 }
 
 #[test]
@@ -157,7 +157,7 @@ fn rewards_without_names_are_named_as_storm_does() {
     let m = parse(text).unwrap();
     assert_eq!(m.cost_names(), &["rew0", "rew1"]);
     // Action 'a' came before the first bracket: zeros.
-    assert_eq!((m.cost(ChoiceId(0), CostId(0)), m.cost(ChoiceId(1), CostId(1))), (0.0, 4.0));
+    assert_eq!((m.cost(ChoiceId::new(0), CostId::new(0)), m.cost(ChoiceId::new(1), CostId::new(1))), (0.0, 4.0));
 }
 
 #[test]
@@ -165,7 +165,7 @@ fn several_initial_states_get_a_uniform_distribution() {
     let text = HAND.replace("state 2 C", "state 2 C init").replace("state 1 [0, 0] B", "state 1 [0, 0] init B");
     let m = parse(&text).unwrap();
     let third = 1.0 / 3.0;
-    assert_eq!(m.initial(), &[(StateId(0), third), (StateId(1), third), (StateId(2), third)]);
+    assert_eq!(m.initial(), &[(StateId::new(0), third), (StateId::new(1), third), (StateId::new(2), third)]);
 }
 
 #[test]
@@ -182,11 +182,11 @@ fn custom_goal_label() {
 
 fn tiny_model() -> Lcmdp {
     let mut b = LcmdpBuilder::new(3, &["risk", "path length"]);
-    b.add_choice(StateId(0), "go left", &[(StateId(1), 0.1), (StateId(2), 0.9)], &[0.5, 1.0]);
-    b.add_choice(StateId(1), "", &[(StateId(2), 1.0)], &[0.0, 1.0]);
-    b.set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
-    b.add_label(StateId(0), "A").add_label(StateId(1), "init").add_label(StateId(2), "B");
-    b.add_label(StateId(1), "a \"q\"");
+    b.add_choice(StateId::new(0), "go left", &[(StateId::new(1), 0.1), (StateId::new(2), 0.9)], &[0.5, 1.0]);
+    b.add_choice(StateId::new(1), "", &[(StateId::new(2), 1.0)], &[0.0, 1.0]);
+    b.set_goal(StateId::new(2)).set_initial(&[(StateId::new(0), 1.0)]);
+    b.add_label(StateId::new(0), "A").add_label(StateId::new(1), "init").add_label(StateId::new(2), "B");
+    b.add_label(StateId::new(1), "a \"q\"");
     b.build().unwrap()
 }
 
@@ -228,7 +228,7 @@ state 2 B goal
     // Reading it back: the sanitised names, and the labels as written.
     let back = parse(expected).unwrap();
     assert_eq!(back.cost_names(), &["risk", "path_length"]);
-    assert_eq!(back.action_name(ChoiceId(0)), "go_left");
+    assert_eq!(back.action_name(ChoiceId::new(0)), "go_left");
     assert_eq!(props(&back, 1), ["a 'q'"]);
     assert_eq!(props(&back, 2), ["B", "goal"]);
 }
@@ -236,13 +236,13 @@ state 2 B goal
 #[test]
 fn non_uniform_initial_distribution_is_written_as_its_support() {
     let mut b = LcmdpBuilder::new(3, &["c"]);
-    b.add_choice(StateId(0), "a", &[(StateId(2), 1.0)], &[1.0]);
-    b.add_choice(StateId(1), "a", &[(StateId(2), 1.0)], &[1.0]);
-    b.set_goal(StateId(2)).set_initial(&[(StateId(0), 0.25), (StateId(1), 0.75)]);
+    b.add_choice(StateId::new(0), "a", &[(StateId::new(2), 1.0)], &[1.0]);
+    b.add_choice(StateId::new(1), "a", &[(StateId::new(2), 1.0)], &[1.0]);
+    b.set_goal(StateId::new(2)).set_initial(&[(StateId::new(0), 0.25), (StateId::new(1), 0.75)]);
     let text = to_drn_string(&b.build().unwrap());
     assert!(text.contains("// Note: the initial distribution was not uniform"), "{text}");
     let back = parse(&text).unwrap();
-    assert_eq!(back.initial(), &[(StateId(0), 0.5), (StateId(1), 0.5)]);
+    assert_eq!(back.initial(), &[(StateId::new(0), 0.5), (StateId::new(1), 0.5)]);
 }
 
 #[test]
@@ -252,13 +252,13 @@ fn floats_round_trip_bit_for_bit() {
     let p = 1.0 / 3.0;
     let costs = [1e-300, 123456.789e200, std::f64::consts::PI];
     let mut b = LcmdpBuilder::new(2, &["a", "b", "c"]);
-    b.add_choice(StateId(0), "x", &[(StateId(0), p), (StateId(1), 1.0 - p)], &costs);
-    b.set_goal(StateId(1)).set_initial(&[(StateId(0), 1.0)]);
-    b.add_label(StateId(0), "A");
+    b.add_choice(StateId::new(0), "x", &[(StateId::new(0), p), (StateId::new(1), 1.0 - p)], &costs);
+    b.set_goal(StateId::new(1)).set_initial(&[(StateId::new(0), 1.0)]);
+    b.add_label(StateId::new(0), "A");
     let back = parse(&to_drn_string(&b.build().unwrap())).unwrap();
-    assert_eq!(back.successors(ChoiceId(0)).1, &[p, 1.0 - p]);
+    assert_eq!(back.successors(ChoiceId::new(0)).1, &[p, 1.0 - p]);
     for (j, c) in costs.iter().enumerate() {
-        assert_eq!(back.cost(ChoiceId(0), CostId::new(j)).to_bits(), c.to_bits());
+        assert_eq!(back.cost(ChoiceId::new(0), CostId::new(j)).to_bits(), c.to_bits());
     }
 }
 
@@ -583,7 +583,7 @@ fn error_no_initial_state() {
 fn error_no_goal_state() {
     let text = base_with("state 1 goal", "state 1 end");
     let e = parse(&text).unwrap_err();
-    assert!(matches!(&e, Error::InFile { source, .. } if matches!(**source, Error::NoGoalLabel(_))));
+    assert!(matches!(&e, Error::InFile { source, .. } if matches!(**source, Error::NoGoalLabel { .. })));
     assert_eq!(e.to_string(), "model.drn: no state carries the goal label 'goal'");
 }
 
@@ -652,8 +652,8 @@ proptest! {
 
     /// write -> parse gives back the same arrays (bit-identical numbers) on random valid models.
     #[test]
-    fn round_trip(spec in common::spec()) {
-        let model = common::build(&spec);
+    fn round_trip(seed in any::<u64>()) {
+        let model = common::model(seed);
         let text = to_drn_string(&model);
         let back = parse(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
         assert_same_model(&model, &back);
@@ -702,10 +702,10 @@ proptest! {
     /// Mutated valid files never panic, and every error names the file.
     #[test]
     fn mutated_files_never_panic(
-        spec in common::spec(),
+        seed in any::<u64>(),
         edits in prop::collection::vec((0usize..10_000, 0usize..20, 0..SNIPPETS.len()), 1..6),
     ) {
-        let mut text = to_drn_string(&common::build(&spec)).into_bytes();
+        let mut text = to_drn_string(&common::model(seed)).into_bytes();
         for (at, del, snip) in edits {
             let at = at % (text.len() + 1);
             let end = (at + del).min(text.len());

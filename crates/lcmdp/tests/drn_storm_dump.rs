@@ -12,15 +12,13 @@ use std::path::Path;
 
 use lcmdp::drn::{DrnOptions, read_drn, to_drn_string};
 use lcmdp::{ChoiceId, CostId, Lcmdp, StateId};
-use proptest::strategy::{Strategy, ValueTree};
-use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 
 /// One line per fact, floats in shortest round-trip form, labels sorted.
 fn summary(m: &Lcmdp) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "states {}", m.num_states());
     let _ = writeln!(out, "costs {}", m.cost_names().join(" "));
-    let mut init: Vec<u32> = m.initial().iter().map(|&(s, _)| s.0).collect();
+    let mut init: Vec<u32> = m.initial().iter().map(|&(s, _)| s.as_u32()).collect();
     init.sort_unstable();
     let _ = writeln!(out, "initial {}", init.iter().map(u32::to_string).collect::<Vec<_>>().join(" "));
     for s in 0..m.num_states() {
@@ -48,11 +46,8 @@ fn dump_for_storm() {
     };
     let dir = Path::new(&dir);
     std::fs::create_dir_all(dir).unwrap();
-    let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &[7; 32]);
-    let mut runner = TestRunner::new_with_rng(Config::default(), rng);
     for i in 0..40 {
-        let spec = common::spec().new_tree(&mut runner).unwrap().current();
-        let model = common::build(&spec);
+        let model = common::model(7_000 + i);
         std::fs::write(dir.join(format!("ours_{i}.drn")), to_drn_string(&model)).unwrap();
         // What the file says: the model as read back (labels as written, see `write_drn`).
         let back = read_drn(&dir.join(format!("ours_{i}.drn")), &DrnOptions::default()).unwrap();

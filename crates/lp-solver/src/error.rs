@@ -1,9 +1,12 @@
 //! The crate's one error type.
 
-/// A malformed problem or setting. Infeasible and unbounded problems are *not* errors: they are an
-/// [`crate::LpStatus`] with a [`crate::Diagnosis`].
+use lcmdp::CostId;
+
+/// A malformed problem or setting, or a method that could not go on. Infeasible, unbounded and unfinished
+/// solves are *not* errors: they are an [`crate::LpStatus`] with a [`crate::Diagnosis`].
 ///
-/// Messages are lowercase, name the offending field (and bound) and say what was expected.
+/// Messages are one lowercase line; those of malformed input name the offending field (and bound) and say what
+/// was expected.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A cost id (objective or bound) is not a cost of the model.
@@ -12,7 +15,7 @@ pub enum Error {
         /// Where the id was found (`objective`, `bound 2`).
         what: String,
         /// The id found.
-        cost: u32,
+        cost: CostId,
         /// How many costs the model has.
         num_costs: usize,
     },
@@ -46,12 +49,43 @@ pub enum Error {
         /// The expected length (states for a target, choices for `keep_choice`).
         expected: usize,
     },
-    /// A setting is out of range.
-    #[error("settings: {0}")]
-    Settings(String),
-    /// Clarabel rejected the assembled problem (a bug in this crate, reported rather than panicking).
-    #[error("clarabel rejected the problem: {0}")]
-    Solver(String),
+    /// A setting of [`crate::LpSettings`] is out of range.
+    #[error("settings: {field} is {value}, expected {expected}")]
+    Settings {
+        /// The field of [`crate::LpSettings`] (`max_iter`, `tol`, `time_limit`, `gap_tolerance`, `max_sweeps`,
+        /// `zero_occupation`).
+        field: &'static str,
+        /// The value found, as written.
+        value: String,
+        /// What was expected (`a number in (0, 1)`).
+        expected: &'static str,
+    },
+    /// [`crate::Method::Decomposition`] was asked to maximise.
+    #[error(
+        "method 'decomposition' minimises only (its pricing step is a shortest-path problem); use method 'lp' or \
+         'auto' to maximise"
+    )]
+    DecompositionCannotMaximize,
+    /// The decomposition's occupation measure of a deterministic policy did not converge within
+    /// [`crate::LpSettings::max_sweeps`] Gauss-Seidel sweeps.
+    #[error(
+        "decomposition: the occupation measure of {policy} did not converge in {max_sweeps} sweeps; raise \
+         solver.max_sweeps"
+    )]
+    NotConverged {
+        /// Which policy (`an initial policy`, `a pricing policy`, `a column of the mixture`).
+        policy: &'static str,
+        /// The limit.
+        max_sweeps: usize,
+    },
+    /// Clarabel rejected an assembled LP (a bug in this crate, reported rather than panicking).
+    #[error("clarabel rejected the {lp}: {message}")]
+    Clarabel {
+        /// Which LP: `lp` (the occupation-measure LP) or `master lp` (the decomposition's).
+        lp: &'static str,
+        /// Clarabel's message.
+        message: String,
+    },
     /// Writing the MPS export failed (see [`crate::write_mps`]).
     #[error("writing the mps export: {0}")]
     Write(#[source] std::io::Error),

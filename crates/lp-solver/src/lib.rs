@@ -14,7 +14,8 @@
 //! the prices of the bounds (duals), the occupation measure and the stationary randomized [`lcmdp::Policy`]
 //! `pi(a|x) = rho(x,a) / sum_b rho(x,b)`, with a documented fallback on unvisited states. Infeasible and
 //! unbounded problems are statuses with a [`Diagnosis`] ("bound on 'length' cannot be met: the minimum expected
-//! length is 2 > 1.5"), not errors; [`Error`] is for malformed problems.
+//! length is 2 > 1.5", with its [`DiagnosisKind`] and the [`Violation`]s in numbers), not errors; [`Error`] is
+//! for malformed problems.
 //!
 //! With [`LpSettings::method`] = [`Method::Decomposition`] the same problem is solved by Dantzig-Wolfe column
 //! generation instead: a tiny master LP mixes deterministic policies under the bound rows, each new policy comes
@@ -26,8 +27,8 @@
 //! [`write_mps`] writes exactly the LP that [`solve`] solves (unscaled) as free MPS, with an [`LpExportInfo`],
 //! so that another solver can check it (`scripts/check_lp_with_highs.py` runs HiGHS on it).
 //!
-//! Core types: [`LpProblem`], [`LpSettings`], [`Method`], [`LpSolution`], [`LpStatus`], [`Diagnosis`],
-//! [`LpExportInfo`].
+//! Core types: [`LpProblem`], [`LpSettings`], [`Method`], [`LpSolution`] (with its [`MethodStats`]),
+//! [`LpStatus`], [`Diagnosis`], [`LpExportInfo`].
 //!
 //! # Example
 //! From state 0, `safe` reaches the goal at risk 0 and length 4; `fast` costs risk 1 and length 1, and reaches
@@ -35,16 +36,16 @@
 //! `rho(fast) = 4 - B = 1`, `rho(safe) = 1 - rho(fast) / 2 = 1/2`, so risk 1 and `pi(safe | 0) = 1/3`.
 //! ```
 //! use lcmdp::{CostId, LcmdpBuilder, StateId};
-//! use lp_solver::{CostBound, LpProblem, LpSettings, LpStatus, Method, solve};
+//! use lp_solver::{Constraint, CostBound, DiagnosisKind, LpProblem, LpSettings, LpStatus, Method, solve};
 //!
 //! let mut b = LcmdpBuilder::new(2, &["risk", "length"]);
-//! b.add_choice(StateId(0), "safe", &[(StateId(1), 1.0)], &[0.0, 4.0]);
-//! b.add_choice(StateId(0), "fast", &[(StateId(0), 0.5), (StateId(1), 0.5)], &[1.0, 1.0]);
-//! b.set_goal(StateId(1)).set_initial(&[(StateId(0), 1.0)]);
+//! b.add_choice(StateId::new(0), "safe", &[(StateId::new(1), 1.0)], &[0.0, 4.0]);
+//! b.add_choice(StateId::new(0), "fast", &[(StateId::new(0), 0.5), (StateId::new(1), 0.5)], &[1.0, 1.0]);
+//! b.set_goal(StateId::new(1)).set_initial(&[(StateId::new(0), 1.0)]);
 //! let model = b.build()?;
 //!
-//! let mut problem = LpProblem::new(&model, CostId(0));
-//! problem.bounds.push(CostBound { cost: CostId(1), max: 3.0 });
+//! let mut problem = LpProblem::new(&model, CostId::new(0));
+//! problem.bounds.push(CostBound { cost: CostId::new(1), max: 3.0 });
 //! let sol = solve(&problem, &LpSettings::default())?;
 //! assert_eq!(sol.status, LpStatus::Optimal);
 //! assert!((sol.objective - 1.0).abs() < 1e-6);
@@ -52,7 +53,7 @@
 //! // One more unit of length budget saves one unit of risk.
 //! assert!((sol.bound_duals[0] - 1.0).abs() < 1e-6);
 //! let policy = sol.policy.as_ref().unwrap();
-//! let (choices, probs) = policy.distribution(StateId(0));
+//! let (choices, probs) = policy.distribution(StateId::new(0));
 //! assert_eq!(choices.len(), 2);
 //! assert!((probs[0] - 1.0 / 3.0).abs() < 1e-6);
 //!
@@ -60,30 +61,43 @@
 //! problem.bounds[0].max = 1.5;
 //! let sol = solve(&problem, &LpSettings::default())?;
 //! assert_eq!(sol.status, LpStatus::Infeasible);
-//! let why = sol.diagnosis.unwrap().message;
-//! assert_eq!(why, "bound on 'length' cannot be met: the minimum expected length is 2 > 1.5");
+//! let why = sol.diagnosis.unwrap();
+//! assert_eq!(why.message, "bound on 'length' cannot be met: the minimum expected length is 2 > 1.5");
+//! assert_eq!((why.kind, why.violations[0].constraint), (DiagnosisKind::Infeasible, Constraint::Bound(0)));
+//! assert!((why.violations[0].best - 2.0).abs() < 1e-6);
 //!
 //! // Column generation finds the same optimum, certified: its lower bound is the optimum.
 //! problem.bounds[0].max = 3.0;
 //! let settings = LpSettings { method: Method::Decomposition, ..LpSettings::default() };
 //! let sol = solve(&problem, &settings)?;
-//! assert_eq!((sol.status, sol.method), (LpStatus::Optimal, Method::Decomposition));
+//! assert_eq!((sol.status, sol.method()), (LpStatus::Optimal, Method::Decomposition));
 //! assert!((sol.objective - 1.0).abs() < 1e-9 && (sol.lower_bound - 1.0).abs() < 1e-7);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 #![deny(missing_docs)]
 
+// Modules, each depending only on those above it: the two methods (`lp`, `decomp`) share the problem's
+// structure (`index`, `ssp`), the pricing problem and its Lagrangian bound (`pricing`), the diagnosis and the
+// one constructor of the answer (`solution`), and never import each other; `solve` chooses between them.
 mod decomp;
+mod diagnosis;
 mod error;
+mod index;
 mod lp;
 mod mps;
+mod pricing;
 mod problem;
+mod solution;
 mod solve;
+mod ssp;
+mod validate;
 
+pub use diagnosis::{Constraint, Diagnosis, DiagnosisKind, Violation};
 pub use error::Error;
 pub use mps::{LpExportInfo, write_mps};
 pub use problem::{
-    AUTO_DECOMPOSITION_VARIABLES, CostBound, Diagnosis, ENTRY_THRESHOLD, LpProblem, LpSettings, LpSolution, LpStatus,
-    Method, ReachBound, Sense,
+    AUTO_DECOMPOSITION_VARIABLES, CostBound, ENTRY_THRESHOLD, LpProblem, LpSettings, LpStatus, Method, ReachBound,
+    Sense,
 };
+pub use solution::{LpSolution, MethodStats};
 pub use solve::solve;

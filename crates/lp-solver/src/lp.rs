@@ -1,291 +1,216 @@
-//! Assembly of the occupation-measure LP straight into clarabel's CSC arrays, and one raw clarabel solve.
-//!
-//! Clarabel's form is `min q'x s.t. Ax + s = b, s in K` with
-//! `K = Zero(#flow) x Nonneg(#bounds + #reach + #vars)`. Row blocks of `A`, top to bottom:
-//! 1. flow rows, one per state in the LP (in state order): `sum_a rho(y,a) - sum rho(x,a) P(y|x,a) = beta(y)`;
-//! 2. cost bound rows, each scaled by `1 / max_c C_i(c)` so that its entries are at most 1;
-//! 3. reach rows `-sum rho P(target|x,a) <= beta(target) - P_l`;
-//! 4. `-I x <= 0`.
-//!
-//! A column of `A` is one kept choice, i.e. one CSR row of the transition matrix, so the matrix is filled in a
-//! single pass over the choices, with the `+1` of the flow diagonal merged into a self-loop's `-P`.
+//! The LP method: the whole occupation-measure LP solved by clarabel's interior-point method ([`raw`]), the
+//! policy of its occupation measure, and the diagnosis of its failures by auxiliary LP solves.
 
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SupportedConeT, ZeroConeT};
-use lcmdp::{ChoiceId, CostId, Lcmdp, StateId};
+mod raw;
 
-use crate::{CostBound, Error, LpSettings, LpStatus};
+use lcmdp::{ChoiceId, CostId, Lcmdp, Policy, StateId};
 
-/// Marks "not in the LP" in the index arrays.
-pub(crate) const NONE: u32 = u32::MAX;
+use crate::index::{LpIndex, NONE, RawReach, initial_target_mass, target_probability};
+use crate::pricing::lagrangian_bound;
+use crate::solution::{Estimate, Outcome};
+use crate::{Diagnosis, Error, LpProblem, LpSettings, LpSolution, LpStatus, MethodStats, Sense};
+use raw::{Objective, RawSolution, solve_raw};
 
-/// Which states and choices are in the LP.
-///
-/// # Invariants
-/// - `state_row[s]` is the flow row of `s` (increasing in `s`) or [`NONE`] for goal states and transient states
-///   without a kept choice;
-/// - `var_choice` lists the kept choices of states in the LP in increasing order, `choice_var` is its inverse
-///   (or [`NONE`]).
-#[derive(Clone, Debug)]
-pub(crate) struct LpIndex {
-    pub(crate) state_row: Vec<u32>,
-    pub(crate) choice_var: Vec<u32>,
-    pub(crate) var_choice: Vec<u32>,
-    pub(crate) num_rows: usize,
-}
-
-impl LpIndex {
-    /// The index for `model` with the choices `keep` (all if `None`); lengths were checked by the caller.
-    pub(crate) fn new(model: &Lcmdp, keep: Option<&[bool]>) -> Self {
-        let n = model.num_states();
-        let mut state_row = vec![NONE; n];
-        let mut choice_var = vec![NONE; model.num_choices()];
-        let mut var_choice = Vec::new();
-        let mut num_rows = 0usize;
-        for (s, row) in state_row.iter_mut().enumerate() {
-            let sid = StateId::new(s);
-            if model.is_goal(sid) {
-                continue;
-            }
-            let mut any = false;
-            for c in model.choice_range(sid) {
-                if keep.is_none_or(|k| k[c]) {
-                    choice_var[c] = var_choice.len() as u32;
-                    var_choice.push(c as u32);
-                    any = true;
-                }
-            }
-            if any {
-                *row = num_rows as u32;
-                num_rows += 1;
-            }
-        }
-        LpIndex { state_row, choice_var, var_choice, num_rows }
-    }
-
-    /// Number of LP variables.
-    pub(crate) fn num_vars(&self) -> usize {
-        self.var_choice.len()
-    }
-}
-
-/// What the raw LP minimises.
-#[derive(Clone, Copy, Debug)]
-pub(crate) enum Objective<'a> {
-    /// `sign * sum rho C_k` (`sign` is `1` to minimise, `-1` to maximise).
-    Cost(CostId, f64),
-    /// `-sum rho P(target)`: maximise the probability of absorbing in a target goal state.
-    Reach(&'a [bool]),
-    /// Zero: a pure feasibility problem.
-    Zero,
-}
-
-/// A reach constraint with its goal-and-target mask.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct RawReach<'a> {
-    pub(crate) target: &'a [bool],
-    pub(crate) min: f64,
-}
-
-/// The outcome of one raw solve.
-#[derive(Clone, Debug)]
-pub(crate) struct RawSolution {
-    pub(crate) status: LpStatus,
-    /// `rho` per LP variable (a certificate, not a solution, for infeasible/unbounded statuses).
-    pub(crate) x: Vec<f64>,
-    /// Price per cost bound, in objective units per unit of budget.
-    pub(crate) bound_prices: Vec<f64>,
-    /// Price per reach bound, in objective units per unit of probability.
-    pub(crate) reach_prices: Vec<f64>,
-    pub(crate) iterations: u32,
-    pub(crate) seconds: f64,
-}
-
-/// `P(target | c)`: the probability that choice `c` moves into a goal state flagged in `target`.
-#[inline]
-pub(crate) fn target_probability(model: &Lcmdp, c: usize, target: &[bool]) -> f64 {
-    let (ts, ps) = model.successors(ChoiceId::new(c));
-    ts.iter().zip(ps).filter(|&(&t, _)| target[t as usize] && model.is_goal(StateId(t))).map(|(_, &p)| p).sum()
-}
-
-/// `beta(target)`: the initial mass on goal states flagged in `target`.
-pub(crate) fn initial_target_mass(model: &Lcmdp, target: &[bool]) -> f64 {
-    model.initial().iter().filter(|(s, _)| target[s.as_usize()] && model.is_goal(*s)).map(|&(_, p)| p).sum()
-}
-
-/// The largest absolute value of `f` over the LP's choices, or 1 if it is zero (a scale factor's inverse).
-fn column_scale(index: &LpIndex, f: impl Fn(usize) -> f64) -> f64 {
-    let m = index.var_choice.iter().map(|&c| f(c as usize).abs()).fold(0.0, f64::max);
-    if m > 0.0 && m.is_finite() { m } else { 1.0 }
-}
-
-/// The unscaled constraint entries `(row, value)` of the column of choice `c` (a choice of a state in the LP,
-/// kept), in increasing row order, zeros left out, the `-I` block excluded; `out` is cleared first.
-///
-/// Rows are numbered as in the module doc: flow rows `0..num_rows`, then one row per cost bound (entry
-/// `C_i(c)`, not scaled), then one per reach bound (entry `-P(target | c)`). This is the one place that says
-/// what a column of the LP holds: the clarabel assembly and the MPS export both read it.
-pub(crate) fn column_entries(
-    model: &Lcmdp,
-    index: &LpIndex,
-    c: usize,
-    bounds: &[CostBound],
-    reach: &[RawReach<'_>],
-    out: &mut Vec<(usize, f64)>,
-) {
-    out.clear();
-    let (nf, nb) = (index.num_rows, bounds.len());
-    let cid = ChoiceId::new(c);
-    let xr = index.state_row[model.state_of(cid).as_usize()];
-    debug_assert_ne!(xr, NONE);
-    let mut push = |r: usize, v: f64| {
-        if v != 0.0 {
-            out.push((r, v));
-        }
+/// Solves `problem` (whose LP is `index`) with clarabel (see [`crate::solve`]).
+pub(crate) fn solve(problem: &LpProblem<'_>, settings: &LpSettings, index: LpIndex) -> Result<LpSolution, Error> {
+    let model = problem.model;
+    let reach: Vec<RawReach<'_>> =
+        problem.reach.iter().map(|r| RawReach { target: r.target, min: r.min_probability }).collect();
+    let sign = match problem.sense {
+        Sense::Minimize => 1.0,
+        Sense::Maximize => -1.0,
     };
-    let (ts, ps) = model.successors(cid);
-    // Flow rows: +1 on the diagonal, -P(y|c) for successors y in the LP (rows sorted: state_row is increasing
-    // in the state id and successors are sorted); a self-loop's -P merges into the diagonal.
-    let mut diag_done = false;
-    for (&t, &p) in ts.iter().zip(ps) {
-        let tr = index.state_row[t as usize];
-        if tr == NONE || p == 0.0 {
-            continue;
+    let mut raw =
+        solve_raw(model, &index, Objective::Cost(problem.objective, sign), &problem.bounds, &reach, settings)?;
+    // Near the boundary of feasibility the interior point can fail numerically on an infeasible problem
+    // (seen: a bound 2e-5 below the smallest expected cost). The diagnosis's auxiliary LPs (one constraint at a
+    // time) are well posed; when one of them proves a single bound or spec unmeetable, that is the answer.
+    let mut proven = None;
+    if matches!(raw.status, LpStatus::NumericalError | LpStatus::InsufficientProgress) {
+        let d = diagnose_infeasible(problem, &index, settings)?;
+        if !d.violations.is_empty() {
+            raw.status = LpStatus::Infeasible;
+            proven = Some(d);
         }
-        if !diag_done && tr >= xr {
-            diag_done = true;
-            if tr == xr {
-                push(xr as usize, 1.0 - p);
-                continue;
-            }
-            push(xr as usize, 1.0);
+    }
+    let nk = model.cost_names().len();
+    let nr = problem.reach.len();
+    let has_iterate = matches!(
+        raw.status,
+        LpStatus::Optimal
+            | LpStatus::AlmostOptimal
+            | LpStatus::MaxIterations
+            | LpStatus::MaxTime
+            | LpStatus::InsufficientProgress
+            | LpStatus::NumericalError
+    );
+    let mut out = Outcome::new(raw.status, MethodStats::Lp { iterations: raw.iterations, bound_sweeps: 0 });
+    out.solve_seconds = raw.seconds;
+    if has_iterate {
+        let mut occupation = vec![0.0; model.num_choices()];
+        for (&c, &x) in index.var_choice.iter().zip(&raw.x) {
+            occupation[c as usize] = x;
         }
-        push(tr as usize, -p);
-    }
-    if !diag_done {
-        push(xr as usize, 1.0);
-    }
-    for (i, b) in bounds.iter().enumerate() {
-        push(nf + i, model.cost(cid, b.cost));
-    }
-    for (j, r) in reach.iter().enumerate() {
-        push(nf + nb + j, -target_probability(model, c, r.target));
-    }
-}
-
-/// Builds and solves the LP. Bounds and masks were validated by the caller.
-pub(crate) fn solve_raw(
-    model: &Lcmdp,
-    index: &LpIndex,
-    objective: Objective<'_>,
-    bounds: &[CostBound],
-    reach: &[RawReach<'_>],
-    settings: &LpSettings,
-) -> Result<RawSolution, Error> {
-    let nv = index.num_vars();
-    let (nf, nb, nr) = (index.num_rows, bounds.len(), reach.len());
-    let beta_target: Vec<f64> = reach.iter().map(|r| initial_target_mass(model, r.target)).collect();
-    if nv == 0 {
-        // No variable: every constraint is a comparison of constants.
-        let feasible =
-            bounds.iter().all(|b| b.max >= 0.0) && reach.iter().zip(&beta_target).all(|(r, &bt)| bt >= r.min);
-        return Ok(RawSolution {
-            status: if feasible { LpStatus::Optimal } else { LpStatus::Infeasible },
-            x: Vec::new(),
-            bound_prices: vec![0.0; nb],
-            reach_prices: vec![0.0; nr],
-            iterations: 0,
-            seconds: 0.0,
+        out.occupation = Some(occupation);
+        out.estimate = Some(Estimate {
+            costs: (0..nk).map(|k| expected_cost(model, &index, &raw.x, CostId::new(k))).collect(),
+            reach_probabilities: problem
+                .reach
+                .iter()
+                .map(|r| reach_probability(model, &index, &raw.x, r.target))
+                .collect(),
+            bound_duals: raw.bound_prices.iter().map(|&z| z.max(0.0)).collect(),
+            reach_duals: raw.reach_prices.iter().map(|&z| z.max(0.0)).collect(),
         });
     }
-    let m = nf + nb + nr + nv;
-
-    // Row scales of the bounds (entries at most 1) and the objective's scale.
-    let bound_scale: Vec<f64> =
-        bounds.iter().map(|b| 1.0 / column_scale(index, |c| model.cost(ChoiceId::new(c), b.cost))).collect();
-    let obj_scale = match objective {
-        Objective::Cost(k, _) => 1.0 / column_scale(index, |c| model.cost(ChoiceId::new(c), k)),
-        Objective::Reach(_) | Objective::Zero => 1.0,
-    };
-
-    let mut colptr: Vec<usize> = Vec::with_capacity(nv + 1);
-    // Each column holds at most its transitions, the diagonal, one entry per bound and reach row, and the -1.
-    let nnz_max = model.num_transitions() + (2 + nb + nr) * nv;
-    let mut rowval: Vec<usize> = Vec::with_capacity(nnz_max);
-    let mut nzval: Vec<f64> = Vec::with_capacity(nnz_max);
-    let mut q: Vec<f64> = Vec::with_capacity(nv);
-    colptr.push(0);
-    let mut column: Vec<(usize, f64)> = Vec::new();
-    let push = |rowval: &mut Vec<usize>, nzval: &mut Vec<f64>, r: usize, v: f64| {
-        if v != 0.0 {
-            rowval.push(r);
-            nzval.push(v);
+    if raw.status.is_optimal() {
+        out.policy = Some(extract_policy(model, &index, problem.keep_choice, &raw.x, settings.zero_occupation)?);
+        if problem.sense == Sense::Minimize
+            && let Some(e) = &out.estimate
+        {
+            let (lb, sweeps) = lagrangian_bound(problem, &index, &e.bound_duals, &e.reach_duals, settings);
+            out.lower_bound = lb;
+            out.stats = MethodStats::Lp { iterations: raw.iterations, bound_sweeps: sweeps };
         }
+    }
+    out.diagnosis = match raw.status {
+        _ if proven.is_some() => proven,
+        LpStatus::Optimal => None,
+        s if s.is_infeasible() => Some(diagnose_infeasible(problem, &index, settings)?),
+        s if s.is_unbounded() => Some(Diagnosis::unbounded(problem)),
+        s => Some(Diagnosis::not_solved(stall_message(s, &raw), nr)),
     };
-    for s in 0..model.num_states() {
-        let xr = index.state_row[s];
-        if xr == NONE {
+    Ok(LpSolution::assemble(problem, &index, out))
+}
+
+/// The message for a solve that stopped without an answer (or with a reduced-accuracy one).
+fn stall_message(status: LpStatus, raw: &RawSolution) -> String {
+    let advice = match status {
+        LpStatus::AlmostOptimal => {
+            return format!(
+                "solved only to clarabel's reduced accuracy after {} iterations: check the numbers",
+                raw.iterations
+            );
+        }
+        LpStatus::MaxIterations => "; raise solver.max_iter or loosen solver.tolerance",
+        _ => "; loosen solver.tolerance",
+    };
+    format!("clarabel stopped without an answer ({status}) after {} iterations{advice}", raw.iterations)
+}
+
+/// `sum rho C_k` over the LP's variables.
+fn expected_cost(model: &Lcmdp, index: &LpIndex, x: &[f64], k: CostId) -> f64 {
+    index.var_choice.iter().zip(x).map(|(&c, &r)| r * model.cost(ChoiceId::new(c as usize), k)).sum()
+}
+
+/// `sum rho P(target) + beta(target)`.
+fn reach_probability(model: &Lcmdp, index: &LpIndex, x: &[f64], target: &[bool]) -> f64 {
+    let flow: f64 =
+        index.var_choice.iter().zip(x).map(|(&c, &r)| r * target_probability(model, c as usize, target)).sum();
+    flow + initial_target_mass(model, target)
+}
+
+/// The policy of an optimal occupation measure, and the number of transient states that use the fallback.
+fn extract_policy(
+    model: &Lcmdp,
+    index: &LpIndex,
+    keep: Option<&[bool]>,
+    x: &[f64],
+    zero_occupation: f64,
+) -> Result<(Policy, usize), Error> {
+    let n = model.num_states();
+    let mut occ = vec![0.0f64; n];
+    for (s, o) in occ.iter_mut().enumerate() {
+        if index.state_row[s] == NONE {
             continue;
         }
-        for c in model.choice_range(StateId::new(s)) {
-            let var = index.choice_var[c];
-            if var == NONE {
-                continue;
-            }
-            let cid = ChoiceId::new(c);
-            column_entries(model, index, c, bounds, reach, &mut column);
-            for &(r, v) in &column {
-                let v = if r >= nf && r < nf + nb { v * bound_scale[r - nf] } else { v };
-                push(&mut rowval, &mut nzval, r, v);
-            }
-            push(&mut rowval, &mut nzval, nf + nb + nr + var as usize, -1.0);
-            colptr.push(rowval.len());
-            q.push(match objective {
-                Objective::Cost(k, sign) => sign * model.cost(cid, k) * obj_scale,
-                Objective::Reach(target) => -target_probability(model, c, target),
-                Objective::Zero => 0.0,
-            });
+        *o = model
+            .choice_range(StateId::new(s))
+            .filter(|&c| index.choice_var[c] != NONE)
+            .map(|c| x[index.choice_var[c] as usize].max(0.0))
+            .sum();
+    }
+    // Occupations are expected visit counts, and the interior point's noise on them grows with the size of
+    // the problem: scale by the expected number of decisions (the total occupation), never below one.
+    let threshold = zero_occupation * occ.iter().sum::<f64>().max(1.0);
+    let fallback = Policy::toward_goal(model, keep);
+    let mut lists: Vec<Vec<(ChoiceId, f64)>> = vec![Vec::new(); n];
+    for (s, list) in lists.iter_mut().enumerate() {
+        if model.is_goal(StateId::new(s)) || index.state_row[s] == NONE || occ[s] <= threshold {
+            continue;
+        }
+        let vars = model.choice_range(StateId::new(s)).filter(|&c| index.choice_var[c] != NONE);
+        let rho = |c: usize| x[index.choice_var[c] as usize];
+        let entry = crate::problem::ENTRY_THRESHOLD * occ[s];
+        list.extend(vars.clone().filter(|&c| rho(c) > entry).map(|c| (ChoiceId::new(c), rho(c))));
+        if list.is_empty() {
+            // Spread thinly over many choices: keep the largest one.
+            let best = vars.max_by(|&a, &b| rho(a).total_cmp(&rho(b))).expect("a state in the LP has a var");
+            list.push((ChoiceId::new(best), 1.0));
         }
     }
-    debug_assert_eq!(q.len(), nv);
-
-    let mut b = vec![0.0; m];
-    for &(s, p) in model.initial() {
-        let r = index.state_row[s.as_usize()];
-        if r != NONE {
-            b[r as usize] = p;
+    // The LP's choices are used on every state the LP's policy reaches from the initial states; the states it
+    // never reaches (their occupation is interior-point residue, whatever its size) take the fallback, so
+    // that a robot pushed off the planned states still heads for the goal.
+    let mut reached = vec![false; n];
+    let mut stack: Vec<usize> = model.initial().iter().map(|(s, _)| s.as_usize()).collect();
+    for &s in &stack {
+        reached[s] = true;
+    }
+    while let Some(s) = stack.pop() {
+        for &(c, _) in &lists[s] {
+            let (ts, ps) = model.successors(c);
+            for (&t, &p) in ts.iter().zip(ps) {
+                if p > 0.0 && !reached[t as usize] {
+                    reached[t as usize] = true;
+                    stack.push(t as usize);
+                }
+            }
         }
     }
-    for (i, bound) in bounds.iter().enumerate() {
-        b[nf + i] = bound.max * bound_scale[i];
+    let mut fallback_states = 0;
+    for (s, list) in lists.iter_mut().enumerate() {
+        let sid = StateId::new(s);
+        if model.is_goal(sid) || (reached[s] && !list.is_empty()) {
+            continue;
+        }
+        list.clear();
+        list.extend(fallback.entries(sid));
+        fallback_states += 1;
     }
-    for (j, r) in reach.iter().enumerate() {
-        b[nf + nb + j] = beta_target[j] - r.min;
-    }
+    Ok((Policy::from_lists(model, &lists)?, fallback_states))
+}
 
-    let a = CscMatrix::new(m, nv, colptr, rowval, nzval);
-    let p = CscMatrix::<f64>::zeros((nv, nv));
-    let cones: [SupportedConeT<f64>; 2] = [ZeroConeT(nf), NonnegativeConeT(nb + nr + nv)];
-    let clarabel_settings = DefaultSettings::<f64> {
-        max_iter: settings.max_iter,
-        time_limit: settings.time_limit,
-        verbose: settings.verbose,
-        tol_gap_abs: settings.tol,
-        tol_gap_rel: settings.tol,
-        tol_feas: settings.tol,
-        ..DefaultSettings::default()
-    };
-    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, clarabel_settings)
-        .map_err(|e| Error::Solver(e.to_string().to_lowercase()))?;
-    solver.solve();
-    let sol = solver.solution;
-    let z = &sol.z;
-    Ok(RawSolution {
-        status: LpStatus::from_clarabel(sol.status),
-        bound_prices: (0..nb).map(|i| z[nf + i] * bound_scale[i] / obj_scale).collect(),
-        reach_prices: (0..nr).map(|j| z[nf + nb + j] / obj_scale).collect(),
-        x: sol.x,
-        iterations: sol.iterations,
-        seconds: sol.solve_time,
-    })
+/// Explains an infeasible LP by auxiliary solves: the flow alone, each cost's minimum, each reach probability's
+/// maximum under the cost bounds.
+fn diagnose_infeasible(problem: &LpProblem<'_>, index: &LpIndex, settings: &LpSettings) -> Result<Diagnosis, Error> {
+    let model = problem.model;
+    let nr = problem.reach.len();
+    let mut min_costs = Vec::new();
+    let mut flow_feasible = true;
+    if problem.bounds.is_empty() {
+        flow_feasible = solve_raw(model, index, Objective::Zero, &[], &[], settings)?.status.is_optimal();
+    }
+    for b in &problem.bounds {
+        let raw = solve_raw(model, index, Objective::Cost(b.cost, 1.0), &[], &[], settings)?;
+        if raw.status.is_infeasible() {
+            flow_feasible = false;
+            break;
+        }
+        min_costs.push((b.cost, expected_cost(model, index, &raw.x, b.cost)));
+    }
+    if !flow_feasible {
+        return Ok(Diagnosis::flow_infeasible(nr, min_costs));
+    }
+    let mut max_reach = vec![None; nr];
+    let mut cost_bounds_feasible = Some(nr > 0);
+    for (j, r) in problem.reach.iter().enumerate() {
+        let raw = solve_raw(model, index, Objective::Reach(r.target), &problem.bounds, &[], settings)?;
+        if raw.status.is_infeasible() {
+            cost_bounds_feasible = Some(false);
+            break;
+        }
+        max_reach[j] = Some(reach_probability(model, index, &raw.x, r.target).clamp(0.0, 1.0));
+    }
+    Ok(Diagnosis::infeasible(problem, min_costs, max_reach, cost_bounds_feasible))
 }

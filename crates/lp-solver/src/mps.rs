@@ -8,7 +8,7 @@ use std::io::Write;
 
 use lcmdp::ChoiceId;
 
-use crate::lp::{self, LpIndex, NONE, RawReach};
+use crate::index::{LpIndex, NONE, RawReach, column_entries, initial_target_mass};
 use crate::{Error, LpProblem, Sense};
 
 /// What [`write_mps`] wrote: sizes, and the constants that are not in the file's rows.
@@ -59,7 +59,7 @@ pub struct LpExportInfo {
 /// # Complexity
 /// One pass over the kept choices' transitions; memory `O(#states + #bounds + #reach)` besides `w`'s buffer.
 pub fn write_mps(problem: &LpProblem<'_>, w: &mut impl Write) -> Result<LpExportInfo, Error> {
-    crate::solve::validate_problem(problem)?;
+    crate::validate::validate_problem(problem)?;
     write_mps_unchecked(problem, w).map_err(Error::Write)
 }
 
@@ -107,9 +107,9 @@ fn write_mps_unchecked(problem: &LpProblem<'_>, w: &mut impl Write) -> std::io::
     let mut column: Vec<(usize, f64)> = Vec::new();
     let mut nnz = 0usize;
     for &c in &index.var_choice {
-        let cid = ChoiceId(c);
-        let s = model.state_of(cid).0;
-        lp::column_entries(model, &index, c as usize, &problem.bounds, &reach, &mut column);
+        let cid = ChoiceId::new(c as usize);
+        let s = model.state_of(cid).as_usize();
+        column_entries(model, &index, c as usize, &problem.bounds, &reach, &mut column);
         nnz += column.len();
         let obj = model.cost(cid, problem.objective);
         if obj != 0.0 || column.is_empty() {
@@ -149,7 +149,7 @@ fn write_mps_unchecked(problem: &LpProblem<'_>, w: &mut impl Write) -> std::io::
         writeln!(w)?;
     }
     // `+ 0.0` turns the `-0.0` of an empty sum into `0.0`.
-    let reach_initial_mass: Vec<f64> = reach.iter().map(|r| lp::initial_target_mass(model, r.target) + 0.0).collect();
+    let reach_initial_mass: Vec<f64> = reach.iter().map(|r| initial_target_mass(model, r.target) + 0.0).collect();
     let side_rhs =
         problem.bounds.iter().map(|b| b.max).chain(reach.iter().zip(&reach_initial_mass).map(|(r, &m)| r.min - m));
     for (name, v) in side_names.iter().zip(side_rhs) {

@@ -1,6 +1,6 @@
-//! The problem statement, the settings, and the answer.
+//! The problem statement, the settings, and how a solve ended.
 
-use lcmdp::{CostId, Lcmdp, Policy};
+use lcmdp::{CostId, Lcmdp};
 
 /// Whether the objective cost is minimised or maximised.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -145,7 +145,8 @@ impl Default for LpSettings {
     }
 }
 
-/// How a solve ended: one arm per outcome of clarabel's `SolverStatus` (see [`LpStatus::from_clarabel`]).
+/// How a solve ended. The LP method reports clarabel's outcome (one arm per outcome of its solver status); the
+/// decomposition maps its own outcomes onto the same arms.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LpStatus {
     /// Solved to the requested tolerance.
@@ -174,25 +175,6 @@ pub enum LpStatus {
 }
 
 impl LpStatus {
-    /// The status for a clarabel outcome. The LP is always handed to clarabel as a minimisation, so
-    /// `DualInfeasible` means unbounded.
-    pub fn from_clarabel(status: clarabel::solver::SolverStatus) -> Self {
-        use clarabel::solver::SolverStatus as S;
-        match status {
-            S::Solved => LpStatus::Optimal,
-            S::AlmostSolved => LpStatus::AlmostOptimal,
-            S::PrimalInfeasible => LpStatus::Infeasible,
-            S::AlmostPrimalInfeasible => LpStatus::AlmostInfeasible,
-            S::DualInfeasible => LpStatus::Unbounded,
-            S::AlmostDualInfeasible => LpStatus::AlmostUnbounded,
-            S::MaxIterations => LpStatus::MaxIterations,
-            S::MaxTime => LpStatus::MaxTime,
-            S::NumericalError => LpStatus::NumericalError,
-            S::InsufficientProgress => LpStatus::InsufficientProgress,
-            S::Unsolved | S::CallbackTerminated => LpStatus::Interrupted,
-        }
-    }
-
     /// `Optimal` or `AlmostOptimal`: the solution's numbers and policy are available.
     pub fn is_optimal(self) -> bool {
         matches!(self, LpStatus::Optimal | LpStatus::AlmostOptimal)
@@ -226,84 +208,4 @@ impl std::fmt::Display for LpStatus {
         };
         f.write_str(s)
     }
-}
-
-/// The answer of [`crate::solve`].
-///
-/// For an optimal status every number is the solver's (the LP's, or the decomposition's mixture); for `MaxIterations`, `MaxTime`, `InsufficientProgress` and
-/// `NumericalError` the numbers come from clarabel's last iterate (not certified) and there is no policy; for
-/// infeasible and unbounded outcomes the numbers are NaN (the objective is `+-inf` when unbounded) and the
-/// occupation is zero.
-#[derive(Clone, Debug)]
-pub struct LpSolution {
-    /// How the solve ended.
-    pub status: LpStatus,
-    /// `E[sum C_objective]` under the occupation measure.
-    pub objective: f64,
-    /// `E[sum C_k]` for every cost `k` of the model, from the raw occupation measure.
-    pub costs: Vec<f64>,
-    /// One per [`ReachBound`]: `sum rho P(target) + beta(target)`.
-    pub reach_probabilities: Vec<f64>,
-    /// One per [`CostBound`], `>= 0`: the price of the bound, i.e. how much the objective improves (decreases
-    /// when minimising, increases when maximising) per unit of extra budget `max`.
-    pub bound_duals: Vec<f64>,
-    /// One per [`ReachBound`], `>= 0`: how much the objective worsens per unit increase of `min_probability`.
-    pub reach_duals: Vec<f64>,
-    /// `rho` per choice of the model (0 for choices not in the LP).
-    pub occupation: Vec<f64>,
-    /// The stationary randomized policy (for optimal statuses).
-    pub policy: Option<Policy>,
-    /// Transient states whose action came from the fallback ([`Policy::toward_goal`]): unvisited states and
-    /// states not in the LP.
-    pub fallback_states: usize,
-    /// LP variables (kept choices of states in the LP).
-    pub num_variables: usize,
-    /// LP constraints other than `rho >= 0`: flow, cost bound and reach rows.
-    pub num_constraints: usize,
-    /// Interior-point iterations of the main solve; for the decomposition, master LP solves (column-generation
-    /// iterations, both phases).
-    pub iterations: u32,
-    /// Wall-clock seconds of the main solve (as clarabel measures it).
-    pub solve_seconds: f64,
-    /// Why the outcome is not optimal (`None` when it is).
-    pub diagnosis: Option<Diagnosis>,
-    /// A certified lower bound on the optimum (minimisation; NaN when none was computed): the Lagrangian dual
-    /// function at the solution's prices (`bound_duals` = lambda, `reach_duals` = mu),
-    /// `min_pi E[C_obj + sum lambda (C - B)] - sum mu (P - P_l)`, evaluated at a value vector that satisfies the
-    /// dual constraints exactly (up to floating-point rounding). With an exact evaluation of the policy it bounds the optimality gap.
-    pub lower_bound: f64,
-    /// The algorithm that produced the answer ([`Method::Lp`] or [`Method::Decomposition`]).
-    pub method: Method,
-    /// Decomposition: columns (deterministic policies) generated; 0 for the LP.
-    pub columns: usize,
-    /// Decomposition: Gauss-Seidel sweeps over the product in all (value iteration and occupation measures);
-    /// for the LP, the sweeps of the lower bound's value iteration.
-    pub sweeps: usize,
-}
-
-impl LpSolution {
-    /// Whether the status is `Optimal` or `AlmostOptimal`.
-    pub fn is_optimal(&self) -> bool {
-        self.status.is_optimal()
-    }
-}
-
-/// Why a solve did not end optimally, in words and numbers.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Diagnosis {
-    /// One or two lines a person can read, e.g. `bound on 'length' cannot be met: the minimum expected length
-    /// is 152.3 > 140`.
-    pub message: String,
-    /// Whether the flow constraints alone (no bound at all) are feasible. They are for every valid model with
-    /// all choices kept; a `keep_choice` mask under which no goal can be reached makes them infeasible. Only
-    /// checked for infeasible outcomes (`true` otherwise).
-    pub flow_feasible: bool,
-    /// Whether the cost bounds alone (no reach bound) are feasible (`None` if not determined).
-    pub cost_bounds_feasible: Option<bool>,
-    /// Per [`ReachBound`]: the largest probability the cost bounds allow (`None` if not computed, or if the
-    /// cost bounds alone are infeasible). Computed for infeasible outcomes with reach bounds.
-    pub max_reach_probability: Vec<Option<f64>>,
-    /// Per [`CostBound`]: its cost and the smallest expected value of that cost with no other constraint.
-    /// Computed for infeasible outcomes.
-    pub min_costs: Vec<(CostId, f64)>,
 }

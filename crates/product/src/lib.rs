@@ -23,10 +23,10 @@
 //! use product::{Product, ProductMode, SpecAutomaton};
 //!
 //! let mut b = LcmdpBuilder::new(3, &["length"]);
-//! b.add_choice(StateId(0), "go", &[(StateId(1), 1.0)], &[1.0]);
-//! b.add_choice(StateId(1), "go", &[(StateId(2), 1.0)], &[1.0]);
-//! b.set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
-//! for (s, l) in [(0, "A"), (1, "D"), (2, "D")] { b.add_label(StateId(s), l); }
+//! b.add_choice(StateId::new(0), "go", &[(StateId::new(1), 1.0)], &[1.0]);
+//! b.add_choice(StateId::new(1), "go", &[(StateId::new(2), 1.0)], &[1.0]);
+//! b.set_goal(StateId::new(2)).set_initial(&[(StateId::new(0), 1.0)]);
+//! for (s, l) in [(0, "A"), (1, "D"), (2, "D")] { b.add_label(StateId::new(s), l); }
 //! let model = b.build()?;
 //!
 //! let letters = model.labels().region_letters()?;
@@ -39,6 +39,7 @@
 //! assert_eq!(reach.accepting(0), &[false, false, true]);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+#![deny(missing_docs)]
 
 use std::collections::HashMap;
 use std::sync::atomic::AtomicU32;
@@ -92,7 +93,7 @@ pub struct SpecAutomaton<'a> {
 }
 
 impl<'a> SpecAutomaton<'a> {
-    /// A DFA built over the model's symbols in order: symbol `y` reads as `Letter(y)` (the DFA was built from
+    /// A DFA built over the model's symbols in order: symbol `y` reads as `Letter::new(y)` (the DFA was built from
     /// `model.labels().region_letters()` or an equivalent one-letter-per-symbol alphabet).
     ///
     /// # Errors
@@ -102,7 +103,7 @@ impl<'a> SpecAutomaton<'a> {
         if dfa.num_letters() != n {
             return Err(Error::LetterMap { spec: 0, got: dfa.num_letters(), expected: n });
         }
-        Ok(SpecAutomaton { dfa, letter_of_symbol: (0..n as u32).map(Letter).collect() })
+        Ok(SpecAutomaton { dfa, letter_of_symbol: (0..n as u32).map(Letter::from_u32).collect() })
     }
 
     /// A DFA with an explicit letter for every model symbol.
@@ -247,14 +248,14 @@ impl Product {
             }
             let dfa = spec.dfa;
             if let Some((y, l)) =
-                spec.letter_of_symbol.iter().enumerate().find(|(_, l)| l.0 as usize >= dfa.num_letters())
+                spec.letter_of_symbol.iter().enumerate().find(|(_, l)| l.as_usize() >= dfa.num_letters())
             {
-                return Err(Error::Letter { spec: j, symbol: y, letter: l.0, letters: dfa.num_letters() });
+                return Err(Error::Letter { spec: j, symbol: y, letter: l.as_u32(), letters: dfa.num_letters() });
             }
             let mut table = vec![0u32; dfa.num_states() * num_symbols];
             for q in 0..dfa.num_states() {
                 for (y, &l) in spec.letter_of_symbol.iter().enumerate() {
-                    table[q * num_symbols + y] = dfa.next(DfaState(q as u32), l).0;
+                    table[q * num_symbols + y] = dfa.next(DfaState::new(q), l).as_u32();
                 }
             }
             next.push(table);
@@ -263,10 +264,10 @@ impl Product {
         let tuples: u64 = radix.iter().map(|&r| r as u64).product();
         let full =
             FullSize { states: model.num_states() as u64 * tuples, choices: model.num_choices() as u64 * tuples };
-        let dfa_initial: Vec<u32> = specs.iter().map(|s| s.dfa.initial().0).collect();
+        let dfa_initial: Vec<u32> = specs.iter().map(|s| s.dfa.initial().as_u32()).collect();
         let accepting_q: Vec<Vec<bool>> = specs
             .iter()
-            .map(|s| (0..s.dfa.num_states()).map(|q| s.dfa.is_accepting(DfaState(q as u32))).collect())
+            .map(|s| (0..s.dfa.num_states()).map(|q| s.dfa.is_accepting(DfaState::new(q))).collect())
             .collect();
         let mut p = Product {
             // Placeholder until the rows are built at the end (avoids copying the input model).
@@ -295,7 +296,7 @@ impl Product {
                     return Err(Error::TooLarge(full.choices, "choices"));
                 }
                 let k = specs.len();
-                p.origin = (0..full.states).into_par_iter().map(|x| StateId((x / tuples) as u32)).collect();
+                p.origin = (0..full.states).into_par_iter().map(|x| StateId::from_u32((x / tuples) as u32)).collect();
                 let mut dfa_states = vec![0u32; full.states as usize * k];
                 if k > 0 {
                     dfa_states
@@ -382,7 +383,7 @@ impl Product {
         let mut tuple = vec![0u32; k];
         for &(s, _) in model.initial() {
             self.start_tuple(model.labels().symbol(s), &mut tuple);
-            let code = self.code(s.0, &tuple) as usize;
+            let code = self.code(s.as_u32(), &tuple) as usize;
             if index[code].load(Relaxed) == UNSEEN {
                 index[code].store(origin.len() as u32, Relaxed);
                 origin.push(s);
@@ -442,7 +443,7 @@ impl Product {
                 *acc += l.len();
                 Some(*acc)
             }));
-            origin.resize(start + added, StateId(0));
+            origin.resize(start + added, StateId::new(0));
             dfa_states.resize((start + added) * k, 0);
             let dfa_bounds: Vec<usize> = bounds.iter().map(|&b| b * k).collect();
             let this = &*self;
@@ -454,7 +455,7 @@ impl Product {
                 .for_each(|(ci, ((orig, dfa), list))| {
                     for (i, &code) in list.iter().enumerate() {
                         index_ref[code as usize].store((start + bounds[ci] + i) as u32, Relaxed);
-                        orig[i] = StateId((code / tuples) as u32);
+                        orig[i] = StateId::from_u32((code / tuples) as u32);
                         this.decode_tuple(code % tuples, &mut dfa[i * k..(i + 1) * k]);
                     }
                 });
@@ -481,14 +482,14 @@ impl Product {
                 if dense { &mut dense_index[code as usize] } else { sparse_index.entry(code).or_insert(u32::MAX) };
             if *slot == u32::MAX {
                 *slot = origin.len() as u32;
-                origin.push(StateId(s));
+                origin.push(StateId::from_u32(s));
                 dfa_states.extend_from_slice(tuple);
             }
         };
         let mut tuple = vec![0u32; k];
         for &(s, _) in model.initial() {
             self.start_tuple(model.labels().symbol(s), &mut tuple);
-            insert(self.code(s.0, &tuple), s.0, &tuple, &mut origin, &mut dfa_states);
+            insert(self.code(s.as_u32(), &tuple), s.as_u32(), &tuple, &mut origin, &mut dfa_states);
         }
         let mut layer = 0..origin.len();
         while !layer.is_empty() {
@@ -513,7 +514,7 @@ impl Product {
                         for c in model.choice_range(s) {
                             let (ts, _) = model.successors(ChoiceId::new(c));
                             for &t in ts {
-                                let y = model.labels().symbol(StateId(t)).as_usize();
+                                let y = model.labels().symbol(StateId::from_u32(t)).as_usize();
                                 for j in 0..k {
                                     q2[j] = this.next[j][qs[j] as usize * this.num_symbols + y];
                                 }
@@ -608,7 +609,7 @@ impl Product {
                 for x in state_bounds[ci]..state_bounds[ci + 1] {
                     let qs = &self.dfa_states[x * k..(x + 1) * k];
                     for c in row_groups[x]..row_groups[x + 1] {
-                        let (ts, ps) = model.successors(ChoiceId(model_choice[c as usize]));
+                        let (ts, ps) = model.successors(ChoiceId::from_u32(model_choice[c as usize]));
                         row.clear();
                         row.extend(ts.iter().zip(ps).map(|(&t, &p)| {
                             let code = self.successor_code(qs, t, symbols[t as usize].as_usize());
@@ -634,7 +635,7 @@ impl Product {
                 });
             }
         }
-        let choice_action = model_choice.par_iter().map(|&c| model.action(ChoiceId(c))).collect();
+        let choice_action = model_choice.par_iter().map(|&c| model.action(ChoiceId::from_u32(c))).collect();
         let state_symbol: Vec<SymbolId> = self.origin.par_iter().map(|&s| model.labels().symbol(s)).collect();
         let labels = lcmdp::Labels::from_parts(
             model.labels().props().to_vec(),
@@ -647,7 +648,7 @@ impl Product {
             .iter()
             .map(|&(s, p)| {
                 self.start_tuple(model.labels().symbol(s), &mut tuple);
-                (StateId(self.id_of_code(self.code(s.0, &tuple)).expect("initial state explored")), p)
+                (StateId::from_u32(self.id_of_code(self.code(s.as_u32(), &tuple)).expect("initial state explored")), p)
             })
             .collect();
         let goal = self.origin.par_iter().map(|&s| model.is_goal(s)).collect();
@@ -685,7 +686,7 @@ impl Product {
     /// The state of DFA `j` in product state `x`.
     #[inline]
     pub fn dfa_state(&self, x: StateId, j: usize) -> DfaState {
-        DfaState(self.dfa_states[x.as_usize() * self.radix.len() + j])
+        DfaState::from_u32(self.dfa_states[x.as_usize() * self.radix.len() + j])
     }
 
     /// For spec `j`, which product states are absorbing and accepting.
@@ -700,15 +701,15 @@ impl Product {
 
     /// The product state `(s, qs)`, if it exists in this product.
     pub fn lookup(&self, s: StateId, qs: &[DfaState]) -> Option<StateId> {
-        let tuple: Vec<u32> = qs.iter().map(|q| q.0).collect();
-        self.id_of_code(self.code(s.0, &tuple)).map(StateId)
+        let tuple: Vec<u32> = qs.iter().map(|q| q.as_u32()).collect();
+        self.id_of_code(self.code(s.as_u32(), &tuple)).map(StateId::from_u32)
     }
 
     /// The product state for model state `s` and the DFA states in `qs` (raw `u32`s, one per spec): the
     /// allocation-free form of [`Product::lookup`] for simulation loops.
     #[inline]
     pub fn lookup_raw(&self, s: StateId, qs: &[u32]) -> Option<StateId> {
-        self.id_of_code(self.code(s.0, qs)).map(StateId)
+        self.id_of_code(self.code(s.as_u32(), qs)).map(StateId::from_u32)
     }
 
     /// Sets `qs` to the DFA states after reading the first symbol `y` (the label of the initial state).
@@ -731,7 +732,7 @@ impl Product {
     pub fn model_choice(&self, x: StateId, c: ChoiceId) -> ChoiceId {
         let s = self.origin(x).as_usize();
         let offset = c.as_usize() - self.model.row_groups()[x.as_usize()] as usize;
-        ChoiceId(self.model_row_groups[s] + offset as u32)
+        ChoiceId::from_u32(self.model_row_groups[s] + offset as u32)
     }
 }
 
@@ -743,12 +744,12 @@ mod tests {
     /// A 2x2 "grid": 0 -> {1, 2} -> 3 (goal). Labels A, D, C, D.
     fn diamond() -> Lcmdp {
         let mut b = LcmdpBuilder::new(4, &["risk"]);
-        b.add_choice(StateId(0), "split", &[(StateId(1), 0.5), (StateId(2), 0.5)], &[1.0]);
-        b.add_choice(StateId(1), "go", &[(StateId(3), 1.0)], &[2.0]);
-        b.add_choice(StateId(2), "go", &[(StateId(3), 1.0)], &[3.0]);
-        b.set_goal(StateId(3)).set_initial(&[(StateId(0), 1.0)]);
+        b.add_choice(StateId::new(0), "split", &[(StateId::new(1), 0.5), (StateId::new(2), 0.5)], &[1.0]);
+        b.add_choice(StateId::new(1), "go", &[(StateId::new(3), 1.0)], &[2.0]);
+        b.add_choice(StateId::new(2), "go", &[(StateId::new(3), 1.0)], &[3.0]);
+        b.set_goal(StateId::new(3)).set_initial(&[(StateId::new(0), 1.0)]);
         for (s, l) in [(0, "A"), (1, "D"), (2, "B"), (3, "D")] {
-            b.add_label(StateId(s), l);
+            b.add_label(StateId::from_u32(s), l);
         }
         b.build().unwrap()
     }
@@ -772,7 +773,7 @@ mod tests {
             let x = StateId::new(x);
             for c in p.model().choice_range(x) {
                 let mc = p.model_choice(x, ChoiceId::new(c));
-                assert_eq!(p.model().cost(ChoiceId::new(c), lcmdp::CostId(0)), m.cost(mc, lcmdp::CostId(0)));
+                assert_eq!(p.model().cost(ChoiceId::new(c), lcmdp::CostId::new(0)), m.cost(mc, lcmdp::CostId::new(0)));
             }
         }
     }
@@ -793,49 +794,26 @@ mod tests {
         assert_eq!(p.full_size().states, 4 * (d1.num_states() * d2.num_states()) as u64);
     }
 
-    /// A small deterministic generator (xorshift64*), so that the random models need no extra dependency.
-    struct Rng(u64);
-
-    impl Rng {
-        fn below(&mut self, n: usize) -> usize {
-            self.0 ^= self.0 >> 12;
-            self.0 ^= self.0 << 25;
-            self.0 ^= self.0 >> 27;
-            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 33) as usize % n
-        }
-    }
-
-    /// A random model over letters A-D: 1-3 choices per transient state, 1-4 successors each (mostly nearby
-    /// states, so that breadth-first layers are wide but overlap), one probability in ten zero, ~4% goals.
+    /// A random model of `n` states over letters A-D from the shared generator: 1-3 choices per transient
+    /// state, 1-4 successors each (mostly among the next 40 states, so that breadth-first layers are wide but
+    /// overlap), one probability in ten zero, ~4% goals, integer costs 0-6.
     fn random_model(seed: u64, n: usize) -> Lcmdp {
-        let mut rng = Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
-        let mut b = LcmdpBuilder::new(n, &["c"]);
-        let goal: Vec<bool> = (0..n).map(|s| s > 0 && rng.below(25) == 0).collect();
-        for (s, &g) in goal.iter().enumerate() {
-            b.add_label(StateId::new(s), ["A", "B", "C", "D"][rng.below(4)]);
-            if g {
-                b.set_goal(StateId::new(s));
-                continue;
-            }
-            for a in 0..1 + rng.below(3) {
-                let mut succ: Vec<(StateId, f64)> = Vec::new();
-                for _ in 0..1 + rng.below(4) {
-                    let t = if rng.below(4) == 0 { rng.below(n) } else { (s + rng.below(40)) % n };
-                    if succ.iter().all(|&(u, _)| u.as_usize() != t) {
-                        succ.push((StateId::new(t), if rng.below(10) == 0 { 0.0 } else { 1.0 + rng.below(5) as f64 }));
-                    }
-                }
-                let total: f64 = succ.iter().map(|&(_, p)| p).sum();
-                if total == 0.0 {
-                    succ[0].1 = 1.0;
-                }
-                let total: f64 = succ.iter().map(|&(_, p)| p).sum();
-                succ.iter_mut().for_each(|(_, p)| *p /= total);
-                b.add_choice(StateId::new(s), ["n", "e", "s"][a], &succ, &[rng.below(7) as f64]);
-            }
-        }
-        b.set_initial(&[(StateId(0), 0.75), (StateId::new(n / 2), 0.25)]);
-        b.build_unvalidated().unwrap()
+        let options = testkit::ModelOptions {
+            states: n..=n,
+            goals: testkit::Goals::Random(0.04),
+            choices: 1..=3,
+            successors: 1..=4,
+            weights: 1.0..=5.0,
+            zero_probability: 0.1,
+            local_window: 40,
+            local_share: 0.75,
+            goal_share: 0.05..=0.3,
+            costs: vec![testkit::CostSpec::new("c", 0.0..=6.0).with_step(1.0)],
+            actions: ["n", "e", "s"].map(String::from).to_vec(),
+            initial: testkit::Initial { states: 2..=2, on_goals: false, uniform: false },
+            ..testkit::ModelOptions::default()
+        };
+        testkit::random_model(seed, &options)
     }
 
     /// Every array of a product, as text (`{:?}` of f64 round-trips, so equal text means equal bits).
@@ -844,7 +822,7 @@ mod tests {
         let origin: Vec<StateId> = (0..n).map(|x| p.origin(StateId::new(x))).collect();
         let dfa: Vec<u32> = (0..n)
             .flat_map(|x| (0..p.num_specs()).map(move |j| (x, j)))
-            .map(|(x, j)| p.dfa_state(StateId::new(x), j).0)
+            .map(|(x, j)| p.dfa_state(StateId::new(x), j).as_u32())
             .collect();
         let acc: Vec<&[bool]> = (0..p.num_specs()).map(|j| p.accepting(j)).collect();
         format!("{:?}\n{origin:?}\n{dfa:?}\n{acc:?}\n{:?}", p.model().clone().into_parts(), p.full_size())
@@ -877,8 +855,11 @@ mod tests {
                         for c in p.model().choice_range(x) {
                             let (ts, ps) = p.model().successors(ChoiceId::new(c));
                             let (mts, mps) = m.successors(p.model_choice(x, ChoiceId::new(c)));
-                            let mut pairs: Vec<(u32, f64)> =
-                                ts.iter().zip(ps).map(|(&t, &q)| (p.origin(StateId(t)).0, q)).collect();
+                            let mut pairs: Vec<(u32, f64)> = ts
+                                .iter()
+                                .zip(ps)
+                                .map(|(&t, &q)| (p.origin(StateId::from_u32(t)).as_u32(), q))
+                                .collect();
                             pairs.sort_by_key(|&(t, _)| t);
                             let model_pairs: Vec<(u32, f64)> = mts.iter().copied().zip(mps.iter().copied()).collect();
                             assert_eq!(pairs, model_pairs);

@@ -31,11 +31,11 @@
 //! // 0 -> goal 1 via `go`; 0 -> 2 via `trap`, and 2 can only loop: choice `trap` and state 2 are pruned;
 //! // state 3 is unreachable.
 //! let mut b = LcmdpBuilder::new(4, &["risk"]);
-//! b.add_choice(StateId(0), "go", &[(StateId(1), 1.0)], &[1.0]);
-//! b.add_choice(StateId(0), "trap", &[(StateId(2), 1.0)], &[0.0]);
-//! b.add_choice(StateId(2), "loop", &[(StateId(2), 1.0)], &[0.0]);
-//! b.add_choice(StateId(3), "go", &[(StateId(1), 1.0)], &[0.0]);
-//! b.set_goal(StateId(1)).set_initial(&[(StateId(0), 1.0)]);
+//! b.add_choice(StateId::new(0), "go", &[(StateId::new(1), 1.0)], &[1.0]);
+//! b.add_choice(StateId::new(0), "trap", &[(StateId::new(2), 1.0)], &[0.0]);
+//! b.add_choice(StateId::new(2), "loop", &[(StateId::new(2), 1.0)], &[0.0]);
+//! b.add_choice(StateId::new(3), "go", &[(StateId::new(1), 1.0)], &[0.0]);
+//! b.set_goal(StateId::new(1)).set_initial(&[(StateId::new(0), 1.0)]);
 //! let model = b.build()?;
 //! let p = prune(&model, None, PruneMode::Exact);
 //! assert_eq!(p.keep_state, vec![true, true, false, false]);
@@ -43,6 +43,7 @@
 //! assert_eq!((p.stats.variables_before, p.stats.variables_after), (4, 1));
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+#![deny(missing_docs)]
 
 use lcmdp::{ChoiceId, Lcmdp, StateId};
 use std::collections::VecDeque;
@@ -133,7 +134,7 @@ impl<'a> IntoNeighbors for &ForwardView<'a> {
     fn neighbors(self, s: u32) -> Self::Neighbors {
         let model = self.model;
         let keep = self.keep_choice;
-        Box::new(model.choice_range(StateId(s)).filter(move |&c| keep[c]).flat_map(move |c| {
+        Box::new(model.choice_range(StateId::from_u32(s)).filter(move |&c| keep[c]).flat_map(move |c| {
             let (ts, ps) = model.successors(ChoiceId::new(c));
             ts.iter().zip(ps).filter(|&(_, &p)| p > 0.0).map(|(&t, _)| t)
         }))
@@ -272,7 +273,7 @@ struct Forward<'a> {
 impl Successors for Forward<'_> {
     #[inline]
     fn for_each(&self, s: u32, mut f: impl FnMut(u32)) {
-        for c in self.model.choice_range(StateId(s)) {
+        for c in self.model.choice_range(StateId::from_u32(s)) {
             if self.keep_choice[c] {
                 let (ts, ps) = self.model.successors(ChoiceId::new(c));
                 for (&t, &p) in ts.iter().zip(ps) {
@@ -364,7 +365,7 @@ impl<'a> Graphs<'a> {
     /// States reachable from the initial support through kept choices.
     fn forward(&self, keep_choice: &[bool]) -> Vec<bool> {
         let g = Forward { model: self.model, keep_choice };
-        reach(&g, self.model.num_states(), self.model.initial().iter().map(|(s, _)| s.0))
+        reach(&g, self.model.num_states(), self.model.initial().iter().map(|(s, _)| s.as_u32()))
     }
 
     /// States from which a state of `targets` is reachable through kept choices.
@@ -480,12 +481,12 @@ mod tests {
     #[test]
     fn exact_fixpoint_by_hand() {
         let mut b = LcmdpBuilder::new(5, &["c"]);
-        b.add_choice(StateId(0), "a", &[(StateId(1), 0.5), (StateId(2), 0.5)], &[1.0]);
-        b.add_choice(StateId(0), "b", &[(StateId(3), 1.0)], &[5.0]);
-        b.add_choice(StateId(1), "go", &[(StateId(3), 1.0)], &[1.0]);
-        b.add_choice(StateId(2), "loop", &[(StateId(2), 1.0)], &[0.0]);
-        b.add_choice(StateId(4), "go", &[(StateId(3), 1.0)], &[0.0]);
-        b.set_goal(StateId(3)).set_initial(&[(StateId(0), 1.0)]);
+        b.add_choice(StateId::new(0), "a", &[(StateId::new(1), 0.5), (StateId::new(2), 0.5)], &[1.0]);
+        b.add_choice(StateId::new(0), "b", &[(StateId::new(3), 1.0)], &[5.0]);
+        b.add_choice(StateId::new(1), "go", &[(StateId::new(3), 1.0)], &[1.0]);
+        b.add_choice(StateId::new(2), "loop", &[(StateId::new(2), 1.0)], &[0.0]);
+        b.add_choice(StateId::new(4), "go", &[(StateId::new(3), 1.0)], &[0.0]);
+        b.set_goal(StateId::new(3)).set_initial(&[(StateId::new(0), 1.0)]);
         let m = b.build().unwrap();
         let p = prune(&m, None, PruneMode::Exact);
         assert_eq!(p.keep_state, vec![true, false, false, true, false]);
@@ -504,9 +505,9 @@ mod tests {
     #[test]
     fn paper_rule_uses_acceptance() {
         let mut b = LcmdpBuilder::new(3, &["c"]);
-        b.add_choice(StateId(0), "good", &[(StateId(1), 1.0)], &[1.0]);
-        b.add_choice(StateId(0), "bad", &[(StateId(2), 1.0)], &[1.0]);
-        b.set_goal(StateId(1)).set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
+        b.add_choice(StateId::new(0), "good", &[(StateId::new(1), 1.0)], &[1.0]);
+        b.add_choice(StateId::new(0), "bad", &[(StateId::new(2), 1.0)], &[1.0]);
+        b.set_goal(StateId::new(1)).set_goal(StateId::new(2)).set_initial(&[(StateId::new(0), 1.0)]);
         let m = b.build().unwrap();
         let acc = vec![false, true, false];
         let p = prune(&m, Some(&[&acc]), PruneMode::Paper);
@@ -516,51 +517,28 @@ mod tests {
         assert_eq!(e.keep_choice, vec![true, true]);
     }
 
-    /// A small deterministic generator (xorshift64*), so that the random models need no extra dependency.
-    struct Rng(u64);
-
-    impl Rng {
-        fn below(&mut self, n: usize) -> usize {
-            self.0 ^= self.0 >> 12;
-            self.0 ^= self.0 << 25;
-            self.0 ^= self.0 >> 27;
-            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 33) as usize % n
-        }
-    }
-
-    /// A random model: 1-3 choices per transient state, 1-3 successors each (mostly nearby states), one
-    /// probability in eight zero, ~3% goals, and a few trap states that only loop, so that exact pruning needs
-    /// several rounds.
+    /// A random model of `n` states from the shared generator: 1-3 choices per transient state, 1-3 successors
+    /// each (mostly among the next 30 states), one probability in eight zero, ~3% goals, and ~2.5% trap states
+    /// that only loop, so that exact pruning needs several rounds (a choice that can fall into a trap goes, then
+    /// states left without choices, then the choices into those, ...).
     fn random_model(seed: u64, n: usize) -> Lcmdp {
-        let mut rng = Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
-        let mut b = LcmdpBuilder::new(n, &["c"]);
-        for s in 0..n {
-            if s > 0 && rng.below(33) == 0 {
-                b.set_goal(StateId::new(s));
-                continue;
-            }
-            if rng.below(40) == 0 {
-                b.add_choice(StateId::new(s), "loop", &[(StateId::new(s), 1.0)], &[0.0]);
-                continue;
-            }
-            for _ in 0..1 + rng.below(3) {
-                let mut succ: Vec<(StateId, f64)> = Vec::new();
-                for _ in 0..1 + rng.below(3) {
-                    let t = if rng.below(5) == 0 { rng.below(n) } else { (s + rng.below(30)) % n };
-                    if succ.iter().all(|&(u, _)| u.as_usize() != t) {
-                        succ.push((StateId::new(t), if rng.below(8) == 0 { 0.0 } else { 1.0 }));
-                    }
-                }
-                if succ.iter().all(|&(_, p)| p == 0.0) {
-                    succ[0].1 = 1.0;
-                }
-                let total: f64 = succ.iter().map(|&(_, p)| p).sum();
-                succ.iter_mut().for_each(|(_, p)| *p /= total);
-                b.add_choice(StateId::new(s), "go", &succ, &[1.0]);
-            }
-        }
-        b.set_initial(&[(StateId(0), 0.5), (StateId::new(n / 3), 0.5)]);
-        b.build_unvalidated().unwrap()
+        let options = testkit::ModelOptions {
+            states: n..=n,
+            goals: testkit::Goals::Random(0.03),
+            traps: 0.025,
+            choices: 1..=3,
+            successors: 1..=3,
+            weights: 1.0..=1.0,
+            zero_probability: 0.125,
+            local_window: 30,
+            local_share: 0.8,
+            goal_share: 0.05..=0.3,
+            costs: vec![testkit::CostSpec::new("c", 1.0..=1.0)],
+            labels: testkit::LabelMode::None,
+            actions: vec!["go".into()],
+            initial: testkit::Initial { states: 2..=2, on_goals: false, uniform: true },
+        };
+        testkit::random_model(seed, &options)
     }
 
     /// The exact rule written out plainly (queue-based forward search, backward fixpoint by repeated sweeps

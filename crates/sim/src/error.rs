@@ -1,4 +1,6 @@
-//! The crate's one error type.
+//! The crate's error type.
+
+use lcmdp::StateId;
 
 /// What can go wrong when evaluating or simulating a policy.
 ///
@@ -105,12 +107,77 @@ pub enum Error {
         tol: f64,
     },
     /// An evaluation setting is out of range.
-    #[error("evaluation settings: {0}")]
-    Settings(String),
+    #[error("evaluation settings: {field} is {value}, expected {expected}")]
+    Settings {
+        /// The field of [`crate::EvalSettings`].
+        field: &'static str,
+        /// Its value, as written.
+        value: String,
+        /// The range expected.
+        expected: &'static str,
+    },
     /// The product does not belong to the model handed to the simulator.
     #[error("the product does not fit the model: {0}")]
-    ProductMismatch(String),
+    ProductMismatch(#[from] ProductMismatch),
     /// A simulation setting is out of range.
-    #[error("simulation config: {0}")]
-    Config(String),
+    #[error("simulation config: {field} is {value}, expected {expected}")]
+    Config {
+        /// The field of [`crate::SimConfig`].
+        field: &'static str,
+        /// Its value, as written.
+        value: String,
+        /// The range expected.
+        expected: &'static str,
+    },
+}
+
+/// How a product fails to fit the model handed to the simulator ([`Error::ProductMismatch`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ProductMismatch {
+    /// The product reads another number of label symbols than the model has.
+    #[error("the product reads {product} label symbols, the model has {model}")]
+    SymbolCount {
+        /// Symbols the product reads.
+        product: usize,
+        /// Symbols of the model.
+        model: usize,
+    },
+    /// A product state stands for a state outside the model.
+    #[error(
+        "product state {product_state} stands for model state {model_state}, but the model has {num_states} states"
+    )]
+    OriginOutside {
+        /// The product state.
+        product_state: StateId,
+        /// The model state it stands for.
+        model_state: StateId,
+        /// States of the model.
+        num_states: usize,
+    },
+    /// A product state is a goal state and its model state not, or the other way round.
+    #[error("product state {product_state} and model state {model_state} disagree on being a goal state")]
+    GoalDisagrees {
+        /// The product state.
+        product_state: StateId,
+        /// The model state it stands for.
+        model_state: StateId,
+    },
+    /// A product state has another number of choices than its model state.
+    #[error(
+        "product state {product_state} has {product_choices} choices, but its model state {model_state} has \
+         {model_choices}"
+    )]
+    ChoiceCount {
+        /// The product state.
+        product_state: StateId,
+        /// The model state it stands for.
+        model_state: StateId,
+        /// Choices of the product state.
+        product_choices: usize,
+        /// Choices of the model state.
+        model_choices: usize,
+    },
+    /// The product model has no initial state.
+    #[error("the model has no initial state")]
+    NoInitial,
 }

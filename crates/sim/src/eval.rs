@@ -143,13 +143,13 @@ pub(crate) fn check_policy(model: &Lcmdp, policy: &Policy) -> Result<(), Error> 
             if !range.contains(&c.as_usize()) {
                 return Err(Error::ForeignChoice {
                     state: s as u32,
-                    choice: c.0,
+                    choice: c.as_u32(),
                     start: range.start as u32,
                     end: range.end as u32,
                 });
             }
             if model.successors(c).0.is_empty() {
-                return Err(Error::EmptyRow { state: s as u32, choice: c.0 });
+                return Err(Error::EmptyRow { state: s as u32, choice: c.as_u32() });
             }
         }
     }
@@ -214,10 +214,10 @@ pub fn evaluate_with(
 ) -> Result<Evaluation, Error> {
     let start = Instant::now();
     if !(settings.tol.is_finite() && settings.tol > 0.0) {
-        return Err(Error::Settings(format!("tol is {}, expected a finite number > 0", settings.tol)));
+        return Err(Error::Settings { field: "tol", value: settings.tol.to_string(), expected: "a finite number > 0" });
     }
     if settings.max_sweeps == 0 {
-        return Err(Error::Settings("max_sweeps is 0, expected at least 1".into()));
+        return Err(Error::Settings { field: "max_sweeps", value: "0".into(), expected: "at least 1" });
     }
     let n = model.num_states();
     check_policy(model, policy)?;
@@ -352,14 +352,14 @@ impl Chain {
         let mut stack: Vec<u32> = Vec::new();
         for &(s, p) in model.initial() {
             if p > 0.0 && !std::mem::replace(&mut reached[s.as_usize()], true) {
-                stack.push(s.0);
+                stack.push(s.as_u32());
             }
         }
         while let Some(s) = stack.pop() {
             if goal[s as usize] {
                 continue;
             }
-            for (c, _) in policy.entries(StateId(s)) {
+            for (c, _) in policy.entries(StateId::from_u32(s)) {
                 let (ts, ps) = model.successors(c);
                 for (&t, &p) in ts.iter().zip(ps) {
                     if p > 0.0 && !std::mem::replace(&mut reached[t as usize], true) {
@@ -398,7 +398,7 @@ impl Chain {
         for (i, &s) in states.iter().enumerate() {
             scratch.clear();
             scratch.push((i as u32, 1.0));
-            for (c, pa) in policy.entries(StateId(s)) {
+            for (c, pa) in policy.entries(StateId::from_u32(s)) {
                 for k in 0..num_costs {
                     step_cost[i * num_costs + k] += pa * costs[(c.as_usize(), k)];
                 }
@@ -468,7 +468,7 @@ impl Chain {
                     }
                 }
             } else {
-                let i = states.binary_search(&s.0).expect("initial transient states are reached");
+                let i = states.binary_search(&s.as_u32()).expect("initial transient states are reached");
                 beta[i] += p;
             }
         }
@@ -803,7 +803,7 @@ impl Chain {
             if y[i] == 0.0 {
                 continue;
             }
-            for (c, pa) in policy.entries(StateId(s)) {
+            for (c, pa) in policy.entries(StateId::from_u32(s)) {
                 let (ts, ps) = model.successors(c);
                 for (&t, &p) in ts.iter().zip(ps) {
                     if goal[t as usize] {
@@ -835,7 +835,7 @@ mod tests {
     use proptest::prelude::*;
 
     fn close(a: f64, b: f64) -> bool {
-        (a - b).abs() <= 1e-12 * (1.0 + b.abs())
+        testkit::close(a, b, 1e-12)
     }
 
     #[test]
@@ -843,9 +843,9 @@ mod tests {
         // 0 -> 1 -> 2 (goal), one action each: by hand, length 1 + 1 = 2, risk 0.5 + 0.25 = 0.75, every state
         // visited exactly once.
         let mut b = LcmdpBuilder::new(3, &["length", "risk"]);
-        b.add_choice(StateId(0), "go", &[(StateId(1), 1.0)], &[1.0, 0.5]);
-        b.add_choice(StateId(1), "go", &[(StateId(2), 1.0)], &[1.0, 0.25]);
-        b.set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
+        b.add_choice(StateId::new(0), "go", &[(StateId::new(1), 1.0)], &[1.0, 0.5]);
+        b.add_choice(StateId::new(1), "go", &[(StateId::new(2), 1.0)], &[1.0, 0.25]);
+        b.set_goal(StateId::new(2)).set_initial(&[(StateId::new(0), 1.0)]);
         let m = b.build().unwrap();
         let pi = Policy::toward_goal(&m, None);
         let goal = m.goal_mask().to_vec();
@@ -862,8 +862,8 @@ mod tests {
         // Stay with probability 1/2, else reach the goal: the number of steps is geometric with mean
         // 1 / (1/2) = 2, and state 0 is occupied 2 times in expectation.
         let mut b = LcmdpBuilder::new(2, &["length"]);
-        b.add_choice(StateId(0), "retry", &[(StateId(0), 0.5), (StateId(1), 0.5)], &[1.0]);
-        b.set_goal(StateId(1)).set_initial(&[(StateId(0), 1.0)]);
+        b.add_choice(StateId::new(0), "retry", &[(StateId::new(0), 0.5), (StateId::new(1), 0.5)], &[1.0]);
+        b.set_goal(StateId::new(1)).set_initial(&[(StateId::new(0), 1.0)]);
         let m = b.build().unwrap();
         let e = evaluate(&m, &Policy::toward_goal(&m, None), &[]).unwrap();
         assert!(close(e.costs[0], 2.0) && close(e.state_occupation[0], 2.0), "{e:?}");
@@ -874,9 +874,9 @@ mod tests {
     /// `safe` goes to goal 1 at risk 1; `fast` reaches goal 2 with probability 1/2 at risk 0, else stays.
     fn safe_or_fast() -> Lcmdp {
         let mut b = LcmdpBuilder::new(3, &["risk", "length"]);
-        b.add_choice(StateId(0), "safe", &[(StateId(1), 1.0)], &[1.0, 1.0]);
-        b.add_choice(StateId(0), "fast", &[(StateId(0), 0.5), (StateId(2), 0.5)], &[0.0, 1.0]);
-        b.set_goal(StateId(1)).set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
+        b.add_choice(StateId::new(0), "safe", &[(StateId::new(1), 1.0)], &[1.0, 1.0]);
+        b.add_choice(StateId::new(0), "fast", &[(StateId::new(0), 0.5), (StateId::new(2), 0.5)], &[0.0, 1.0]);
+        b.set_goal(StateId::new(1)).set_goal(StateId::new(2)).set_initial(&[(StateId::new(0), 1.0)]);
         b.build().unwrap()
     }
 
@@ -886,7 +886,8 @@ mod tests {
         // y = 1 / (1 - 1/4) = 4/3 times: length 4/3, risk y q = 2/3, Pr(goal 1) = y q = 2/3,
         // Pr(goal 2) = y (1-q)/2 = 1/3.
         let m = safe_or_fast();
-        let pi = Policy::from_lists(&m, &[vec![(ChoiceId(0), 0.5), (ChoiceId(1), 0.5)], vec![], vec![]]).unwrap();
+        let pi =
+            Policy::from_lists(&m, &[vec![(ChoiceId::new(0), 0.5), (ChoiceId::new(1), 0.5)], vec![], vec![]]).unwrap();
         let (g1, g2) = ([false, true, false], [false, false, true]);
         let e = evaluate(&m, &pi, &[&g1, &g2]).unwrap();
         assert!(close(e.costs[0], 2.0 / 3.0) && close(e.costs[1], 4.0 / 3.0), "{e:?}");
@@ -900,9 +901,9 @@ mod tests {
         // beta = 1/4 on goal 1 and 3/4 on state 0 with the deterministic `safe`: Pr(goal 1) = 1/4 + 3/4 = 1,
         // risk 3/4 (only the transient start pays).
         let mut parts = safe_or_fast().into_parts();
-        parts.initial = vec![(StateId(0), 0.75), (StateId(1), 0.25)];
+        parts.initial = vec![(StateId::new(0), 0.75), (StateId::new(1), 0.25)];
         let m = Lcmdp::from_parts(parts).unwrap();
-        let pi = Policy::deterministic(&m, &[Some(ChoiceId(0)), None, None]).unwrap();
+        let pi = Policy::deterministic(&m, &[Some(ChoiceId::new(0)), None, None]).unwrap();
         let e = evaluate(&m, &pi, &[&[false, true, false]]).unwrap();
         assert!(close(e.reach_probabilities[0], 1.0) && close(e.costs[0], 0.75), "{e:?}");
         assert!(close(e.state_occupation[1], 1.0));
@@ -912,12 +913,12 @@ mod tests {
     /// back to itself or exits.
     fn looping() -> Lcmdp {
         let mut b = LcmdpBuilder::new(4, &["length"]);
-        b.add_choice(StateId(0), "go", &[(StateId(1), 0.5), (StateId(3), 0.5)], &[1.0]);
-        b.add_choice(StateId(1), "loop", &[(StateId(1), 1.0)], &[1.0]);
-        b.add_choice(StateId(1), "exit", &[(StateId(3), 1.0)], &[1.0]);
-        b.add_choice(StateId(2), "loop", &[(StateId(2), 1.0)], &[1.0]);
-        b.add_choice(StateId(2), "exit", &[(StateId(3), 1.0)], &[1.0]);
-        b.set_goal(StateId(3)).set_initial(&[(StateId(0), 1.0)]);
+        b.add_choice(StateId::new(0), "go", &[(StateId::new(1), 0.5), (StateId::new(3), 0.5)], &[1.0]);
+        b.add_choice(StateId::new(1), "loop", &[(StateId::new(1), 1.0)], &[1.0]);
+        b.add_choice(StateId::new(1), "exit", &[(StateId::new(3), 1.0)], &[1.0]);
+        b.add_choice(StateId::new(2), "loop", &[(StateId::new(2), 1.0)], &[1.0]);
+        b.add_choice(StateId::new(2), "exit", &[(StateId::new(3), 1.0)], &[1.0]);
+        b.set_goal(StateId::new(3)).set_initial(&[(StateId::new(0), 1.0)]);
         b.build().unwrap()
     }
 
@@ -925,12 +926,16 @@ mod tests {
     fn improper_policy_names_the_stuck_state() {
         let m = looping();
         // Looping in state 1 (reachable): improper, and state 1 is the one named.
-        let pi = Policy::deterministic(&m, &[Some(ChoiceId(0)), Some(ChoiceId(1)), Some(ChoiceId(4)), None]).unwrap();
+        let pi =
+            Policy::deterministic(&m, &[Some(ChoiceId::new(0)), Some(ChoiceId::new(1)), Some(ChoiceId::new(4)), None])
+                .unwrap();
         let err = evaluate(&m, &pi, &[]).unwrap_err();
         assert_eq!(err, Error::Improper { state: 1 });
         assert_eq!(err.to_string(), "the policy never reaches a goal from state 1 (reachable under the policy)");
         // Looping in state 2, which the policy never reaches, is fine: by hand, steps 1 + 1/2 = 1.5.
-        let pi = Policy::deterministic(&m, &[Some(ChoiceId(0)), Some(ChoiceId(2)), Some(ChoiceId(3)), None]).unwrap();
+        let pi =
+            Policy::deterministic(&m, &[Some(ChoiceId::new(0)), Some(ChoiceId::new(2)), Some(ChoiceId::new(3)), None])
+                .unwrap();
         let e = evaluate(&m, &pi, &[]).unwrap();
         assert!(close(e.costs[0], 1.5) && e.system_size == 2 && e.state_occupation[2] == 0.0, "{e:?}");
     }
@@ -952,14 +957,17 @@ mod tests {
         let err = evaluate(&m, &Policy::toward_goal(&other, None), &[]).unwrap_err();
         assert_eq!(err, Error::PolicyStates { policy: 3, model: 4 });
         let mut b = LcmdpBuilder::new(4, &["length"]);
-        b.add_choice(StateId(0), "a", &[(StateId(3), 1.0)], &[1.0]);
-        b.add_choice(StateId(0), "b", &[(StateId(3), 1.0)], &[1.0]);
-        b.add_choice(StateId(0), "c", &[(StateId(3), 1.0)], &[1.0]);
-        b.add_choice(StateId(1), "a", &[(StateId(3), 1.0)], &[1.0]);
-        b.add_choice(StateId(2), "a", &[(StateId(3), 1.0)], &[1.0]);
-        b.set_goal(StateId(3)).set_initial(&[(StateId(0), 1.0)]);
+        b.add_choice(StateId::new(0), "a", &[(StateId::new(3), 1.0)], &[1.0]);
+        b.add_choice(StateId::new(0), "b", &[(StateId::new(3), 1.0)], &[1.0]);
+        b.add_choice(StateId::new(0), "c", &[(StateId::new(3), 1.0)], &[1.0]);
+        b.add_choice(StateId::new(1), "a", &[(StateId::new(3), 1.0)], &[1.0]);
+        b.add_choice(StateId::new(2), "a", &[(StateId::new(3), 1.0)], &[1.0]);
+        b.set_goal(StateId::new(3)).set_initial(&[(StateId::new(0), 1.0)]);
         let wide = b.build().unwrap();
-        let foreign = Policy::deterministic(&wide, &[Some(ChoiceId(2)), Some(ChoiceId(3)), Some(ChoiceId(4)), None]);
+        let foreign = Policy::deterministic(
+            &wide,
+            &[Some(ChoiceId::new(2)), Some(ChoiceId::new(3)), Some(ChoiceId::new(4)), None],
+        );
         let err = evaluate(&m, &foreign.unwrap(), &[]).unwrap_err();
         assert_eq!(err, Error::ForeignChoice { state: 0, choice: 2, start: 0, end: 1 });
         assert!(err.to_string().contains("choices of state 0 are 0..1"), "{err}");
@@ -996,9 +1004,9 @@ mod tests {
     fn iterative_matches_the_hand_checked_models() {
         // The numbers of the tests above (by hand there), now from the sweeps as well.
         let mut b = LcmdpBuilder::new(3, &["length", "risk"]);
-        b.add_choice(StateId(0), "go", &[(StateId(1), 1.0)], &[1.0, 0.5]);
-        b.add_choice(StateId(1), "go", &[(StateId(2), 1.0)], &[1.0, 0.25]);
-        b.set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
+        b.add_choice(StateId::new(0), "go", &[(StateId::new(1), 1.0)], &[1.0, 0.5]);
+        b.add_choice(StateId::new(1), "go", &[(StateId::new(2), 1.0)], &[1.0, 0.25]);
+        b.set_goal(StateId::new(2)).set_initial(&[(StateId::new(0), 1.0)]);
         let m = b.build().unwrap();
         let goal = m.goal_mask().to_vec();
         let e = both(&m, &Policy::toward_goal(&m, None), &[&goal]);
@@ -1008,7 +1016,8 @@ mod tests {
 
         // pi(safe) = 1/2 on safe_or_fast: length 4/3, risk 2/3, Pr(goal 1) = 2/3, Pr(goal 2) = 1/3.
         let m = safe_or_fast();
-        let pi = Policy::from_lists(&m, &[vec![(ChoiceId(0), 0.5), (ChoiceId(1), 0.5)], vec![], vec![]]).unwrap();
+        let pi =
+            Policy::from_lists(&m, &[vec![(ChoiceId::new(0), 0.5), (ChoiceId::new(1), 0.5)], vec![], vec![]]).unwrap();
         let (g1, g2) = ([false, true, false], [false, false, true]);
         let e = both(&m, &pi, &[&g1, &g2]);
         assert!((e.costs[0] - 2.0 / 3.0).abs() < 1e-10 && (e.costs[1] - 4.0 / 3.0).abs() < 1e-10, "{e:?}");
@@ -1018,16 +1027,16 @@ mod tests {
 
         // Initial mass 1/4 on goal 1: Pr(goal 1) = 1, risk 3/4.
         let mut parts = safe_or_fast().into_parts();
-        parts.initial = vec![(StateId(0), 0.75), (StateId(1), 0.25)];
+        parts.initial = vec![(StateId::new(0), 0.75), (StateId::new(1), 0.25)];
         let m = Lcmdp::from_parts(parts).unwrap();
-        let pi = Policy::deterministic(&m, &[Some(ChoiceId(0)), None, None]).unwrap();
+        let pi = Policy::deterministic(&m, &[Some(ChoiceId::new(0)), None, None]).unwrap();
         let e = both(&m, &pi, &[&[false, true, false]]);
         assert!(close(e.reach_probabilities[0], 1.0) && close(e.costs[0], 0.75), "{e:?}");
 
         // Geometric retries: 2 steps, state 0 occupied twice.
         let mut b = LcmdpBuilder::new(2, &["length"]);
-        b.add_choice(StateId(0), "retry", &[(StateId(0), 0.5), (StateId(1), 0.5)], &[1.0]);
-        b.set_goal(StateId(1)).set_initial(&[(StateId(0), 1.0)]);
+        b.add_choice(StateId::new(0), "retry", &[(StateId::new(0), 0.5), (StateId::new(1), 0.5)], &[1.0]);
+        b.set_goal(StateId::new(1)).set_initial(&[(StateId::new(0), 1.0)]);
         let m = b.build().unwrap();
         let e = both(&m, &Policy::toward_goal(&m, None), &[]);
         assert!(close(e.costs[0], 2.0) && close(e.state_occupation[0], 2.0), "{e:?}");
@@ -1036,7 +1045,9 @@ mod tests {
     #[test]
     fn iterative_reports_improper_policies() {
         let m = looping();
-        let pi = Policy::deterministic(&m, &[Some(ChoiceId(0)), Some(ChoiceId(1)), Some(ChoiceId(4)), None]).unwrap();
+        let pi =
+            Policy::deterministic(&m, &[Some(ChoiceId::new(0)), Some(ChoiceId::new(1)), Some(ChoiceId::new(4)), None])
+                .unwrap();
         for method in [EvalMethod::Lu, EvalMethod::Iterative, EvalMethod::Auto] {
             assert_eq!(evaluate_with(&m, &pi, &[], &with(method)).unwrap_err(), Error::Improper { state: 1 });
         }
@@ -1059,9 +1070,9 @@ mod tests {
         // y = (4/3, 2/3). One Gauss-Seidel sweep cannot resolve the cycle, so a limit of one sweep is an error
         // whose message says how far the bound got; with enough sweeps the values are the closed form.
         let mut b = LcmdpBuilder::new(3, &["length"]);
-        b.add_choice(StateId(0), "go", &[(StateId(1), 0.5), (StateId(2), 0.5)], &[1.0]);
-        b.add_choice(StateId(1), "go", &[(StateId(0), 0.5), (StateId(2), 0.5)], &[1.0]);
-        b.set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
+        b.add_choice(StateId::new(0), "go", &[(StateId::new(1), 0.5), (StateId::new(2), 0.5)], &[1.0]);
+        b.add_choice(StateId::new(1), "go", &[(StateId::new(0), 0.5), (StateId::new(2), 0.5)], &[1.0]);
+        b.set_goal(StateId::new(2)).set_initial(&[(StateId::new(0), 1.0)]);
         let m = b.build().unwrap();
         let pi = Policy::toward_goal(&m, None);
         let one = EvalSettings { method: EvalMethod::Iterative, max_sweeps: 1, ..EvalSettings::default() };
@@ -1073,14 +1084,14 @@ mod tests {
         assert!((e.state_occupation[0] - 4.0 / 3.0).abs() < 1e-10 && (e.costs[0] - 2.0).abs() < 2e-10, "{e:?}");
         for (tol, sweeps) in [(0.0, 10), (f64::NAN, 10), (1e-10, 0)] {
             let bad = EvalSettings { tol, max_sweeps: sweeps, ..EvalSettings::default() };
-            assert!(matches!(evaluate_with(&m, &pi, &[], &bad), Err(Error::Settings(_))), "{tol} {sweeps}");
+            assert!(matches!(evaluate_with(&m, &pi, &[], &bad), Err(Error::Settings { .. })), "{tol} {sweeps}");
         }
     }
 
     #[test]
     fn terrain_product_iterative_agrees_with_lu_and_ignores_threads() {
         // A 24 x 24 terrain with three chained layers (1728 states), evaluated both ways.
-        let (m, acc) = crate::scale::terrain(24, 3);
+        let (m, acc) = testkit::layered_terrain(24, 3);
         let pi = Policy::toward_goal(&m, None);
         let e = both(&m, &pi, &[&acc]);
         assert!((e.absorption_probability - 1.0).abs() < 1e-9 && e.error_bounds.steps_residual <= 1e-6);

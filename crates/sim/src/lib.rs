@@ -30,11 +30,11 @@
 //! use sim::{EvalMethod, EvalSettings, SimConfig, evaluate, evaluate_with, simulate, within};
 //!
 //! let mut b = LcmdpBuilder::new(4, &["length"]);
-//! b.add_choice(StateId(0), "go", &[(StateId(1), 0.3), (StateId(2), 0.7)], &[1.0]);
-//! b.add_choice(StateId(1), "go", &[(StateId(3), 1.0)], &[1.0]);
-//! b.add_choice(StateId(2), "go", &[(StateId(3), 1.0)], &[1.0]);
-//! b.set_goal(StateId(3)).set_initial(&[(StateId(0), 1.0)]);
-//! for (s, l) in [(0, "A"), (1, "D"), (2, "B"), (3, "C")] { b.add_label(StateId(s), l); }
+//! b.add_choice(StateId::new(0), "go", &[(StateId::new(1), 0.3), (StateId::new(2), 0.7)], &[1.0]);
+//! b.add_choice(StateId::new(1), "go", &[(StateId::new(3), 1.0)], &[1.0]);
+//! b.add_choice(StateId::new(2), "go", &[(StateId::new(3), 1.0)], &[1.0]);
+//! b.set_goal(StateId::new(3)).set_initial(&[(StateId::new(0), 1.0)]);
+//! for (s, l) in [(0, "A"), (1, "D"), (2, "B"), (3, "C")] { b.add_label(StateId::new(s), l); }
 //! let model = b.build()?;
 //!
 //! let dfa = Dfa::from_language("(A+B+C)*D(D+C)*", &model.labels().region_letters()?)?;
@@ -67,12 +67,10 @@ mod eval;
 mod simulate;
 mod stats;
 
-pub use error::Error;
+pub use error::{Error, ProductMismatch};
 pub use eval::{ErrorBounds, EvalMethod, EvalSettings, Evaluation, evaluate, evaluate_with};
 pub use simulate::{SimConfig, SimResult, simulate};
 pub use stats::{Proportion, Summary, Z95, within};
 
-#[cfg(test)]
-mod scale;
 #[cfg(test)]
 mod tests;

@@ -8,9 +8,9 @@ use rand::Rng;
 use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 
-use crate::Error;
 use crate::eval::check_policy;
 use crate::stats::{Moments, Proportion, Summary};
+use crate::{Error, ProductMismatch};
 
 /// Settings of a simulation run.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -183,7 +183,7 @@ impl Sim<'_> {
             *acc += v;
         }
         let (ts, ps) = self.model.successors(mc);
-        let next = StateId(ts[sample_row(ps, &mut lane.rng)]);
+        let next = StateId::from_u32(ts[sample_row(ps, &mut lane.rng)]);
         self.product.advance(&mut lane.qs, self.symbol[next.as_usize()]);
         lane.s = next;
         lane.steps += 1;
@@ -208,7 +208,7 @@ impl Sim<'_> {
             let mut lane = Lane {
                 traj: next,
                 rng: trajectory_rng(0, 0),
-                s: StateId(0),
+                s: StateId::new(0),
                 steps: 0,
                 qs: vec![0; num_specs],
                 cost: vec![0.0; num_costs],
@@ -291,31 +291,31 @@ fn check_inputs(model: &Lcmdp, product: &Product, policy: &Policy) -> Result<(),
     let pm = product.model();
     check_policy(pm, policy)?;
     if pm.labels().symbols().len() != model.labels().symbols().len() {
-        return Err(Error::ProductMismatch(format!(
-            "the product reads {} label symbols, the model has {}",
-            pm.labels().symbols().len(),
-            model.labels().symbols().len()
-        )));
+        return Err(ProductMismatch::SymbolCount {
+            product: pm.labels().symbols().len(),
+            model: model.labels().symbols().len(),
+        }
+        .into());
     }
     let n = model.num_states();
     for x in 0..pm.num_states() {
         let xid = StateId::new(x);
         let s = product.origin(xid);
         if s.as_usize() >= n {
-            return Err(Error::ProductMismatch(format!(
-                "product state {x} stands for model state {s}, but the model has {n} states"
-            )));
+            return Err(ProductMismatch::OriginOutside { product_state: xid, model_state: s, num_states: n }.into());
         }
         if pm.is_goal(xid) != model.is_goal(s) {
-            return Err(Error::ProductMismatch(format!(
-                "product state {x} and model state {s} disagree on being a goal state"
-            )));
+            return Err(ProductMismatch::GoalDisagrees { product_state: xid, model_state: s }.into());
         }
         let (a, b) = (pm.choice_range(xid).len(), model.choice_range(s).len());
         if a != b {
-            return Err(Error::ProductMismatch(format!(
-                "product state {x} has {a} choices, but its model state {s} has {b}"
-            )));
+            return Err(ProductMismatch::ChoiceCount {
+                product_state: xid,
+                model_state: s,
+                product_choices: a,
+                model_choices: b,
+            }
+            .into());
         }
     }
     for s in 0..n {
@@ -351,7 +351,7 @@ fn check_inputs(model: &Lcmdp, product: &Product, policy: &Policy) -> Result<(),
 pub fn simulate(model: &Lcmdp, product: &Product, policy: &Policy, config: &SimConfig) -> Result<SimResult, Error> {
     let start = Instant::now();
     if config.trajectories == 0 {
-        return Err(Error::Config("trajectories is 0, expected at least 1".into()));
+        return Err(Error::Config { field: "trajectories", value: "0".into(), expected: "at least 1" });
     }
     check_inputs(model, product, policy)?;
     let num_costs = model.cost_names().len();
@@ -375,7 +375,7 @@ pub fn simulate(model: &Lcmdp, product: &Product, policy: &Policy, config: &SimC
         max_steps: config.max_steps,
     };
     if sim.initial_states.is_empty() {
-        return Err(Error::ProductMismatch("the model has no initial state".into()));
+        return Err(ProductMismatch::NoInitial.into());
     }
     let k = product.num_specs();
     let n_traj = config.trajectories;
@@ -458,7 +458,7 @@ mod tests {
                         *c += model.cost(mc, lcmdp::CostId::new(k));
                     }
                     let (ts, ps) = model.successors(mc);
-                    s = StateId(ts[sample_row(ps, &mut rng)]);
+                    s = StateId::from_u32(ts[sample_row(ps, &mut rng)]);
                     product.advance(&mut qs, symbol[s.as_usize()]);
                     path.push(s);
                     steps += 1;

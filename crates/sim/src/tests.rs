@@ -14,59 +14,14 @@ use crate::{Error, SimConfig, SimResult, Summary, evaluate, simulate, within};
 /// The paper's specification in its formal-language notation (`+` is union).
 const PAPER_SPEC: &str = "(A+B+C)*D(D+C)*";
 
-/// A random valid model with 4..=`max_states` states, some of them goals (anywhere in the numbering), 1..=3
-/// choices per transient state with 1..=4 successors, two costs in [0, 3), region letters A..D (each used at
+/// A random valid model from the shared generator ([`testkit::random_model`] with its default options): 4..=`max_states`
+/// states, about 30% of them goals (anywhere in the numbering), 1..=3 choices per transient state with 1..=4
+/// random successors, costs `risk` in [0, 3] and `length` in [0.5, 1.5], region letters A..D (each used at
 /// least once, so every spec over ABCD parses), and one or two initial states (the first one transient, the
-/// second anywhere). The FIRST choice of every
-/// transient state moves to a goal with probability at least 1/3, so every state can reach a goal and a
-/// policy that always gives the first choice positive weight is proper.
+/// second anywhere). The FIRST choice of every transient state moves to a goal with probability at least 1/3,
+/// so every state can reach a goal and a policy that always gives the first choice positive weight is proper.
 pub(crate) fn random_model(seed: u64, max_states: usize) -> Lcmdp {
-    let mut rng = Pcg64Mcg::seed_from_u64(seed);
-    let n = rng.random_range(4..=max_states.max(4));
-    let mut goal: Vec<bool> = (0..n).map(|_| rng.random_bool(0.3)).collect();
-    let g = rng.random_range(0..n);
-    goal[g] = true;
-    if goal.iter().all(|&x| x) {
-        goal[(g + 1) % n] = false;
-    }
-    let goals: Vec<usize> = (0..n).filter(|&s| goal[s]).collect();
-    let mut b = LcmdpBuilder::new(n, &["risk", "length"]);
-    for (s, &is_goal) in goal.iter().enumerate() {
-        if is_goal {
-            b.set_goal(StateId::new(s));
-            continue;
-        }
-        for a in 0..rng.random_range(1..=3) {
-            let mut succ: Vec<(StateId, f64)> = Vec::new();
-            let k = rng.random_range(1..=4);
-            for _ in 0..k {
-                succ.push((StateId::new(rng.random_range(0..n)), rng.random_range(0.05..1.0)));
-            }
-            if a == 0 {
-                // Goal weight >= the sum of the others / 2 (at most 4 others of weight < 1, so >= 2 here).
-                succ.push((StateId::new(goals[rng.random_range(0..goals.len())]), rng.random_range(2.0..3.0)));
-            }
-            let total: f64 = succ.iter().map(|&(_, p)| p).sum();
-            succ.iter_mut().for_each(|(_, p)| *p /= total);
-            let costs = [rng.random_range(0.0..3.0), rng.random_range(0.5..1.5)];
-            b.add_choice(StateId::new(s), &format!("a{a}"), &succ, &costs);
-        }
-    }
-    let letters = ["A", "B", "C", "D"];
-    for s in 0..n {
-        let l = if s < 4 { letters[s] } else { letters[rng.random_range(0..4)] };
-        b.add_label(StateId::new(s), l);
-    }
-    let transient: Vec<usize> = (0..n).filter(|&s| !goal[s]).collect();
-    let s0 = transient[rng.random_range(0..transient.len())];
-    let s1 = rng.random_range(0..n);
-    if s1 != s0 && rng.random_bool(0.5) {
-        let w = rng.random_range(0.1..0.9);
-        b.set_initial(&[(StateId::new(s0), w), (StateId::new(s1), 1.0 - w)]);
-    } else {
-        b.set_initial(&[(StateId::new(s0), 1.0)]);
-    }
-    b.build().expect("random models are valid by construction")
+    testkit::random_model(seed, &testkit::ModelOptions { states: 4..=max_states.max(4), ..Default::default() })
 }
 
 /// A random stationary policy: every choice is used with probability 0.6 (with a random weight), at least
@@ -209,15 +164,20 @@ pub(crate) fn paper_product(m: &Lcmdp) -> (Dfa, Product) {
 /// (goal, C) or `s4` (goal, B) with 0.5 each; `s2` ends in `s3` (0.4) or `s5` (goal, D, 0.6).
 fn paper_example() -> Lcmdp {
     let mut b = LcmdpBuilder::new(6, &["length"]);
-    b.add_choice(StateId(0), "go", &[(StateId(0), 0.2), (StateId(1), 0.3), (StateId(2), 0.5)], &[1.0]);
-    b.add_choice(StateId(1), "go", &[(StateId(3), 0.5), (StateId(4), 0.5)], &[1.0]);
-    b.add_choice(StateId(2), "go", &[(StateId(3), 0.4), (StateId(5), 0.6)], &[1.0]);
+    b.add_choice(
+        StateId::new(0),
+        "go",
+        &[(StateId::new(0), 0.2), (StateId::new(1), 0.3), (StateId::new(2), 0.5)],
+        &[1.0],
+    );
+    b.add_choice(StateId::new(1), "go", &[(StateId::new(3), 0.5), (StateId::new(4), 0.5)], &[1.0]);
+    b.add_choice(StateId::new(2), "go", &[(StateId::new(3), 0.4), (StateId::new(5), 0.6)], &[1.0]);
     for g in [3, 4, 5] {
-        b.set_goal(StateId(g));
+        b.set_goal(StateId::from_u32(g));
     }
-    b.set_initial(&[(StateId(0), 1.0)]);
+    b.set_initial(&[(StateId::new(0), 1.0)]);
     for (s, l) in [(0, "A"), (1, "D"), (2, "B"), (3, "C"), (4, "B"), (5, "D")] {
-        b.add_label(StateId(s), l);
+        b.add_label(StateId::from_u32(s), l);
     }
     b.build().unwrap()
 }
@@ -261,13 +221,16 @@ fn the_monitor_reads_the_initial_and_the_goal_label() {
     // exactly the words whose letters are all read give these counts.
     for (l0, l1, accepted) in [("D", "A", false), ("D", "D", true), ("A", "D", true), ("A", "A", false)] {
         let mut b = LcmdpBuilder::new(6, &["length"]);
-        b.add_choice(StateId(0), "go", &[(StateId(1), 1.0)], &[1.0]);
-        b.add_choice(StateId(2), "go", &[(StateId(3), 1.0)], &[1.0]);
-        b.add_choice(StateId(4), "go", &[(StateId(5), 1.0)], &[1.0]);
-        b.set_goal(StateId(1)).set_goal(StateId(3)).set_goal(StateId(5)).set_initial(&[(StateId(0), 1.0)]);
+        b.add_choice(StateId::new(0), "go", &[(StateId::new(1), 1.0)], &[1.0]);
+        b.add_choice(StateId::new(2), "go", &[(StateId::new(3), 1.0)], &[1.0]);
+        b.add_choice(StateId::new(4), "go", &[(StateId::new(5), 1.0)], &[1.0]);
+        b.set_goal(StateId::new(1))
+            .set_goal(StateId::new(3))
+            .set_goal(StateId::new(5))
+            .set_initial(&[(StateId::new(0), 1.0)]);
         // States 2..5 (unreachable) only bring all four letters into the alphabet.
         for (s, l) in [(0, l0), (1, l1), (2, "A"), (3, "B"), (4, "C"), (5, "D")] {
-            b.add_label(StateId(s), l);
+            b.add_label(StateId::from_u32(s), l);
         }
         let m = b.build().unwrap();
         let (_, p) = paper_product(&m);
@@ -355,11 +318,11 @@ fn kept_paths_follow_the_model() {
         simulate(&m, &p, &pi, &SimConfig { trajectories: 100, seed: 5, keep_paths: 10, ..Default::default() }).unwrap();
     assert_eq!(sim.paths.len(), 10);
     for path in &sim.paths {
-        assert_eq!(path[0], StateId(0));
+        assert_eq!(path[0], StateId::new(0));
         assert!(m.is_goal(*path.last().unwrap()));
         for w in path.windows(2) {
             let (ts, _) = m.successors(ChoiceId::new(m.choice_range(w[0]).start));
-            assert!(ts.contains(&w[1].0), "{path:?}");
+            assert!(ts.contains(&w[1].as_u32()), "{path:?}");
         }
     }
 }
@@ -369,11 +332,11 @@ fn step_cap_truncates() {
     // Retry with probability 1/2: with a cap of one step, a trajectory is truncated iff its first step
     // retries, probability 1/2; 4000 runs give 2000 +- 4.5 * sqrt(4000 / 4) = 2000 +- 142.
     let mut b = LcmdpBuilder::new(3, &["length"]);
-    b.add_choice(StateId(0), "retry", &[(StateId(0), 0.5), (StateId(1), 0.5)], &[1.0]);
-    b.set_goal(StateId(1)).set_initial(&[(StateId(0), 1.0)]);
-    b.add_choice(StateId(2), "go", &[(StateId(1), 1.0)], &[1.0]);
+    b.add_choice(StateId::new(0), "retry", &[(StateId::new(0), 0.5), (StateId::new(1), 0.5)], &[1.0]);
+    b.set_goal(StateId::new(1)).set_initial(&[(StateId::new(0), 1.0)]);
+    b.add_choice(StateId::new(2), "go", &[(StateId::new(1), 1.0)], &[1.0]);
     for (s, l) in [(0, "A"), (1, "D"), (2, "B")] {
-        b.add_label(StateId(s), l);
+        b.add_label(StateId::from_u32(s), l);
     }
     let m = b.build().unwrap();
     let dfa = Dfa::from_regex("A*D", &m.labels().region_letters().unwrap()).unwrap();
@@ -394,21 +357,21 @@ fn leaving_the_product_counts_as_off_policy() {
     // no product state. Simulating a model that starts at s3 with probability 1/2 sends half the runs off.
     let build = |initial: &[(StateId, f64)]| {
         let mut b = LcmdpBuilder::new(5, &["length"]);
-        b.add_choice(StateId(0), "go", &[(StateId(1), 1.0)], &[1.0]);
-        b.add_choice(StateId(1), "go", &[(StateId(2), 1.0)], &[1.0]);
-        b.add_choice(StateId(3), "go", &[(StateId(1), 1.0)], &[1.0]);
-        b.add_choice(StateId(4), "go", &[(StateId(2), 1.0)], &[1.0]);
-        b.set_goal(StateId(2)).set_initial(initial);
+        b.add_choice(StateId::new(0), "go", &[(StateId::new(1), 1.0)], &[1.0]);
+        b.add_choice(StateId::new(1), "go", &[(StateId::new(2), 1.0)], &[1.0]);
+        b.add_choice(StateId::new(3), "go", &[(StateId::new(1), 1.0)], &[1.0]);
+        b.add_choice(StateId::new(4), "go", &[(StateId::new(2), 1.0)], &[1.0]);
+        b.set_goal(StateId::new(2)).set_initial(initial);
         // State 4 (C, unreachable) completes the alphabet.
         for (s, l) in [(0, "A"), (1, "D"), (2, "D"), (3, "B"), (4, "C")] {
-            b.add_label(StateId(s), l);
+            b.add_label(StateId::from_u32(s), l);
         }
         b.build().unwrap()
     };
-    let planned = build(&[(StateId(0), 1.0)]);
+    let planned = build(&[(StateId::new(0), 1.0)]);
     let (_, p) = paper_product(&planned);
     let pi = Policy::toward_goal(p.model(), None);
-    let moved = build(&[(StateId(0), 0.5), (StateId(3), 0.5)]);
+    let moved = build(&[(StateId::new(0), 0.5), (StateId::new(3), 0.5)]);
     let sim = simulate(&moved, &p, &pi, &SimConfig { trajectories: 4000, seed: 8, ..Default::default() }).unwrap();
     // Binomial(4000, 1/2): 2000 +- 4.5 * sqrt(1000) = 2000 +- 142.
     assert!((sim.off_policy as f64 - 2000.0).abs() <= 142.0, "{sim:?}");
@@ -423,58 +386,24 @@ fn simulation_input_errors() {
     let pi = Policy::toward_goal(p.model(), None);
     let cfg = SimConfig { trajectories: 0, ..Default::default() };
     let err = simulate(&m, &p, &pi, &cfg).unwrap_err();
-    assert!(matches!(err, Error::Config(_)) && err.to_string().contains("trajectories is 0"), "{err}");
+    assert!(matches!(err, Error::Config { .. }) && err.to_string().contains("trajectories is 0"), "{err}");
     // A policy on the model instead of the product: sizes differ (6 vs 7 states).
     let err = simulate(&m, &p, &Policy::toward_goal(&m, None), &SimConfig::default()).unwrap_err();
     assert_eq!(err, Error::PolicyStates { policy: 6, model: 7 });
     // A product of another model (two label symbols instead of four).
     let mut b = LcmdpBuilder::new(2, &["length"]);
-    b.add_choice(StateId(0), "go", &[(StateId(1), 1.0)], &[1.0]);
-    b.set_goal(StateId(1)).set_initial(&[(StateId(0), 1.0)]);
-    b.add_label(StateId(0), "A").add_label(StateId(1), "D");
+    b.add_choice(StateId::new(0), "go", &[(StateId::new(1), 1.0)], &[1.0]);
+    b.set_goal(StateId::new(1)).set_initial(&[(StateId::new(0), 1.0)]);
+    b.add_label(StateId::new(0), "A").add_label(StateId::new(1), "D");
     let other = b.build().unwrap();
     let err = simulate(&other, &p, &pi, &SimConfig::default()).unwrap_err();
     assert!(matches!(err, Error::ProductMismatch(_)), "{err}");
 }
 
-/// A `w x h` grid with four moves that succeed with probability 0.9 (else a uniform other neighbour), labelled
-/// by quadrant (A top left, B top right, C bottom right, D bottom left), start top right, goal bottom left.
+/// The quadrant-labelled slip grid of [`testkit::quadrant_grid`]: four moves that succeed with probability 0.9,
+/// A top left, B top right, C bottom right, D bottom left, start top right, goal bottom left.
 pub(crate) fn grid(w: usize, h: usize) -> Lcmdp {
-    let id = |x: usize, y: usize| StateId::new(y * w + x);
-    let goal = id(0, h - 1);
-    let mut b = LcmdpBuilder::new(w * h, &["risk", "length"]);
-    for y in 0..h {
-        for x in 0..w {
-            let s = id(x, y);
-            let mut nb = Vec::new();
-            for (name, dx, dy) in [("up", 0i64, -1i64), ("down", 0, 1), ("left", -1, 0), ("right", 1, 0)] {
-                let (nx, ny) = (x as i64 + dx, y as i64 + dy);
-                if nx >= 0 && ny >= 0 && (nx as usize) < w && (ny as usize) < h {
-                    nb.push((name, id(nx as usize, ny as usize)));
-                }
-            }
-            if s != goal {
-                for &(name, t) in &nb {
-                    let mut succ = vec![(t, 0.9)];
-                    let others: Vec<StateId> = nb.iter().map(|&(_, u)| u).filter(|&u| u != t).collect();
-                    if others.is_empty() {
-                        succ[0].1 = 1.0;
-                    }
-                    succ.extend(others.iter().map(|&u| (u, 0.1 / others.len() as f64)));
-                    b.add_choice(s, name, &succ, &[0.1, 1.0]);
-                }
-            }
-            let l = match (x < w / 2, y < h / 2) {
-                (true, true) => "A",
-                (false, true) => "B",
-                (false, false) => "C",
-                (true, false) => "D",
-            };
-            b.add_label(s, l);
-        }
-    }
-    b.set_goal(goal).set_initial(&[(id(w - 1, 0), 1.0)]);
-    b.build().unwrap()
+    testkit::quadrant_grid(w, h)
 }
 
 #[test]
@@ -490,54 +419,4 @@ fn grid_simulation_agrees_with_exact_evaluation() {
     assert!(near(sim.costs[1].mean, exact.costs[1], sim.costs[1].std_error(), 4.5), "{sim:?} vs {exact:?}");
     let want = exact.reach_probabilities[0];
     assert!(near(sim.satisfaction[0].p, want, (want * (1.0 - want) / 4000.0).sqrt(), 4.5));
-}
-
-/// Throughput on a 50 x 51 grid (the paper's window) and on a 300 x 300 grid (trajectories of about 700
-/// steps), on one and on two threads. Run with
-/// `cargo test -p sim --release -- --ignored --nocapture simulation_speed`.
-#[test]
-#[ignore]
-fn simulation_speed() {
-    for (w, h, trajectories) in [(50, 51, 200_000), (300, 300, 20_000), (1000, 1000, 4_000)] {
-        let m = grid(w, h);
-        let (_, p) = paper_product(&m);
-        let pi = Policy::toward_goal(p.model(), None);
-        let cfg = SimConfig { trajectories, seed: 1, ..Default::default() };
-        let mut prints = Vec::new();
-        for threads in [1, 2] {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            let sim = pool.install(|| simulate(&m, &p, &pi, &cfg).unwrap());
-            println!(
-                "{w} x {h} grid ({} product states), {threads} thread(s): {} steps in {:.3} s: {:.3e} steps/s, \
-                 {:.3e} steps/s/core (mean length {:.2})",
-                p.model().num_states(),
-                sim.total_steps,
-                sim.seconds,
-                sim.steps_per_second,
-                sim.steps_per_second / threads as f64,
-                sim.costs[1].mean
-            );
-            prints.push(fingerprint(&sim));
-        }
-        assert_eq!(prints[0], prints[1]);
-        // The fixed cost inside `seconds` (input checks, cost table): one trajectory of one step at most.
-        let one = simulate(&m, &p, &pi, &SimConfig { trajectories: 1, max_steps: 1, ..cfg }).unwrap();
-        println!("{w} x {h} grid: setup inside seconds {:.3} s", one.seconds);
-    }
-}
-
-/// Exact evaluation on a 300 x 300 grid product (about 200 000 product states). Run with
-/// `cargo test -p sim --release -- --ignored --nocapture evaluation_speed`.
-#[test]
-#[ignore]
-fn evaluation_speed() {
-    let m = grid(300, 300);
-    let (_, p) = paper_product(&m);
-    let pi = Policy::toward_goal(p.model(), None);
-    let exact = evaluate(p.model(), &pi, &[p.accepting(0)]).unwrap();
-    println!(
-        "exact evaluation of {} states in {:.3} s (residual {:.1e}, absorption {})",
-        exact.system_size, exact.seconds, exact.residual, exact.absorption_probability
-    );
-    assert!((exact.absorption_probability - 1.0).abs() < 1e-8);
 }

@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::Error;
+use crate::{Error, GridError};
 
 /// A raster of values over a regular grid, row-major with row 0 the northern edge (the ESRI ASCII layout).
 ///
@@ -11,24 +11,24 @@ use crate::Error;
 ///
 /// # Invariants
 /// `values.len() == nrows * ncols`, both sizes positive, cell sizes positive and finite (checked by
-/// [`Grid::new`] and the reader; the fields are public, so code that edits them keeps them).
+/// [`Grid::new`] and the reader; the fields are private, so every grid keeps them).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Grid {
     /// Number of rows (north to south).
-    pub nrows: usize,
+    nrows: usize,
     /// Number of columns (west to east).
-    pub ncols: usize,
+    ncols: usize,
     /// Cell width (east-west), in map units: metres for projected grids, degrees for geographic ones.
-    pub cellsize: f64,
+    cellsize: f64,
     /// Cell height (north-south), in map units. Equal to `cellsize` for files with one `cellsize`; differs
     /// after [`Grid::resample`] to a new aspect ratio (written as the `dx` / `dy` header extension).
-    pub cellsize_y: f64,
+    cellsize_y: f64,
     /// X coordinate of the lower-left (south-west) corner of the grid.
-    pub xll: f64,
+    xll: f64,
     /// Y coordinate of the lower-left (south-west) corner of the grid.
-    pub yll: f64,
+    yll: f64,
     /// The values, row-major: `values[row * ncols + col]`, row 0 north.
-    pub values: Vec<Option<f64>>,
+    values: Vec<Option<f64>>,
 }
 
 /// Header keys of an ESRI ASCII grid, as they are matched (case-insensitively).
@@ -42,17 +42,13 @@ impl Grid {
     /// a positive finite number.
     pub fn new(nrows: usize, ncols: usize, cellsize: f64, values: Vec<Option<f64>>) -> Result<Self, Error> {
         if nrows == 0 || ncols == 0 {
-            return Err(Error::Grid(format!("a grid needs at least one row and column, got {nrows} x {ncols}")));
+            return Err(GridError::Empty { nrows, ncols }.into());
         }
         if values.len() != nrows * ncols {
-            return Err(Error::Grid(format!(
-                "{} values for a {nrows} x {ncols} grid, expected {}",
-                values.len(),
-                nrows * ncols
-            )));
+            return Err(GridError::ValueCount { nrows, ncols, expected: nrows * ncols, found: values.len() }.into());
         }
         if !(cellsize.is_finite() && cellsize > 0.0) {
-            return Err(Error::Grid(format!("cellsize is {cellsize}, expected a positive number")));
+            return Err(GridError::CellSize { cellsize }.into());
         }
         Ok(Grid { nrows, ncols, cellsize, cellsize_y: cellsize, xll: 0.0, yll: 0.0, values })
     }
@@ -64,9 +60,67 @@ impl Grid {
     pub fn from_rows(rows: &[Vec<Option<f64>>], cellsize: f64) -> Result<Self, Error> {
         let ncols = rows.first().map_or(0, Vec::len);
         if let Some(r) = rows.iter().position(|r| r.len() != ncols) {
-            return Err(Error::Grid(format!("row {r} has {} values, expected {ncols}", rows[r].len())));
+            return Err(GridError::RaggedRow { row: r, found: rows[r].len(), expected: ncols }.into());
         }
         Grid::new(rows.len(), ncols, cellsize, rows.concat())
+    }
+
+    /// Number of rows (north to south).
+    #[inline]
+    pub fn nrows(&self) -> usize {
+        self.nrows
+    }
+
+    /// Number of columns (west to east).
+    #[inline]
+    pub fn ncols(&self) -> usize {
+        self.ncols
+    }
+
+    /// Cell width (east-west), in map units: metres for projected grids, degrees for geographic ones.
+    #[inline]
+    pub fn cellsize(&self) -> f64 {
+        self.cellsize
+    }
+
+    /// Cell height (north-south), in map units. Equal to [`Grid::cellsize`] for files with one `cellsize`;
+    /// differs after [`Grid::resample`] to a new aspect ratio (written as the `dx` / `dy` header extension).
+    #[inline]
+    pub fn cellsize_y(&self) -> f64 {
+        self.cellsize_y
+    }
+
+    /// X coordinate of the lower-left (south-west) corner of the grid.
+    #[inline]
+    pub fn xll(&self) -> f64 {
+        self.xll
+    }
+
+    /// Y coordinate of the lower-left (south-west) corner of the grid.
+    #[inline]
+    pub fn yll(&self) -> f64 {
+        self.yll
+    }
+
+    /// The same grid with its lower-left (south-west) corner at (`xll`, `yll`) (the georeference of a grid
+    /// made with [`Grid::new`], which puts it at the origin).
+    pub fn with_corner(mut self, xll: f64, yll: f64) -> Self {
+        self.xll = xll;
+        self.yll = yll;
+        self
+    }
+
+    /// The values, row-major: `values()[row * ncols + col]` (see [`Grid::index`]), row 0 north; `None` for no
+    /// data.
+    #[inline]
+    pub fn values(&self) -> &[Option<f64>] {
+        &self.values
+    }
+
+    /// The values, mutable (the size stays fixed, so the grid keeps its invariants).
+    #[inline]
+    pub fn values_mut(&mut self) -> &mut [Option<f64>] {
+        &mut self.values
     }
 
     /// The index of cell (`row`, `col`) in [`Grid::values`].
@@ -284,10 +338,9 @@ impl Grid {
     /// [`Error::Grid`] if the window is empty or does not fit in the grid.
     pub fn window(&self, row0: usize, col0: usize, nrows: usize, ncols: usize) -> Result<Grid, Error> {
         if nrows == 0 || ncols == 0 || row0 + nrows > self.nrows || col0 + ncols > self.ncols {
-            return Err(Error::Grid(format!(
-                "window of {nrows} x {ncols} cells at row {row0}, column {col0} does not fit in the {} x {} grid",
-                self.nrows, self.ncols
-            )));
+            return Err(
+                GridError::Window { row0, col0, nrows, ncols, grid_nrows: self.nrows, grid_ncols: self.ncols }.into()
+            );
         }
         let mut values = Vec::with_capacity(nrows * ncols);
         for r in row0..row0 + nrows {
@@ -317,7 +370,7 @@ impl Grid {
     /// [`Error::Grid`] if a size is zero.
     pub fn resample(&self, nrows: usize, ncols: usize) -> Result<Grid, Error> {
         if nrows == 0 || ncols == 0 {
-            return Err(Error::Grid(format!("cannot resample to {nrows} x {ncols} cells")));
+            return Err(GridError::Resample { nrows, ncols }.into());
         }
         let rows = axis_taps(self.nrows, nrows);
         let cols = axis_taps(self.ncols, ncols);
@@ -350,7 +403,7 @@ impl Grid {
     /// [`Error::Grid`] if a size is zero.
     pub fn resample_nearest(&self, nrows: usize, ncols: usize) -> Result<Grid, Error> {
         if nrows == 0 || ncols == 0 {
-            return Err(Error::Grid(format!("cannot resample to {nrows} x {ncols} cells")));
+            return Err(GridError::Resample { nrows, ncols }.into());
         }
         let mut values = Vec::with_capacity(nrows * ncols);
         for r in 0..nrows {

@@ -24,7 +24,7 @@
 //! let mut config = WorldConfig::new(Cell::new(0, 2), Rect::cell(Cell::new(2, 0)));
 //! config.regions.rects.push(Region { letter: 'D', rect: Rect::new(2..3, 0..3) });
 //! let world = build_world(&grid, &config)?;
-//! let model = &world.model;
+//! let model = world.model();
 //! // 3 corners x 2 moves + 4 edge cells x 3 + the centre 4 = 22 (the goal corner absorbs: no choice).
 //! assert_eq!((model.num_states(), model.num_choices()), (9, 22));
 //! assert_eq!(model.cost_names(), ["risk", "length"]);
@@ -32,7 +32,7 @@
 //! let s = world.state(Cell::new(0, 2)).unwrap();
 //! let c = model.choice_range(s).start;
 //! assert_eq!(model.action_name(lcmdp::ChoiceId::new(c)), "down");
-//! assert!((model.cost(lcmdp::ChoiceId::new(c), lcmdp::CostId(0)) - 1.0).abs() < 1e-12);
+//! assert!((model.cost(lcmdp::ChoiceId::new(c), lcmdp::CostId::new(0)) - 1.0).abs() < 1e-12);
 //! assert_eq!(model.labels().state_props(s).collect::<Vec<_>>(), ["A", "init"]);
 //!
 //! // Errors name the file and line.
@@ -49,8 +49,8 @@ mod regions;
 mod risk;
 mod world;
 
-pub use error::Error;
+pub use error::{ConfigError, Error, GridError, LetterSource, RectSource};
 pub use grid::Grid;
 pub use regions::{Cell, LabelRaster, Rect, Region, Regions};
 pub use risk::RiskModel;
-pub use world::{MOVES, World, WorldConfig, build_world};
+pub use world::{Layout, MOVES, World, WorldConfig, build_world};

@@ -16,7 +16,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::{Cell, Error, Grid, World};
+use crate::{Cell, Error, Grid, Layout};
 
 /// DejaVu Sans (Bitstream Vera licence, see `assets/DejaVuSans-LICENSE.txt`).
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
@@ -94,9 +94,9 @@ fn with_ext(stem: &Path, ext: &str) -> PathBuf {
 /// What is drawn on the map and in the side panel.
 enum Layer<'a> {
     Terrain,
-    Risk(&'a World),
-    Regions(&'a World),
-    Trajectories(&'a World, &'a [Vec<Cell>]),
+    Risk(&'a Layout),
+    Regions(&'a Layout),
+    Trajectories(&'a Layout, &'a [Vec<Cell>]),
 }
 
 /// A map figure: a raster with axes, overlays, and a side panel with a colour bar and/or a legend.
@@ -115,13 +115,13 @@ const MANY_PATHS: usize = PATH_COLOURS.len();
 
 impl MapFigure<'_> {
     fn size(&self) -> (u32, u32) {
-        let (r, c) = (self.grid.nrows as f64, self.grid.ncols as f64);
+        let (r, c) = (self.grid.nrows() as f64, self.grid.ncols() as f64);
         let scale = (720.0 / c).min(720.0 / r);
         let (w, h) = ((c * scale).round() as u32, (r * scale).round() as u32);
         (w + 96 + SIDE_PANEL + 20, h + 80 + 70)
     }
 
-    fn world(&self) -> Option<&World> {
+    fn layout(&self) -> Option<&Layout> {
         match self.layer {
             Layer::Terrain => None,
             Layer::Risk(w) | Layer::Regions(w) | Layer::Trajectories(w, _) => Some(w),
@@ -131,7 +131,7 @@ impl MapFigure<'_> {
     /// The colour of cell `i` (row-major).
     fn cell_colour(&self, i: usize, elev: (f64, f64), risk: (f64, f64)) -> [u8; 3] {
         let shade = self.shade[i];
-        let Some(h) = self.grid.values[i] else { return [NO_DATA.0, NO_DATA.1, NO_DATA.2] };
+        let Some(h) = self.grid.values()[i] else { return [NO_DATA.0, NO_DATA.1, NO_DATA.2] };
         let t = |v: f64, (lo, hi): (f64, f64)| if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
         match self.layer {
             Layer::Terrain => shaded(ramp(&TERRAIN_STOPS, t(h, elev)), shade, 0.55),
@@ -141,14 +141,14 @@ impl MapFigure<'_> {
                 shaded(c.map(|v| (0.55 * v as f64 + 0.45 * 255.0) as u8), shade, 0.5)
             }
             Layer::Risk(w) => {
-                let p = w.risk_map[i];
+                let p = w.risk_map()[i];
                 if p.is_nan() { [NO_DATA.0, NO_DATA.1, NO_DATA.2] } else { ramp(&RISK_STOPS, t(p, risk)) }
             }
             Layer::Regions(w) => {
-                if w.state_of_cell[i].is_none() {
+                if w.state_of_cell()[i].is_none() {
                     return [NO_DATA.0, NO_DATA.1, NO_DATA.2];
                 }
-                let RGBColor(r, g, b) = region_colour(w.letters[i]);
+                let RGBColor(r, g, b) = region_colour(w.letters()[i]);
                 shaded([r, g, b], shade, 0.25)
             }
         }
@@ -160,7 +160,7 @@ impl Figure for MapFigure<'_> {
         root.fill(&WHITE)?;
         let (width, _) = root.dim_in_pixel();
         let (map_area, side) = root.split_horizontally(width - SIDE_PANEL);
-        let (nrows, ncols) = (self.grid.nrows as f64, self.grid.ncols as f64);
+        let (nrows, ncols) = (self.grid.nrows() as f64, self.grid.ncols() as f64);
         let mut chart = ChartBuilder::on(&map_area)
             .caption(&self.title, (FAMILY, 28))
             .margin(12)
@@ -182,16 +182,16 @@ impl Figure for MapFigure<'_> {
 
         // The raster, at the plotting area's pixel size.
         let elev = self.grid.min_max().unwrap_or((0.0, 1.0));
-        let risk = self.world().map_or((0.0, 1.0), |w| finite_range(&w.risk_map));
+        let risk = self.layout().map_or((0.0, 1.0), |w| finite_range(w.risk_map()));
         let (pw, ph) = chart.plotting_area().dim_in_pixel();
         let (pw, ph) = (pw.max(1), ph.max(1));
         let mut buf = vec![0u8; (pw * ph * 3) as usize];
         let cols: Vec<usize> =
-            (0..pw).map(|x| (((x as f64 + 0.5) * ncols / pw as f64) as usize).min(self.grid.ncols - 1)).collect();
+            (0..pw).map(|x| (((x as f64 + 0.5) * ncols / pw as f64) as usize).min(self.grid.ncols() - 1)).collect();
         for y in 0..ph {
-            let r = (((y as f64 + 0.5) * nrows / ph as f64) as usize).min(self.grid.nrows - 1);
+            let r = (((y as f64 + 0.5) * nrows / ph as f64) as usize).min(self.grid.nrows() - 1);
             for (x, &c) in cols.iter().enumerate() {
-                let rgb = self.cell_colour(r * self.grid.ncols + c, elev, risk);
+                let rgb = self.cell_colour(r * self.grid.ncols() + c, elev, risk);
                 let o = ((y * pw) as usize + x) * 3;
                 buf[o..o + 3].copy_from_slice(&rgb);
             }
@@ -220,14 +220,14 @@ impl Figure for MapFigure<'_> {
                 chart.draw_series(LineSeries::new(points, colour.stroke_width(2)))?;
             }
         }
-        if let Some(w) = self.world() {
-            let g = &w.goal;
+        if let Some(w) = self.layout() {
+            let g = w.goal();
             let rect = [(g.cols.start as f64, -(g.rows.start as f64)), (g.cols.end as f64, -(g.rows.end as f64))];
             chart.draw_series(std::iter::once(Rectangle::new(rect, WHITE.stroke_width(5))))?;
             chart.draw_series(std::iter::once(Rectangle::new(rect, BLACK.stroke_width(2))))?;
             let (gx, gy) = ((rect[0].0 + rect[1].0) / 2.0, (rect[0].1 + rect[1].1) / 2.0);
             draw_goal(chart.plotting_area(), (gx, gy))?;
-            draw_start(chart.plotting_area(), centre(w.start))?;
+            draw_start(chart.plotting_area(), centre(w.start()))?;
         }
 
         // Side panel.
@@ -235,18 +235,18 @@ impl Figure for MapFigure<'_> {
         match self.layer {
             Layer::Terrain => colour_bar(&side, &TERRAIN_STOPS, elev, "elevation (m)")?,
             Layer::Risk(w) => {
-                let label = format!("mean failure probability p of a move (risk cost = {} p)", w.risk.risk_scale);
+                let label = format!("mean failure probability p of a move (risk cost = {} p)", w.risk().risk_scale);
                 colour_bar(&side, &RISK_STOPS, risk, &label)?
             }
             Layer::Regions(w) => {
-                let mut letters: Vec<u8> = w.cell_of_state.iter().map(|&i| w.letters[i as usize]).collect();
+                let mut letters: Vec<u8> = w.cell_of_state().iter().map(|&i| w.letters()[i as usize]).collect();
                 letters.sort_unstable();
                 letters.dedup();
                 let mut items: Vec<(LegendIcon, String)> = letters
                     .iter()
                     .map(|&l| (LegendIcon::Square(region_colour(l)), format!("region {}", l as char)))
                     .collect();
-                if w.state_of_cell.iter().any(Option::is_none) {
+                if w.state_of_cell().iter().any(Option::is_none) {
                     items.push((LegendIcon::Square(NO_DATA), "no data".into()));
                 }
                 items.push((LegendIcon::Start, "start".into()));
@@ -403,12 +403,12 @@ fn finite_range(v: &[f64]) -> (f64, f64) {
 /// Slopes are exaggerated so that the median grade becomes about 0.25 (between 1x and 10x): coarse
 /// resamplings of a terrain look as legible as the original. NaN where there is no data.
 fn hillshade(grid: &Grid, (dx, dy): (f64, f64)) -> Vec<f64> {
-    let (nr, nc) = (grid.nrows, grid.ncols);
-    let at = |r: usize, c: usize, fallback: f64| grid.values[r * nc + c].unwrap_or(fallback);
+    let (nr, nc) = (grid.nrows(), grid.ncols());
+    let at = |r: usize, c: usize, fallback: f64| grid.values()[r * nc + c].unwrap_or(fallback);
     let mut grads: Vec<(f64, f64)> = Vec::with_capacity(nr * nc);
     for r in 0..nr {
         for c in 0..nc {
-            let Some(h) = grid.values[r * nc + c] else {
+            let Some(h) = grid.values()[r * nc + c] else {
                 grads.push((f64::NAN, f64::NAN));
                 continue;
             };
@@ -476,7 +476,7 @@ pub fn plot_terrain(grid: &Grid, stem: &Path) -> Result<Vec<PathBuf>, Error> {
     let fig = MapFigure {
         grid,
         layer: Layer::Terrain,
-        title: format!("Terrain: {} x {} cells of {dx:.0} m x {dy:.0} m", grid.nrows, grid.ncols),
+        title: format!("Terrain: {} x {} cells of {dx:.0} m x {dy:.0} m", grid.nrows(), grid.ncols()),
         shade: hillshade(grid, (dx, dy)),
     };
     render(&fig, fig.size(), stem)
@@ -487,12 +487,12 @@ pub fn plot_terrain(grid: &Grid, stem: &Path) -> Result<Vec<PathBuf>, Error> {
 ///
 /// # Errors
 /// [`Error::Plot`] if a file cannot be drawn or written.
-pub fn plot_risk(world: &World, stem: &Path) -> Result<Vec<PathBuf>, Error> {
+pub fn plot_risk(layout: &Layout, stem: &Path) -> Result<Vec<PathBuf>, Error> {
     let fig = MapFigure {
-        grid: &world.elevation,
-        layer: Layer::Risk(world),
+        grid: layout.elevation(),
+        layer: Layer::Risk(layout),
         title: "Risk: mean failure probability of a move".into(),
-        shade: vec![1.0; world.nrows * world.ncols],
+        shade: vec![1.0; layout.nrows() * layout.ncols()],
     };
     render(&fig, fig.size(), stem)
 }
@@ -502,31 +502,32 @@ pub fn plot_risk(world: &World, stem: &Path) -> Result<Vec<PathBuf>, Error> {
 ///
 /// # Errors
 /// [`Error::Plot`] if a file cannot be drawn or written.
-pub fn plot_regions(world: &World, stem: &Path) -> Result<Vec<PathBuf>, Error> {
+pub fn plot_regions(layout: &Layout, stem: &Path) -> Result<Vec<PathBuf>, Error> {
     let fig = MapFigure {
-        grid: &world.elevation,
-        layer: Layer::Regions(world),
+        grid: layout.elevation(),
+        layer: Layer::Regions(layout),
         title: "Regions, start and goal".into(),
-        shade: hillshade(&world.elevation, world.cell_size_m),
+        shade: hillshade(layout.elevation(), layout.cell_size_m()),
     };
     render(&fig, fig.size(), stem)
 }
 
-/// Figure (d): trajectories (cell paths, e.g. from [`World::path_cells`]) drawn over the terrain through
+/// Figure (d): trajectories (cell paths, e.g. from [`Layout::path_cells`]) drawn over the terrain through
 /// the cell centres, with start and goal. Up to 6 paths get distinct colours (each shifted by a fraction of
 /// a cell so that shared stretches stay visible); more are drawn in one translucent colour, so that the figure
 /// shows where they concentrate. Writes `stem.png` and `stem.svg`.
 ///
 /// # Errors
 /// [`Error::Plot`] naming the trajectory and step if a path leaves the grid, or if a file cannot be written.
-pub fn plot_trajectories(world: &World, paths: &[Vec<Cell>], stem: &Path) -> Result<Vec<PathBuf>, Error> {
+pub fn plot_trajectories(layout: &Layout, paths: &[Vec<Cell>], stem: &Path) -> Result<Vec<PathBuf>, Error> {
+    let (nrows, ncols) = (layout.nrows(), layout.ncols());
     for (k, path) in paths.iter().enumerate() {
-        if let Some((i, c)) = path.iter().enumerate().find(|(_, c)| c.row >= world.nrows || c.col >= world.ncols) {
+        if let Some((i, c)) = path.iter().enumerate().find(|(_, c)| c.row >= nrows || c.col >= ncols) {
             return Err(Error::Plot {
                 file: with_ext(stem, "png").display().to_string(),
                 msg: format!(
-                    "trajectory {k} leaves the {} x {} grid at step {i}: cell (row {}, column {})",
-                    world.nrows, world.ncols, c.row, c.col
+                    "trajectory {k} leaves the {nrows} x {ncols} grid at step {i}: cell (row {}, column {})",
+                    c.row, c.col
                 ),
             });
         }
@@ -536,10 +537,10 @@ pub fn plot_trajectories(world: &World, paths: &[Vec<Cell>], stem: &Path) -> Res
         n => format!("{n} trajectories from start to goal"),
     };
     let fig = MapFigure {
-        grid: &world.elevation,
-        layer: Layer::Trajectories(world, paths),
+        grid: layout.elevation(),
+        layer: Layer::Trajectories(layout, paths),
         title,
-        shade: hillshade(&world.elevation, world.cell_size_m),
+        shade: hillshade(layout.elevation(), layout.cell_size_m()),
     };
     render(&fig, fig.size(), stem)
 }
@@ -679,7 +680,7 @@ pub fn plot_loglog(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Rect, Region, WorldConfig, build_world};
+    use crate::{Rect, Region, World, WorldConfig, build_world};
     use lcmdp::{ChoiceId, StateId};
     use std::collections::BinaryHeap;
 
@@ -706,20 +707,20 @@ mod tests {
     /// Minimum-risk path from the start to the goal (Dijkstra on the risk cost of the intended moves), as
     /// states: an independent way to get a plausible route for the figures and the calibration below.
     fn min_risk_path(w: &World) -> Vec<StateId> {
-        let m = &w.model;
+        let m = &w.model();
         let risk = m.cost_id("risk").unwrap();
         let n = m.num_states();
         let (mut dist, mut prev) = (vec![f64::INFINITY; n], vec![u32::MAX; n]);
         let s0 = m.initial()[0].0;
         dist[s0.as_usize()] = 0.0;
         let mut heap = BinaryHeap::new();
-        heap.push((std::cmp::Reverse(0u64), s0.0));
+        heap.push((std::cmp::Reverse(0u64), s0.as_u32()));
         while let Some((std::cmp::Reverse(d), s)) = heap.pop() {
             let d = f64::from_bits(d);
-            if d > dist[s as usize] || m.is_goal(StateId(s)) {
+            if d > dist[s as usize] || m.is_goal(StateId::from_u32(s)) {
                 continue;
             }
-            for c in m.choice_range(StateId(s)) {
+            for c in m.choice_range(StateId::from_u32(s)) {
                 let c = ChoiceId::new(c);
                 let (ts, ps) = m.successors(c);
                 let (&t, _) = ts.iter().zip(ps).max_by(|a, b| a.1.total_cmp(b.1)).unwrap();
@@ -733,8 +734,8 @@ mod tests {
         }
         let goal = (0..n).filter(|&s| m.is_goal(StateId::new(s))).min_by(|&a, &b| dist[a].total_cmp(&dist[b])).unwrap();
         let mut path = vec![StateId::new(goal)];
-        while path.last().unwrap().0 != s0.0 {
-            path.push(StateId(prev[path.last().unwrap().as_usize()]));
+        while *path.last().unwrap() != s0 {
+            path.push(StateId::from_u32(prev[path.last().unwrap().as_usize()]));
         }
         path.reverse();
         path
@@ -743,7 +744,7 @@ mod tests {
     /// Simulated trajectories of the policy "take the move of the minimum-risk path from here" (re-planned
     /// from each cell by following `next`), with the model's own failure outcomes; a tiny LCG for randomness.
     fn simulate(w: &World, next: &[Option<ChoiceId>], runs: usize, seed: u64) -> Vec<Vec<Cell>> {
-        let m = &w.model;
+        let m = &w.model();
         let mut x = seed;
         let mut rand = || {
             x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
@@ -764,7 +765,7 @@ mod tests {
                         u -= ps[k];
                         k += 1;
                     }
-                    s = StateId(ts[k]);
+                    s = StateId::from_u32(ts[k]);
                     path.push(w.cell(s));
                 }
                 path
@@ -803,11 +804,12 @@ mod tests {
         let w = build_world(&g, &cfg).unwrap();
         let dir = out_dir("small");
         check_files(&plot_terrain(&g, &dir.join("terrain")).unwrap(), 5_000);
-        check_files(&plot_risk(&w, &dir.join("risk")).unwrap(), 5_000);
-        check_files(&plot_regions(&w, &dir.join("regions")).unwrap(), 5_000);
+        check_files(&plot_risk(w.layout(), &dir.join("risk")).unwrap(), 5_000);
+        check_files(&plot_regions(w.layout(), &dir.join("regions")).unwrap(), 5_000);
         let path = vec![Cell::new(0, 3), Cell::new(0, 2), Cell::new(0, 1), Cell::new(0, 0), Cell::new(1, 0)];
-        check_files(&plot_trajectories(&w, std::slice::from_ref(&path), &dir.join("paths")).unwrap(), 5_000);
-        let err = plot_trajectories(&w, &[path, vec![Cell::new(7, 0)]], &dir.join("bad")).unwrap_err().to_string();
+        check_files(&plot_trajectories(w.layout(), std::slice::from_ref(&path), &dir.join("paths")).unwrap(), 5_000);
+        let err =
+            plot_trajectories(w.layout(), &[path, vec![Cell::new(7, 0)]], &dir.join("bad")).unwrap_err().to_string();
         assert!(err.contains("trajectory 1 leaves the 3 x 4 grid at step 0: cell (row 7, column 0)"), "{err}");
         let err = plot_terrain(&g, Path::new("/nonexistent-dir/terrain")).unwrap_err().to_string();
         assert!(err.starts_with("figure /nonexistent-dir/terrain.png: "), "{err}");
@@ -817,18 +819,18 @@ mod tests {
     #[test]
     fn demo_on_the_shipped_map() {
         let w = paper_world();
-        assert_eq!((w.nrows, w.ncols, w.model.num_states()), (50, 51, 2550));
+        assert_eq!((w.layout().nrows(), w.layout().ncols(), w.model().num_states()), (50, 51, 2550));
         let path = min_risk_path(&w);
         // Calibration of the default RiskModel: the minimum-risk route pays a few units of risk per step,
         // the magnitude of the paper (486.1 risk over 122.5 steps, about 4 per step).
-        let risk = w.model.cost_id("risk").unwrap();
+        let risk = w.model().cost_id("risk").unwrap();
         let (mut total, mut steps) = (0.0, 0);
         for pair in path.windows(2) {
-            let c = w.model.choice_range(pair[0]).find(|&c| {
-                let (ts, ps) = w.model.successors(ChoiceId::new(c));
-                ts.iter().zip(ps).max_by(|a, b| a.1.total_cmp(b.1)).unwrap().0 == &pair[1].0
+            let c = w.model().choice_range(pair[0]).find(|&c| {
+                let (ts, ps) = w.model().successors(ChoiceId::new(c));
+                ts.iter().zip(ps).max_by(|a, b| a.1.total_cmp(b.1)).unwrap().0 == &pair[1].as_u32()
             });
-            total += w.model.cost(ChoiceId::new(c.unwrap()), risk);
+            total += w.model().cost(ChoiceId::new(c.unwrap()), risk);
             steps += 1;
         }
         let per_step = total / steps as f64;
@@ -836,7 +838,7 @@ mod tests {
         assert!(steps >= 99 && (1.5..10.0).contains(&per_step), "{steps} steps, {per_step} per step");
         // Policy for the simulation: from each state on the path, its move along the path; elsewhere, the
         // move that gets closest (Manhattan) to the goal.
-        let m = &w.model;
+        let m = &w.model();
         let goal = Cell::new(49, 0);
         let mut next: Vec<Option<ChoiceId>> = (0..m.num_states())
             .map(|s| {
@@ -845,7 +847,7 @@ mod tests {
                     .min_by_key(|&c| {
                         let (ts, ps) = m.successors(ChoiceId::new(c));
                         let t = ts.iter().zip(ps).max_by(|a, b| a.1.total_cmp(b.1)).unwrap().0;
-                        let tc = w.cell(StateId(*t));
+                        let tc = w.cell(StateId::from_u32(*t));
                         tc.row.abs_diff(goal.row) + tc.col.abs_diff(goal.col)
                     })
                     .map(ChoiceId::new)
@@ -854,19 +856,19 @@ mod tests {
         for pair in path.windows(2) {
             next[pair[0].as_usize()] = m.choice_range(pair[0]).map(ChoiceId::new).find(|&c| {
                 let (ts, ps) = m.successors(c);
-                ts.iter().zip(ps).max_by(|a, b| a.1.total_cmp(b.1)).unwrap().0 == &pair[1].0
+                ts.iter().zip(ps).max_by(|a, b| a.1.total_cmp(b.1)).unwrap().0 == &pair[1].as_u32()
             });
         }
         let paths = simulate(&w, &next, 5, 7);
         assert!(paths.iter().all(|p| *p.last().unwrap() == goal));
 
         let dir = out_dir("demo");
-        check_files(&plot_terrain(&w.elevation, &dir.join("terrain")).unwrap(), 50_000);
-        check_files(&plot_risk(&w, &dir.join("risk")).unwrap(), 20_000);
-        check_files(&plot_regions(&w, &dir.join("regions")).unwrap(), 20_000);
-        check_files(&plot_trajectories(&w, &paths, &dir.join("trajectories")).unwrap(), 50_000);
+        check_files(&plot_terrain(w.layout().elevation(), &dir.join("terrain")).unwrap(), 50_000);
+        check_files(&plot_risk(w.layout(), &dir.join("risk")).unwrap(), 20_000);
+        check_files(&plot_regions(w.layout(), &dir.join("regions")).unwrap(), 20_000);
+        check_files(&plot_trajectories(w.layout(), &paths, &dir.join("trajectories")).unwrap(), 50_000);
         let many = simulate(&w, &next, 60, 11);
-        check_files(&plot_trajectories(&w, &many, &dir.join("many")).unwrap(), 50_000);
+        check_files(&plot_trajectories(w.layout(), &many, &dir.join("many")).unwrap(), 50_000);
         // Full-resolution terrain too (344 x 403 cells).
         let full =
             Grid::read_asc(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/maps/jacksboro_fault_dem.asc"))

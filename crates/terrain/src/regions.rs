@@ -2,7 +2,7 @@
 
 use std::ops::Range;
 
-use crate::{Error, Grid};
+use crate::{ConfigError, Error, Grid, LetterSource, RectSource};
 
 /// A cell of a grid: row 0 is north, column 0 west.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -76,13 +76,9 @@ impl Rect {
     }
 
     /// Checks that the rectangle is non-empty and inside a `nrows x ncols` grid; `what` names it in the error.
-    pub(crate) fn check(&self, nrows: usize, ncols: usize, what: &str) -> Result<(), Error> {
+    pub(crate) fn check(&self, nrows: usize, ncols: usize, what: RectSource) -> Result<(), Error> {
         if self.is_empty() || self.rows.end > nrows || self.cols.end > ncols {
-            return Err(Error::Config(format!(
-                "{what} covers rows {:?} and columns {:?}, expected a non-empty rectangle inside the {nrows} x \
-                 {ncols} grid",
-                self.rows, self.cols
-            )));
+            return Err(ConfigError::Rect { what, rect: self.clone(), nrows, ncols }.into());
         }
         Ok(())
     }
@@ -126,12 +122,8 @@ impl Default for Regions {
     }
 }
 
-fn check_letter(c: char, what: &str) -> Result<u8, Error> {
-    if c.is_ascii_alphabetic() {
-        Ok(c as u8)
-    } else {
-        Err(Error::Config(format!("{what} is '{c}', expected an ASCII letter (A-Z, a-z)")))
-    }
+fn check_letter(c: char, what: LetterSource) -> Result<u8, Error> {
+    if c.is_ascii_alphabetic() { Ok(c as u8) } else { Err(ConfigError::Letter { what, found: c }.into()) }
 }
 
 impl Regions {
@@ -141,38 +133,33 @@ impl Regions {
     /// [`Error::Config`] if a letter is not an ASCII letter, a rectangle is empty or leaves the grid, the
     /// raster has another size, or a raster cell holds a code that is not an integer or not in `codes`.
     pub fn assign(&self, nrows: usize, ncols: usize) -> Result<Vec<u8>, Error> {
-        let default = check_letter(self.default_letter, "the default region letter")?;
+        let default = check_letter(self.default_letter, LetterSource::Default)?;
         let mut letters = vec![default; nrows * ncols];
         if let Some(raster) = &self.raster {
             let g = &raster.grid;
-            if (g.nrows, g.ncols) != (nrows, ncols) {
-                return Err(Error::Config(format!(
-                    "the label raster has {} x {} cells, expected {nrows} x {ncols} like the terrain",
-                    g.nrows, g.ncols
-                )));
+            if (g.nrows(), g.ncols()) != (nrows, ncols) {
+                return Err(ConfigError::RasterSize { found: (g.nrows(), g.ncols()), expected: (nrows, ncols) }.into());
             }
             let mut table: Vec<(i64, u8)> = Vec::with_capacity(raster.codes.len());
             for &(code, letter) in &raster.codes {
-                table.push((code, check_letter(letter, &format!("the letter of raster code {code}"))?));
+                table.push((code, check_letter(letter, LetterSource::RasterCode(code))?));
             }
-            for (i, v) in g.values.iter().enumerate() {
+            for (i, v) in g.values().iter().enumerate() {
                 let Some(v) = *v else { continue };
                 let (row, col) = (i / ncols, i % ncols);
                 let letter = (v.fract() == 0.0)
                     .then(|| table.iter().find(|&&(c, _)| c as f64 == v))
                     .flatten()
                     .ok_or_else(|| {
-                        let known: Vec<i64> = table.iter().map(|&(c, _)| c).collect();
-                        Error::Config(format!(
-                            "label raster cell (row {row}, column {col}) holds {v}, expected one of the codes {known:?}"
-                        ))
+                        let codes: Vec<i64> = table.iter().map(|&(c, _)| c).collect();
+                        Error::from(ConfigError::RasterCode { cell: Cell::new(row, col), value: v, codes })
                     })?;
                 letters[i] = letter.1;
             }
         }
         for (k, region) in self.rects.iter().enumerate() {
-            let letter = check_letter(region.letter, &format!("the letter of region rectangle {k}"))?;
-            region.rect.check(nrows, ncols, &format!("region rectangle {k} ('{}')", region.letter))?;
+            let letter = check_letter(region.letter, LetterSource::Region(k))?;
+            region.rect.check(nrows, ncols, RectSource::Region { index: k, letter: region.letter })?;
             for r in region.rect.rows.clone() {
                 letters[r * ncols + region.rect.cols.start..r * ncols + region.rect.cols.end].fill(letter);
             }

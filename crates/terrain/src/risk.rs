@@ -1,6 +1,6 @@
 //! The risk model: how likely a move fails, given the slope it climbs or descends.
 
-use crate::Error;
+use crate::{ConfigError, Error};
 
 /// The failure model of a move between neighbouring cells, and the scale of the risk cost.
 ///
@@ -50,8 +50,8 @@ impl RiskModel {
     /// # Errors
     /// [`Error::Config`] naming the parameter and the range expected.
     pub fn validate(&self) -> Result<(), Error> {
-        let bad = |name: &str, v: f64, expected: &str| {
-            Err(Error::Config(format!("risk model: {name} is {v}, expected {expected}")))
+        let bad = |field: &'static str, value: f64, expected: &'static str| {
+            Err(ConfigError::RiskModel { field, value, expected }.into())
         };
         if !(self.p_min.is_finite() && (0.0..1.0).contains(&self.p_min)) {
             return bad("p_min", self.p_min, "a probability in [0, 1)");

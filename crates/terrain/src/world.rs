@@ -2,7 +2,7 @@
 
 use lcmdp::{ActionId, Labels, Lcmdp, LcmdpParts, PropId, StateId, SymbolId};
 
-use crate::{Cell, Error, Grid, Rect, Regions, RiskModel};
+use crate::{Cell, ConfigError, Error, Grid, Rect, RectSource, Regions, RiskModel};
 
 /// The four moves, in the order their choices appear in every state: name, row step, column step.
 pub const MOVES: [(&str, isize, isize); 4] = [("up", -1, 0), ("down", 1, 0), ("left", 0, -1), ("right", 0, 1)];
@@ -29,7 +29,8 @@ impl WorldConfig {
     }
 }
 
-/// A grid world over a terrain: the model and the maps between cells and states.
+/// A grid world over a terrain: the model and its [`Layout`] (the maps between cells and states, and what
+/// the figures need).
 ///
 /// States are the usable cells, numbered row-major (north to south, west to east). A cell is not a state if
 /// it has no elevation (an obstacle) or, unless it is a goal cell, if none of its 4-neighbours is usable (an
@@ -38,33 +39,100 @@ impl WorldConfig {
 pub struct World {
     /// The model: costs `risk` and `length`, actions `up`, `down`, `left`, `right`, propositions the region
     /// letters, `init` (the start) and `goal`.
-    pub model: Lcmdp,
-    /// Rows of the grid.
-    pub nrows: usize,
-    /// Columns of the grid.
-    pub ncols: usize,
-    /// The state of each cell (row-major), `None` for obstacles and isolated cells.
-    pub state_of_cell: Vec<Option<StateId>>,
-    /// The cell (row-major index) of each state.
-    pub cell_of_state: Vec<u32>,
-    /// Per cell: the mean failure probability of its moves (goal cells included), NaN where there is no state.
-    pub risk_map: Vec<f64>,
-    /// Per cell: its region letter (an ASCII byte), also for cells that are not states.
-    pub letters: Vec<u8>,
-    /// The start cell.
-    pub start: Cell,
-    /// The goal rectangle (its usable cells are the goal states).
-    pub goal: Rect,
-    /// The terrain the world was built on.
-    pub elevation: Grid,
-    /// The ground size of a cell in metres, (east-west, north-south).
-    pub cell_size_m: (f64, f64),
-    /// The risk model the costs were computed with.
-    pub risk: RiskModel,
+    model: Lcmdp,
+    /// Everything else.
+    layout: Layout,
 }
 
 impl World {
+    /// The model: costs `risk` and `length`, actions `up`, `down`, `left`, `right`, propositions the region
+    /// letters, `init` (the start) and `goal`.
+    #[inline]
+    pub fn model(&self) -> &Lcmdp {
+        &self.model
+    }
+
+    /// The layout: cells and states, risk map, region letters, start, goal, terrain.
+    #[inline]
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    /// The model and the layout, separately (to hand the model to a pipeline and keep the layout for the
+    /// figures).
+    pub fn into_parts(self) -> (Lcmdp, Layout) {
+        (self.model, self.layout)
+    }
+
+    /// The cell of state `s` (see [`Layout::cell`]).
+    #[inline]
+    pub fn cell(&self, s: StateId) -> Cell {
+        self.layout.cell(s)
+    }
+
+    /// The state of cell `c`, if it is one (see [`Layout::state`]).
+    #[inline]
+    pub fn state(&self, c: Cell) -> Option<StateId> {
+        self.layout.state(c)
+    }
+
+    /// The cells of a sequence of states (see [`Layout::path_cells`]).
+    pub fn path_cells(&self, states: &[StateId]) -> Vec<Cell> {
+        self.layout.path_cells(states)
+    }
+}
+
+/// The layout of a [`World`]: the grid, the maps between its cells and the model's states, and what the
+/// figures of [`crate::plot`] draw (risk map, region letters, start, goal, terrain).
+#[derive(Clone, Debug)]
+pub struct Layout {
+    /// Rows of the grid.
+    nrows: usize,
+    /// Columns of the grid.
+    ncols: usize,
+    /// The state of each cell (row-major), `None` for obstacles and isolated cells.
+    state_of_cell: Vec<Option<StateId>>,
+    /// The cell (row-major index) of each state.
+    cell_of_state: Vec<u32>,
+    /// Per cell: the mean failure probability of its moves (goal cells included), NaN where there is no state.
+    risk_map: Vec<f64>,
+    /// Per cell: its region letter (an ASCII byte), also for cells that are not states.
+    letters: Vec<u8>,
+    /// The start cell.
+    start: Cell,
+    /// The goal rectangle (its usable cells are the goal states).
+    goal: Rect,
+    /// The terrain the world was built on.
+    elevation: Grid,
+    /// The ground size of a cell in metres, (east-west, north-south).
+    cell_size_m: (f64, f64),
+    /// The risk model the costs were computed with.
+    risk: RiskModel,
+}
+
+impl Layout {
+    /// Rows of the grid.
+    #[inline]
+    pub fn nrows(&self) -> usize {
+        self.nrows
+    }
+
+    /// Columns of the grid.
+    #[inline]
+    pub fn ncols(&self) -> usize {
+        self.ncols
+    }
+
+    /// The number of states (usable cells).
+    #[inline]
+    pub fn num_states(&self) -> usize {
+        self.cell_of_state.len()
+    }
+
     /// The cell of state `s`.
+    ///
+    /// # Panics
+    /// If `s` is not a state of the world.
     pub fn cell(&self, s: StateId) -> Cell {
         let i = self.cell_of_state[s.as_usize()] as usize;
         Cell::new(i / self.ncols, i % self.ncols)
@@ -76,8 +144,64 @@ impl World {
     }
 
     /// The cells of a sequence of states (a simulated trajectory), for [`crate::plot::plot_trajectories`].
+    ///
+    /// # Panics
+    /// If a state is not a state of the world.
     pub fn path_cells(&self, states: &[StateId]) -> Vec<Cell> {
         states.iter().map(|&s| self.cell(s)).collect()
+    }
+
+    /// Per cell (row-major): the mean failure probability of its moves (goal cells included), NaN where there
+    /// is no state.
+    #[inline]
+    pub fn risk_map(&self) -> &[f64] {
+        &self.risk_map
+    }
+
+    /// Per cell (row-major): its region letter (an ASCII byte), also for cells that are not states.
+    #[inline]
+    pub fn letters(&self) -> &[u8] {
+        &self.letters
+    }
+
+    /// The start cell.
+    #[inline]
+    pub fn start(&self) -> Cell {
+        self.start
+    }
+
+    /// The goal rectangle (its usable cells are the goal states).
+    #[inline]
+    pub fn goal(&self) -> &Rect {
+        &self.goal
+    }
+
+    /// The terrain the world was built on.
+    #[inline]
+    pub fn elevation(&self) -> &Grid {
+        &self.elevation
+    }
+
+    /// The ground size of a cell in metres, (east-west, north-south).
+    #[inline]
+    pub fn cell_size_m(&self) -> (f64, f64) {
+        self.cell_size_m
+    }
+
+    /// The risk model the costs were computed with.
+    #[inline]
+    pub fn risk(&self) -> &RiskModel {
+        &self.risk
+    }
+
+    /// The state of each cell (row-major), `None` for obstacles and isolated cells.
+    pub(crate) fn state_of_cell(&self) -> &[Option<StateId>] {
+        &self.state_of_cell
+    }
+
+    /// The cell (row-major index) of each state.
+    pub(crate) fn cell_of_state(&self) -> &[u32] {
+        &self.cell_of_state
     }
 }
 
@@ -100,28 +224,23 @@ impl World {
 /// obstacle or isolated, a goal rectangle outside the grid or without a usable cell, or no goal reachable
 /// from the start; [`Error::Model`] if the model fails validation otherwise.
 pub fn build_world(grid: &Grid, config: &WorldConfig) -> Result<World, Error> {
-    let (nrows, ncols) = (grid.nrows, grid.ncols);
+    let (nrows, ncols) = (grid.nrows(), grid.ncols());
     let n_cells = nrows * ncols;
-    if grid.values.len() != n_cells {
-        return Err(Error::Grid(format!("{} values for a {nrows} x {ncols} grid", grid.values.len())));
-    }
+    let heights = grid.values();
     config.risk.validate()?;
     let (dx, dy) = config.cell_size_m.unwrap_or_else(|| grid.cell_metres());
     if !(dx.is_finite() && dx > 0.0 && dy.is_finite() && dy > 0.0) {
-        return Err(Error::Config(format!("cell size is {dx} m x {dy} m, expected positive numbers")));
+        return Err(ConfigError::CellSize { dx, dy }.into());
     }
     let letters = config.regions.assign(nrows, ncols)?;
     let start = config.start;
     if start.row >= nrows || start.col >= ncols {
-        return Err(Error::Config(format!(
-            "start cell (row {}, column {}) is outside the {nrows} x {ncols} grid",
-            start.row, start.col
-        )));
+        return Err(ConfigError::StartOutside { start, nrows, ncols }.into());
     }
-    config.goal.check(nrows, ncols, "the goal rectangle")?;
+    config.goal.check(nrows, ncols, RectSource::Goal)?;
 
     // Usable cells: data, and a usable neighbour unless a goal cell.
-    let valid = |r: usize, c: usize| grid.values[r * ncols + c].is_some();
+    let valid = |r: usize, c: usize| heights[r * ncols + c].is_some();
     let neighbour = |r: usize, c: usize, (dr, dc): (isize, isize)| -> Option<(usize, usize)> {
         let (r2, c2) = (r.checked_add_signed(dr)?, c.checked_add_signed(dc)?);
         (r2 < nrows && c2 < ncols && valid(r2, c2)).then_some((r2, c2))
@@ -137,11 +256,13 @@ pub fn build_world(grid: &Grid, config: &WorldConfig) -> Result<World, Error> {
             }
         }
     }
-    let cell_name = |c: Cell| format!("(row {}, column {})", c.row, c.col);
     let Some(start_state) = state_of_cell[start.row * ncols + start.col] else {
-        let why =
-            if valid(start.row, start.col) { "isolated (no usable 4-neighbour)" } else { "an obstacle (no data)" };
-        return Err(Error::Config(format!("start cell {} is {why}", cell_name(start))));
+        return Err(if valid(start.row, start.col) {
+            ConfigError::StartIsolated { start }
+        } else {
+            ConfigError::StartObstacle { start }
+        }
+        .into());
     };
     let n = cell_of_state.len();
     let mut goal = vec![false; n];
@@ -153,10 +274,7 @@ pub fn build_world(grid: &Grid, config: &WorldConfig) -> Result<World, Error> {
         }
     }
     if !goal.iter().any(|&g| g) {
-        return Err(Error::Config(format!(
-            "the goal rectangle (rows {:?}, columns {:?}) has no usable cell: all are obstacles",
-            config.goal.rows, config.goal.cols
-        )));
+        return Err(ConfigError::GoalUnusable { goal: config.goal.clone() }.into());
     }
 
     // Choices. Neighbours in increasing state order (up, left, right, down under row-major numbering), so
@@ -173,16 +291,16 @@ pub fn build_world(grid: &Grid, config: &WorldConfig) -> Result<World, Error> {
     let mut risk_map = vec![f64::NAN; n_cells];
     for (s, &cell) in cell_of_state.iter().enumerate() {
         let (r, c) = (cell as usize / ncols, cell as usize % ncols);
-        let h = grid.values[cell as usize].expect("states have data");
+        let h = heights[cell as usize].expect("states have data");
         // Per move: target state and failure probability.
         let mut targets: [Option<(u32, f64)>; 4] = [None; 4];
         let mut k = 0usize;
         for (m, &(_, dr, dc)) in MOVES.iter().enumerate() {
             if let Some((r2, c2)) = neighbour(r, c, (dr, dc)) {
                 if let Some(t) = state_of_cell[r2 * ncols + c2] {
-                    let h2 = grid.values[r2 * ncols + c2].expect("states have data");
+                    let h2 = heights[r2 * ncols + c2].expect("states have data");
                     let run = if dr != 0 { dy } else { dx };
-                    targets[m] = Some((t.0, config.risk.p_fail(h2 - h, run)));
+                    targets[m] = Some((t.as_u32(), config.risk.p_fail(h2 - h, run)));
                     k += 1;
                 }
             }
@@ -226,14 +344,10 @@ pub fn build_world(grid: &Grid, config: &WorldConfig) -> Result<World, Error> {
         goal,
     };
     let model = Lcmdp::from_parts(parts).map_err(|e| match e {
-        lcmdp::Error::GoalUnreachable(_) => Error::Config(format!(
-            "no goal cell is reachable from the start cell {}: obstacles cut it off",
-            cell_name(start)
-        )),
+        lcmdp::Error::GoalUnreachable(_) => ConfigError::GoalUnreachable { start }.into(),
         e => Error::Model(e),
     })?;
-    Ok(World {
-        model,
+    let layout = Layout {
         nrows,
         ncols,
         state_of_cell,
@@ -245,7 +359,8 @@ pub fn build_world(grid: &Grid, config: &WorldConfig) -> Result<World, Error> {
         elevation: grid.clone(),
         cell_size_m: (dx, dy),
         risk: config.risk,
-    })
+    };
+    Ok(World { model, layout })
 }
 
 /// The labelling: propositions are the region letters that occur (sorted), then `init` and `goal`; symbols
@@ -275,7 +390,7 @@ fn build_labels(letters: &[u8], cell_of_state: &[u32], start: StateId, goal: &[b
         let key = letter * 4 + 2 * usize::from(is_goal) + usize::from(is_init);
         if symbol_of_key[key] == u32::MAX {
             symbol_of_key[key] = symbols.len() as u32;
-            let mut set = vec![PropId(prop_of_letter[letter])];
+            let mut set = vec![PropId::from_u32(prop_of_letter[letter])];
             if is_init {
                 set.push(init);
             }
@@ -284,7 +399,7 @@ fn build_labels(letters: &[u8], cell_of_state: &[u32], start: StateId, goal: &[b
             }
             symbols.push(set);
         }
-        state_symbol.push(SymbolId(symbol_of_key[key]));
+        state_symbol.push(SymbolId::from_u32(symbol_of_key[key]));
     }
     Ok(Labels::from_parts(props, symbols, state_symbol)?)
 }
@@ -297,7 +412,7 @@ mod tests {
 
     /// Transition row of choice `c` as (state, probability) pairs.
     fn row(w: &World, c: usize) -> Vec<(u32, f64)> {
-        let (t, p) = w.model.successors(ChoiceId::new(c));
+        let (t, p) = w.model().successors(ChoiceId::new(c));
         t.iter().copied().zip(p.iter().copied()).collect()
     }
 
@@ -331,53 +446,53 @@ mod tests {
     #[test]
     fn three_by_three_transition_rows_by_hand() {
         let w = three_by_three();
-        let m = &w.model;
+        let m = &w.model();
         assert_eq!((m.num_states(), m.num_choices()), (9, 2 + 3 + 2 + 3 + 4 + 3 + 2 + 3));
         // State 0 (corner, flat to both neighbours): moves down (to 3) and right (to 1), k = 2,
         // p = p_min = 0.1. down: 3 gets 1 - 0.1 + 0.05 = 0.95, 1 gets 0.05.
-        assert_eq!(m.choice_range(StateId(0)), 0..2);
-        assert_eq!(m.action_name(ChoiceId(0)), "down");
+        assert_eq!(m.choice_range(StateId::new(0)), 0..2);
+        assert_eq!(m.action_name(ChoiceId::new(0)), "down");
         assert!(close(&row(&w, 0), &[(1, 0.05), (3, 0.95)]));
-        assert_eq!(m.action_name(ChoiceId(1)), "right");
+        assert_eq!(m.action_name(ChoiceId::new(1)), "right");
         assert!(close(&row(&w, 1), &[(1, 0.95), (3, 0.05)]));
-        assert!((m.cost(ChoiceId(0), CostId(0)) - 1.0).abs() < 1e-12); // risk 10 * 0.1
-        assert_eq!(m.cost(ChoiceId(0), CostId(1)), 1.0);
+        assert!((m.cost(ChoiceId::new(0), CostId::new(0)) - 1.0).abs() < 1e-12); // risk 10 * 0.1
+        assert_eq!(m.cost(ChoiceId::new(0), CostId::new(1)), 1.0);
         // State 1 (top middle): up is off the grid; down to 4 climbs 10 m over 10 m, grade 1:
         // p = min(0.5, 0.1 + 0.2 * 1) = 0.3; left (0) and right (2) are flat, p = 0.1; k = 3.
-        let c = m.choice_range(StateId(1));
+        let c = m.choice_range(StateId::new(1));
         let names: Vec<&str> = c.clone().map(|c| m.action_name(ChoiceId::new(c))).collect();
         assert_eq!(names, ["down", "left", "right"]);
         // down: 4 gets 0.7 + 0.1 = 0.8, 0 and 2 get 0.1 each.
         assert!(close(&row(&w, c.start), &[(0, 0.1), (2, 0.1), (4, 0.8)]));
         // left: 0 gets 0.9 + 0.1/3, the others 0.1/3.
         assert!(close(&row(&w, c.start + 1), &[(0, 0.9 + 0.1 / 3.0), (2, 0.1 / 3.0), (4, 0.1 / 3.0)]));
-        assert!((m.cost(ChoiceId::new(c.start), CostId(0)) - 3.0).abs() < 1e-12);
+        assert!((m.cost(ChoiceId::new(c.start), CostId::new(0)) - 3.0).abs() < 1e-12);
         // State 4 (centre, 10 m): all four neighbours at 0 m, grade 1, p = 0.3 each, k = 4.
         // up: 1 gets 0.7 + 0.075 = 0.775, 3, 5, 7 get 0.075.
-        let c = m.choice_range(StateId(4));
+        let c = m.choice_range(StateId::new(4));
         assert_eq!(c.len(), 4);
         assert!(close(&row(&w, c.start), &[(1, 0.775), (3, 0.075), (5, 0.075), (7, 0.075)]));
         // State 5 (right middle, 0 m): down to 8 climbs 20 m: 0.1 + 0.2 * 2 = 0.5 = p_max; up to 2 flat (0.1);
         // left to 4 climbs 10 m (0.3). k = 3. down: 8 gets 0.5 + 0.5/3, 2 and 4 get 0.5/3.
-        let c = m.choice_range(StateId(5));
+        let c = m.choice_range(StateId::new(5));
         let names: Vec<&str> = c.clone().map(|c| m.action_name(ChoiceId::new(c))).collect();
         assert_eq!(names, ["up", "down", "left"]);
         assert!(close(&row(&w, c.start + 1), &[(2, 0.5 / 3.0), (4, 0.5 / 3.0), (8, 0.5 + 0.5 / 3.0)]));
         // Goal state 8 absorbs: no choice.
-        assert!(m.is_goal(StateId(8)) && m.choice_range(StateId(8)).is_empty());
+        assert!(m.is_goal(StateId::new(8)) && m.choice_range(StateId::new(8)).is_empty());
         // Risk map: the mean p of the moves. State 5: (0.1 + 0.5 + 0.3) / 3 = 0.3; goal 8: both moves descend
         // 20 m (0.5); centre 0.3.
-        assert!((w.risk_map[5] - 0.3).abs() < 1e-12);
-        assert!((w.risk_map[8] - 0.5).abs() < 1e-12);
-        assert!((w.risk_map[4] - 0.3).abs() < 1e-12);
+        assert!((w.layout.risk_map[5] - 0.3).abs() < 1e-12);
+        assert!((w.layout.risk_map[8] - 0.5).abs() < 1e-12);
+        assert!((w.layout.risk_map[4] - 0.3).abs() < 1e-12);
     }
 
     #[test]
     fn three_by_three_labels() {
         let w = three_by_three();
-        let l = w.model.labels();
+        let l = w.model().labels();
         assert_eq!(l.props(), ["A", "D", "init", "goal"]);
-        let names = |s: u32| l.state_props(StateId(s)).collect::<Vec<_>>();
+        let names = |s: u32| l.state_props(StateId::from_u32(s)).collect::<Vec<_>>();
         assert_eq!(names(0), ["A", "init"]);
         assert_eq!(names(1), ["A"]);
         assert_eq!(names(4), ["D"]);
@@ -385,7 +500,7 @@ mod tests {
         // Symbols: {A,init}, {A}, {D}, {D,goal}.
         assert_eq!(l.symbols().len(), 4);
         assert_eq!(l.region_letters().unwrap(), b"AADD".to_vec());
-        assert_eq!(w.model.initial(), &[(StateId(0), 1.0)]);
+        assert_eq!(w.model().initial(), &[(StateId::new(0), 1.0)]);
     }
 
     #[test]
@@ -401,20 +516,20 @@ mod tests {
         )
         .unwrap();
         let w = build_world(&g, &WorldConfig::new(Cell::new(0, 0), Rect::cell(Cell::new(2, 2)))).unwrap();
-        assert_eq!(w.cell_of_state, vec![0, 3, 4, 6, 7, 8]);
-        assert_eq!(w.state_of_cell[2], None);
-        assert_eq!(w.state(Cell::new(1, 1)), Some(StateId(2)));
-        assert_eq!(w.cell(StateId(2)), Cell::new(1, 1));
-        assert!(w.risk_map[1].is_nan() && w.risk_map[2].is_nan());
+        assert_eq!(w.layout.cell_of_state, vec![0, 3, 4, 6, 7, 8]);
+        assert_eq!(w.layout.state_of_cell[2], None);
+        assert_eq!(w.state(Cell::new(1, 1)), Some(StateId::new(2)));
+        assert_eq!(w.cell(StateId::new(2)), Cell::new(1, 1));
+        assert!(w.layout.risk_map[1].is_nan() && w.layout.risk_map[2].is_nan());
         // State 0 (cell (0,0)) has only "down" (right is an obstacle), which always lands on cell (1, 0).
-        assert_eq!(w.model.choice_range(StateId(0)).len(), 1);
+        assert_eq!(w.model().choice_range(StateId::new(0)).len(), 1);
         assert!(close(&row(&w, 0), &[(1, 1.0)]));
         // State 2, cell (1, 1): up and right are obstacles; down, left: k = 2.
         let names: Vec<&str> =
-            w.model.choice_range(StateId(2)).map(|c| w.model.action_name(ChoiceId::new(c))).collect();
+            w.model().choice_range(StateId::new(2)).map(|c| w.model().action_name(ChoiceId::new(c))).collect();
         assert_eq!(names, ["down", "left"]);
         // Every successor of every choice is a state, and rows sum to 1 (the model validated).
-        assert_eq!(w.path_cells(&[StateId(0), StateId(1)]), vec![Cell::new(0, 0), Cell::new(1, 0)]);
+        assert_eq!(w.path_cells(&[StateId::new(0), StateId::new(1)]), vec![Cell::new(0, 0), Cell::new(1, 0)]);
     }
 
     #[test]
@@ -450,11 +565,11 @@ mod tests {
         let t = std::time::Instant::now();
         let w = build_world(&grid, &cfg).unwrap();
         eprintln!("1000 x 1000 world built in {:.2?}", t.elapsed());
-        assert_eq!(w.model.num_states(), 1_000_000);
+        assert_eq!(w.model().num_states(), 1_000_000);
         // Goal cells (100) have no choice; of the others, the 4 corners have 2 moves, border cells 3, the rest 4.
         // All choices: 4 * 10^6 - 4 * 1000 (each border side loses one move per cell); minus the goal's:
         // the 10 x 10 goal corner block has 4 * 100 - 2 * 10 = 380 moves.
-        assert_eq!(w.model.num_choices(), 4_000_000 - 4_000 - 380);
+        assert_eq!(w.model().num_choices(), 4_000_000 - 4_000 - 380);
     }
 
     proptest::proptest! {
@@ -478,10 +593,10 @@ mod tests {
                 Err(Error::Config(_)) => return Ok(()),
                 Err(e) => return Err(proptest::test_runner::TestCaseError::fail(e.to_string())),
             };
-            let m = &w.model;
-            for (i, v) in grid.values.iter().enumerate() {
+            let m = &w.model();
+            for (i, v) in grid.values().iter().enumerate() {
                 if v.is_none() {
-                    proptest::prop_assert!(w.state_of_cell[i].is_none());
+                    proptest::prop_assert!(w.layout.state_of_cell[i].is_none());
                 }
             }
             for s in 0..m.num_states() {
@@ -492,7 +607,7 @@ mod tests {
                     .filter_map(|&(_, dr, dc)| {
                         let r = cell.row.checked_add_signed(dr)?;
                         let c = cell.col.checked_add_signed(dc)?;
-                        w.state(Cell::new(r, c)).map(|t| t.0)
+                        w.state(Cell::new(r, c)).map(|t| t.as_u32())
                     })
                     .collect();
                 nbs.sort_unstable();
@@ -503,7 +618,7 @@ mod tests {
                     let (ts, ps) = m.successors(c);
                     proptest::prop_assert_eq!(ts, &nbs[..]);
                     proptest::prop_assert!((ps.iter().sum::<f64>() - 1.0).abs() < 1e-12);
-                    let p = m.cost(c, CostId(0)) / cfg.risk.risk_scale;
+                    let p = m.cost(c, CostId::new(0)) / cfg.risk.risk_scale;
                     let k = nbs.len() as f64;
                     let top = ps.iter().cloned().fold(0.0, f64::max);
                     proptest::prop_assert!((top - (1.0 - p + p / k)).abs() < 1e-12);

@@ -8,7 +8,7 @@ use proptest::prelude::*;
 use super::*;
 
 fn table(dfa: &Dfa) -> Vec<u32> {
-    dfa.transitions().iter().map(|q| q.0).collect()
+    dfa.transitions().iter().map(|q| q.as_u32()).collect()
 }
 
 fn word(dfa: &Dfa, text: &str) -> Vec<Letter> {
@@ -27,8 +27,8 @@ fn paper_spec_in_both_syntaxes_is_the_three_state_dfa() {
     assert_eq!(lang.alphabet(), b"ABCD");
     assert_eq!(table(&lang), [0, 0, 0, 1, 2, 2, 1, 1, 2, 2, 2, 2]);
     assert_eq!(lang.accepting(), [false, true, false]);
-    assert_eq!(lang.initial(), DfaState(0));
-    assert_eq!(lang.dead(), Some(DfaState(2)));
+    assert_eq!(lang.initial(), DfaState::new(0));
+    assert_eq!(lang.dead(), Some(DfaState::new(2)));
     assert!(lang.accepts(&word(&lang, "ABCDCD")) && lang.accepts(&word(&lang, "D")));
     assert!(!lang.accepts(&word(&lang, "DA")) && !lang.accepts(&word(&lang, "ABC")) && !lang.accepts(&[]));
     assert_eq!(Dfa::parse(SpecSyntax::Language, "( A + B + C ) * D ( D + C ) *", b"ABCD").unwrap(), lang);
@@ -40,25 +40,32 @@ fn plus_is_one_or_more_in_a_regex_and_an_error_in_the_language_form() {
     let dfa = Dfa::parse(SpecSyntax::Regex, "A+", b"AB").unwrap();
     assert_eq!(table(&dfa), [1, 2, 1, 2, 2, 2]);
     assert_eq!(dfa.accepting(), [false, true, false]);
-    assert_eq!(dfa.dead(), Some(DfaState(2)));
+    assert_eq!(dfa.dead(), Some(DfaState::new(2)));
     let err = Dfa::parse(SpecSyntax::Language, "A+", b"AB").unwrap_err();
     assert!(matches!(err, Error::Language { column: 3, .. }), "{err}");
     // A+B is a union in the language form: exactly the words "A" and "B".
     let union = Dfa::from_language("A+B", b"AB").unwrap();
     assert_eq!(union, Dfa::from_regex("A|B", b"AB").unwrap());
-    assert!(union.accepts(&[Letter(0)]) && union.accepts(&[Letter(1)]) && !union.accepts(&[Letter(0), Letter(1)]));
+    assert!(
+        union.accepts(&[Letter::new(0)])
+            && union.accepts(&[Letter::new(1)])
+            && !union.accepts(&[Letter::new(0), Letter::new(1)])
+    );
 }
 
 #[test]
 fn small_dfas_with_hand_derived_sizes() {
     // A* over AB: q0 accepting (A stays, B -> dead) and the dead state.
     let d = Dfa::from_regex("A*", b"AB").unwrap();
-    assert_eq!((table(&d), d.accepting().to_vec(), d.dead()), (vec![0, 1, 1, 1], vec![true, false], Some(DfaState(1))));
+    assert_eq!(
+        (table(&d), d.accepting().to_vec(), d.dead()),
+        (vec![0, 1, 1, 1], vec![true, false], Some(DfaState::new(1)))
+    );
     // (AB)* over AB: q0 accepting (A -> q1, B -> dead), q1 (A -> dead, B -> q0), dead.
     let d = Dfa::from_regex("(AB)*", b"AB").unwrap();
     assert_eq!(
         (table(&d), d.accepting().to_vec(), d.dead()),
-        (vec![1, 2, 2, 0, 2, 2], vec![true, false, false], Some(DfaState(2)))
+        (vec![1, 2, 2, 0, 2, 2], vec![true, false, false], Some(DfaState::new(2)))
     );
     assert_eq!(Dfa::from_language("(AB)*", b"AB").unwrap(), d);
     // .* accepts everything: one accepting state, no dead state.
@@ -75,11 +82,14 @@ fn small_dfas_with_hand_derived_sizes() {
         Dfa::from_language("∅", b"AB").unwrap(),
         Dfa::from_language("∅A*", b"AB").unwrap(),
     ] {
-        assert_eq!((table(&d), d.accepting().to_vec(), d.dead()), (vec![0, 0], vec![false], Some(DfaState(0))));
+        assert_eq!((table(&d), d.accepting().to_vec(), d.dead()), (vec![0, 0], vec![false], Some(DfaState::new(0))));
     }
     // The empty pattern matches only the empty word: q0 accepting, every letter -> dead.
     let d = Dfa::from_regex("", b"AB").unwrap();
-    assert_eq!((table(&d), d.accepting().to_vec(), d.dead()), (vec![1, 1, 1, 1], vec![true, false], Some(DfaState(1))));
+    assert_eq!(
+        (table(&d), d.accepting().to_vec(), d.dead()),
+        (vec![1, 1, 1, 1], vec![true, false], Some(DfaState::new(1)))
+    );
     assert_eq!(Dfa::from_language("ε", b"AB").unwrap(), d);
     // (ε + A)B: the words B and AB. q0 (A -> q1, B -> q2), q1 (A -> dead, B -> q2), q2 accepting (-> dead), dead.
     let d = Dfa::from_language("(ε+A)B", b"AB").unwrap();
@@ -107,25 +117,25 @@ fn restricting_the_alphabet_merges_states() {
 
 #[test]
 fn repeated_letters_behave_like_the_first_occurrence() {
-    // Alphabet [A, B, A]: Letter(2) is A again; (AB)* has the table of the AB case with column 0 repeated.
+    // Alphabet [A, B, A]: Letter::new(2) is A again; (AB)* has the table of the AB case with column 0 repeated.
     let aba = Dfa::from_regex("(AB)*", b"ABA").unwrap();
     let ab = Dfa::from_regex("(AB)*", b"AB").unwrap();
     assert_eq!(aba.num_states(), ab.num_states());
     assert_eq!(table(&aba), [1, 2, 1, 2, 0, 2, 2, 2, 2]);
-    assert!(aba.accepts(&[Letter(2), Letter(1), Letter(0), Letter(1)]));
-    assert_eq!(aba.letter(b'A'), Some(Letter(0)));
+    assert!(aba.accepts(&[Letter::new(2), Letter::new(1), Letter::new(0), Letter::new(1)]));
+    assert_eq!(aba.letter(b'A'), Some(Letter::new(0)));
     assert_eq!(aba.letter(b'C'), None);
     // The order of the alphabet decides the BFS numbering: over B, A the initial state's B-successor (the
     // dead state) is found first and gets id 1, its A-successor ("after A") id 2.
     let ba = Dfa::from_regex("(AB)*", b"BA").unwrap();
     assert_eq!(table(&ba), [1, 2, 1, 1, 0, 1]);
-    assert_eq!(ba.dead(), Some(DfaState(1)));
+    assert_eq!(ba.dead(), Some(DfaState::new(1)));
 }
 
 #[test]
 fn lowercase_letters_and_case_insensitive_classes() {
     let d = Dfa::from_regex("(?i)a(b|c)*", b"ABc").unwrap();
-    assert!(d.accepts(&[Letter(0), Letter(1), Letter(2)]));
+    assert!(d.accepts(&[Letter::new(0), Letter::new(1), Letter::new(2)]));
     let d = Dfa::from_language("a(b + c)*", b"abc").unwrap();
     assert!(d.accepts(&word(&d, "abcb")) && !d.accepts(&word(&d, "ba")));
 }

@@ -13,7 +13,7 @@ fn sets(letters: &[&[&str]]) -> Vec<Vec<String>> {
 }
 
 fn table(dfa: &Dfa) -> Vec<u32> {
-    dfa.transitions().iter().map(|q| q.0).collect()
+    dfa.transitions().iter().map(|q| q.as_u32()).collect()
 }
 
 fn parsed(text: &str) -> String {
@@ -188,7 +188,7 @@ fn avoidance_not_c_until_g() {
     let dfa = Dfa::from_ltl("!c U g", &sets(&[&["c"], &["g"], &[], &["c", "g"]])).unwrap();
     assert_eq!(table(&dfa), [1, 2, 0, 2, 1, 1, 1, 1, 2, 2, 2, 2]);
     assert_eq!(dfa.accepting(), [false, false, true]);
-    assert_eq!(dfa.dead(), Some(DfaState(1)));
+    assert_eq!(dfa.dead(), Some(DfaState::new(1)));
     check_invariants(&dfa);
 }
 
@@ -240,19 +240,19 @@ fn small_formulas_with_hand_derived_tables() {
         (table(&d), d.accepting().to_vec(), d.dead())
     };
     // G a: q0 (initial, the empty word fails) a -> q1 accepting (a stays, {} -> dead), {} -> dead.
-    assert_eq!(dfa("G a"), (vec![1, 2, 1, 2, 2, 2], vec![false, true, false], Some(DfaState(2))));
+    assert_eq!(dfa("G a"), (vec![1, 2, 1, 2, 2, 2], vec![false, true, false], Some(DfaState::new(2))));
     // X a: q0 -> q1 on anything; q1: a -> q2 (accepting, absorbing), {} -> dead.
-    assert_eq!(dfa("X a"), (vec![1, 1, 2, 3, 2, 2, 3, 3], vec![false, false, true, false], Some(DfaState(3))));
+    assert_eq!(dfa("X a"), (vec![1, 1, 2, 3, 2, 2, 3, 3], vec![false, false, true, false], Some(DfaState::new(3))));
     // !X true: words of length exactly 1. q0 -> q1 accepting -> dead.
-    assert_eq!(dfa("!X true"), (vec![1, 1, 2, 2, 2, 2], vec![false, true, false], Some(DfaState(2))));
+    assert_eq!(dfa("!X true"), (vec![1, 1, 2, 2, 2, 2], vec![false, true, false], Some(DfaState::new(2))));
     // true: every non-empty word. false: nothing, one dead state.
     assert_eq!(dfa("true"), (vec![1, 1, 1, 1], vec![false, true], None));
-    assert_eq!(dfa("false"), (vec![0, 0], vec![false], Some(DfaState(0))));
+    assert_eq!(dfa("false"), (vec![0, 0], vec![false], Some(DfaState::new(0))));
     // a W false = G a, and a R a = a at the first position... a R a: a holds at 0 (then released).
     assert_eq!(dfa("a W false"), dfa("G a"));
     assert_eq!(dfa("a R a"), dfa("a"));
     // a: q0 a -> q1 accepting absorbing, {} -> dead.
-    assert_eq!(dfa("a"), (vec![1, 2, 1, 1, 2, 2], vec![false, true, false], Some(DfaState(2))));
+    assert_eq!(dfa("a"), (vec![1, 2, 1, 1, 2, 2], vec![false, true, false], Some(DfaState::new(2))));
     // `true` and `false` need no proposition, even over an alphabet that has none.
     assert_eq!(Dfa::from_ltl("true", &sets(&[&[]])).unwrap().num_states(), 2);
 }
@@ -268,17 +268,19 @@ fn repeated_and_permuted_letters_share_columns() {
         assert_eq!(t[q * 4 + 2], t[q * 4 + 3]);
     }
     assert_eq!(dfa.num_states(), 2);
-    assert_eq!(dfa.letter_with_props(&["b", "a"]), Some(Letter(0)));
-    assert_eq!(dfa.letter_with_props(&["z", "a"]), Some(Letter(3)));
+    assert_eq!(dfa.letter_with_props(&["b", "a"]), Some(Letter::new(0)));
+    assert_eq!(dfa.letter_with_props(&["z", "a"]), Some(Letter::new(3)));
     assert_eq!(dfa.letter_with_props::<&str>(&[]), None);
-    assert_eq!(dfa.letter_props(Letter(1)), Some(&["a".to_owned(), "b".to_owned()][..]));
-    assert_eq!(dfa.letter_props(Letter(4)), None);
+    assert_eq!(dfa.letter_props(Letter::new(1)), Some(&["a".to_owned(), "b".to_owned()][..]));
+    assert_eq!(dfa.letter_props(Letter::new(4)), None);
     assert!(dfa.is_ltl());
     assert_eq!(dfa.alphabet(), b"????");
     assert_eq!(dfa.letter(b'?'), None);
     // Regex DFAs have no proposition sets.
     let regex = Dfa::from_regex("A*", b"AB").unwrap();
-    assert!(!regex.is_ltl() && regex.letter_props(Letter(0)).is_none() && regex.letter_with_props(&["A"]).is_none());
+    assert!(
+        !regex.is_ltl() && regex.letter_props(Letter::new(0)).is_none() && regex.letter_with_props(&["A"]).is_none()
+    );
 }
 
 #[test]
@@ -434,7 +436,7 @@ proptest! {
         let acc: Vec<usize> = (0..dfa.num_states()).filter(|&q| dfa.accepting()[q]).collect();
         prop_assert!(acc.len() <= 1, "{}: {:?}", f, dfa);
         for &q in &acc {
-            prop_assert!((0..8).all(|a| dfa.next(DfaState::new(q), Letter(a)) == DfaState::new(q)), "{}: {:?}", f, dfa);
+            prop_assert!((0..8).all(|a| dfa.next(DfaState::new(q), Letter::from_u32(a)) == DfaState::new(q)), "{}: {:?}", f, dfa);
         }
     }
 

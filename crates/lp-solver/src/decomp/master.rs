@@ -91,7 +91,7 @@ pub(crate) fn solve_master(obj: &[f64], rows: &[Row]) -> Result<Option<MasterSol
         ..DefaultSettings::default()
     };
     let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
-        .map_err(|e| Error::Solver(format!("master lp: {}", e.to_string().to_lowercase())))?;
+        .map_err(|e| Error::Clarabel { lp: "master lp", message: e.to_string().to_lowercase() })?;
     solver.solve();
     let sol = &solver.solution;
     if !matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {

@@ -14,7 +14,6 @@
 #![allow(clippy::needless_range_loop)]
 
 mod master;
-pub(crate) mod ssp;
 #[cfg(test)]
 mod tests;
 
@@ -23,10 +22,12 @@ use std::time::Instant;
 use lcmdp::{ChoiceId, Lcmdp, Policy, StateId};
 use rayon::prelude::*;
 
-use crate::lp::LpIndex;
-use crate::{Diagnosis, Error, LpProblem, LpSettings, LpSolution, LpStatus, Method, Sense};
+use crate::index::LpIndex;
+use crate::pricing::{Priced, Pricer};
+use crate::solution::{Estimate, Outcome};
+use crate::ssp::Ssp;
+use crate::{Diagnosis, Error, LpProblem, LpSettings, LpSolution, LpStatus, MethodStats, Sense};
 use master::{MasterSolution, Row, solve_master};
-use ssp::Ssp;
 
 /// Weights above this fraction of the largest are kept in the final mixture; the rest are interior-point
 /// residue of the master LP.
@@ -49,29 +50,14 @@ struct Column {
 /// The problem in slot form, with the pricing state (the warm-start values).
 struct Ctx<'a> {
     problem: &'a LpProblem<'a>,
-    ssp: Ssp,
-    /// Per reach bound, per goal slot: is it a target.
-    acc: Vec<Vec<bool>>,
-    /// Values of the last pricing solve (warm start), if its costs were all positive.
-    warm: Option<Vec<f64>>,
-    /// Sweeps spent in value iteration and in occupation measures.
-    sweeps: usize,
+    /// The SSP, the reach targets, the warm start and the sweeps spent (value iteration and occupation
+    /// measures).
+    pricer: Pricer,
     settings: &'a LpSettings,
     start: Instant,
     /// A bounded cost that every choice pays (`(bound index, smallest cost)`): adding a little of it to a
     /// pricing cost that is zero somewhere keeps the pricing problem well posed (see [`Ctx::regularize`]).
     reg: Option<(usize, f64)>,
-}
-
-/// One pricing solve: the greedy proper policy and the certified value of the Lagrangian's inner minimum.
-struct Priced {
-    /// The greedy policy, as model choices per model state (see [`Column::pick`]).
-    pick: Vec<u32>,
-    /// The values of the solve (all slots).
-    values: Vec<f64>,
-    /// `sum beta w` for a value vector `w` feasible for the dual constraints (a certified lower bound on
-    /// `min_pi E[pricing cost]`), `-inf` when none was found.
-    certified: f64,
 }
 
 /// A constrained problem in weight form: minimise `sum_k obj_cost[k] E[C_k] - sum_j obj_reach[j] P_j` under the
@@ -97,7 +83,7 @@ struct CgOutcome {
 
 impl<'a> Ctx<'a> {
     fn nk(&self) -> usize {
-        self.ssp.nk
+        self.pricer.ssp.nk
     }
 
     fn nr(&self) -> usize {
@@ -113,7 +99,7 @@ impl<'a> Ctx<'a> {
     /// stays valid: it is the Lagrangian at the shifted multipliers.
     fn regularize(&self, cost_w: &mut [f64], reach_w: &[f64], relative: f64) -> f64 {
         let Some((b, min_cost)) = self.reg else { return 0.0 };
-        let cc = self.ssp.combined_cost(cost_w);
+        let cc = self.pricer.ssp.combined_cost(cost_w);
         if Ssp::positive_costs(&cc) {
             return 0.0;
         }
@@ -124,59 +110,21 @@ impl<'a> Ctx<'a> {
         eta * bound.max
     }
 
-    /// Solves the unconstrained SSP `min E[sum_k cost_w[k] C_k] - sum_j reach_w[j] P_j`.
+    /// Solves the pricing problem at the weights (see [`Pricer::price`]).
     fn price(&mut self, cost_w: &[f64], reach_w: &[f64], tol: f64) -> Priced {
-        let n = self.ssp.n;
-        let cc = self.ssp.combined_cost(cost_w);
-        let mut v = vec![0.0; self.ssp.slots()];
-        let warm = self.warm.take();
-        for g in 0..self.ssp.goals.len() {
-            v[n + g] = -(0..self.acc.len()).map(|j| if self.acc[j][g] { reach_w[j] } else { 0.0 }).sum::<f64>();
-        }
-        let low = v[n..].iter().copied().fold(0.0f64, f64::min);
-        let high = v[n..].iter().copied().fold(0.0f64, f64::max);
-        // With every choice costing something the SSP has one fixed point: start from the last solve's values,
-        // or far above (value iteration from above converges geometrically, while from below it climbs through
-        // cycles by about `kappa` per sweep); the certificate does not need the iterate to be feasible. With
-        // zero-cost choices start below the fixed point, where value iteration climbs monotonically and every
-        // iterate is dual feasible.
-        let monotone = !Ssp::positive_costs(&cc);
-        match (&warm, monotone) {
-            (Some(w), false) => v[..n].copy_from_slice(&w[..n]),
-            (None, false) => {
-                let max_cost = cc.iter().copied().fold(0.0f64, f64::max);
-                let top = high + max_cost * 10.0 * (n as f64).max(1.0);
-                v[..n].iter_mut().for_each(|x| *x = top);
-            }
-            _ => v[..n].iter_mut().for_each(|x| *x = low),
-        }
-        let max_sweeps = self.settings.max_sweeps;
-        // Zero-cost end components would stall the iteration from below: collapse them.
-        let ssp = &self.ssp;
-        let mecs = if monotone { ssp.zero_cost_mecs(&cc) } else { None };
-        let done = ssp.value_iteration(&cc, &mut v, tol, max_sweeps, mecs.as_ref());
-        self.sweeps += done.unwrap_or(max_sweeps);
-        let ssp = &self.ssp;
-        let pick = ssp.greedy_proper(&cc, &v, 1e-9, max_sweeps);
-        let certified = match ssp.dual_feasible_value(&cc, &v) {
-            Some(x) => x,
-            // Zero-cost choices: the monotone iterate is dual feasible in exact arithmetic.
-            None if monotone => ssp.initial_value(&v),
-            None => f64::NEG_INFINITY,
-        };
-        self.warm = (!monotone).then_some(v);
-        Priced { pick: ssp.to_model(&pick), certified, values: self.warm.clone().unwrap_or_default() }
+        self.pricer.price(cost_w, reach_w, tol)
     }
 
     /// Evaluates a deterministic proper policy (model choices per model state) through its occupation measure
     /// (only the states it reaches from the initial distribution matter, which is what makes this converge
     /// faster than the value side).
     fn column(&mut self, pick: Vec<u32>) -> Option<Column> {
-        let local = self.ssp.to_local(&pick);
-        let (x, sweeps) = self.ssp.occupation(&local, 1e-11, self.settings.max_sweeps)?;
-        self.sweeps += sweeps;
-        let values = self.ssp.values(&local, &x);
+        let local = self.pricer.ssp.to_local(&pick);
+        let (x, sweeps) = self.pricer.ssp.occupation(&local, 1e-11, self.settings.max_sweeps)?;
+        self.pricer.sweeps += sweeps;
+        let values = self.pricer.ssp.values(&local, &x);
         let reach = self
+            .pricer
             .acc
             .iter()
             .map(|a| a.iter().zip(&values.goal_mass).filter(|(t, _)| **t).map(|(_, m)| m).sum())
@@ -298,11 +246,10 @@ impl<'a> Ctx<'a> {
             match self.column(priced.pick) {
                 Some(c) => columns.push(c),
                 None => {
-                    return Err(Error::Solver(
-                        "decomposition: the occupation measure of a pricing policy did not converge (raise \
-                         max_sweeps)"
-                            .into(),
-                    ));
+                    return Err(Error::NotConverged {
+                        policy: "a pricing policy",
+                        max_sweeps: self.settings.max_sweeps,
+                    });
                 }
             }
         }
@@ -310,56 +257,35 @@ impl<'a> Ctx<'a> {
     }
 }
 
-/// Solves `problem` by column generation (see the module doc). Minimisation only.
-pub(crate) fn solve(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<LpSolution, Error> {
+/// Solves `problem` (whose LP is `index`) by column generation (see the module doc). Minimisation only.
+pub(crate) fn solve(problem: &LpProblem<'_>, settings: &LpSettings, index: LpIndex) -> Result<LpSolution, Error> {
     let start = Instant::now();
     if problem.sense == Sense::Maximize {
-        return Err(Error::Settings(
-            "method 'decomposition' minimises only (its pricing step is a shortest-path problem); use method \
-             'lp' or 'auto' to maximise"
-                .into(),
-        ));
+        return Err(Error::DecompositionCannotMaximize);
     }
+    let pricer = Pricer::new(problem, &index, settings.max_sweeps);
+    let reg = regularizer(problem, &pricer.ssp);
+    let mut ctx = Ctx { problem, pricer, settings, start, reg };
+    let mut out = generate_columns(&mut ctx)?;
+    out.solve_seconds = start.elapsed().as_secs_f64();
+    Ok(LpSolution::assemble(problem, &index, out))
+}
+
+/// Column generation, phase 1 then phase 2, and the mixture's policy.
+fn generate_columns(ctx: &mut Ctx<'_>) -> Result<Outcome, Error> {
+    let (problem, settings, start) = (ctx.problem, ctx.settings, ctx.start);
     let model = problem.model;
-    let index = LpIndex::new(model, problem.keep_choice);
-    let ssp = Ssp::new(model, &index);
-    let acc: Vec<Vec<bool>> =
-        problem.reach.iter().map(|r| ssp.goals.iter().map(|&g| r.target[g as usize]).collect()).collect();
     let nk = model.cost_names().len();
     let (nb, nr) = (problem.bounds.len(), problem.reach.len());
-    let mut sol = LpSolution {
-        status: LpStatus::Infeasible,
-        objective: f64::NAN,
-        costs: vec![f64::NAN; nk],
-        reach_probabilities: vec![f64::NAN; nr],
-        bound_duals: vec![f64::NAN; nb],
-        reach_duals: vec![f64::NAN; nr],
-        occupation: vec![0.0; model.num_choices()],
-        policy: None,
-        fallback_states: 0,
-        num_variables: index.num_vars(),
-        num_constraints: index.num_rows + nb + nr,
-        iterations: 0,
-        solve_seconds: 0.0,
-        diagnosis: None,
-        lower_bound: f64::NAN,
-        method: Method::Decomposition,
-        columns: 0,
-        sweeps: 0,
+    let stats = |iterations: u32, columns: usize, ctx: &Ctx<'_>| MethodStats::Decomposition {
+        iterations,
+        columns,
+        sweeps: ctx.pricer.sweeps,
     };
-    let stuck = ssp.stuck_initial;
-    let reg = regularizer(problem, &ssp);
-    let mut ctx = Ctx { problem, ssp, acc, warm: None, sweeps: 0, settings, start, reg };
-    if stuck > 0.0 {
-        sol.diagnosis = Some(Diagnosis {
-            message: crate::solve::FLOW_INFEASIBLE.into(),
-            flow_feasible: false,
-            cost_bounds_feasible: None,
-            max_reach_probability: vec![None; nr],
-            min_costs: Vec::new(),
-        });
-        sol.solve_seconds = start.elapsed().as_secs_f64();
-        return Ok(sol);
+    if ctx.pricer.ssp.stuck_initial > 0.0 {
+        let mut out = Outcome::new(LpStatus::Infeasible, stats(0, 0, ctx));
+        out.diagnosis = Some(Diagnosis::flow_infeasible(nr, Vec::new()));
+        return Ok(out);
     }
     let unit = |len: usize, i: usize| -> Vec<f64> { (0..len).map(|k| if k == i { 1.0 } else { 0.0 }).collect() };
     let goal = Goal { obj_cost: unit(nk, problem.objective.as_usize()), obj_reach: vec![0.0; nr], with_reach: true };
@@ -390,9 +316,9 @@ pub(crate) fn solve(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<Lp
             // Store the states in the order of the objective's values (how good policies flow): every later
             // sweep then reads memory in sequence and carries information along whole routes.
             if !priced.values.is_empty() {
-                let order = ctx.ssp.value_order(&priced.values);
-                let (ssp, _) = ctx.ssp.permuted(&order);
-                ctx.ssp = ssp;
+                let order = ctx.pricer.ssp.value_order(&priced.values);
+                let (ssp, _) = ctx.pricer.ssp.permuted(&order);
+                ctx.pricer.ssp = ssp;
             }
         }
         if (1..=nb).contains(&i) {
@@ -400,66 +326,62 @@ pub(crate) fn solve(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<Lp
         }
         if !columns.iter().any(|c| c.pick == priced.pick) {
             let Some(c) = ctx.column(priced.pick) else {
-                return Err(Error::Solver("decomposition: an initial policy is not proper".into()));
+                return Err(Error::NotConverged { policy: "an initial policy", max_sweeps: settings.max_sweeps });
             };
             columns.push(c);
         }
         // Each seed has its own costs; starting the next solve below its fixed point (as a seed with a large
         // reward would leave it) makes value iteration climb by only about the smallest cost per sweep.
-        ctx.warm = None;
+        ctx.pricer.warm = None;
     }
 
     // Phase 1: find a mixture that meets every bound, or prove that none exists.
     let p1 = ctx.generate(&mut columns, &goal, true)?;
     let mut iterations = p1.iterations;
     if !p1.converged || p1.total > PHASE1_FEASIBLE {
-        sol.iterations = iterations;
-        sol.columns = columns.len();
-        sol.sweeps = ctx.sweeps;
-        if p1.lower_bound > PHASE1_FEASIBLE || p1.converged {
-            sol.status = LpStatus::Infeasible;
-            sol.diagnosis = Some(diagnose(&mut ctx, min_costs)?);
+        let (status, diagnosis) = if p1.lower_bound > PHASE1_FEASIBLE || p1.converged {
+            (LpStatus::Infeasible, diagnose(ctx, min_costs)?)
         } else {
-            sol.status = if p1.iterations >= settings.max_iter {
+            let status = if p1.iterations >= settings.max_iter {
                 LpStatus::MaxIterations
             } else if start.elapsed().as_secs_f64() > settings.time_limit {
                 LpStatus::MaxTime
             } else {
                 LpStatus::InsufficientProgress
             };
-            sol.diagnosis = Some(stalled("phase 1", &p1, &ctx));
-        }
-        sol.solve_seconds = start.elapsed().as_secs_f64();
-        return Ok(sol);
+            (status, stalled("phase 1", status, &p1, ctx))
+        };
+        // The sweeps of the diagnosis's runs count too.
+        let mut out = Outcome::new(status, stats(iterations, columns.len(), ctx));
+        out.diagnosis = Some(diagnosis);
+        return Ok(out);
     }
 
     // Phase 2: optimise, from a cold start (see the seeds); within the phase the prices change little and
     // each pricing solve starts from the last one's values.
-    ctx.warm = None;
+    ctx.pricer.warm = None;
     let p2 = ctx.generate(&mut columns, &goal, false)?;
     iterations += p2.iterations;
-    sol.iterations = iterations;
-    sol.columns = columns.len();
     let Some(ms) = p2.master.as_ref() else {
-        sol.status = LpStatus::NumericalError;
-        sol.diagnosis = Some(stalled("phase 2", &p2, &ctx));
-        sol.sweeps = ctx.sweeps;
-        sol.solve_seconds = start.elapsed().as_secs_f64();
-        return Ok(sol);
+        let mut out = Outcome::new(LpStatus::NumericalError, stats(iterations, columns.len(), ctx));
+        out.diagnosis = Some(stalled("phase 2", LpStatus::NumericalError, &p2, ctx));
+        return Ok(out);
     };
     let wmax = ms.w.iter().copied().fold(0.0, f64::max);
     let support: Vec<(usize, f64)> =
         ms.w.iter().enumerate().filter(|&(_, &w)| w > MIN_WEIGHT * wmax).map(|(i, &w)| (i, w)).collect();
     let total_w: f64 = support.iter().map(|(_, w)| w).sum();
     let support: Vec<(usize, f64)> = support.into_iter().map(|(i, w)| (i, w / total_w)).collect();
-    sol.costs = (0..nk).map(|k| support.iter().map(|&(i, w)| w * columns[i].costs[k]).sum()).collect();
-    sol.reach_probabilities = (0..nr).map(|j| support.iter().map(|&(i, w)| w * columns[i].reach[j]).sum()).collect();
-    sol.objective = sol.costs[problem.objective.as_usize()];
-    sol.bound_duals = ms.price[..nb].to_vec();
-    sol.reach_duals = ms.price[nb..nb + nr].to_vec();
-    sol.lower_bound = p2.lower_bound;
-    let rel_gap = (sol.objective - p2.lower_bound) / sol.objective.abs().max(1.0);
-    sol.status = if p2.converged {
+    let costs: Vec<f64> = (0..nk).map(|k| support.iter().map(|&(i, w)| w * columns[i].costs[k]).sum()).collect();
+    let objective = costs[problem.objective.as_usize()];
+    let estimate = Estimate {
+        reach_probabilities: (0..nr).map(|j| support.iter().map(|&(i, w)| w * columns[i].reach[j]).sum()).collect(),
+        costs,
+        bound_duals: ms.price[..nb].to_vec(),
+        reach_duals: ms.price[nb..nb + nr].to_vec(),
+    };
+    let rel_gap = (objective - p2.lower_bound) / objective.abs().max(1.0);
+    let status = if p2.converged {
         LpStatus::Optimal
     } else if rel_gap <= 100.0 * settings.gap_tolerance {
         LpStatus::AlmostOptimal
@@ -470,18 +392,21 @@ pub(crate) fn solve(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<Lp
     } else {
         LpStatus::InsufficientProgress
     };
-    if sol.status != LpStatus::Optimal {
-        sol.diagnosis = Some(stalled("phase 2", &p2, &ctx));
+    let diagnosis = (status != LpStatus::Optimal).then(|| stalled("phase 2", status, &p2, ctx));
+    let mut policy = None;
+    let mut occupation = None;
+    if status.is_optimal() {
+        let (pi, occ, fallback) = mixture(ctx, &columns, &support)?;
+        policy = Some((pi, fallback));
+        occupation = Some(occ);
     }
-    if sol.status.is_optimal() {
-        let (policy, occupation, fallback) = mixture(&mut ctx, &columns, &support)?;
-        sol.policy = Some(policy);
-        sol.occupation = occupation;
-        sol.fallback_states = fallback;
-    }
-    sol.sweeps = ctx.sweeps;
-    sol.solve_seconds = start.elapsed().as_secs_f64();
-    Ok(sol)
+    let mut out = Outcome::new(status, stats(iterations, columns.len(), ctx));
+    out.estimate = Some(estimate);
+    out.occupation = occupation;
+    out.policy = policy;
+    out.lower_bound = p2.lower_bound;
+    out.diagnosis = diagnosis;
+    Ok(out)
 }
 
 /// The bounded cost with the largest smallest value over the choices of the solve, if that is positive.
@@ -498,35 +423,28 @@ fn regularizer(problem: &LpProblem<'_>, ssp: &Ssp) -> Option<(usize, f64)> {
         .max_by(|a, b| a.1.total_cmp(&b.1))
 }
 
-/// The diagnosis of a stalled run.
-fn stalled(phase: &str, out: &CgOutcome, ctx: &Ctx<'_>) -> Diagnosis {
-    let nr = ctx.nr();
-    Diagnosis {
-        message: format!(
+/// The diagnosis of a run that ended with `status` before converging.
+fn stalled(phase: &str, status: LpStatus, out: &CgOutcome, ctx: &Ctx<'_>) -> Diagnosis {
+    let advice = match status {
+        LpStatus::MaxIterations => "; raise solver.max_iter or loosen solver.gap_tolerance",
+        LpStatus::NumericalError => " (the master lp failed)",
+        _ => "; loosen solver.gap_tolerance",
+    };
+    Diagnosis::not_solved(
+        format!(
             "column generation stopped in {phase} after {} iterations with objective {:.9} and certified lower \
-             bound {:.9}; raise max_iter or time_limit, or loosen gap_tolerance",
+             bound {:.9}{advice}",
             out.iterations, out.total, out.lower_bound
         ),
-        flow_feasible: true,
-        cost_bounds_feasible: None,
-        max_reach_probability: vec![None; nr],
-        min_costs: Vec::new(),
-    }
+        ctx.nr(),
+    )
 }
 
 /// Explains an infeasible problem: the minimum of each bounded cost (from the initial columns) and the largest
 /// probability of each spec that the cost bounds allow (a column generation each).
 fn diagnose(ctx: &mut Ctx<'_>, min_costs: Vec<(lcmdp::CostId, f64)>) -> Result<Diagnosis, Error> {
     let problem = ctx.problem;
-    let names = problem.model.cost_names();
     let (nk, nr) = (ctx.nk(), ctx.nr());
-    let mut lines = Vec::new();
-    for (b, &(k, v)) in problem.bounds.iter().zip(&min_costs) {
-        if v > b.max + crate::solve::slack(b.max) {
-            let name = &names[k.as_usize()];
-            lines.push(crate::solve::min_cost_line(name, v, b.max));
-        }
-    }
     let mut max_reach = vec![None; nr];
     let mut cost_bounds_feasible = Some(nr > 0);
     for j in 0..nr {
@@ -545,7 +463,7 @@ fn diagnose(ctx: &mut Ctx<'_>, min_costs: Vec<(lcmdp::CostId, f64)>) -> Result<D
                 .map(|b| ((0..nk).map(|k| if k == b.cost.as_usize() { 1.0 } else { 0.0 }).collect(), vec![0.0; nr])),
         );
         for (cw, rw) in &seeds {
-            ctx.warm = None;
+            ctx.pricer.warm = None;
             let mut cw = cw.clone();
             ctx.regularize(&mut cw, rw, 1e-4);
             let priced = ctx.price(&cw, rw, 1e-12);
@@ -555,33 +473,19 @@ fn diagnose(ctx: &mut Ctx<'_>, min_costs: Vec<(lcmdp::CostId, f64)>) -> Result<D
                 columns.push(c);
             }
         }
-        ctx.warm = None;
+        ctx.pricer.warm = None;
         let p1 = ctx.generate(&mut columns, &goal, true)?;
         if !(p1.converged && p1.total <= PHASE1_FEASIBLE) {
             cost_bounds_feasible = Some(false);
             break;
         }
-        ctx.warm = None;
+        ctx.pricer.warm = None;
         let p2 = ctx.generate(&mut columns, &goal, false)?;
         // The objective is -P_j: the master's value is the best probability found.
         let p = -p2.master.as_ref().map_or(f64::NAN, |m| m.objective);
-        let p = p.clamp(0.0, 1.0);
-        max_reach[j] = Some(p);
-        let r = &problem.reach[j];
-        if p < r.min_probability - crate::solve::slack(1.0) {
-            lines.push(crate::solve::max_reach_line(&r.name, p, r.min_probability));
-        }
+        max_reach[j] = Some(p.clamp(0.0, 1.0));
     }
-    if lines.is_empty() {
-        lines.push(crate::solve::together_line(problem, cost_bounds_feasible));
-    }
-    Ok(Diagnosis {
-        message: lines.join("\n"),
-        flow_feasible: true,
-        cost_bounds_feasible,
-        max_reach_probability: max_reach,
-        min_costs,
-    })
+    Ok(Diagnosis::infeasible(problem, min_costs, max_reach, cost_bounds_feasible))
 }
 
 /// The stationary randomized policy of the mixture `support` (column, weight) of deterministic columns:
@@ -595,15 +499,14 @@ fn mixture(
     support: &[(usize, f64)],
 ) -> Result<(Policy, Vec<f64>, usize), Error> {
     let model: &Lcmdp = ctx.problem.model;
-    let ssp = &ctx.ssp;
+    let ssp = &ctx.pricer.ssp;
     let max_sweeps = ctx.settings.max_sweeps;
     let occupations: Vec<Option<(Vec<f64>, usize)>> =
         support.par_iter().map(|&(i, _)| ssp.occupation(&ssp.to_local(&columns[i].pick), 1e-13, max_sweeps)).collect();
     let mut ys = Vec::with_capacity(support.len());
     for o in occupations {
-        let (y, sweeps) =
-            o.ok_or_else(|| Error::Solver("decomposition: a column's occupation did not converge".into()))?;
-        ctx.sweeps += sweeps;
+        let (y, sweeps) = o.ok_or(Error::NotConverged { policy: "a column of the mixture", max_sweeps })?;
+        ctx.pricer.sweeps += sweeps;
         ys.push(y);
     }
     let heaviest = support.iter().enumerate().max_by(|a, b| a.1.1.total_cmp(&b.1.1)).map(|(k, _)| k).unwrap_or(0);
@@ -619,18 +522,19 @@ fn mixture(
             if mass > 0.0 {
                 let c = columns[col].pick[s];
                 occupation[c as usize] += mass;
-                match list.iter_mut().find(|(x, _)| x.0 == c) {
+                let cid = ChoiceId::new(c as usize);
+                match list.iter_mut().find(|(x, _)| *x == cid) {
                     Some(e) => e.1 += mass,
-                    None => list.push((ChoiceId(c), mass)),
+                    None => list.push((cid, mass)),
                 }
             }
         }
         if list.is_empty() {
             let col = support.get(heaviest).map(|&(c, _)| c).unwrap_or(0);
-            list.push((ChoiceId(columns[col].pick[s]), 1.0));
+            list.push((ChoiceId::new(columns[col].pick[s] as usize), 1.0));
             fallback += 1;
         }
-        list.sort_by_key(|(c, _)| c.0);
+        list.sort_by_key(|(c, _)| *c);
     }
     let mut toward: Option<Policy> = None;
     for s in 0..model.num_states() {
@@ -643,37 +547,4 @@ fn mixture(
         fallback += 1;
     }
     Ok((Policy::from_lists(model, &lists)?, occupation, fallback))
-}
-
-/// The certified Lagrangian lower bound of `problem` at the prices `lambda` (cost bounds) and `mu` (reach
-/// bounds), for answers that come from another solver (the LP). Returns the bound and the sweeps spent.
-pub(crate) fn lagrangian_bound(
-    problem: &LpProblem<'_>,
-    index: &LpIndex,
-    lambda: &[f64],
-    mu: &[f64],
-    settings: &LpSettings,
-) -> (f64, usize) {
-    let model = problem.model;
-    let ssp = Ssp::new(model, index);
-    if ssp.stuck_initial > 0.0 {
-        return (f64::NAN, 0);
-    }
-    let acc: Vec<Vec<bool>> =
-        problem.reach.iter().map(|r| ssp.goals.iter().map(|&g| r.target[g as usize]).collect()).collect();
-    let mut cost_w = vec![0.0; model.cost_names().len()];
-    cost_w[problem.objective.as_usize()] = 1.0;
-    let mut constant = 0.0;
-    for (b, &l) in problem.bounds.iter().zip(lambda) {
-        cost_w[b.cost.as_usize()] += l.max(0.0);
-        constant -= l.max(0.0) * b.max;
-    }
-    for (r, &m) in problem.reach.iter().zip(mu) {
-        constant += m.max(0.0) * r.min_probability;
-    }
-    let reach_w: Vec<f64> = mu.iter().map(|m| m.max(0.0)).collect();
-    let start = Instant::now();
-    let mut ctx = Ctx { problem, ssp, acc, warm: None, sweeps: 0, settings, start, reg: None };
-    let priced = ctx.price(&cost_w, &reach_w, 1e-16);
-    (priced.certified + constant, ctx.sweeps)
 }

@@ -1,16 +1,22 @@
 //! The decomposition against hand-derived answers and against the clarabel LP (the exact reference) on random
 //! models, with one and two reach bounds, feasible and infeasible.
 
-use lcmdp::{CostId, LcmdpBuilder, StateId};
+use lcmdp::{CostId, Lcmdp, LcmdpBuilder, StateId};
 use proptest::prelude::*;
+use proptest::test_runner::TestCaseError;
 
 use crate::solve::tests::{
     all_deterministic, chain, close, evaluate, min_risk_with_length, random_model, reach_problem, two_goals, two_way,
 };
 use crate::{CostBound, Error, LpProblem, LpSettings, LpSolution, LpStatus, Method, ReachBound, Sense, solve};
 
-const RISK: CostId = CostId(0);
-const LENGTH: CostId = CostId(1);
+fn risk_id() -> CostId {
+    CostId::new(0)
+}
+
+fn length_id() -> CostId {
+    CostId::new(1)
+}
 
 fn settings(method: Method) -> LpSettings {
     LpSettings { method, ..LpSettings::default() }
@@ -35,8 +41,8 @@ fn lists(sol: &LpSolution, n: usize) -> Vec<Vec<(usize, f64)>> {
 fn chain_is_exact_and_certified() {
     // By hand: risk 0.2 + 0.3 * 2 visits = 0.8, length 1 + 2 * 2 = 5; no choice, so the bound is the value.
     let m = chain();
-    let sol = cg(&LpProblem::new(&m, RISK));
-    assert_eq!((sol.status, sol.method), (LpStatus::Optimal, Method::Decomposition));
+    let sol = cg(&LpProblem::new(&m, risk_id()));
+    assert_eq!((sol.status, sol.method()), (LpStatus::Optimal, Method::Decomposition));
     assert_close(sol.objective, 0.8, 1e-12);
     assert_close(sol.costs[1], 5.0, 1e-12);
     assert_close(sol.lower_bound, 0.8, 1e-9);
@@ -79,9 +85,9 @@ fn reach_price_matches_the_hand_slope() {
 fn infeasible_problems_get_the_lps_diagnosis() {
     let m = two_way();
     let (g, target) = two_goals();
-    let mut both = LpProblem::new(&m, RISK);
-    both.bounds.push(CostBound { cost: LENGTH, max: 3.0 });
-    both.bounds.push(CostBound { cost: RISK, max: 0.5 });
+    let mut both = LpProblem::new(&m, risk_id());
+    both.bounds.push(CostBound { cost: length_id(), max: 3.0 });
+    both.bounds.push(CostBound { cost: risk_id(), max: 0.5 });
     let cases = [
         (min_risk_with_length(&m, 1.5), "bound on 'length' cannot be met: the minimum expected length is 2 > 1.5"),
         (both, "the bounds on 'length', 'risk' can each be met alone but not together"),
@@ -120,13 +126,13 @@ fn infeasible_problems_get_the_lps_diagnosis() {
 fn no_way_to_the_goal_is_a_flow_infeasibility() {
     // 0 -> 1 -> 0 forever: the kept choices never reach the goal 2.
     let mut b = LcmdpBuilder::new(3, &["risk", "length"]);
-    b.add_choice(StateId(0), "go", &[(StateId(1), 1.0)], &[1.0, 1.0]);
-    b.add_choice(StateId(0), "exit", &[(StateId(2), 1.0)], &[1.0, 1.0]);
-    b.add_choice(StateId(1), "back", &[(StateId(0), 1.0)], &[1.0, 1.0]);
-    b.set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
+    b.add_choice(StateId::new(0), "go", &[(StateId::new(1), 1.0)], &[1.0, 1.0]);
+    b.add_choice(StateId::new(0), "exit", &[(StateId::new(2), 1.0)], &[1.0, 1.0]);
+    b.add_choice(StateId::new(1), "back", &[(StateId::new(0), 1.0)], &[1.0, 1.0]);
+    b.set_goal(StateId::new(2)).set_initial(&[(StateId::new(0), 1.0)]);
     let m = b.build().unwrap();
     let keep = [true, false, true];
-    let mut p = LpProblem::new(&m, RISK);
+    let mut p = LpProblem::new(&m, risk_id());
     p.keep_choice = Some(&keep);
     let sol = cg(&p);
     assert_eq!(sol.status, LpStatus::Infeasible);
@@ -139,18 +145,18 @@ fn maximising_is_left_to_the_lp() {
     // The unbounded case of the LP tests: a free cycle of positive length. The decomposition refuses to
     // maximise with a clear error; `auto` hands the problem to the LP, which reports it unbounded.
     let mut b = LcmdpBuilder::new(3, &["risk", "length"]);
-    b.add_choice(StateId(0), "go", &[(StateId(2), 1.0)], &[0.0, 1.0]);
-    b.add_choice(StateId(0), "loop", &[(StateId(1), 1.0)], &[0.0, 1.0]);
-    b.add_choice(StateId(1), "back", &[(StateId(0), 1.0)], &[0.0, 1.0]);
-    b.set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
+    b.add_choice(StateId::new(0), "go", &[(StateId::new(2), 1.0)], &[0.0, 1.0]);
+    b.add_choice(StateId::new(0), "loop", &[(StateId::new(1), 1.0)], &[0.0, 1.0]);
+    b.add_choice(StateId::new(1), "back", &[(StateId::new(0), 1.0)], &[0.0, 1.0]);
+    b.set_goal(StateId::new(2)).set_initial(&[(StateId::new(0), 1.0)]);
     let m = b.build().unwrap();
-    let mut p = LpProblem::new(&m, LENGTH);
+    let mut p = LpProblem::new(&m, length_id());
     p.sense = Sense::Maximize;
     let err = solve(&p, &settings(Method::Decomposition)).unwrap_err();
-    assert!(matches!(err, Error::Settings(_)));
+    assert!(matches!(err, Error::DecompositionCannotMaximize));
     assert!(err.to_string().contains("minimises only"), "{err}");
     let auto = solve(&p, &settings(Method::Auto)).unwrap();
-    assert_eq!((auto.status, auto.method), (LpStatus::Unbounded, Method::Lp));
+    assert_eq!((auto.status, auto.method()), (LpStatus::Unbounded, Method::Lp));
     // Minimising it works: `go` at once, length 1, and zero-cost-free cycles are no trap.
     p.sense = Sense::Minimize;
     assert_close(cg(&p).objective, 1.0, 1e-12);
@@ -161,12 +167,12 @@ fn zero_cost_cycles_do_not_trap_the_pricing_policy() {
     // 0 <-> 1 at zero cost, 1 -> goal at zero cost: every policy that eventually leaves is optimal (value 0),
     // and the greedy pick must be the proper one (leave from 1), not the cycle.
     let mut b = LcmdpBuilder::new(3, &["risk", "length"]);
-    b.add_choice(StateId(0), "to1", &[(StateId(1), 1.0)], &[0.0, 0.0]);
-    b.add_choice(StateId(1), "to0", &[(StateId(0), 1.0)], &[0.0, 0.0]);
-    b.add_choice(StateId(1), "exit", &[(StateId(2), 1.0)], &[0.0, 0.0]);
-    b.set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
+    b.add_choice(StateId::new(0), "to1", &[(StateId::new(1), 1.0)], &[0.0, 0.0]);
+    b.add_choice(StateId::new(1), "to0", &[(StateId::new(0), 1.0)], &[0.0, 0.0]);
+    b.add_choice(StateId::new(1), "exit", &[(StateId::new(2), 1.0)], &[0.0, 0.0]);
+    b.set_goal(StateId::new(2)).set_initial(&[(StateId::new(0), 1.0)]);
     let m = b.build().unwrap();
-    let sol = cg(&LpProblem::new(&m, RISK));
+    let sol = cg(&LpProblem::new(&m, risk_id()));
     assert_eq!(sol.status, LpStatus::Optimal);
     let pi = lists(&sol, 3);
     assert_eq!(pi[1], vec![(2, 1.0)]);
@@ -177,7 +183,7 @@ fn zero_cost_cycles_do_not_trap_the_pricing_policy() {
 fn the_lp_answer_is_certified_too() {
     let m = two_way();
     let lp = solve(&min_risk_with_length(&m, 3.0), &LpSettings::default()).unwrap();
-    assert_eq!(lp.method, Method::Lp);
+    assert_eq!(lp.method(), Method::Lp);
     // The Lagrangian at the LP's dual (1): min over policies of risk + (length - 3) = 1 (both policies tie).
     assert_close(lp.lower_bound, 1.0, 1e-6);
     assert!(lp.lower_bound <= 1.0 + 1e-9);
@@ -192,60 +198,259 @@ proptest! {
     /// tightened (`tight`) so that some cases are infeasible; `two` adds a second reach bound on the other goal.
     #[test]
     fn decomposition_matches_the_lp(
-        nt in 1usize..=4,
-        acts in proptest::collection::vec(1usize..=3, 4),
-        w in proptest::collection::vec(0.0f64..1.0, 72),
-        on in proptest::collection::vec(proptest::bool::weighted(0.4), 72),
-        c in proptest::collection::vec(0.0f64..1.0, 24),
-        split in any::<bool>(),
+        seed in any::<u64>(),
         reference in 0usize..64,
         slack in -0.2f64..0.3,
         two in any::<bool>(),
     ) {
-        let m = random_model(nt, &acts, &w, &on, &c, split);
-        let keep = vec![true; m.num_choices()];
-        let target: Vec<bool> = (0..nt + 2).map(|s| s == nt).collect();
-        let other: Vec<bool> = (0..nt + 2).map(|s| s == nt + 1).collect();
-        let det = all_deterministic(&m, &keep, &target);
-        prop_assume!(!det.is_empty());
-        let (_, rc, rr) = &det[reference % det.len()];
-        let mut p = LpProblem::new(&m, CostId(0));
-        p.bounds.push(CostBound { cost: CostId(1), max: rc[1] + slack });
-        p.reach.push(ReachBound { name: "t".into(), target: &target, min_probability: (rr - slack).clamp(0.0, 1.0) });
-        if two {
-            p.reach.push(ReachBound { name: "u".into(), target: &other, min_probability: ((1.0 - rr) * 0.5).clamp(0.0, 1.0) });
+        matches_the_lp(&random_model(seed), reference, slack, two)?;
+    }
+}
+
+/// The checks of [`decomposition_matches_the_lp`] on one model whose last two states are the goals (the
+/// target, then the other goal).
+fn matches_the_lp(m: &Lcmdp, reference: usize, slack: f64, two: bool) -> Result<(), TestCaseError> {
+    let nt = m.num_states() - 2;
+    let keep = vec![true; m.num_choices()];
+    let target: Vec<bool> = (0..nt + 2).map(|s| s == nt).collect();
+    let other: Vec<bool> = (0..nt + 2).map(|s| s == nt + 1).collect();
+    let det = all_deterministic(m, &keep, &target);
+    prop_assume!(!det.is_empty());
+    let (_, rc, rr) = &det[reference % det.len()];
+    let mut p = LpProblem::new(m, CostId::new(0));
+    p.bounds.push(CostBound { cost: CostId::new(1), max: rc[1] + slack });
+    p.reach.push(ReachBound { name: "t".into(), target: &target, min_probability: (rr - slack).clamp(0.0, 1.0) });
+    if two {
+        p.reach.push(ReachBound {
+            name: "u".into(),
+            target: &other,
+            min_probability: ((1.0 - rr) * 0.5).clamp(0.0, 1.0),
+        });
+    }
+    let lp = solve(&p, &LpSettings::default()).unwrap();
+    let dc = solve(&p, &settings(Method::Decomposition)).unwrap();
+    prop_assert!(lp.status.is_optimal() || lp.status.is_infeasible(), "lp {:?}", lp.status);
+    prop_assert_eq!(
+        lp.status.is_infeasible(),
+        dc.status.is_infeasible(),
+        "lp {:?} vs decomposition {:?} {:?}",
+        lp.status,
+        dc.status,
+        dc.diagnosis
+    );
+    if lp.status.is_infeasible() {
+        return Ok(());
+    }
+    prop_assert!(dc.status.is_optimal(), "{:?}", dc.diagnosis);
+    prop_assert!(close(dc.objective, lp.objective, 1e-6), "decomposition {} vs lp {}", dc.objective, lp.objective);
+    let scale = lp.objective.abs().max(1.0);
+    prop_assert!(
+        dc.lower_bound <= lp.objective + 1e-7 * scale,
+        "bound {} above the optimum {}",
+        dc.lower_bound,
+        lp.objective
+    );
+    // Optimal: within gap_tolerance (1e-7); almost optimal: within 100 times that.
+    prop_assert!(dc.objective - dc.lower_bound <= 1e-5 * scale, "gap {} - {}", dc.objective, dc.lower_bound);
+    if dc.status == LpStatus::Optimal {
+        prop_assert!(dc.objective - dc.lower_bound <= 1e-7 * scale, "gap {} - {}", dc.objective, dc.lower_bound);
+    }
+    prop_assert!(
+        lp.lower_bound <= lp.objective + 1e-7 * scale && lp.lower_bound >= lp.objective - 1e-5 * scale,
+        "lp bound {} vs lp {}",
+        lp.lower_bound,
+        lp.objective
+    );
+    // The mixture's stationary policy, evaluated exactly by elimination.
+    let pi = lists(&dc, m.num_states());
+    let (ec, er) = evaluate(m, &pi, &target).expect("proper");
+    for (k, (&e, &d)) in ec.iter().zip(&dc.costs).enumerate() {
+        prop_assert!(close(e, d, 1e-8), "cost {}: evaluated {} vs reported {}", k, e, d);
+    }
+    prop_assert!(close(er, dc.reach_probabilities[0], 1e-8));
+    prop_assert!(ec[1] <= p.bounds[0].max + 1e-8 * p.bounds[0].max.abs().max(1.0));
+    prop_assert!(er >= p.reach[0].min_probability - 1e-8);
+    if two {
+        let (_, eu) = evaluate(m, &pi, &other).expect("proper");
+        prop_assert!(eu >= p.reach[1].min_probability - 1e-8, "second spec {} < {}", eu, p.reach[1].min_probability);
+    }
+    Ok(())
+}
+
+/// A model from the parameters that the former proptest strategy of [`decomposition_matches_the_lp`]
+/// drew, given sparsely: `nt` transient states with `acts[s]` choices, goals `nt` and `nt + 1`; `w` lists the
+/// (index, weight) pairs of successor weights that were switched on (choice `k`'s weight to state `t` is entry
+/// `(k * (nt + 2) + t) % 72`), `c` the non-zero (index, value) pairs of the 24 cost draws. The first choice of
+/// every state also moves to goal `nt` with weight 0.2; a choice without successors moves to goal `nt + 1`.
+/// Only for the recorded cases of [`recorded_failures_of_the_decomposition`]: new cases come from the shared
+/// generator.
+fn recorded_model(nt: usize, acts: [usize; 4], w: &[(usize, f64)], c: &[(usize, f64)], split: bool) -> Lcmdp {
+    let n = nt + 2;
+    let mut cost = [0.0; 24];
+    c.iter().for_each(|&(i, v)| cost[i] = v);
+    let mut b = LcmdpBuilder::new(n, &["c0", "c1"]);
+    let mut k = 0;
+    for (s, &na) in acts.iter().enumerate().take(nt) {
+        for a in 0..na {
+            let mut succ: Vec<(StateId, f64)> = (0..n)
+                .filter_map(|t| w.iter().find(|&&(i, _)| i == (k * n + t) % 72).map(|&(_, x)| (StateId::new(t), x)))
+                .collect();
+            if a == 0 {
+                succ.push((StateId::new(nt), 0.2));
+            }
+            if succ.iter().map(|x| x.1).sum::<f64>() <= 0.0 {
+                succ.push((StateId::new(nt + 1), 1.0));
+            }
+            let total: f64 = succ.iter().map(|x| x.1).sum();
+            succ.iter_mut().for_each(|x| x.1 /= total);
+            let ci = 2 * k % 24;
+            b.add_choice(StateId::new(s), &format!("a{a}"), &succ, &[0.1 + 1.9 * cost[ci], 2.0 * cost[ci + 1]]);
+            k += 1;
         }
-        let lp = solve(&p, &LpSettings::default()).unwrap();
-        let dc = solve(&p, &settings(Method::Decomposition)).unwrap();
-        prop_assert!(lp.status.is_optimal() || lp.status.is_infeasible(), "lp {:?}", lp.status);
-        prop_assert_eq!(lp.status.is_infeasible(), dc.status.is_infeasible(), "lp {:?} vs decomposition {:?} {:?}",
-            lp.status, dc.status, dc.diagnosis);
-        if lp.status.is_infeasible() {
-            return Ok(());
-        }
-        prop_assert!(dc.status.is_optimal(), "{:?}", dc.diagnosis);
-        prop_assert!(close(dc.objective, lp.objective, 1e-6), "decomposition {} vs lp {}", dc.objective, lp.objective);
-        let scale = lp.objective.abs().max(1.0);
-        prop_assert!(dc.lower_bound <= lp.objective + 1e-7 * scale, "bound {} above the optimum {}", dc.lower_bound, lp.objective);
-        // Optimal: within gap_tolerance (1e-7); almost optimal: within 100 times that.
-        prop_assert!(dc.objective - dc.lower_bound <= 1e-5 * scale, "gap {} - {}", dc.objective, dc.lower_bound);
-        if dc.status == LpStatus::Optimal {
-            prop_assert!(dc.objective - dc.lower_bound <= 1e-7 * scale, "gap {} - {}", dc.objective, dc.lower_bound);
-        }
-        prop_assert!(lp.lower_bound <= lp.objective + 1e-7 * scale && lp.lower_bound >= lp.objective - 1e-5 * scale,
-            "lp bound {} vs lp {}", lp.lower_bound, lp.objective);
-        // The mixture's stationary policy, evaluated exactly by elimination.
-        let pi = lists(&dc, m.num_states());
-        let (ec, er) = evaluate(&m, &pi, &target).expect("proper");
-        for (k, (&e, &d)) in ec.iter().zip(&dc.costs).enumerate() {
-            prop_assert!(close(e, d, 1e-8), "cost {}: evaluated {} vs reported {}", k, e, d);
-        }
-        prop_assert!(close(er, dc.reach_probabilities[0], 1e-8));
-        prop_assert!(ec[1] <= p.bounds[0].max + 1e-8 * p.bounds[0].max.abs().max(1.0));
-        prop_assert!(er >= p.reach[0].min_probability - 1e-8);
-        if two {
-            let (_, eu) = evaluate(&m, &pi, &other).expect("proper");
-            prop_assert!(eu >= p.reach[1].min_probability - 1e-8, "second spec {} < {}", eu, p.reach[1].min_probability);
+    }
+    b.set_goal(StateId::new(nt)).set_goal(StateId::new(nt + 1));
+    if split && nt > 1 {
+        b.set_initial(&[(StateId::new(0), 0.5), (StateId::new(nt - 1), 0.5)]);
+    } else {
+        b.set_initial(&[(StateId::new(0), 1.0)]);
+    }
+    b.build().unwrap()
+}
+
+/// The failures that proptest once recorded for [`decomposition_matches_the_lp`] (shrunk inputs, formerly in
+/// proptest-regressions/decomp/tests.txt), kept as explicit cases: ties between deterministic policies, zero
+/// costs, infeasible bounds just below a reference policy's numbers, and a second reach bound.
+#[test]
+fn recorded_failures_of_the_decomposition() {
+    type Case<'a> = (usize, [usize; 4], &'a [(usize, f64)], &'a [(usize, f64)], bool, usize, f64, bool);
+    let cases: [Case; 7] = [
+        (3, [2, 2, 2, 1], &[(7, 0.03914202703366053), (25, 0.9128988288627135)], &[], false, 0, 0.0, true),
+        (
+            2,
+            [3, 3, 1, 1],
+            &[
+                (3, 0.5873715925511886),
+                (5, 0.4944404810769653),
+                (15, 0.6031213977295644),
+                (17, 0.689176330238781),
+                (20, 0.10895089625657742),
+            ],
+            &[(7, 0.2483247223543789)],
+            true,
+            5,
+            -0.05107661180513163,
+            false,
+        ),
+        (
+            4,
+            [1, 1, 1, 2],
+            &[
+                (5, 0.7995345987990853),
+                (8, 0.6438855714406502),
+                (15, 0.6008942606992844),
+                (16, 0.751105316134964),
+                (19, 0.2998039446507236),
+                (22, 0.13006511240694915),
+                (26, 0.6698033614729239),
+            ],
+            &[
+                (1, 0.8036772901546576),
+                (2, 0.7485692524967945),
+                (3, 0.33228945247320246),
+                (5, 0.7714889906477542),
+                (6, 0.5848781222519921),
+                (7, 0.3561060360029699),
+                (9, 0.049971674810748226),
+            ],
+            true,
+            1,
+            0.0,
+            false,
+        ),
+        (
+            3,
+            [3, 1, 3, 1],
+            &[
+                (1, 0.2900438973932586),
+                (7, 0.7029597441095806),
+                (11, 0.08108414023833865),
+                (16, 0.5483259780957082),
+                (17, 0.8110476779880409),
+                (18, 0.7007756788499865),
+                (19, 0.21973719766148123),
+                (20, 0.7348364038542134),
+                (21, 0.6544371713550285),
+                (22, 0.5300150861285967),
+                (26, 0.7711835813483564),
+                (27, 0.2800690263827208),
+                (30, 0.4568710762716228),
+                (31, 0.5980262925398979),
+                (32, 0.8817225456609308),
+            ],
+            &[
+                (1, 0.915466797021851),
+                (3, 0.7093798122136913),
+                (5, 0.574544802201742),
+                (7, 0.15829223419835386),
+                (9, 0.7732747638958549),
+                (11, 0.21612292438757916),
+                (13, 0.5420914430324572),
+            ],
+            false,
+            52,
+            -0.11677786559777723,
+            false,
+        ),
+        (
+            3,
+            [1, 3, 1, 1],
+            &[(1, 0.21719798194795525), (10, 0.05617940923143911), (11, 0.7606504848279452), (18, 0.31107338012636354)],
+            &[
+                (1, 0.9853619824395696),
+                (2, 0.7581810177542037),
+                (3, 0.5690739778681552),
+                (5, 0.4832825388749489),
+                (7, 0.44909722803377705),
+                (9, 0.9247370821916366),
+            ],
+            true,
+            43,
+            0.0,
+            false,
+        ),
+        (
+            4,
+            [3, 3, 2, 1],
+            &[
+                (3, 0.5662818140961285),
+                (6, 0.8539918846811335),
+                (7, 0.4992642747609376),
+                (15, 0.30083434366155704),
+                (23, 0.5522799469581046),
+                (27, 0.9243621198959243),
+                (49, 0.9307316668813591),
+            ],
+            &[(3, 0.800929565778572), (8, 0.7764342556336157), (17, 0.233177078712748)],
+            false,
+            13,
+            0.0,
+            false,
+        ),
+        (
+            1,
+            [2, 1, 1, 1],
+            &[],
+            &[(0, 0.9574028373223736), (1, 0.9785372396017558), (3, 0.5443075270715304)],
+            false,
+            1,
+            -2.2941306613612825e-5,
+            false,
+        ),
+    ];
+    for (i, &(nt, acts, w, c, split, reference, slack, two)) in cases.iter().enumerate() {
+        let m = recorded_model(nt, acts, w, c, split);
+        if let Err(e) = matches_the_lp(&m, reference, slack, two) {
+            panic!("recorded case {i}: {e}");
         }
     }
 }
@@ -254,15 +459,15 @@ proptest! {
 fn zero_cost_end_components_are_found() {
     // 0 <-> 1 at zero cost (an end component); 1 -> goal 3 and 2 -> goal 3 at zero cost; 2 -> 0 costs 1.
     let mut b = LcmdpBuilder::new(4, &["risk", "length"]);
-    b.add_choice(StateId(0), "to1", &[(StateId(1), 1.0)], &[0.0, 0.0]);
-    b.add_choice(StateId(1), "to0", &[(StateId(0), 1.0)], &[0.0, 0.0]);
-    b.add_choice(StateId(1), "exit", &[(StateId(3), 1.0)], &[0.0, 0.0]);
-    b.add_choice(StateId(2), "in", &[(StateId(0), 1.0)], &[1.0, 0.0]);
-    b.add_choice(StateId(2), "out", &[(StateId(3), 0.5), (StateId(2), 0.5)], &[0.0, 0.0]);
-    b.set_goal(StateId(3)).set_initial(&[(StateId(2), 1.0)]);
+    b.add_choice(StateId::new(0), "to1", &[(StateId::new(1), 1.0)], &[0.0, 0.0]);
+    b.add_choice(StateId::new(1), "to0", &[(StateId::new(0), 1.0)], &[0.0, 0.0]);
+    b.add_choice(StateId::new(1), "exit", &[(StateId::new(3), 1.0)], &[0.0, 0.0]);
+    b.add_choice(StateId::new(2), "in", &[(StateId::new(0), 1.0)], &[1.0, 0.0]);
+    b.add_choice(StateId::new(2), "out", &[(StateId::new(3), 0.5), (StateId::new(2), 0.5)], &[0.0, 0.0]);
+    b.set_goal(StateId::new(3)).set_initial(&[(StateId::new(2), 1.0)]);
     let m = b.build().unwrap();
-    let index = crate::lp::LpIndex::new(&m, None);
-    let ssp = super::ssp::Ssp::new(&m, &index);
+    let index = crate::index::LpIndex::new(&m, None);
+    let ssp = crate::ssp::Ssp::new(&m, &index);
     let cc = ssp.combined_cost(&[1.0, 0.0]);
     let mecs = ssp.zero_cost_mecs(&cc).expect("the 0 <-> 1 cycle");
     let class: Vec<bool> = (0..ssp.n).map(|i| mecs.contains(i)).collect();

@@ -20,18 +20,20 @@ fn export(p: &LpProblem<'_>) -> (String, LpExportInfo) {
 /// Initial: s0 w.p. 3/4, s3 w.p. 1/4.
 fn hand_model() -> Lcmdp {
     let mut b = LcmdpBuilder::new(4, &["risk", "length"]);
-    b.add_choice(StateId(0), "safe", &[(StateId(3), 1.0)], &[0.0, 4.0]);
-    b.add_choice(StateId(0), "fast", &[(StateId(0), 0.5), (StateId(1), 0.5)], &[1.0, 0.5]);
-    b.add_choice(StateId(1), "go", &[(StateId(2), 0.25), (StateId(3), 0.75)], &[0.5, 2.0]);
-    b.set_goal(StateId(2)).set_goal(StateId(3)).set_initial(&[(StateId(0), 0.75), (StateId(3), 0.25)]);
+    b.add_choice(StateId::new(0), "safe", &[(StateId::new(3), 1.0)], &[0.0, 4.0]);
+    b.add_choice(StateId::new(0), "fast", &[(StateId::new(0), 0.5), (StateId::new(1), 0.5)], &[1.0, 0.5]);
+    b.add_choice(StateId::new(1), "go", &[(StateId::new(2), 0.25), (StateId::new(3), 0.75)], &[0.5, 2.0]);
+    b.set_goal(StateId::new(2))
+        .set_goal(StateId::new(3))
+        .set_initial(&[(StateId::new(0), 0.75), (StateId::new(3), 0.25)]);
     b.build().unwrap()
 }
 
 const ACC: [bool; 4] = [false, false, false, true];
 
 fn hand_problem(m: &Lcmdp) -> LpProblem<'_> {
-    let mut p = LpProblem::new(m, CostId(0));
-    p.bounds.push(CostBound { cost: CostId(1), max: 2.5 });
+    let mut p = LpProblem::new(m, CostId::new(0));
+    p.bounds.push(CostBound { cost: CostId::new(1), max: 2.5 });
     p.reach.push(ReachBound { name: "acc spec".into(), target: &ACC, min_probability: 0.75 });
     p
 }
@@ -112,14 +114,14 @@ fn golden_maximize_duplicate_names_and_empty_column() {
     // empty and gets an explicit `obj 0`. `go` (choice 1) -> goal s1 at cost 2. Two bounds on the same cost
     // "len m" need distinct names: the second one gets its index appended.
     let mut b = LcmdpBuilder::new(2, &["len m"]);
-    b.add_choice(StateId(0), "stay", &[(StateId(0), 1.0)], &[0.0]);
-    b.add_choice(StateId(0), "go", &[(StateId(1), 1.0)], &[2.0]);
-    b.set_goal(StateId(1)).set_initial(&[(StateId(0), 1.0)]);
+    b.add_choice(StateId::new(0), "stay", &[(StateId::new(0), 1.0)], &[0.0]);
+    b.add_choice(StateId::new(0), "go", &[(StateId::new(1), 1.0)], &[2.0]);
+    b.set_goal(StateId::new(1)).set_initial(&[(StateId::new(0), 1.0)]);
     let m = b.build().unwrap();
-    let mut p = LpProblem::new(&m, CostId(0));
+    let mut p = LpProblem::new(&m, CostId::new(0));
     p.sense = Sense::Maximize;
-    p.bounds.push(CostBound { cost: CostId(0), max: 5.0 });
-    p.bounds.push(CostBound { cost: CostId(0), max: 7.0 });
+    p.bounds.push(CostBound { cost: CostId::new(0), max: 5.0 });
+    p.bounds.push(CostBound { cost: CostId::new(0), max: 7.0 });
     let (text, info) = export(&p);
     let expected = "\
 NAME lcmdp_lp
@@ -174,8 +176,8 @@ fn malformed_problems_are_errors_before_writing() {
     let e = write_mps(&p, &mut out).unwrap_err();
     assert_eq!(e.to_string(), "bound 0 on cost 'length': maximum is NaN, expected a finite number");
     assert!(out.is_empty());
-    p.bounds[0].cost = CostId(7);
-    assert!(matches!(write_mps(&p, &mut out), Err(Error::UnknownCost { cost: 7, .. })));
+    p.bounds[0].cost = CostId::new(7);
+    assert!(matches!(write_mps(&p, &mut out), Err(Error::UnknownCost { cost, .. }) if cost == CostId::new(7)));
 }
 
 #[test]
@@ -261,10 +263,10 @@ impl Mps {
 
     /// The choice of a column name `x_<s>_<c>`, checking that `s` is the state of `c`.
     fn choice(m: &Lcmdp, name: &str) -> ChoiceId {
-        let mut it = name.strip_prefix("x_").unwrap().split('_').map(|x| x.parse::<u32>().unwrap());
+        let mut it = name.strip_prefix("x_").unwrap().split('_').map(|x| x.parse::<usize>().unwrap());
         let (s, c) = (it.next().unwrap(), it.next().unwrap());
-        assert_eq!(m.state_of(ChoiceId(c)), StateId(s));
-        ChoiceId(c)
+        assert_eq!(m.state_of(ChoiceId::new(c)), StateId::new(s));
+        ChoiceId::new(c)
     }
 
     /// `sum_j a[row][j] rho(choice of j)`.
@@ -315,33 +317,32 @@ fn dense_by_definition(p: &LpProblem<'_>) -> (Vec<(String, char, Vec<f64>, f64)>
     (rows, cols, obj)
 }
 
-/// A random model: `nt` transient states with 1..=3 choices each, goals `nt` (target) and `nt + 1`.
-fn random_model(nt: usize, acts: &[usize], w: &[f64], on: &[bool], c: &[f64]) -> Lcmdp {
-    let n = nt + 2;
-    let mut b = LcmdpBuilder::new(n, &["c0", "c1"]);
-    let mut k = 0;
-    for (s, &na) in acts.iter().enumerate().take(nt) {
-        for a in 0..na {
-            let mut succ: Vec<(StateId, f64)> = (0..n)
-                .filter(|&t| on[(k * n + t) % on.len()])
-                .map(|t| (StateId::new(t), w[(k * n + t) % w.len()]))
-                .collect();
-            if succ.iter().map(|x| x.1).sum::<f64>() <= 0.0 {
-                succ = vec![(StateId::new(nt + (k % 2)), 1.0)];
-            }
-            let total: f64 = succ.iter().map(|x| x.1).sum();
-            succ.iter_mut().for_each(|x| x.1 /= total);
-            b.add_choice(StateId::new(s), &format!("a{a}"), &succ, &[c[2 * k % c.len()], c[(2 * k + 1) % c.len()]]);
-            k += 1;
-        }
-    }
-    b.set_goal(StateId::new(nt)).set_goal(StateId::new(nt + 1));
-    if nt > 1 {
-        b.set_initial(&[(StateId(0), 0.6), (StateId::new(nt - 1), 0.3), (StateId::new(nt), 0.1)]);
-    } else {
-        b.set_initial(&[(StateId(0), 0.9), (StateId::new(nt), 0.1)]);
-    }
-    b.build_unvalidated().unwrap()
+/// A random model from the shared generator: `nt` = 1..=5 transient states with 1..=3 choices each, goals `nt`
+/// (the target) and `nt + 1`; successor weights in [0, 1], some exactly 0 (zero-probability entries stay in
+/// the rows); costs in [0, 3]; one to three initial states, goals allowed, so that initial mass on an accepting
+/// goal reaches the reach row's right-hand side. With `edge_cases`, half of the costs are exactly 0 and a
+/// transient state is a trap (a self-loop of probability 1, so a flow coefficient `1 - P` of exactly 0) with
+/// probability 0.15.
+fn random_model(seed: u64, edge_cases: bool) -> Lcmdp {
+    let zero = if edge_cases { 0.5 } else { 0.0 };
+    let options = testkit::ModelOptions {
+        states: 3..=7,
+        goals: testkit::Goals::Last(2..=2),
+        traps: if edge_cases { 0.15 } else { 0.0 },
+        choices: 1..=3,
+        successors: 1..=3,
+        weights: 0.0..=1.0,
+        zero_probability: 0.1,
+        goal_share: 0.05..=0.9,
+        costs: vec![
+            testkit::CostSpec::new("c0", 0.0..=3.0).with_zero(zero),
+            testkit::CostSpec::new("c1", 0.0..=3.0).with_zero(zero),
+        ],
+        labels: testkit::LabelMode::None,
+        initial: testkit::Initial { states: 1..=3, on_goals: true, uniform: false },
+        ..testkit::ModelOptions::default()
+    };
+    testkit::random_model(seed, &options)
 }
 
 proptest! {
@@ -351,23 +352,20 @@ proptest! {
     /// computes `1 - P` for self-loops exactly as the definition does), on random models with random masks.
     #[test]
     fn export_equals_lp_by_definition(
-        nt in 1usize..=5,
-        acts in proptest::collection::vec(1usize..=3, 5),
-        w in proptest::collection::vec(0.0f64..1.0, 61),
-        on in proptest::collection::vec(proptest::bool::weighted(0.4), 59),
-        c in proptest::collection::vec(prop_oneof![Just(0.0), 0.0f64..3.0], 23),
+        seed in any::<u64>(),
         keep_bits in proptest::collection::vec(proptest::bool::weighted(0.8), 15),
         max in 0.0f64..20.0,
         pl in 0.0f64..=1.0,
         maximize in any::<bool>(),
     ) {
-        let m = random_model(nt, &acts, &w, &on, &c);
+        let m = random_model(seed, true);
+        let nt = m.num_states() - 2;
         let keep: Vec<bool> = (0..m.num_choices()).map(|i| keep_bits[i]).collect();
         let target: Vec<bool> = (0..m.num_states()).map(|s| s == nt).collect();
-        let mut p = LpProblem::new(&m, CostId(0));
+        let mut p = LpProblem::new(&m, CostId::new(0));
         p.keep_choice = Some(&keep);
         p.sense = if maximize { Sense::Maximize } else { Sense::Minimize };
-        p.bounds.push(CostBound { cost: CostId(1), max });
+        p.bounds.push(CostBound { cost: CostId::new(1), max });
         p.reach.push(ReachBound { name: "acc".into(), target: &target, min_probability: pl });
         let (text, info) = export(&p);
         let lp = Mps::parse(&text);
@@ -408,20 +406,15 @@ proptest! {
     /// At the solver's optimum, the parsed objective is the solver's objective and every parsed row holds.
     #[test]
     fn solver_optimum_is_feasible_and_optimal_value_in_the_export(
-        nt in 1usize..=5,
-        acts in proptest::collection::vec(1usize..=3, 5),
-        w in proptest::collection::vec(0.0f64..1.0, 61),
-        on in proptest::collection::vec(proptest::bool::weighted(0.4), 59),
-        c in proptest::collection::vec(0.0f64..3.0, 23),
+        seed in any::<u64>(),
         slack in 0.0f64..5.0,
     ) {
-        let m = random_model(nt, &acts, &w, &on, &c);
-        prop_assume!(m.validate().is_ok());
+        let m = random_model(seed, false);
         // A length budget above the least expected length (its own LP) keeps the problem feasible.
-        let least = solve(&LpProblem::new(&m, CostId(1)), &LpSettings::default()).unwrap();
+        let least = solve(&LpProblem::new(&m, CostId::new(1)), &LpSettings::default()).unwrap();
         prop_assume!(least.status == LpStatus::Optimal);
-        let mut p = LpProblem::new(&m, CostId(0));
-        p.bounds.push(CostBound { cost: CostId(1), max: least.objective + slack });
+        let mut p = LpProblem::new(&m, CostId::new(0));
+        p.bounds.push(CostBound { cost: CostId::new(1), max: least.objective + slack });
         let sol = solve(&p, &LpSettings::default()).unwrap();
         prop_assert_eq!(sol.status, LpStatus::Optimal);
         let (text, _) = export(&p);
@@ -465,7 +458,7 @@ fn grid(side: usize) -> Lcmdp {
     }
     // The bottom-right cell is replaced by the goal; give it a dummy loop so that the model stays valid.
     b.add_choice(StateId::new(side * side - 1), "stay", &[(StateId::new(goal), 1.0)], &[0.0, 0.0]);
-    b.set_goal(StateId::new(goal)).set_goal(StateId::new(trap)).set_initial(&[(StateId(0), 1.0)]);
+    b.set_goal(StateId::new(goal)).set_goal(StateId::new(trap)).set_initial(&[(StateId::new(0), 1.0)]);
     b.build().unwrap()
 }
 
@@ -485,9 +478,9 @@ fn export_for_highs() {
         std::env::var("LP_SOLVER_EXPORT_DIR").unwrap_or_else(|_| "/tmp/lp-solver-mps-check".into()),
     );
     for (case, objective, sense, bound, max) in [
-        ("feasible", CostId(0), Sense::Minimize, CostId(1), 60.0),
-        ("infeasible", CostId(0), Sense::Minimize, CostId(1), 12.0),
-        ("maximize", CostId(1), Sense::Maximize, CostId(0), 4.0),
+        ("feasible", CostId::new(0), Sense::Minimize, CostId::new(1), 60.0),
+        ("infeasible", CostId::new(0), Sense::Minimize, CostId::new(1), 12.0),
+        ("maximize", CostId::new(1), Sense::Maximize, CostId::new(0), 4.0),
     ] {
         let mut p = LpProblem::new(&m, objective);
         p.sense = sense;

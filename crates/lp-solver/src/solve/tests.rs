@@ -3,14 +3,20 @@
 use lcmdp::{ChoiceId, CostId, Lcmdp, LcmdpBuilder, StateId};
 use proptest::prelude::*;
 
-use crate::{CostBound, Error, LpProblem, LpSettings, LpSolution, LpStatus, ReachBound, Sense, solve};
+use crate::{
+    Constraint, CostBound, DiagnosisKind, Error, LpProblem, LpSettings, LpSolution, LpStatus, Method, MethodStats,
+    ReachBound, Sense, solve,
+};
 
-const RISK: CostId = CostId(0);
-const LENGTH: CostId = CostId(1);
-
-pub(crate) fn close(a: f64, b: f64, tol: f64) -> bool {
-    (a - b).abs() <= tol * b.abs().max(1.0)
+fn risk_id() -> CostId {
+    CostId::new(0)
 }
+
+fn length_id() -> CostId {
+    CostId::new(1)
+}
+
+pub(crate) use testkit::close;
 
 #[track_caller]
 fn assert_close(a: f64, b: f64, tol: f64) {
@@ -22,23 +28,23 @@ fn run(p: &LpProblem<'_>) -> LpSolution {
 }
 
 /// pi(c | state of c) under the solution's policy.
-fn prob_of(sol: &LpSolution, s: u32, c: u32) -> f64 {
-    sol.policy.as_ref().unwrap().entries(StateId(s)).find(|&(x, _)| x == ChoiceId(c)).map_or(0.0, |(_, p)| p)
+fn prob_of(sol: &LpSolution, s: usize, c: usize) -> f64 {
+    sol.policy.as_ref().unwrap().entries(StateId::new(s)).find(|&(x, _)| x == ChoiceId::new(c)).map_or(0.0, |(_, p)| p)
 }
 
 /// s0 --a--> s1 (risk 0.2, length 1); s1 --b--> s1 w.p. 1/2, goal s2 w.p. 1/2 (risk 0.3, length 2).
 pub(crate) fn chain() -> Lcmdp {
     let mut b = LcmdpBuilder::new(3, &["risk", "length"]);
-    b.add_choice(StateId(0), "a", &[(StateId(1), 1.0)], &[0.2, 1.0]);
-    b.add_choice(StateId(1), "b", &[(StateId(1), 0.5), (StateId(2), 0.5)], &[0.3, 2.0]);
-    b.set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
+    b.add_choice(StateId::new(0), "a", &[(StateId::new(1), 1.0)], &[0.2, 1.0]);
+    b.add_choice(StateId::new(1), "b", &[(StateId::new(1), 0.5), (StateId::new(2), 0.5)], &[0.3, 2.0]);
+    b.set_goal(StateId::new(2)).set_initial(&[(StateId::new(0), 1.0)]);
     b.build().unwrap()
 }
 
 #[test]
 fn chain_costs_are_exact() {
     let m = chain();
-    let sol = run(&LpProblem::new(&m, RISK));
+    let sol = run(&LpProblem::new(&m, risk_id()));
     assert_eq!(sol.status, LpStatus::Optimal);
     // s0 is visited once; s1 is left with probability 1/2 per step, so it is visited 1 / (1/2) = 2 times
     // (the self-loop's -1/2 merges with the diagonal +1 in the flow row: rho_b - rho_b/2 = rho_a = 1).
@@ -59,15 +65,15 @@ fn chain_costs_are_exact() {
 /// length 1 and reaches the goal w.p. 1/2, else stays in s0.
 pub(crate) fn two_way() -> Lcmdp {
     let mut b = LcmdpBuilder::new(2, &["risk", "length"]);
-    b.add_choice(StateId(0), "safe", &[(StateId(1), 1.0)], &[0.0, 4.0]);
-    b.add_choice(StateId(0), "fast", &[(StateId(0), 0.5), (StateId(1), 0.5)], &[1.0, 1.0]);
-    b.set_goal(StateId(1)).set_initial(&[(StateId(0), 1.0)]);
+    b.add_choice(StateId::new(0), "safe", &[(StateId::new(1), 1.0)], &[0.0, 4.0]);
+    b.add_choice(StateId::new(0), "fast", &[(StateId::new(0), 0.5), (StateId::new(1), 0.5)], &[1.0, 1.0]);
+    b.set_goal(StateId::new(1)).set_initial(&[(StateId::new(0), 1.0)]);
     b.build().unwrap()
 }
 
 pub(crate) fn min_risk_with_length(m: &Lcmdp, max: f64) -> LpProblem<'_> {
-    let mut p = LpProblem::new(m, RISK);
-    p.bounds.push(CostBound { cost: LENGTH, max });
+    let mut p = LpProblem::new(m, risk_id());
+    p.bounds.push(CostBound { cost: length_id(), max });
     p
 }
 
@@ -120,9 +126,9 @@ fn long_chain_scales() {
         b.add_choice(StateId::new(s), "step", &[(StateId::new(s), 0.5), (StateId::new(s + 1), 0.5)], &[0.0, 1.0]);
         b.add_choice(StateId::new(s), "skip", &[(StateId::new((s + 2).min(n)), 1.0)], &[1.0, 3.0]);
     }
-    b.set_goal(StateId::new(n)).set_initial(&[(StateId(0), 1.0)]);
+    b.set_goal(StateId::new(n)).set_initial(&[(StateId::new(0), 1.0)]);
     let m = b.build().unwrap();
-    let sol = run(&LpProblem::new(&m, LENGTH));
+    let sol = run(&LpProblem::new(&m, length_id()));
     assert_eq!(sol.status, LpStatus::Optimal);
     assert_eq!((sol.num_variables, sol.num_constraints), (2 * n, n));
     assert_close(sol.objective, 1.5 * n as f64, 1e-6);
@@ -133,8 +139,8 @@ fn long_chain_scales() {
     // With the risk (one per skip) bounded by n/4, half the distance is walked: n/4 skips cover n/2 states
     // at 1.5 each, the other n/2 states cost 2 each: length 3n/4 + n = 7n/4; each unit of risk budget saves
     // one skip's advantage, 2 * 2 - 3 = 1 unit of length.
-    let mut p = LpProblem::new(&m, LENGTH);
-    p.bounds.push(CostBound { cost: RISK, max: n as f64 / 4.0 });
+    let mut p = LpProblem::new(&m, length_id());
+    p.bounds.push(CostBound { cost: risk_id(), max: n as f64 / 4.0 });
     let sol = run(&p);
     assert_eq!(sol.status, LpStatus::Optimal);
     assert_close(sol.objective, 1.75 * n as f64, 1e-6);
@@ -147,13 +153,13 @@ fn maximize_with_a_bound_has_a_positive_price() {
     // Flow: rho_g + rho_w / 2 = 1; length = rho_g + rho_w = 1 + rho_w / 2; risk = rho_w <= B.
     // max length = 1 + B / 2 (for B <= 2): at B = 1, length 1.5, and the price is d length / dB = 1/2.
     let mut b = LcmdpBuilder::new(2, &["risk", "length"]);
-    b.add_choice(StateId(0), "go", &[(StateId(1), 1.0)], &[0.0, 1.0]);
-    b.add_choice(StateId(0), "wander", &[(StateId(0), 0.5), (StateId(1), 0.5)], &[1.0, 1.0]);
-    b.set_goal(StateId(1)).set_initial(&[(StateId(0), 1.0)]);
+    b.add_choice(StateId::new(0), "go", &[(StateId::new(1), 1.0)], &[0.0, 1.0]);
+    b.add_choice(StateId::new(0), "wander", &[(StateId::new(0), 0.5), (StateId::new(1), 0.5)], &[1.0, 1.0]);
+    b.set_goal(StateId::new(1)).set_initial(&[(StateId::new(0), 1.0)]);
     let m = b.build().unwrap();
-    let mut p = LpProblem::new(&m, LENGTH);
+    let mut p = LpProblem::new(&m, length_id());
     p.sense = Sense::Maximize;
-    p.bounds.push(CostBound { cost: RISK, max: 1.0 });
+    p.bounds.push(CostBound { cost: risk_id(), max: 1.0 });
     let sol = run(&p);
     assert_eq!(sol.status, LpStatus::Optimal);
     assert_close(sol.objective, 1.5, 1e-7);
@@ -176,7 +182,7 @@ fn infeasible_bound_names_the_bound_and_its_minimum() {
     assert!(d.flow_feasible);
     assert_eq!(d.cost_bounds_feasible, Some(false));
     assert_eq!(d.min_costs.len(), 1);
-    assert_eq!(d.min_costs[0].0, LENGTH);
+    assert_eq!(d.min_costs[0].0, length_id());
     assert_close(d.min_costs[0].1, 2.0, 1e-6);
 }
 
@@ -185,9 +191,9 @@ fn two_bounds_feasible_alone_but_not_together() {
     // Risk <= 0.5 needs rho_f <= 0.5, i.e. length = 4 - rho_f >= 3.5; length <= 3 needs rho_f >= 1. Each is
     // feasible alone (min risk 0, min length 2).
     let m = two_way();
-    let mut p = LpProblem::new(&m, RISK);
-    p.bounds.push(CostBound { cost: LENGTH, max: 3.0 });
-    p.bounds.push(CostBound { cost: RISK, max: 0.5 });
+    let mut p = LpProblem::new(&m, risk_id());
+    p.bounds.push(CostBound { cost: length_id(), max: 3.0 });
+    p.bounds.push(CostBound { cost: risk_id(), max: 0.5 });
     let sol = run(&p);
     assert_eq!(sol.status, LpStatus::Infeasible);
     let d = sol.diagnosis.unwrap();
@@ -200,16 +206,16 @@ fn two_bounds_feasible_alone_but_not_together() {
 /// (choice 1) ends in g1 w.p. 0.9, in g2 w.p. 0.1, length 3.
 pub(crate) fn two_goals() -> (Lcmdp, Vec<bool>) {
     let mut b = LcmdpBuilder::new(3, &["risk", "length"]);
-    b.add_choice(StateId(0), "a", &[(StateId(1), 0.6), (StateId(2), 0.4)], &[0.0, 1.0]);
-    b.add_choice(StateId(0), "b", &[(StateId(1), 0.9), (StateId(2), 0.1)], &[0.0, 3.0]);
-    b.set_goal(StateId(1)).set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
+    b.add_choice(StateId::new(0), "a", &[(StateId::new(1), 0.6), (StateId::new(2), 0.4)], &[0.0, 1.0]);
+    b.add_choice(StateId::new(0), "b", &[(StateId::new(1), 0.9), (StateId::new(2), 0.1)], &[0.0, 3.0]);
+    b.set_goal(StateId::new(1)).set_goal(StateId::new(2)).set_initial(&[(StateId::new(0), 1.0)]);
     // The flag on transient state 0 must be ignored: only absorbing states count.
     (b.build().unwrap(), vec![true, true, false])
 }
 
 pub(crate) fn reach_problem<'a>(m: &'a Lcmdp, target: &'a [bool], length: f64, p_l: f64) -> LpProblem<'a> {
-    let mut p = LpProblem::new(m, LENGTH);
-    p.bounds.push(CostBound { cost: LENGTH, max: length });
+    let mut p = LpProblem::new(m, length_id());
+    p.bounds.push(CostBound { cost: length_id(), max: length });
     p.reach.push(ReachBound { name: "acc".into(), target, min_probability: p_l });
     p
 }
@@ -260,23 +266,57 @@ fn infeasible_cost_bounds_under_a_reach_bound() {
 }
 
 #[test]
+fn infeasibility_is_typed_with_the_violated_constraints_for_both_methods() {
+    let m = two_way();
+    let (g, target) = two_goals();
+    for method in [Method::Lp, Method::Decomposition] {
+        let settings = LpSettings { method, ..LpSettings::default() };
+        // The crate example: the minimum expected length 2 exceeds the budget 1.5.
+        let sol = solve(&min_risk_with_length(&m, 1.5), &settings).unwrap();
+        assert_eq!((sol.status, sol.method()), (LpStatus::Infeasible, method));
+        let d = sol.diagnosis.unwrap();
+        assert_eq!(d.kind, DiagnosisKind::Infeasible);
+        assert_eq!(d.violations.len(), 1, "{method}: {:?}", d.violations);
+        let v = d.violations[0];
+        assert_eq!(v.constraint, Constraint::Bound(0));
+        assert!((v.required - 1.5).abs() < 1e-6 && (v.best - 2.0).abs() < 1e-6, "{method}: {v:?}");
+        // Length <= 2 allows reach 0.75 at most, below the required 0.8; the length bound alone is fine.
+        let sol = solve(&reach_problem(&g, &target, 2.0, 0.8), &settings).unwrap();
+        assert_eq!(sol.status, LpStatus::Infeasible);
+        let d = sol.diagnosis.unwrap();
+        assert_eq!(d.kind, DiagnosisKind::Infeasible);
+        assert_eq!(d.violations.len(), 1, "{method}: {:?}", d.violations);
+        let v = d.violations[0];
+        assert_eq!(v.constraint, Constraint::Reach(0));
+        assert!((v.required - 0.8).abs() < 1e-9 && (v.best - 0.75).abs() < 1e-6, "{method}: {v:?}");
+        // Only the combination is infeasible: no single constraint to blame.
+        let mut both = LpProblem::new(&m, risk_id());
+        both.bounds.push(CostBound { cost: length_id(), max: 3.0 });
+        both.bounds.push(CostBound { cost: risk_id(), max: 0.5 });
+        let d = solve(&both, &settings).unwrap().diagnosis.unwrap();
+        assert_eq!((d.kind, d.violations.len()), (DiagnosisKind::Infeasible, 0));
+    }
+}
+
+#[test]
 fn maximize_with_a_free_cycle_is_unbounded() {
     // s0 --loop--> s1 --back--> s0 with length 1 each; s0 --go--> goal. rho(loop) = rho(back) = t satisfies
     // every flow row for any t >= 0, so the length t + t + 1 has no maximum.
     let mut b = LcmdpBuilder::new(3, &["risk", "length"]);
-    b.add_choice(StateId(0), "go", &[(StateId(2), 1.0)], &[0.0, 1.0]);
-    b.add_choice(StateId(0), "loop", &[(StateId(1), 1.0)], &[0.0, 1.0]);
-    b.add_choice(StateId(1), "back", &[(StateId(0), 1.0)], &[0.0, 1.0]);
-    b.set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
+    b.add_choice(StateId::new(0), "go", &[(StateId::new(2), 1.0)], &[0.0, 1.0]);
+    b.add_choice(StateId::new(0), "loop", &[(StateId::new(1), 1.0)], &[0.0, 1.0]);
+    b.add_choice(StateId::new(1), "back", &[(StateId::new(0), 1.0)], &[0.0, 1.0]);
+    b.set_goal(StateId::new(2)).set_initial(&[(StateId::new(0), 1.0)]);
     let m = b.build().unwrap();
-    let mut p = LpProblem::new(&m, LENGTH);
+    let mut p = LpProblem::new(&m, length_id());
     p.sense = Sense::Maximize;
     let sol = run(&p);
     assert_eq!(sol.status, LpStatus::Unbounded);
     assert_eq!(sol.objective, f64::INFINITY);
     assert!(sol.policy.is_none());
-    let msg = sol.diagnosis.unwrap().message;
-    assert!(msg.starts_with("maximising 'length' is unbounded"), "{msg}");
+    let d = sol.diagnosis.unwrap();
+    assert!(d.message.starts_with("maximising 'length' is unbounded"), "{}", d.message);
+    assert_eq!((d.kind, d.violations.len()), (DiagnosisKind::Unbounded, 0));
     // Minimising the same cost is fine: `go` at once, length 1.
     p.sense = Sense::Minimize;
     assert_close(run(&p).objective, 1.0, 1e-7);
@@ -286,13 +326,13 @@ fn maximize_with_a_free_cycle_is_unbounded() {
 fn initial_goal_state_gives_an_lp_without_variables() {
     // One state, a goal, initial: nothing to decide; every expected cost is 0 and the target has mass 1.
     let mut b = LcmdpBuilder::new(1, &["risk", "length"]);
-    b.set_goal(StateId(0)).set_initial(&[(StateId(0), 1.0)]);
+    b.set_goal(StateId::new(0)).set_initial(&[(StateId::new(0), 1.0)]);
     let m = b.build().unwrap();
     let target = [true];
     let mut p = reach_problem(&m, &target, 0.0, 1.0);
     let sol = run(&p);
     assert_eq!(sol.status, LpStatus::Optimal);
-    assert_eq!((sol.num_variables, sol.num_constraints, sol.iterations), (0, 2, 0));
+    assert_eq!((sol.num_variables, sol.num_constraints, sol.stats.iterations()), (0, 2, 0));
     assert_eq!((sol.objective, sol.costs.clone(), sol.reach_probabilities.clone()), (0.0, vec![0.0, 0.0], vec![1.0]));
     assert_eq!(sol.policy.unwrap().num_states(), 1);
     // A negative budget cannot be met even by doing nothing.
@@ -311,11 +351,11 @@ fn unvisited_state_gets_the_fallback() {
     // `leave` (choice 1, to the goal w.p. 0.5). The fallback picks the choice most likely to get one hop
     // closer: `leave` (0.5 > 0.1).
     let mut b = LcmdpBuilder::new(2, &["risk", "length"]);
-    b.add_choice(StateId(1), "stay", &[(StateId(1), 0.9), (StateId(0), 0.1)], &[0.0, 1.0]);
-    b.add_choice(StateId(1), "leave", &[(StateId(1), 0.5), (StateId(0), 0.5)], &[0.0, 1.0]);
-    b.set_goal(StateId(0)).set_initial(&[(StateId(0), 1.0)]);
+    b.add_choice(StateId::new(1), "stay", &[(StateId::new(1), 0.9), (StateId::new(0), 0.1)], &[0.0, 1.0]);
+    b.add_choice(StateId::new(1), "leave", &[(StateId::new(1), 0.5), (StateId::new(0), 0.5)], &[0.0, 1.0]);
+    b.set_goal(StateId::new(0)).set_initial(&[(StateId::new(0), 1.0)]);
     let m = b.build().unwrap();
-    let sol = run(&LpProblem::new(&m, LENGTH));
+    let sol = run(&LpProblem::new(&m, length_id()));
     assert_eq!(sol.status, LpStatus::Optimal);
     assert_eq!(sol.num_variables, 2);
     assert_close(sol.objective, 0.0, 1e-7);
@@ -351,13 +391,13 @@ fn transitions_into_states_outside_the_lp_are_ignored() {
     // is ignored: the LP sees rho_a + rho_c = 1 and length rho_a + 5 rho_c, minimum 1 with `a`
     // (the true expected length of `a` then `b` would be 1.5).
     let mut b = LcmdpBuilder::new(3, &["risk", "length"]);
-    b.add_choice(StateId(0), "a", &[(StateId(1), 0.5), (StateId(2), 0.5)], &[0.0, 1.0]);
-    b.add_choice(StateId(0), "c", &[(StateId(2), 1.0)], &[0.0, 5.0]);
-    b.add_choice(StateId(1), "b", &[(StateId(2), 1.0)], &[0.0, 1.0]);
-    b.set_goal(StateId(2)).set_initial(&[(StateId(0), 1.0)]);
+    b.add_choice(StateId::new(0), "a", &[(StateId::new(1), 0.5), (StateId::new(2), 0.5)], &[0.0, 1.0]);
+    b.add_choice(StateId::new(0), "c", &[(StateId::new(2), 1.0)], &[0.0, 5.0]);
+    b.add_choice(StateId::new(1), "b", &[(StateId::new(2), 1.0)], &[0.0, 1.0]);
+    b.set_goal(StateId::new(2)).set_initial(&[(StateId::new(0), 1.0)]);
     let m = b.build().unwrap();
     let keep = [true, true, false];
-    let mut p = LpProblem::new(&m, LENGTH);
+    let mut p = LpProblem::new(&m, length_id());
     p.keep_choice = Some(&keep);
     let sol = run(&p);
     assert_eq!(sol.status, LpStatus::Optimal);
@@ -372,18 +412,20 @@ fn transitions_into_states_outside_the_lp_are_ignored() {
 fn kept_choices_that_never_leave_make_the_flow_infeasible() {
     // s0 keeps only `loop` (back to s0 w.p. 1): its flow row reads 0 = 1.
     let mut b = LcmdpBuilder::new(2, &["risk", "length"]);
-    b.add_choice(StateId(0), "go", &[(StateId(1), 1.0)], &[0.0, 1.0]);
-    b.add_choice(StateId(0), "loop", &[(StateId(0), 1.0)], &[0.0, 1.0]);
-    b.set_goal(StateId(1)).set_initial(&[(StateId(0), 1.0)]);
+    b.add_choice(StateId::new(0), "go", &[(StateId::new(1), 1.0)], &[0.0, 1.0]);
+    b.add_choice(StateId::new(0), "loop", &[(StateId::new(0), 1.0)], &[0.0, 1.0]);
+    b.set_goal(StateId::new(1)).set_initial(&[(StateId::new(0), 1.0)]);
     let m = b.build().unwrap();
     let keep = [false, true];
-    let mut p = LpProblem::new(&m, LENGTH);
+    let mut p = LpProblem::new(&m, length_id());
     p.keep_choice = Some(&keep);
     let sol = run(&p);
     assert_eq!(sol.status, LpStatus::Infeasible);
     let d = sol.diagnosis.unwrap();
     assert!(!d.flow_feasible);
     assert!(d.message.starts_with("no occupation measure satisfies the flow constraints"), "{}", d.message);
+    assert_eq!(d.kind, DiagnosisKind::Infeasible);
+    assert_eq!(d.violations.iter().map(|v| v.constraint).collect::<Vec<_>>(), vec![Constraint::Flow]);
 }
 
 #[test]
@@ -392,13 +434,13 @@ fn malformed_problems_are_errors() {
     let s = LpSettings::default();
     let msg = |p: &LpProblem<'_>| solve(p, &s).unwrap_err().to_string();
 
-    let p = LpProblem::new(&m, CostId(2));
+    let p = LpProblem::new(&m, CostId::new(2));
     assert_eq!(msg(&p), "objective: cost id 2 is not a cost of the model (it has 2 costs)");
 
-    let mut p = LpProblem::new(&m, RISK);
-    p.bounds.push(CostBound { cost: CostId(7), max: 1.0 });
+    let mut p = LpProblem::new(&m, risk_id());
+    p.bounds.push(CostBound { cost: CostId::new(7), max: 1.0 });
     assert_eq!(msg(&p), "bound 0: cost id 7 is not a cost of the model (it has 2 costs)");
-    p.bounds[0] = CostBound { cost: LENGTH, max: f64::NAN };
+    p.bounds[0] = CostBound { cost: length_id(), max: f64::NAN };
     assert_eq!(msg(&p), "bound 0 on cost 'length': maximum is NaN, expected a finite number");
 
     let p = reach_problem(&m, &target, 3.0, 1.5);
@@ -408,11 +450,11 @@ fn malformed_problems_are_errors() {
     assert_eq!(msg(&p), "reach bound 0 ('acc') target: mask has 1 entries, expected 3");
 
     let keep = [true];
-    let mut p = LpProblem::new(&m, RISK);
+    let mut p = LpProblem::new(&m, risk_id());
     p.keep_choice = Some(&keep);
     assert_eq!(msg(&p), "keep_choice: mask has 1 entries, expected 2");
 
-    let p = LpProblem::new(&m, RISK);
+    let p = LpProblem::new(&m, risk_id());
     let bad = [
         LpSettings { tol: 0.0, ..LpSettings::default() },
         LpSettings { max_iter: 0, ..LpSettings::default() },
@@ -420,8 +462,14 @@ fn malformed_problems_are_errors() {
         LpSettings { zero_occupation: -1.0, ..LpSettings::default() },
     ];
     for st in bad {
-        assert!(matches!(solve(&p, &st), Err(Error::Settings(_))), "{st:?}");
+        assert!(matches!(solve(&p, &st), Err(Error::Settings { .. })), "{st:?}");
     }
+    let st = LpSettings { tol: 0.0, ..LpSettings::default() };
+    assert_eq!(solve(&p, &st).unwrap_err().to_string(), "settings: tol is 0, expected a number in (0, 1)");
+    let st = LpSettings { max_sweeps: 0, method: Method::Decomposition, ..LpSettings::default() };
+    let e = solve(&p, &st).unwrap_err();
+    assert!(matches!(e, Error::Settings { field: "max_sweeps", .. }), "{e}");
+    assert_eq!(e.to_string(), "settings: max_sweeps is 0, expected at least 1");
 }
 
 #[test]
@@ -455,7 +503,10 @@ fn iteration_and_time_limits_are_statuses() {
     let sol = solve(&p, &LpSettings { max_iter: 1, ..LpSettings::default() }).unwrap();
     assert_eq!(sol.status, LpStatus::MaxIterations);
     assert!(sol.policy.is_none());
-    assert!(sol.diagnosis.unwrap().message.contains("raise max_iter"));
+    let d = sol.diagnosis.unwrap();
+    assert!(d.message.contains("raise solver.max_iter"), "{}", d.message);
+    assert_eq!((d.kind, d.violations.len()), (DiagnosisKind::NotSolved, 0));
+    assert_eq!(sol.stats, MethodStats::Lp { iterations: 1, bound_sweeps: 0 });
     // The last iterate's numbers are still reported (not certified).
     assert!(sol.objective.is_finite());
     let sol = solve(&p, &LpSettings { time_limit: 0.0, ..LpSettings::default() }).unwrap();
@@ -545,42 +596,24 @@ pub(crate) fn evaluate(m: &Lcmdp, pi: &[Vec<(usize, f64)>], target: &[bool]) -> 
     Some((out, reach_p))
 }
 
-/// A tiny random model: `nt` transient states (0..nt), goals `nt` (the target) and `nt + 1`; state `s` has
-/// `acts[s]` choices; a choice's successor weights are `w` where `on` (the first choice of every state always
-/// moves to goal `nt` with weight >= 0.2, so every state can reach the goal); objective cost in [0.1, 2].
-pub(crate) fn random_model(nt: usize, acts: &[usize], w: &[f64], on: &[bool], c: &[f64], split: bool) -> Lcmdp {
-    let n = nt + 2;
-    let mut b = LcmdpBuilder::new(n, &["c0", "c1"]);
-    let mut k = 0;
-    for (s, &na) in acts.iter().enumerate().take(nt) {
-        for a in 0..na {
-            let mut succ: Vec<(StateId, f64)> = Vec::new();
-            for t in 0..n {
-                let i = (k * n + t) % w.len();
-                if on[i] {
-                    succ.push((StateId::new(t), w[i]));
-                }
-            }
-            if a == 0 {
-                succ.push((StateId::new(nt), 0.2));
-            }
-            if succ.iter().map(|x| x.1).sum::<f64>() <= 0.0 {
-                succ.push((StateId::new(nt + 1), 1.0));
-            }
-            let total: f64 = succ.iter().map(|x| x.1).sum();
-            succ.iter_mut().for_each(|x| x.1 /= total);
-            let ci = 2 * k % c.len();
-            b.add_choice(StateId::new(s), &format!("a{a}"), &succ, &[0.1 + 1.9 * c[ci], 2.0 * c[ci + 1]]);
-            k += 1;
-        }
-    }
-    b.set_goal(StateId::new(nt)).set_goal(StateId::new(nt + 1));
-    if split && nt > 1 {
-        b.set_initial(&[(StateId(0), 0.5), (StateId::new(nt - 1), 0.5)]);
-    } else {
-        b.set_initial(&[(StateId(0), 1.0)]);
-    }
-    b.build().unwrap()
+/// A tiny random model from the shared generator: `nt` = 1..=4 transient states (0..nt), goals `nt` (the target)
+/// and `nt + 1`; 1..=3 choices per state with 1..=3 random successors (weights in [0, 1]); the first choice of
+/// every state also moves to a goal with probability >= 0.1, so every state can reach a goal; objective cost
+/// `c0` in [0.1, 2] (positive), `c1` in [0, 2]; one or two initial states, all transient.
+pub(crate) fn random_model(seed: u64) -> Lcmdp {
+    let options = testkit::ModelOptions {
+        states: 3..=6,
+        goals: testkit::Goals::Last(2..=2),
+        choices: 1..=3,
+        successors: 1..=3,
+        weights: 0.0..=1.0,
+        goal_share: 0.1..=0.9,
+        costs: vec![testkit::CostSpec::new("c0", 0.1..=2.0), testkit::CostSpec::new("c1", 0.0..=2.0)],
+        labels: testkit::LabelMode::None,
+        initial: testkit::Initial { states: 1..=2, on_goals: false, uniform: false },
+        ..testkit::ModelOptions::default()
+    };
+    testkit::random_model(seed, &options)
 }
 
 /// Every deterministic policy over the kept choices, with its exact evaluation (improper ones skipped).
@@ -618,16 +651,12 @@ proptest! {
 
     #[test]
     fn lp_matches_brute_force_over_deterministic_policies(
-        nt in 1usize..=4,
-        acts in proptest::collection::vec(1usize..=3, 4),
-        w in proptest::collection::vec(0.0f64..1.0, 72),
-        on in proptest::collection::vec(proptest::bool::weighted(0.4), 72),
-        c in proptest::collection::vec(0.0f64..1.0, 24),
+        seed in any::<u64>(),
         keep_bits in proptest::collection::vec(proptest::bool::weighted(0.85), 12),
-        split in any::<bool>(),
         reference in 0usize..64,
     ) {
-        let m = random_model(nt, &acts, &w, &on, &c, split);
+        let m = random_model(seed);
+        let nt = m.num_states() - 2;
         // Keep a random subset of choices, at least one per state (so no state leaves the LP).
         let mut keep: Vec<bool> = (0..m.num_choices()).map(|i| keep_bits[i]).collect();
         for s in 0..nt {
@@ -641,7 +670,7 @@ proptest! {
         let settings = LpSettings::default();
 
         // 1. Without bounds the LP optimum is the best proper deterministic policy (SSP with positive costs).
-        let mut p = LpProblem::new(&m, CostId(0));
+        let mut p = LpProblem::new(&m, CostId::new(0));
         p.keep_choice = Some(&keep);
         let sol = solve(&p, &settings).unwrap();
         if det.is_empty() {
@@ -657,7 +686,7 @@ proptest! {
         let (_, rc, rr) = &det[reference % det.len()];
         let budget = rc[1] + 0.01;
         let p_l = (rr - 0.01).max(0.0);
-        p.bounds.push(CostBound { cost: CostId(1), max: budget });
+        p.bounds.push(CostBound { cost: CostId::new(1), max: budget });
         p.reach.push(ReachBound { name: "t".into(), target: &target, min_probability: p_l });
         let sol = solve(&p, &settings).unwrap();
         prop_assert!(sol.is_optimal(), "status {:?} {:?}", sol.status, sol.diagnosis);

@@ -1,10 +1,51 @@
-//! Synthetic terrain-like models at planner scale, and the `#[ignore]`d measurements of evaluation and
-//! simulation on them (run one size per process so that the peak RSS is that size's:
-//! `SIM_N=1000 SIM_LAYERS=3 SIM_METHOD=iterative cargo test -p sim --release -- --ignored --nocapture measure_evaluation`).
+//! Deterministic grid worlds of any size (no randomness): the quadrant-labelled grid and the layered terrain.
 
-use lcmdp::{ActionId, Lcmdp, LcmdpParts, Policy, StateId};
+use lcmdp::{ActionId, Lcmdp, LcmdpBuilder, LcmdpParts, StateId};
 
-use crate::{EvalMethod, EvalSettings, evaluate_with};
+/// A `w x h` grid with four moves that succeed with probability 0.9 (else a uniform other neighbour), labelled
+/// by quadrant (A top left, B top right, C bottom right, D bottom left), start top right, goal bottom left.
+/// Costs `risk` (0.1 per move) and `length` (1). Every policy is proper: a move slips with positive probability.
+///
+/// # Panics
+/// If `w` or `h` is smaller than 2.
+pub fn quadrant_grid(w: usize, h: usize) -> Lcmdp {
+    assert!(w >= 2 && h >= 2, "a grid of at least 2 x 2 cells");
+    let id = |x: usize, y: usize| StateId::new(y * w + x);
+    let goal = id(0, h - 1);
+    let mut b = LcmdpBuilder::new(w * h, &["risk", "length"]);
+    for y in 0..h {
+        for x in 0..w {
+            let s = id(x, y);
+            let mut nb = Vec::new();
+            for (name, dx, dy) in [("up", 0i64, -1i64), ("down", 0, 1), ("left", -1, 0), ("right", 1, 0)] {
+                let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                if nx >= 0 && ny >= 0 && (nx as usize) < w && (ny as usize) < h {
+                    nb.push((name, id(nx as usize, ny as usize)));
+                }
+            }
+            if s != goal {
+                for &(name, t) in &nb {
+                    let mut succ = vec![(t, 0.9)];
+                    let others: Vec<StateId> = nb.iter().map(|&(_, u)| u).filter(|&u| u != t).collect();
+                    if others.is_empty() {
+                        succ[0].1 = 1.0;
+                    }
+                    succ.extend(others.iter().map(|&u| (u, 0.1 / others.len() as f64)));
+                    b.add_choice(s, name, &succ, &[0.1, 1.0]);
+                }
+            }
+            let l = match (x < w / 2, y < h / 2) {
+                (true, true) => "A",
+                (false, true) => "B",
+                (false, false) => "C",
+                (true, false) => "D",
+            };
+            b.add_label(s, l);
+        }
+    }
+    b.set_goal(goal).set_initial(&[(id(w - 1, 0), 1.0)]);
+    b.build().expect("the quadrant grid is a valid model")
+}
 
 /// A deterministic hash of a cell to [0, 1) (SplitMix64 finaliser), for cell-varying parameters.
 fn cell_unit(x: usize, y: usize, salt: u64) -> f64 {
@@ -15,7 +56,8 @@ fn cell_unit(x: usize, y: usize, salt: u64) -> f64 {
     (z >> 11) as f64 / (1u64 << 53) as f64
 }
 
-/// An `n x n` terrain grid, `layers` copies chained like the layers of a product with a DFA.
+/// An `n x n` terrain grid, `layers` copies chained like the layers of a product with a DFA, built straight
+/// into CSR arrays (fast enough for millions of states).
 ///
 /// Cell `(x, y)` (row-major, `y = 0` the top row) offers one move per in-grid neighbour (up, down, left,
 /// right). A move succeeds with probability `p(x, y)` in `[0.8, 0.95]` (a hash of the cell); otherwise the robot
@@ -25,7 +67,10 @@ fn cell_unit(x: usize, y: usize, salt: u64) -> f64 {
 /// enters the column `x = n / 2^(l+1)` (`n / 2` from layer 0, `n / 4` from layer 1, ...), which every path
 /// from the start to the goal must cross, left of the previous band. Returns the model and the mask of the last
 /// layer's goal (the "accepting" target).
-pub(crate) fn terrain(n: usize, layers: usize) -> (Lcmdp, Vec<bool>) {
+///
+/// # Panics
+/// If `n < 2` or `layers == 0`.
+pub fn layered_terrain(n: usize, layers: usize) -> (Lcmdp, Vec<bool>) {
     assert!(n >= 2 && layers >= 1);
     let cells = n * n;
     let num_states = cells * layers;
@@ -77,7 +122,7 @@ pub(crate) fn terrain(n: usize, layers: usize) -> (Lcmdp, Vec<bool>) {
                         values.push(w);
                     }
                     row_ptr.push(col_idx.len() as u32);
-                    choice_action.push(ActionId(a as u32));
+                    choice_action.push(ActionId::new(a));
                     risk.push(cell_unit(tx, ty, 2));
                 }
                 row_groups.push(choice_action.len() as u32);
@@ -104,72 +149,4 @@ pub(crate) fn terrain(n: usize, layers: usize) -> (Lcmdp, Vec<bool>) {
     let mut accepting = vec![false; num_states];
     accepting[id(layers - 1, goal_cell.0, goal_cell.1)] = true;
     (model, accepting)
-}
-
-/// Peak resident set size of this process so far, in MB (`VmHWM` of /proc/self/status; 0 where unavailable).
-fn peak_rss_mb() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("VmHWM:")).map(str::to_owned))
-        .and_then(|l| l.split_whitespace().nth(1).and_then(|v| v.parse::<f64>().ok()))
-        .map_or(0.0, |kb| kb / 1024.0)
-}
-
-fn env_usize(name: &str, default: usize) -> usize {
-    std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
-}
-
-/// Times `evaluate_with` on [`terrain`]`(SIM_N, SIM_LAYERS)` with `SIM_METHOD` (lu, iterative, auto; `both`
-/// runs the iterative method and then the LU and compares). Prints one line per method.
-#[test]
-#[ignore]
-fn measure_evaluation() {
-    let n = env_usize("SIM_N", 300);
-    let layers = env_usize("SIM_LAYERS", 1);
-    let method = std::env::var("SIM_METHOD").unwrap_or_else(|_| "iterative".into());
-    let t0 = std::time::Instant::now();
-    let (model, accepting) = terrain(n, layers);
-    let pi = Policy::toward_goal(&model, None);
-    println!(
-        "n = {n}, layers = {layers}: {} states, {} choices, {} transitions built in {:.2} s, rss {:.0} MB",
-        model.num_states(),
-        model.num_choices(),
-        model.num_transitions(),
-        t0.elapsed().as_secs_f64(),
-        peak_rss_mb()
-    );
-    let methods: Vec<EvalMethod> = match method.as_str() {
-        "lu" => vec![EvalMethod::Lu],
-        "auto" => vec![EvalMethod::Auto],
-        "both" => vec![EvalMethod::Iterative, EvalMethod::Lu],
-        _ => vec![EvalMethod::Iterative],
-    };
-    let mut results = Vec::new();
-    for m in methods {
-        let settings = EvalSettings { method: m, ..EvalSettings::default() };
-        let e = evaluate_with(&model, &pi, &[&accepting], &settings).unwrap();
-        println!(
-            "{m:?} -> {:?}: {} unknowns, {:.3} s, peak rss {:.0} MB, sweeps {}, costs {:?}, reach {:.12}, steps {:.4}, \
-             bounds costs {:?} reach {:?} occupation {:.2e}, residual {:.1e}",
-            e.method,
-            e.system_size,
-            e.seconds,
-            peak_rss_mb(),
-            e.sweeps,
-            e.costs,
-            e.reach_probabilities[0],
-            e.expected_steps(&model),
-            e.error_bounds.costs,
-            e.error_bounds.reach_probabilities,
-            e.error_bounds.occupation,
-            e.residual
-        );
-        results.push(e);
-    }
-    if let [a, b] = &results[..] {
-        for (k, (x, y)) in a.costs.iter().zip(&b.costs).enumerate() {
-            println!("cost {k}: |iterative - lu| = {:.2e}, bound {:.2e}", (x - y).abs(), a.error_bounds.costs[k]);
-            assert!((x - y).abs() <= a.error_bounds.costs[k] + b.error_bounds.costs[k]);
-        }
-    }
 }

@@ -14,7 +14,7 @@ use std::ops::Range;
 
 use lcmdp::{ChoiceId, CostId, Lcmdp, StateId};
 
-use crate::lp::{LpIndex, NONE};
+use crate::index::{LpIndex, NONE};
 
 /// Pricing costs at most this fraction of the largest are zero for the choice of method (a master price of
 /// 1e-16 would otherwise pass for a cost and wreck the certificate's `kappa`).
@@ -113,7 +113,7 @@ impl Ssp {
             }
         };
         let n = order.len();
-        let goals: Vec<u32> = (0..ns as u32).filter(|&s| model.is_goal(StateId(s))).collect();
+        let goals: Vec<u32> = (0..ns as u32).filter(|&s| model.is_goal(StateId::new(s as usize))).collect();
         let sink = (n + goals.len()) as u32;
         let mut slot = vec![sink; ns];
         for (i, &s) in order.iter().enumerate() {

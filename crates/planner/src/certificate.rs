@@ -1,0 +1,75 @@
+//! What proves an answer right: the solver's certified lower bound against the exact evaluation of the
+//! returned policy.
+
+use lp_solver::{LpSolution, Sense};
+use sim::Evaluation;
+
+use crate::{Experiment, Model};
+
+/// The certificate of a plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Certificate {
+    /// The solver's certified lower bound on the optimum (`None` when maximising: no bound is computed).
+    pub lower_bound: Option<f64>,
+    /// The objective of the returned policy, evaluated exactly.
+    pub objective: f64,
+    /// A rigorous bound on the error of that evaluation (see `sim::Evaluation::error_bounds`); the gap and the
+    /// violations include it.
+    pub evaluation_error: f64,
+    /// `(objective + evaluation_error - lower_bound) / max(1, |objective|)`: how far from optimal the policy
+    /// can be (`None` when maximising).
+    pub gap: Option<f64>,
+    /// Per cost bound: `max(0, E[C] + error - max) / max(1, |max|)` under the exact evaluation.
+    pub bound_violations: Vec<f64>,
+    /// Per spec: `max(0, min_probability - (Pr - error))` under the exact evaluation.
+    pub spec_violations: Vec<f64>,
+    /// The tolerance the numbers are checked against (`solver.certificate_tolerance`).
+    pub tolerance: f64,
+    /// Whether there is a gap and it and every violation are within the tolerance.
+    pub certified: bool,
+}
+
+impl Certificate {
+    /// The certificate of `solution` given the exact evaluation `e` of its policy.
+    pub fn new(solution: &LpSolution, e: &Evaluation, m: &Model, exp: &Experiment) -> Self {
+        let k = m.objective.as_usize();
+        let value = e.costs[k];
+        let err = &e.error_bounds;
+        let evaluation_error = err.costs[k];
+        let lower_bound =
+            (m.sense == Sense::Minimize && solution.lower_bound.is_finite()).then_some(solution.lower_bound);
+        let gap = lower_bound.map(|lb| (value + evaluation_error - lb) / value.abs().max(1.0));
+        let bound_violations = m
+            .bounds
+            .iter()
+            .map(|b| {
+                let k = b.cost.as_usize();
+                (e.costs[k] + err.costs[k] - b.max).max(0.0) / b.max.abs().max(1.0)
+            })
+            .collect::<Vec<f64>>();
+        let spec_violations = exp
+            .specs
+            .iter()
+            .zip(e.reach_probabilities.iter().zip(&err.reach_probabilities))
+            .map(|(s, (&p, &ep))| (s.min_probability - (p - ep)).max(0.0))
+            .collect::<Vec<f64>>();
+        let tolerance = exp.solver.certificate_tolerance;
+        let certified = gap.is_some_and(|g| g <= tolerance)
+            && bound_violations.iter().chain(&spec_violations).all(|&v| v <= tolerance);
+        Certificate {
+            lower_bound,
+            objective: value,
+            evaluation_error,
+            gap,
+            bound_violations,
+            spec_violations,
+            tolerance,
+            certified,
+        }
+    }
+
+    /// The largest bound or spec violation.
+    pub fn worst_violation(&self) -> f64 {
+        self.bound_violations.iter().chain(&self.spec_violations).copied().fold(0.0, f64::max)
+    }
+}

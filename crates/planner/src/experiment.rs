@@ -1,0 +1,683 @@
+//! The experiment: what to plan on, for which tasks, under which bounds, with which settings. Read from a TOML
+//! file ([`Experiment::load`]) or built in code ([`Experiment::new`]).
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use lcmdp::Lcmdp;
+use serde::Deserialize;
+
+use crate::Error;
+
+/// The largest experiment file read (bytes): experiment files are a few kilobytes.
+pub const MAX_EXPERIMENT_BYTES: u64 = 1 << 20;
+
+/// A whole experiment.
+#[derive(Debug, Clone)]
+pub struct Experiment {
+    /// The file it was read from (`None` for one built in code). Relative paths inside it were resolved against
+    /// its folder; error messages name it.
+    pub file: Option<PathBuf>,
+    /// The model.
+    pub model: ModelSource,
+    /// The task specifications, each with its own probability bound; names are distinct.
+    pub specs: Vec<Spec>,
+    /// The cost to optimise.
+    pub objective: Objective,
+    /// Upper bounds on expected costs, at most one per cost.
+    pub bounds: Vec<Bound>,
+    /// Pruning.
+    pub prune: PruneMode,
+    /// Solver settings.
+    pub solver: SolverSettings,
+    /// Monte Carlo simulation.
+    pub simulation: SimulationSettings,
+    /// Pictures (terrain worlds only; drawn by the front end).
+    pub figures: FigureSettings,
+}
+
+/// Where the model comes from.
+#[derive(Debug, Clone)]
+pub enum ModelSource {
+    /// An explicit model in Storm's DRN format.
+    Drn {
+        /// The file (resolved against the experiment file's folder).
+        path: PathBuf,
+        /// The label that marks goal states.
+        goal_label: String,
+    },
+    /// A grid world over an ESRI ASCII elevation map.
+    Terrain(Box<TerrainConfig>),
+    /// A model built in code (for example with [`lcmdp::LcmdpBuilder`]).
+    Given(Arc<Lcmdp>),
+}
+
+/// A task: a regular property of the label word, and the probability it must hold with.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spec {
+    /// Its name in reports.
+    pub name: String,
+    /// The formula.
+    pub form: SpecForm,
+    /// It must hold with at least this probability, in `[0, 1]`.
+    pub min_probability: f64,
+}
+
+/// The three ways to write a spec.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum SpecForm {
+    /// Standard regex syntax over region letters: `(A|B|C)*D(D|C)*`.
+    Regex(String),
+    /// The paper's formal-language syntax over region letters, `+` is union: `(A+B+C)*D(D+C)*`.
+    Language(String),
+    /// LTL on the finite word (LTLf) over label names: `(A | B | C) U (D & G (D | C))`.
+    Ltl(String),
+}
+
+impl SpecForm {
+    /// The formula's text.
+    pub fn text(&self) -> &str {
+        match self {
+            SpecForm::Regex(t) | SpecForm::Language(t) | SpecForm::Ltl(t) => t,
+        }
+    }
+
+    /// The syntax's name as in the experiment file: `regex`, `language` or `ltl`.
+    pub fn syntax(&self) -> &'static str {
+        match self {
+            SpecForm::Regex(_) => "regex",
+            SpecForm::Language(_) => "language",
+            SpecForm::Ltl(_) => "ltl",
+        }
+    }
+}
+
+impl Spec {
+    /// A spec named `name`.
+    pub fn new(name: &str, form: SpecForm, min_probability: f64) -> Self {
+        Spec { name: name.to_string(), form, min_probability }
+    }
+}
+
+/// The objective: minimise or maximise the expected total of one cost.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Objective {
+    /// Minimise this cost (the usual case: risk, length).
+    Minimize(String),
+    /// Maximise it (unbounded if a positive-cost cycle can repeat).
+    Maximize(String),
+}
+
+impl Objective {
+    /// The cost's name.
+    pub fn cost(&self) -> &str {
+        match self {
+            Objective::Minimize(c) | Objective::Maximize(c) => c,
+        }
+    }
+
+    /// Minimise or maximise.
+    pub fn sense(&self) -> lp_solver::Sense {
+        match self {
+            Objective::Minimize(_) => lp_solver::Sense::Minimize,
+            Objective::Maximize(_) => lp_solver::Sense::Maximize,
+        }
+    }
+}
+
+/// `[[bound]]`: `E[sum cost] <= max`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bound {
+    /// The cost's name (a reward model of the DRN file; `risk` or `length` in a terrain world).
+    pub cost: String,
+    /// The bound (finite).
+    pub max: f64,
+}
+
+/// `[prune] mode`.
+#[derive(Debug, Deserialize, Default, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum PruneMode {
+    /// Exact pruning of the reachable product (the optimum is unchanged).
+    #[default]
+    Exact,
+    /// The paper's rule on the reachable product (can change the optimum).
+    Paper,
+    /// No pruning: the LP over the full product.
+    None,
+}
+
+impl PruneMode {
+    /// Its name in the file and the report.
+    pub fn name(self) -> &'static str {
+        match self {
+            PruneMode::Exact => "exact",
+            PruneMode::Paper => "paper",
+            PruneMode::None => "none",
+        }
+    }
+}
+
+/// `solver.method`.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// The LP (clarabel), the exact reference.
+    Lp,
+    /// Column generation priced by value iteration (minimisation only).
+    Decomposition,
+    /// The decomposition when minimising an LP of more than 5,000 variables, the LP otherwise.
+    #[default]
+    Auto,
+}
+
+impl Method {
+    /// `lp`, `decomposition` or `auto`.
+    pub fn parse(s: &str) -> Option<Method> {
+        match s {
+            "lp" => Some(Method::Lp),
+            "decomposition" => Some(Method::Decomposition),
+            "auto" => Some(Method::Auto),
+            _ => None,
+        }
+    }
+}
+
+/// `[solver]`.
+#[derive(Debug, Deserialize, Clone, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverSettings {
+    /// The algorithm.
+    pub method: Method,
+    /// Interior-point tolerance (gap and feasibility) of the LP, in (0, 1).
+    pub tolerance: f64,
+    /// Interior-point iterations (LP) or column-generation iterations (decomposition), >= 1.
+    pub max_iter: u32,
+    /// Decomposition: stop at this relative gap to the certified lower bound, in (0, 1).
+    pub gap_tolerance: f64,
+    /// Decomposition: the most Gauss-Seidel sweeps of one value iteration or occupation solve, >= 1.
+    pub max_sweeps: usize,
+    /// The certificate flags a relative gap or bound violation above this, in (0, 1).
+    pub certificate_tolerance: f64,
+    /// Print the solver's log.
+    pub verbose: bool,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        let lp = lp_solver::LpSettings::default();
+        SolverSettings {
+            method: Method::Auto,
+            tolerance: lp.tol,
+            max_iter: lp.max_iter,
+            gap_tolerance: lp.gap_tolerance,
+            max_sweeps: lp.max_sweeps,
+            certificate_tolerance: 1e-6,
+            verbose: false,
+        }
+    }
+}
+
+impl SolverSettings {
+    /// The solver crate's settings.
+    pub fn lp_settings(&self) -> lp_solver::LpSettings {
+        lp_solver::LpSettings {
+            tol: self.tolerance,
+            max_iter: self.max_iter,
+            verbose: self.verbose,
+            method: match self.method {
+                Method::Lp => lp_solver::Method::Lp,
+                Method::Decomposition => lp_solver::Method::Decomposition,
+                Method::Auto => lp_solver::Method::Auto,
+            },
+            gap_tolerance: self.gap_tolerance,
+            max_sweeps: self.max_sweeps,
+            ..lp_solver::LpSettings::default()
+        }
+    }
+}
+
+/// `[simulation]`.
+#[derive(Debug, Deserialize, Clone, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimulationSettings {
+    /// Number of trajectories (0 skips the simulation).
+    pub trajectories: usize,
+    /// Seed of the whole run (each trajectory derives its own from it).
+    pub seed: u64,
+    /// Step cap per trajectory, >= 1.
+    pub max_steps: usize,
+    /// How many trajectories to keep in the report.
+    pub keep_paths: usize,
+}
+
+impl Default for SimulationSettings {
+    fn default() -> Self {
+        SimulationSettings { trajectories: 1000, seed: 1, max_steps: 1_000_000, keep_paths: 5 }
+    }
+}
+
+/// `[figures]`.
+#[derive(Debug, Deserialize, Clone, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct FigureSettings {
+    /// Draw the terrain, risk, region and trajectory pictures (terrain worlds only).
+    pub enabled: bool,
+    /// Trajectories drawn in the trajectory picture.
+    pub trajectories: usize,
+}
+
+impl Default for FigureSettings {
+    fn default() -> Self {
+        FigureSettings { enabled: true, trajectories: 5 }
+    }
+}
+
+/// `[terrain]`: a grid world over an ESRI ASCII elevation map (see `terrain::build_world`).
+///
+/// Coordinates (`start`, `goal`, regions) are cells of the FINAL grid: after `window` and `size`, row 0 north,
+/// column 0 west. Ranges are half-open: `rows = [10, 20]` is rows 10 to 19.
+#[derive(Debug, Deserialize, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TerrainConfig {
+    /// The elevation map (`.asc`); relative to the experiment file in the file, resolved on load.
+    pub map: PathBuf,
+    /// A window of the map, in the map's cells, before resampling (default: the whole map).
+    pub window: Option<WindowConfig>,
+    /// Resample the (windowed) map to this many rows and columns (block mean to shrink, bilinear to grow).
+    pub size: Option<SizeConfig>,
+    /// The start cell.
+    pub start: CellConfig,
+    /// The goal: one cell or a rectangle.
+    pub goal: GoalConfig,
+    /// The letter of cells in no region.
+    #[serde(default = "default_region")]
+    pub default_region: char,
+    /// A raster of integer region codes (`.asc`, same size as the final grid); resolved on load.
+    pub label_raster: Option<PathBuf>,
+    /// The letter of each raster code, e.g. `{ 1 = "B", 2 = "C" }`.
+    #[serde(default)]
+    pub label_codes: std::collections::BTreeMap<String, char>,
+    /// Region rectangles; a later one wins where they overlap.
+    #[serde(default)]
+    pub region: Vec<RegionConfig>,
+    /// The risk model.
+    #[serde(default)]
+    pub risk: RiskConfig,
+}
+
+fn default_region() -> char {
+    'A'
+}
+
+/// A window of the map.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
+pub struct WindowConfig {
+    /// First row.
+    pub row: usize,
+    /// First column.
+    pub col: usize,
+    /// Number of rows.
+    pub rows: usize,
+    /// Number of columns.
+    pub cols: usize,
+}
+
+/// A grid size.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
+pub struct SizeConfig {
+    /// Rows.
+    pub rows: usize,
+    /// Columns.
+    pub cols: usize,
+}
+
+/// A cell.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
+pub struct CellConfig {
+    /// Row (0 = north).
+    pub row: usize,
+    /// Column (0 = west).
+    pub col: usize,
+}
+
+/// The goal: a cell `{ row, col }` or a rectangle `{ rows = [a, b], cols = [c, d] }`.
+#[derive(Debug, Deserialize, Clone, PartialEq, Eq)]
+#[serde(untagged)]
+pub enum GoalConfig {
+    /// One cell.
+    Cell(CellConfig),
+    /// A rectangle.
+    Rect(RectConfig),
+}
+
+/// A rectangle of cells, half-open ranges.
+#[derive(Debug, Deserialize, Clone, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
+pub struct RectConfig {
+    /// `[first row, last row + 1]`.
+    pub rows: [usize; 2],
+    /// `[first column, last column + 1]`.
+    pub cols: [usize; 2],
+}
+
+/// A labelled rectangle.
+#[derive(Debug, Deserialize, Clone, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
+pub struct RegionConfig {
+    /// The region letter.
+    pub letter: char,
+    /// `[first row, last row + 1]`.
+    pub rows: [usize; 2],
+    /// `[first column, last column + 1]`.
+    pub cols: [usize; 2],
+}
+
+/// `[terrain.risk]`: p_fail = min(p_max, p_min + gain * |elevation difference| / cell length), risk cost =
+/// risk_scale * p_fail.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct RiskConfig {
+    /// Failure probability on flat ground.
+    pub p_min: f64,
+    /// Added failure probability per unit of slope.
+    pub gain: f64,
+    /// Largest failure probability.
+    pub p_max: f64,
+    /// Risk cost per unit of failure probability.
+    pub risk_scale: f64,
+}
+
+impl Default for RiskConfig {
+    fn default() -> Self {
+        let d = terrain::RiskModel::default();
+        RiskConfig { p_min: d.p_min, gain: d.gain, p_max: d.p_max, risk_scale: d.risk_scale }
+    }
+}
+
+// ---- the file's shape --------------------------------------------------------------------------------------
+
+/// The TOML file as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ExperimentFile {
+    model: Option<DrnTable>,
+    terrain: Option<TerrainConfig>,
+    spec: OneOrMany<SpecTable>,
+    objective: ObjectiveTable,
+    #[serde(default)]
+    bound: Vec<Bound>,
+    #[serde(default)]
+    prune: PruneTable,
+    #[serde(default)]
+    solver: SolverSettings,
+    #[serde(default)]
+    simulation: SimulationSettings,
+    #[serde(default)]
+    figures: FigureSettings,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DrnTable {
+    drn: PathBuf,
+    #[serde(default = "default_goal_label")]
+    goal_label: String,
+}
+
+fn default_goal_label() -> String {
+    "goal".into()
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpecTable {
+    regex: Option<String>,
+    language: Option<String>,
+    ltl: Option<String>,
+    min_probability: f64,
+    #[serde(default)]
+    name: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObjectiveTable {
+    minimize: Option<String>,
+    maximize: Option<String>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct PruneTable {
+    #[serde(default)]
+    mode: PruneMode,
+}
+
+/// `[spec]` (one table) or `[[spec]]` (an array of tables).
+#[derive(Debug)]
+struct OneOrMany<T>(Vec<T>);
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for OneOrMany<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V<T>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de>> serde::de::Visitor<'de> for V<T> {
+            type Value = OneOrMany<T>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a [spec] table or [[spec]] tables")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<Self::Value, A::Error> {
+                Ok(OneOrMany(vec![T::deserialize(serde::de::value::MapAccessDeserializer::new(map))?]))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> Result<Self::Value, A::Error> {
+                let many = Vec::<T>::deserialize(serde::de::value::SeqAccessDeserializer::new(seq))?;
+                if many.is_empty() {
+                    return Err(serde::de::Error::custom("expected at least one [[spec]] table"));
+                }
+                Ok(OneOrMany(many))
+            }
+        }
+        d.deserialize_any(V(std::marker::PhantomData))
+    }
+}
+
+/// Reads a text file of at most `limit` bytes, refusing what is not a regular file (a device, a fifo, a
+/// folder) before reading it.
+///
+/// # Errors
+/// [`Error::Read`] naming the file.
+pub fn read_text(path: &Path, limit: u64) -> Result<String, Error> {
+    use std::io::Read;
+    let file = path.display().to_string();
+    let err = |source| Error::Read { file: file.clone(), source };
+    let meta = std::fs::metadata(path).map_err(err)?;
+    if !meta.is_file() {
+        return Err(err(std::io::Error::other("not a regular file")));
+    }
+    let mut text = String::new();
+    std::fs::File::open(path).map_err(err)?.take(limit + 1).read_to_string(&mut text).map_err(err)?;
+    if text.len() as u64 > limit {
+        return Err(err(std::io::Error::other(format!("larger than {limit} bytes"))));
+    }
+    Ok(text)
+}
+
+impl Experiment {
+    /// An experiment over `model` with `objective`, no spec and no bound yet, default settings.
+    pub fn new(model: ModelSource, objective: Objective) -> Self {
+        Experiment {
+            file: None,
+            model,
+            specs: Vec::new(),
+            objective,
+            bounds: Vec::new(),
+            prune: PruneMode::default(),
+            solver: SolverSettings::default(),
+            simulation: SimulationSettings::default(),
+            figures: FigureSettings::default(),
+        }
+    }
+
+    /// Adds a spec.
+    pub fn with_spec(mut self, spec: Spec) -> Self {
+        self.specs.push(spec);
+        self
+    }
+
+    /// Adds a bound `E[cost] <= max`.
+    pub fn with_bound(mut self, cost: &str, max: f64) -> Self {
+        self.bounds.push(Bound { cost: cost.to_string(), max });
+        self
+    }
+
+    /// The file name for messages: the experiment file, or `<experiment>` for one built in code.
+    pub fn file_name(&self) -> String {
+        self.file.as_ref().map_or_else(|| "<experiment>".to_string(), |f| f.display().to_string())
+    }
+
+    /// Reads and checks an experiment file. Errors are one line naming the file and the line or field.
+    ///
+    /// # Errors
+    /// [`Error::Read`], [`Error::Syntax`] or [`Error::Field`].
+    pub fn load(path: &Path) -> Result<Experiment, Error> {
+        let text = read_text(path, MAX_EXPERIMENT_BYTES)?;
+        Experiment::from_toml(&text, path)
+    }
+
+    /// Parses and checks experiment text that was read from `path` (relative paths in it are resolved
+    /// against the folder of `path`).
+    ///
+    /// # Errors
+    /// [`Error::Syntax`] or [`Error::Field`].
+    pub fn from_toml(text: &str, path: &Path) -> Result<Experiment, Error> {
+        let file = path.display().to_string();
+        let raw: ExperimentFile = toml::from_str(text).map_err(|e| Error::Syntax {
+            file: file.clone(),
+            line: e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1),
+            message: e.message().trim().replace('\n', " "),
+        })?;
+        let field =
+            |f: &str, m: &str| Error::Field { file: file.clone(), field: f.to_string(), message: m.to_string() };
+        let base = path.parent().unwrap_or(Path::new("."));
+        let model = match (raw.model, raw.terrain) {
+            (Some(_), Some(_)) => {
+                return Err(field("model", "give either `[model]` (a DRN file) or `[terrain]`, not both"));
+            }
+            (None, None) => {
+                return Err(field("model", "expected a `[model]` table (drn = \"FILE\") or a `[terrain]` table"));
+            }
+            (Some(m), None) => ModelSource::Drn { path: base.join(m.drn), goal_label: m.goal_label },
+            (None, Some(mut t)) => {
+                t.map = base.join(&t.map);
+                t.label_raster = t.label_raster.map(|r| base.join(r));
+                ModelSource::Terrain(Box::new(t))
+            }
+        };
+        let many = raw.spec.0.len() > 1;
+        let mut specs = Vec::with_capacity(raw.spec.0.len());
+        for (i, s) in raw.spec.0.into_iter().enumerate() {
+            let at = if many { format!("spec[{i}]") } else { "spec".to_string() };
+            let form = match (s.regex, s.language, s.ltl) {
+                (Some(r), None, None) => SpecForm::Regex(r),
+                (None, Some(l), None) => SpecForm::Language(l),
+                (None, None, Some(l)) => SpecForm::Ltl(l),
+                (None, None, None) => {
+                    return Err(field(&at, "expected `regex = \"...\"`, `language = \"...\"` or `ltl = \"...\"`"));
+                }
+                _ => return Err(field(&at, "give only one of `regex`, `language` and `ltl`")),
+            };
+            let name = s
+                .name
+                .filter(|n| !n.is_empty())
+                .unwrap_or_else(|| if many { format!("spec{}", i + 1) } else { "spec".to_string() });
+            specs.push(Spec { name, form, min_probability: s.min_probability });
+        }
+        let objective = match (raw.objective.minimize, raw.objective.maximize) {
+            (Some(_), Some(_)) => return Err(field("objective", "give either `minimize` or `maximize`, not both")),
+            (None, None) => return Err(field("objective", "expected `minimize = \"COST\"` or `maximize = \"COST\"`")),
+            (Some(c), None) => Objective::Minimize(c),
+            (None, Some(c)) => Objective::Maximize(c),
+        };
+        let exp = Experiment {
+            file: Some(path.to_path_buf()),
+            model,
+            specs,
+            objective,
+            bounds: raw.bound,
+            prune: raw.prune.mode,
+            solver: raw.solver,
+            simulation: raw.simulation,
+            figures: raw.figures,
+        };
+        exp.check()?;
+        Ok(exp)
+    }
+
+    /// Checks the values an experiment built in code or read from a file must satisfy: at least one spec,
+    /// distinct spec names, probabilities in `[0, 1]`, finite bounds, at most one bound per cost, solver and
+    /// simulation settings in range.
+    ///
+    /// # Errors
+    /// [`Error::Field`] naming the field.
+    pub fn check(&self) -> Result<(), Error> {
+        let field = |f: &str, m: String| Err(Error::Field { file: self.file_name(), field: f.to_string(), message: m });
+        if self.specs.is_empty() {
+            return field("spec", "expected at least one spec".into());
+        }
+        let many = self.specs.len() > 1;
+        let mut names = std::collections::HashSet::new();
+        for (i, spec) in self.specs.iter().enumerate() {
+            let at = if many { format!("spec[{i}]") } else { "spec".to_string() };
+            if !(0.0..=1.0).contains(&spec.min_probability) {
+                return field(
+                    &format!("{at}.min_probability"),
+                    format!("{} is not a probability in [0, 1]", spec.min_probability),
+                );
+            }
+            if spec.name.is_empty() {
+                return field(&format!("{at}.name"), "expected a non-empty name".into());
+            }
+            if !names.insert(spec.name.as_str()) {
+                return field(
+                    &format!("{at}.name"),
+                    format!("'{}' names two specs; names must be distinct", spec.name),
+                );
+            }
+        }
+        for (i, b) in self.bounds.iter().enumerate() {
+            if !b.max.is_finite() {
+                return field(&format!("bound[{i}].max"), format!("{} is not a finite number", b.max));
+            }
+            if let Some(j) = self.bounds[..i].iter().position(|o| o.cost == b.cost) {
+                return field(
+                    &format!("bound[{i}].cost"),
+                    format!("'{}' is already bounded by bound[{j}]; give one bound per cost (the tighter one)", b.cost),
+                );
+            }
+        }
+        let s = &self.solver;
+        for (name, v) in [
+            ("solver.tolerance", s.tolerance),
+            ("solver.gap_tolerance", s.gap_tolerance),
+            ("solver.certificate_tolerance", s.certificate_tolerance),
+        ] {
+            if !(v > 0.0 && v < 1.0) {
+                return field(name, format!("{v} is not in (0, 1)"));
+            }
+        }
+        if s.max_iter == 0 {
+            return field("solver.max_iter", "expected a number >= 1".into());
+        }
+        if s.max_sweeps == 0 {
+            return field("solver.max_sweeps", "expected a number >= 1".into());
+        }
+        if self.simulation.max_steps == 0 {
+            return field("simulation.max_steps", "expected a number >= 1".into());
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,444 @@
+//! The pipeline, stage by stage: model -> automata -> product -> prune -> solve -> evaluate and certify ->
+//! simulate. [`Pipeline::run`] chains them into a [`Plan`]; each stage is also callable on its own.
+
+use std::time::Instant;
+
+use automaton::Dfa;
+use lcmdp::{CostId, Lcmdp, Policy};
+use lp_solver::{CostBound, LpProblem, LpSettings, LpSolution, LpStatus, ReachBound, Sense};
+use product::{Product, ProductMode, SpecAutomaton};
+use prune::Pruned;
+use sim::{Evaluation, SimConfig, SimResult};
+use terrain::{Cell, Grid, LabelRaster, Layout, Rect, Region, Regions, RiskModel, WorldConfig};
+
+use crate::experiment::{GoalConfig, ModelSource, PruneMode, SpecForm};
+use crate::{Certificate, Error, Experiment, Observer, Silent, Stage};
+
+/// Seconds spent in each stage (0 for stages that did not run); `timings` in report.json.
+#[derive(Debug, Default, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Timings {
+    /// Reading or building the model.
+    pub model: f64,
+    /// Building the DFAs.
+    pub automata: f64,
+    /// Building the product.
+    pub product: f64,
+    /// Pruning.
+    pub prune: f64,
+    /// Assembling and solving the LP.
+    pub solve: f64,
+    /// Exact evaluation of the policy and its certificate.
+    pub evaluation: f64,
+    /// Monte Carlo simulation.
+    pub simulation: f64,
+}
+
+impl Timings {
+    /// The seconds of one stage.
+    pub fn get(&self, stage: Stage) -> f64 {
+        let mut t = *self;
+        *t.slot(stage)
+    }
+
+    fn add(&mut self, stage: Stage, seconds: f64) {
+        *self.slot(stage) += seconds;
+    }
+
+    fn slot(&mut self, stage: Stage) -> &mut f64 {
+        match stage {
+            Stage::Model => &mut self.model,
+            Stage::Automata => &mut self.automata,
+            Stage::Product => &mut self.product,
+            Stage::Prune => &mut self.prune,
+            Stage::Solve => &mut self.solve,
+            Stage::Evaluate => &mut self.evaluation,
+            Stage::Simulate => &mut self.simulation,
+        }
+    }
+}
+
+/// The model stage's output: the model, the grid layout of a terrain world, and the experiment's costs
+/// resolved against the model.
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// The model.
+    pub model: Lcmdp,
+    /// For terrain worlds: the maps between cells and states, the terrain, the risk map.
+    pub layout: Option<Layout>,
+    /// Where the model came from, for messages: the DRN file, the map, or `<model>`.
+    pub file: String,
+    /// The objective cost.
+    pub objective: CostId,
+    /// Minimise or maximise.
+    pub sense: Sense,
+    /// The cost bounds, in the experiment's order.
+    pub bounds: Vec<CostBound>,
+}
+
+/// Everything a run produced: the typed answer of [`Pipeline::run`] (and [`crate::plan`]).
+#[derive(Debug)]
+pub struct Plan {
+    /// The experiment that was planned.
+    pub experiment: Experiment,
+    /// The model, its layout and the resolved costs.
+    pub model: Model,
+    /// The DFA of every spec, in the experiment's order.
+    pub automata: Vec<Dfa>,
+    /// The product of the model with the DFAs.
+    pub product: Product,
+    /// What pruning kept.
+    pub pruned: Pruned,
+    /// The solver's answer (status, values, duals, policy on the product, diagnosis).
+    pub solution: LpSolution,
+    /// The exact evaluation of the policy (when the solver gave one).
+    pub evaluation: Option<Evaluation>,
+    /// What proves the answer right (with the evaluation).
+    pub certificate: Option<Certificate>,
+    /// The Monte Carlo simulation on the original model (with a policy and `simulation.trajectories > 0`).
+    pub simulation: Option<SimResult>,
+    /// Seconds per stage.
+    pub timings: Timings,
+}
+
+impl Plan {
+    /// The optimal policy on the product, when the solve was optimal.
+    pub fn policy(&self) -> Option<&Policy> {
+        self.solution.policy.as_ref().filter(|_| self.solution.status == LpStatus::Optimal)
+    }
+
+    /// Whether the solver proved optimality.
+    pub fn is_optimal(&self) -> bool {
+        self.solution.status == LpStatus::Optimal
+    }
+
+    /// The LP that was solved (for exporting it as MPS).
+    pub fn lp_problem(&self) -> LpProblem<'_> {
+        lp_problem(&self.experiment, &self.model, &self.product, Some(&self.pruned.keep_choice))
+    }
+}
+
+/// Plans `exp` silently: every stage, in order.
+///
+/// # Errors
+/// Bad input ([`Error::is_input`]) or an internal failure. An infeasible problem is not an error.
+pub fn plan(exp: &Experiment) -> Result<Plan, Error> {
+    Pipeline::new(exp).run()
+}
+
+/// The stages of one experiment, with their timings and an observer.
+pub struct Pipeline<'a> {
+    exp: &'a Experiment,
+    observer: &'a dyn Observer,
+    /// Seconds per stage so far.
+    pub timings: Timings,
+}
+
+impl<'a> Pipeline<'a> {
+    /// The pipeline of `exp`, silent.
+    pub fn new(exp: &'a Experiment) -> Self {
+        Pipeline { exp, observer: &Silent, timings: Timings::default() }
+    }
+
+    /// The pipeline of `exp`, telling `observer` about each stage.
+    pub fn observed(exp: &'a Experiment, observer: &'a dyn Observer) -> Self {
+        Pipeline { exp, observer, timings: Timings::default() }
+    }
+
+    fn stage<T>(&mut self, stage: Stage, what: &str, f: impl FnOnce() -> T) -> T {
+        self.observer.started(stage, what);
+        let t = Instant::now();
+        let out = f();
+        let seconds = t.elapsed().as_secs_f64();
+        self.timings.add(stage, seconds);
+        self.observer.finished(stage, seconds);
+        out
+    }
+
+    /// Runs every stage: model, automata, product and pruning (as `prune.mode` says), solve; then, when the
+    /// solve is optimal, the exact evaluation with its certificate, and the simulation.
+    ///
+    /// # Errors
+    /// See [`plan`].
+    pub fn run(mut self) -> Result<Plan, Error> {
+        let model = self.model()?;
+        let automata = self.automata(&model)?;
+        let product = self.product(&model, &automata, self.product_mode())?;
+        let pruned = self.prune(&product, self.exp.prune);
+        let problem = lp_problem(self.exp, &model, &product, Some(&pruned.keep_choice));
+        let solution = self.solve(&problem, &self.exp.solver.lp_settings())?;
+        drop(problem);
+        let (mut evaluation, mut certificate, mut simulation) = (None, None, None);
+        if let Some(policy) = solution.policy.as_ref().filter(|_| solution.status == LpStatus::Optimal) {
+            let e = self.evaluate(&product, policy)?;
+            certificate = Some(Certificate::new(&solution, &e, &model, self.exp));
+            evaluation = Some(e);
+            if self.exp.simulation.trajectories > 0 {
+                simulation = Some(self.simulate(&model, &product, policy)?);
+            }
+        }
+        Ok(Plan {
+            experiment: self.exp.clone(),
+            model,
+            automata,
+            product,
+            pruned,
+            solution,
+            evaluation,
+            certificate,
+            simulation,
+            timings: self.timings,
+        })
+    }
+
+    /// The model stage: checks the experiment ([`Experiment::check`]), reads the DRN file, builds the terrain
+    /// world, or takes the given model; resolves the objective and the bounds to cost ids.
+    ///
+    /// # Errors
+    /// A value out of range; a malformed model, map or raster; a cost the model does not have.
+    pub fn model(&mut self) -> Result<Model, Error> {
+        let exp = self.exp;
+        exp.check()?;
+        let (model, layout, file) = self.stage(Stage::Model, "reading the model", || load_model(exp))?;
+        let cost_id = |field: &str, name: &str| -> Result<CostId, Error> {
+            model.cost_id(name).ok_or_else(|| Error::Field {
+                file: exp.file_name(),
+                field: field.to_string(),
+                message: format!(
+                    "no cost named '{name}' in {file} (its reward models: {})",
+                    if model.cost_names().is_empty() { "none".to_string() } else { model.cost_names().join(", ") }
+                ),
+            })
+        };
+        let objective = cost_id("objective", exp.objective.cost())?;
+        let bounds = exp
+            .bounds
+            .iter()
+            .enumerate()
+            .map(|(i, b)| Ok(CostBound { cost: cost_id(&format!("bound[{i}].cost"), &b.cost)?, max: b.max }))
+            .collect::<Result<_, Error>>()?;
+        Ok(Model { model, layout, file, objective, sense: exp.objective.sense(), bounds })
+    }
+
+    /// The automata stage: the DFA of every spec over the model's alphabet.
+    ///
+    /// # Errors
+    /// A spec that does not parse, or names a letter or proposition no state carries.
+    pub fn automata(&mut self, m: &Model) -> Result<Vec<Dfa>, Error> {
+        let exp = self.exp;
+        self.stage(Stage::Automata, "building the automata", || build_automata(exp, m))
+    }
+
+    /// The product mode `prune.mode` implies: the full product without pruning, the reachable one otherwise.
+    pub fn product_mode(&self) -> ProductMode {
+        if self.exp.prune == PruneMode::None { ProductMode::Full } else { ProductMode::Reachable }
+    }
+
+    /// The product stage.
+    ///
+    /// # Errors
+    /// [`Error::Product`] when the product exceeds a size limit.
+    pub fn product(&mut self, m: &Model, automata: &[Dfa], mode: ProductMode) -> Result<Product, Error> {
+        let sizes: Vec<String> = automata.iter().map(|d| d.num_states().to_string()).collect();
+        let what = format!("building the product ({} x {} states)", m.model.num_states(), sizes.join(" x "));
+        self.stage(Stage::Product, &what, || {
+            let specs: Vec<SpecAutomaton> = automata
+                .iter()
+                .map(|d| SpecAutomaton::new(d, &m.model))
+                .collect::<Result<_, _>>()
+                .map_err(|e| Error::Internal { stage: Stage::Product, message: e.to_string() })?;
+            Ok(Product::build(&m.model, &specs, mode)?)
+        })
+    }
+
+    /// The pruning stage, with `mode` (the experiment's is `exp.prune`).
+    pub fn prune(&mut self, product: &Product, mode: PruneMode) -> Pruned {
+        let mode = match mode {
+            PruneMode::Exact => prune::PruneMode::Exact,
+            PruneMode::Paper => prune::PruneMode::Paper,
+            PruneMode::None => prune::PruneMode::None,
+        };
+        self.stage(Stage::Prune, "pruning", || {
+            let accepting: Vec<&[bool]> = (0..product.num_specs()).map(|j| product.accepting(j)).collect();
+            prune::prune(product.model(), Some(&accepting), mode)
+        })
+    }
+
+    /// The LP of the experiment over `product`, keeping the choices of `keep` (all with `None`).
+    pub fn problem<'p>(&self, m: &'p Model, product: &'p Product, keep: Option<&'p [bool]>) -> LpProblem<'p> {
+        lp_problem(self.exp, m, product, keep)
+    }
+
+    /// The solve stage.
+    ///
+    /// # Errors
+    /// [`Error::Solver`] when the solver refuses the problem or the settings.
+    pub fn solve(&mut self, problem: &LpProblem<'_>, settings: &LpSettings) -> Result<LpSolution, Error> {
+        let what = format!("solving (method {})", settings.method);
+        let file = self.exp.file_name();
+        self.stage(Stage::Solve, &what, || lp_solver::solve(problem, settings))
+            .map_err(|source| Error::Solver { file, source })
+    }
+
+    /// The evaluation stage: the policy's exact values on the product.
+    ///
+    /// # Errors
+    /// [`Error::Internal`] when the evaluation fails (an improper policy: a bug, since the solver's policies
+    /// reach the goal).
+    pub fn evaluate(&mut self, product: &Product, policy: &Policy) -> Result<Evaluation, Error> {
+        self.stage(Stage::Evaluate, "evaluating the policy", || {
+            let accepting: Vec<&[bool]> = (0..product.num_specs()).map(|j| product.accepting(j)).collect();
+            sim::evaluate(product.model(), policy, &accepting).map_err(|e| Error::Internal {
+                stage: Stage::Evaluate,
+                message: format!("exact evaluation of the policy failed: {e}"),
+            })
+        })
+    }
+
+    /// The simulation stage: `simulation.trajectories` trajectories on the original model.
+    ///
+    /// # Errors
+    /// [`Error::Internal`] when the simulation fails.
+    pub fn simulate(&mut self, m: &Model, product: &Product, policy: &Policy) -> Result<SimResult, Error> {
+        let s = &self.exp.simulation;
+        let config = SimConfig {
+            trajectories: s.trajectories,
+            seed: s.seed,
+            max_steps: s.max_steps,
+            keep_paths: s.keep_paths.max(if m.layout.is_some() { self.exp.figures.trajectories } else { 0 }),
+        };
+        let what = format!("simulating {} trajectories", config.trajectories);
+        self.stage(Stage::Simulate, &what, || {
+            sim::simulate(&m.model, product, policy, &config)
+                .map_err(|e| Error::Internal { stage: Stage::Simulate, message: format!("simulation failed: {e}") })
+        })
+    }
+}
+
+/// The occupation-measure LP: objective, cost bounds, one probability bound per spec.
+fn lp_problem<'p>(exp: &Experiment, m: &Model, product: &'p Product, keep: Option<&'p [bool]>) -> LpProblem<'p> {
+    LpProblem {
+        model: product.model(),
+        keep_choice: keep,
+        objective: m.objective,
+        sense: m.sense,
+        bounds: m.bounds.clone(),
+        reach: exp
+            .specs
+            .iter()
+            .enumerate()
+            .map(|(j, s)| ReachBound {
+                name: s.name.clone(),
+                target: product.accepting(j),
+                min_probability: s.min_probability,
+            })
+            .collect(),
+    }
+}
+
+/// The DFA of every spec, over the model's symbols.
+fn build_automata(exp: &Experiment, m: &Model) -> Result<Vec<Dfa>, Error> {
+    let model = &m.model;
+    let many = exp.specs.len() > 1;
+    let mut letters: Option<Vec<u8>> = None;
+    let mut dfas = Vec::with_capacity(exp.specs.len());
+    for (i, spec) in exp.specs.iter().enumerate() {
+        let field = if many { format!("spec[{i}]") } else { "spec".into() };
+        let err = |source| Error::Spec { file: exp.file_name(), field: field.clone(), source };
+        let dfa = match &spec.form {
+            SpecForm::Ltl(text) => {
+                let sets: Vec<Vec<String>> = model
+                    .labels()
+                    .symbols()
+                    .iter()
+                    .map(|set| set.iter().map(|p| model.labels().props()[p.as_usize()].clone()).collect())
+                    .collect();
+                Dfa::from_ltl(text, &sets).map_err(err)?
+            }
+            SpecForm::Regex(text) | SpecForm::Language(text) => {
+                if letters.is_none() {
+                    letters = Some(
+                        model
+                            .labels()
+                            .region_letters()
+                            .map_err(|message| Error::Letters { file: m.file.clone(), message })?,
+                    );
+                }
+                let letters = letters.as_deref().unwrap_or_default();
+                if matches!(spec.form, SpecForm::Regex(_)) {
+                    Dfa::from_regex(text, letters)
+                } else {
+                    Dfa::from_language(text, letters)
+                }
+                .map_err(err)?
+            }
+        };
+        dfas.push(dfa);
+    }
+    Ok(dfas)
+}
+
+/// The model of `exp`, the layout of a terrain world, and the name of the file the model came from.
+fn load_model(exp: &Experiment) -> Result<(Lcmdp, Option<Layout>, String), Error> {
+    match &exp.model {
+        ModelSource::Given(model) => Ok(((**model).clone(), None, "<model>".to_string())),
+        ModelSource::Drn { path, goal_label } => {
+            let options = lcmdp::drn::DrnOptions { goal_label: goal_label.clone() };
+            let model = lcmdp::drn::read_drn(path, &options)?;
+            Ok((model, None, path.display().to_string()))
+        }
+        ModelSource::Terrain(t) => {
+            let (model, layout) = build_terrain(exp, t)?;
+            Ok((model, Some(layout), t.map.display().to_string()))
+        }
+    }
+}
+
+/// Builds the grid world of a `[terrain]` experiment.
+fn build_terrain(exp: &Experiment, t: &crate::experiment::TerrainConfig) -> Result<(Lcmdp, Layout), Error> {
+    let file = exp.file_name();
+    let at = |field: &str| {
+        let file = file.clone();
+        let field = Some(field.to_string());
+        move |source| Error::Terrain { file, field, source }
+    };
+    let map_file = t.map.display().to_string();
+    let mut grid = Grid::read_asc(&t.map).map_err(|source| Error::Terrain { file: map_file, field: None, source })?;
+    if let Some(w) = t.window {
+        grid = grid.window(w.row, w.col, w.rows, w.cols).map_err(at("terrain.window"))?;
+    }
+    if let Some(sz) = t.size {
+        grid = grid.resample(sz.rows, sz.cols).map_err(at("terrain.size"))?;
+    }
+    let rect = |r: &[usize; 2], c: &[usize; 2]| Rect::new(r[0]..r[1], c[0]..c[1]);
+    let goal = match &t.goal {
+        GoalConfig::Cell(c) => Rect::cell(Cell::new(c.row, c.col)),
+        GoalConfig::Rect(r) => rect(&r.rows, &r.cols),
+    };
+    let raster = match &t.label_raster {
+        None => None,
+        Some(p) => {
+            let raster_file = p.display().to_string();
+            let grid = Grid::read_asc(p).map_err(|source| Error::Terrain { file: raster_file, field: None, source })?;
+            let mut codes = Vec::new();
+            for (k, &letter) in &t.label_codes {
+                let code: i64 = k.parse().map_err(|_| Error::Field {
+                    file: file.clone(),
+                    field: "terrain.label_codes".into(),
+                    message: format!("key '{k}' is not an integer code"),
+                })?;
+                codes.push((code, letter));
+            }
+            Some(LabelRaster { grid, codes })
+        }
+    };
+    let regions = Regions {
+        default_letter: t.default_region,
+        raster,
+        rects: t.region.iter().map(|r| Region { letter: r.letter, rect: rect(&r.rows, &r.cols) }).collect(),
+    };
+    let risk = RiskModel { p_min: t.risk.p_min, gain: t.risk.gain, p_max: t.risk.p_max, risk_scale: t.risk.risk_scale };
+    let config = WorldConfig { risk, regions, start: Cell::new(t.start.row, t.start.col), goal, cell_size_m: None };
+    let world = terrain::build_world(&grid, &config).map_err(at("terrain"))?;
+    Ok(world.into_parts())
+}

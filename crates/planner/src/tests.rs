@@ -1,0 +1,156 @@
+//! The planner on the fork of the crate example, built in code: numbers derived by hand in the crate docs
+//! (risk 1 + 4 pi(long), length 1 + pi(long), Pr(task) = pi(long)).
+
+use std::sync::Arc;
+
+use lcmdp::{LcmdpBuilder, StateId};
+
+use crate::{Error, Experiment, ModelSource, Objective, Spec, SpecForm};
+
+fn fork() -> lcmdp::Lcmdp {
+    let s = StateId::new;
+    let mut b = LcmdpBuilder::new(4, &["risk", "length"]);
+    b.add_choice(s(0), "short", &[(s(1), 1.0)], &[1.0, 1.0]);
+    b.add_choice(s(0), "long", &[(s(2), 1.0)], &[2.0, 1.0]);
+    b.add_choice(s(2), "go", &[(s(3), 1.0)], &[3.0, 1.0]);
+    b.set_goal(s(1)).set_goal(s(3)).set_initial(&[(s(0), 1.0)]);
+    for (x, l) in [(0, "A"), (1, "B"), (2, "C"), (3, "D")] {
+        b.add_label(s(x), l);
+    }
+    b.build().unwrap()
+}
+
+fn experiment(objective: Objective) -> Experiment {
+    let mut e = Experiment::new(ModelSource::Given(Arc::new(fork())), objective).with_spec(Spec::new(
+        "task",
+        SpecForm::Language("(A+B+C)*D(D+C)*".into()),
+        0.7,
+    ));
+    e.simulation.trajectories = 200;
+    e
+}
+
+/// Validates a report against the schema generated from the types.
+fn validate(report: &crate::Report) -> serde_json::Value {
+    let value = serde_json::to_value(report).unwrap();
+    let schema = crate::report::schema();
+    let validator = jsonschema::validator_for(&schema).unwrap();
+    let errors: Vec<String> = validator.iter_errors(&value).map(|e| format!("{e} at {}", e.instance_path())).collect();
+    assert!(errors.is_empty(), "{errors:?}");
+    // And it reads back as the same report.
+    let back: crate::Report = serde_json::from_value(value.clone()).unwrap();
+    assert_eq!(&back, report);
+    value
+}
+
+#[test]
+fn a_spec_named_like_a_cost_keeps_its_own_dual() {
+    // A spec named `length` beside a binding bound on `length`: with length <= 1.8 and Pr >= 0.7, pi(long) is
+    // in [0.7, 0.8]; risk 1 + 4p is smallest at p = 0.7, so the bound is slack (dual 0) and the spec's dual is 4.
+    // With length <= 1.7 both bind at p = 0.7; the LP's duals are then not unique, so only their sum along
+    // the active direction is pinned: here we check the slack case, where each is unique.
+    let mut exp = experiment(Objective::Minimize("risk".into())).with_bound("length", 1.8);
+    exp.specs[0].name = "length".into();
+    let plan = crate::plan(&exp).unwrap();
+    let r = plan.report();
+    validate(&r);
+    assert!((r.lp.objective.unwrap() - 3.8).abs() < 1e-6);
+    assert!(r.lp.duals.bounds["length"].unwrap().abs() < 1e-6);
+    assert!((r.lp.duals.specs["length"].unwrap() - 4.0).abs() < 1e-4);
+    assert!((r.lp.costs["length"].unwrap() - 1.7).abs() < 1e-6);
+    assert!((r.lp.specs["length"].probability.unwrap() - 0.7).abs() < 1e-6);
+}
+
+#[test]
+fn two_bounds_on_one_cost_are_rejected() {
+    let exp = experiment(Objective::Minimize("risk".into())).with_bound("length", 3.0).with_bound("length", 2.0);
+    let err = crate::plan(&exp).unwrap_err();
+    assert!(matches!(err, Error::Field { .. }) && err.is_input());
+    assert_eq!(
+        err.to_string(),
+        "<experiment>: bound[1].cost: 'length' is already bounded by bound[0]; give one bound per cost (the tighter one)"
+    );
+}
+
+#[test]
+fn an_infeasible_plan_has_a_typed_diagnosis() {
+    // length <= 1.6 allows pi(long) <= 0.6 < 0.7: the spec's best achievable probability is 0.6.
+    let exp = experiment(Objective::Minimize("risk".into())).with_bound("length", 1.6);
+    let plan = crate::plan(&exp).unwrap();
+    assert!(!plan.is_optimal());
+    assert!(plan.evaluation.is_none() && plan.certificate.is_none() && plan.simulation.is_none());
+    let r = plan.report();
+    let v = validate(&r);
+    assert_eq!(r.lp.status, "infeasible");
+    assert!(v["lp"]["objective"].is_null() && v["evaluation"].is_null());
+    let d = r.lp.diagnosis.as_ref().unwrap();
+    assert_eq!(d.kind, "infeasible");
+    assert_eq!(d.violations.len(), 1, "{d:?}");
+    assert_eq!((d.violations[0].constraint.as_str(), d.violations[0].name.as_deref()), ("spec", Some("task")));
+    assert_eq!(d.violations[0].required, Some(0.7));
+    assert!((d.violations[0].best.unwrap() - 0.6).abs() < 1e-6, "{d:?}");
+    assert!((d.max_spec_probabilities["task"].unwrap() - 0.6).abs() < 1e-6);
+    // The minimum expected length is 1 (always short).
+    assert!((d.min_costs["length"] - 1.0).abs() < 1e-6);
+    assert!(d.message.contains("0.6"), "{}", d.message);
+}
+
+#[test]
+fn maximisation_has_no_gap_and_says_so() {
+    // Maximise risk with Pr >= 0.7: always long, risk 5, Pr 1. No lower bound exists for a maximisation: the
+    // certificate's gap and lower bound are null, and it is not certified.
+    let exp = experiment(Objective::Maximize("risk".into()));
+    let plan = crate::plan(&exp).unwrap();
+    let r = plan.report();
+    let v = validate(&r);
+    assert!((r.lp.objective.unwrap() - 5.0).abs() < 1e-6);
+    assert_eq!(r.experiment.objective.sense, "maximize");
+    let c = r.certificate.as_ref().unwrap();
+    assert!(c.gap.is_none() && c.lower_bound.is_none() && !c.certified);
+    assert!(v["certificate"]["gap"].is_null());
+    assert_eq!(r.simulation.as_ref().unwrap().specs["task"].satisfied, 200, "every run takes the long way");
+}
+
+#[test]
+fn stages_run_one_by_one_give_the_plan() {
+    // The staged API: the same numbers as `plan`, with a product of 4 x 3 states, 3 reachable variables.
+    let exp = experiment(Objective::Minimize("risk".into()));
+    let mut p = crate::Pipeline::new(&exp);
+    let m = p.model().unwrap();
+    let automata = p.automata(&m).unwrap();
+    assert_eq!(automata[0].num_states(), 3);
+    let product = p.product(&m, &automata, p.product_mode()).unwrap();
+    assert_eq!(product.full_size().choices, 9);
+    let pruned = p.prune(&product, crate::PruneMode::Exact);
+    assert_eq!(pruned.stats.variables_after, 3);
+    let problem = p.problem(&m, &product, Some(&pruned.keep_choice));
+    let lp = p.solve(&problem, &exp.solver.lp_settings()).unwrap();
+    assert!((lp.objective - 3.8).abs() < 1e-6);
+    let e = p.evaluate(&product, lp.policy.as_ref().unwrap()).unwrap();
+    assert!((e.costs[0] - 3.8).abs() < 1e-9);
+    assert!(p.timings.solve > 0.0);
+}
+
+#[test]
+fn experiment_file_errors_name_the_field() {
+    let path = std::path::Path::new("exp.toml");
+    let base =
+        "[model]\ndrn = \"m.drn\"\n[spec]\nregex = \"A*\"\nmin_probability = 0.5\n[objective]\nminimize = \"risk\"\n";
+    let err = |text: &str| Experiment::from_toml(text, path).unwrap_err().to_string();
+    assert_eq!(err(&format!("{base}[solver]\nmax_iter = 0\n")), "exp.toml: solver.max_iter: expected a number >= 1");
+    assert!(err(&base.replace("regex", "regx")).starts_with("exp.toml:4: unknown field `regx`"));
+    let spec = "[spec]\nregex = \"A*\"\nmin_probability = 0.5\n";
+    assert_eq!(
+        err(&base.replace(spec, &format!("{spec}language = \"A\"\n"))),
+        "exp.toml: spec: give only one of `regex`, `language` and `ltl`"
+    );
+    let ok = Experiment::from_toml(base, path).unwrap();
+    assert_eq!(ok.specs[0].form, SpecForm::Regex("A*".into()));
+    assert_eq!(ok.objective, Objective::Minimize("risk".into()));
+    match &ok.model {
+        ModelSource::Drn { path, goal_label } => {
+            assert_eq!((path.as_path(), goal_label.as_str()), (std::path::Path::new("m.drn"), "goal"))
+        }
+        other => panic!("{other:?}"),
+    }
+}
