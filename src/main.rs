@@ -32,6 +32,10 @@ enum Command {
         /// Also write DIR/model.drn: the model itself (for terrain runs, the grid world) in DRN format.
         #[arg(long)]
         export_model: bool,
+        /// Also write DIR/induced.drn: the Markov chain the optimal policy induces on the product, a DTMC in
+        /// DRN format with the accepting labels and the costs (`scripts/storm_check_policy.py DIR` checks it).
+        #[arg(long)]
+        export_induced: bool,
         /// Also write DIR/lp.mps: the LP that was solved, in free MPS format (for checking with another solver).
         #[arg(long)]
         export_lp: bool,
@@ -58,6 +62,23 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Replay a policy written by `lcmdp run` (DIR/policy.json) on an experiment's model without solving: check
+    /// it against the model, evaluate it exactly, and simulate the controller step by step.
+    Replay {
+        /// The experiment file (TOML) whose model and specs the policy was planned on.
+        experiment: PathBuf,
+        /// The policy file.
+        policy: PathBuf,
+        /// Trajectories to simulate (default: the experiment's `simulation.trajectories`).
+        #[arg(long)]
+        trajectories: Option<usize>,
+        /// Also write the numbers as JSON to this file.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print nothing but errors.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Print the JSON Schema of report.json (what docs/report.schema.json holds).
     Schema,
     /// Run one terrain experiment end to end at several grid sizes with each solver method (each run in its
@@ -78,13 +99,28 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { experiment, out, quiet, export_product, export_model, export_lp, size, method, no_figures } => {
+        Command::Run {
+            experiment,
+            out,
+            quiet,
+            export_product,
+            export_model,
+            export_induced,
+            export_lp,
+            size,
+            method,
+            no_figures,
+        } => {
             let overrides = run::Overrides { size, method, no_figures };
-            let exports = run::Exports { product: export_product, model: export_model, lp: export_lp };
+            let exports =
+                run::Exports { product: export_product, model: export_model, induced: export_induced, lp: export_lp };
             run::cli(experiment, out, quiet, exports, overrides)
         }
         Command::Sweep { config, out, quiet } => sweep::cli(config, out, quiet),
         Command::Scaling { config, out, quiet } => scaling::cli(config, out, quiet),
+        Command::Replay { experiment, policy, trajectories, out, quiet } => {
+            run::replay_cli(experiment, policy, trajectories, out, quiet)
+        }
         Command::Schema => {
             let text = serde_json::to_string_pretty(&planner::report::schema()).unwrap_or_default();
             lcmdp_planner::print_stdout(&format!("{text}\n"));

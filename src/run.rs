@@ -28,6 +28,8 @@ pub struct Exports {
     pub product: bool,
     /// `--export-model`: DIR/model.drn.
     pub model: bool,
+    /// `--export-induced`: DIR/induced.drn (only when the solve is optimal).
+    pub induced: bool,
     /// `--export-lp`: DIR/lp.mps.
     pub lp: bool,
 }
@@ -114,6 +116,19 @@ fn run(
     let report_file = dir.join("report.json");
     let text = serde_json::to_string_pretty(&plan.report()).map_err(|e| written(&report_file)(&e))?;
     std::fs::write(&report_file, text).map_err(|e| written(&report_file)(&e))?;
+    if plan.is_optimal() {
+        let policy = plan.policy_file()?;
+        let file = dir.join("policy.json");
+        let text = serde_json::to_string(&policy).map_err(|e| written(&file)(&e))?;
+        std::fs::write(&file, text).map_err(|e| written(&file)(&e))?;
+        let file = dir.join("policy.csv");
+        std::fs::write(&file, policy.to_csv()).map_err(|e| written(&file)(&e))?;
+        if let Some(plans) = plan.plans_file() {
+            let file = dir.join("plans.json");
+            let text = serde_json::to_string(&plans).map_err(|e| written(&file)(&e))?;
+            std::fs::write(&file, text).map_err(|e| written(&file)(&e))?;
+        }
+    }
     let write_drn = |name: &str, model: &lcmdp::Lcmdp| -> Result<(), RunError> {
         let file = dir.join(name);
         let f = std::fs::File::create(&file).map_err(|e| written(&file)(&e))?;
@@ -132,6 +147,13 @@ fn run(
     if exports.model {
         write_drn("model.drn", &plan.model.model)?;
     }
+    if exports.induced && plan.is_optimal() {
+        let file = dir.join("induced.drn");
+        let chain = plan.induced_chain()?;
+        let f = std::fs::File::create(&file).map_err(|e| written(&file)(&e))?;
+        let mut w = std::io::BufWriter::new(f);
+        lcmdp::drn::write_drn_dtmc(&chain, &mut w).map_err(|e| written(&file)(&e))?;
+    }
     let figures = figures(&plan, &dir)?;
     if !quiet {
         let mut text = summary(&plan);
@@ -139,6 +161,10 @@ fn run(
             let names: Vec<String> =
                 figures.iter().filter_map(|f| f.file_name().map(|n| n.to_string_lossy().into_owned())).collect();
             text.push_str(&format!("figures: {} in {}\n", names.join(", "), dir.display()));
+        }
+        if plan.is_optimal() {
+            let plans = if plan.solution.plans.is_empty() { "" } else { ", plans.json" };
+            text.push_str(&format!("policy: {} (and policy.csv{plans})\n", dir.join("policy.json").display()));
         }
         text.push_str(&format!("report: {}\n", report_file.display()));
         crate::print_stdout(&text);
@@ -165,6 +191,7 @@ pub fn figures(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, RunError> {
             s.paths.iter().take(plan.experiment.figures.trajectories).map(|p| layout.path_cells(p)).collect();
         files.extend(terrain::plot::plot_trajectories(layout, &paths, &dir.join("trajectories")).map_err(err)?);
     }
+    files.extend(crate::policy_figures::policy_figures(plan, dir).map_err(err)?);
     Ok(files)
 }
 
@@ -276,6 +303,10 @@ pub fn summary(plan: &Plan) -> String {
             }
         }
     }
+    if !lp.plans.is_empty() {
+        let weights: Vec<String> = lp.plans.iter().map(|(w, _)| format!("{w:.4}")).collect();
+        let _ = writeln!(out, "  mixture: {} deterministic plans, weights {}", lp.plans.len(), weights.join(", "));
+    }
     for (b, d) in exp.bounds.iter().zip(&lp.bound_duals) {
         let _ = writeln!(out, "  dual of {} <= {}: {:.6}", b.cost, b.max, d);
     }
@@ -296,4 +327,65 @@ pub fn summary(plan: &Plan) -> String {
         );
     }
     out
+}
+
+/// `lcmdp replay EXP.toml POLICY.json`: loads the policy, checks it against the experiment's model, evaluates
+/// it exactly and runs `trajectories` trajectories of the controller; prints the numbers and, with `out`,
+/// writes them as JSON. Exit 0, 2 for bad input (a policy of another model, a truncated or foreign file), 3 for
+/// a failure.
+pub fn replay_cli(
+    experiment: PathBuf,
+    policy: PathBuf,
+    trajectories: Option<usize>,
+    out: Option<PathBuf>,
+    quiet: bool,
+) -> ExitCode {
+    let run = || -> Result<(), RunError> {
+        let exp = load(&experiment, &Overrides::default())?;
+        let n = trajectories.unwrap_or(exp.simulation.trajectories);
+        let r = planner::controller::replay(&exp, &policy, n)?;
+        if let Some(file) = &out {
+            let text = serde_json::to_string_pretty(&r)
+                .map_err(|e| RunError::Write { file: file.display().to_string(), message: e.to_string() })?;
+            std::fs::write(file, text)
+                .map_err(|e| RunError::Write { file: file.display().to_string(), message: e.to_string() })?;
+        }
+        if !quiet {
+            use std::fmt::Write;
+            let mut text = format!("policy: {} rules, model {}\n", r.rules, r.model_hash);
+            for (name, v) in &r.evaluation.costs {
+                let _ = write!(text, "  {name:>10}: exact {v:.6}");
+                if let Some(m) = r.simulation.as_ref().and_then(|s| s.costs.get(name)) {
+                    let _ = write!(text, ", simulated {:.4}", m.mean);
+                    if let Some(ci) = m.ci95 {
+                        let _ = write!(text, " [{:.4}, {:.4}]", ci[0], ci[1]);
+                    }
+                }
+                text.push('\n');
+            }
+            for (name, v) in &r.evaluation.specs {
+                let _ = write!(text, "  {name:>10}: exact {:.6}", v.probability.unwrap_or(f64::NAN));
+                if let Some(p) = r.simulation.as_ref().and_then(|s| s.specs.get(name)) {
+                    let _ = write!(text, ", simulated {:.4} [{:.4}, {:.4}]", p.probability, p.ci95[0], p.ci95[1]);
+                }
+                text.push('\n');
+            }
+            if let Some(s) = &r.simulation {
+                let _ = writeln!(
+                    text,
+                    "{} trajectories (seed {}): {} truncated, {} off the policy",
+                    s.trajectories, s.seed, s.truncated, s.off_policy
+                );
+            }
+            crate::print_stdout(&text);
+        }
+        Ok(())
+    };
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
 }

@@ -455,3 +455,130 @@ fn shipped_experiments_run_from_the_committed_files() {
         }
     }
 }
+
+/// The policy leaves the planner and comes back: `lcmdp run` writes policy.json and policy.csv, and
+/// `lcmdp replay` on them (no solve) reproduces the report's exact evaluation to 1e-9; its own step-by-step
+/// simulation of the controller lands within 4.5 standard errors of the exact probabilities. On the fork, the
+/// paper experiment and the two-spec experiment.
+#[test]
+fn the_policy_file_replays_to_the_reported_evaluation() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let d = Dir::new("replay");
+    for name in ["fork", "paper", "two_tasks"] {
+        let exp = root.join("configs").join(format!("{name}.toml"));
+        let out = d.0.join(name);
+        let o = Command::new(env!("CARGO_BIN_EXE_lcmdp"))
+            .arg("run")
+            .arg(&exp)
+            .args(["--no-figures", "--quiet", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        let csv = std::fs::read_to_string(out.join("policy.csv")).unwrap();
+        assert!(csv.starts_with("state,memory,action,probability,fallback\n"), "{name}");
+        let replay = out.join("replay.json");
+        let o = Command::new(env!("CARGO_BIN_EXE_lcmdp"))
+            .arg("replay")
+            .arg(&exp)
+            .arg(out.join("policy.json"))
+            .args(["--trajectories", "2000", "--quiet", "--out"])
+            .arg(&replay)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        let report = read_report(&out.join("report.json"));
+        let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&replay).unwrap()).unwrap();
+        let (ours, theirs) = (&report["evaluation"], &r["evaluation"]);
+        for (k, v) in ours["costs"].as_object().unwrap() {
+            let (a, b) = (v.as_f64().unwrap(), theirs["costs"][k].as_f64().unwrap());
+            assert!((a - b).abs() <= 1e-9 * a.abs().max(1.0), "{name}: cost {k}: report {a}, replay {b}");
+        }
+        for (k, v) in ours["specs"].as_object().unwrap() {
+            let (a, b) = (v["probability"].as_f64().unwrap(), theirs["specs"][k]["probability"].as_f64().unwrap());
+            assert!((a - b).abs() <= 1e-9, "{name}: spec {k}: report {a}, replay {b}");
+            let sim = r["simulation"]["specs"][k]["probability"].as_f64().unwrap();
+            let se = (a * (1.0 - a) / 2000.0).sqrt();
+            assert!((sim - a).abs() <= 4.5 * se + 1e-12, "{name}: spec {k}: simulated {sim}, exact {a}");
+        }
+        assert_eq!(r["simulation"]["off_policy"], 0, "{name}");
+        // The decomposition's answer is also a mixture of deterministic plans (plans.json): evaluated one by
+        // one and weighted they give the randomized policy's numbers, in the report and on replay.
+        if name == "fork" {
+            assert!(report["mixture"].is_null() && !out.join("plans.json").exists(), "the LP method has no mixture");
+            continue;
+        }
+        assert!(report["mixture"]["max_difference"].as_f64().unwrap() <= 1e-9, "{name}: {}", report["mixture"]);
+        let replay = out.join("replay_plans.json");
+        let o = Command::new(env!("CARGO_BIN_EXE_lcmdp"))
+            .arg("replay")
+            .arg(&exp)
+            .arg(out.join("plans.json"))
+            .args(["--trajectories", "2000", "--quiet", "--out"])
+            .arg(&replay)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&replay).unwrap()).unwrap();
+        for (k, v) in ours["specs"].as_object().unwrap() {
+            let (a, b) =
+                (v["probability"].as_f64().unwrap(), r["evaluation"]["specs"][k]["probability"].as_f64().unwrap());
+            assert!((a - b).abs() <= 1e-9, "{name}: plans: spec {k}: report {a}, replay {b}");
+            let sim = r["simulation"]["specs"][k]["probability"].as_f64().unwrap();
+            let se = (a * (1.0 - a) / 2000.0).sqrt();
+            assert!((sim - a).abs() <= 4.5 * se + 1e-12, "{name}: plans: spec {k}: simulated {sim}, exact {a}");
+        }
+        for (k, v) in ours["costs"].as_object().unwrap() {
+            let (a, b) = (v.as_f64().unwrap(), r["evaluation"]["costs"][k].as_f64().unwrap());
+            assert!((a - b).abs() <= 1e-9 * a.abs().max(1.0), "{name}: plans: cost {k}: report {a}, replay {b}");
+        }
+    }
+}
+
+/// Bad policy files are one-line errors with exit 2: another model, a truncated file, another version, a file
+/// of another format.
+#[test]
+fn bad_policy_files_are_one_line_errors() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let d = Dir::new("badpolicy");
+    let fork = root.join("configs/fork.toml");
+    let o = Command::new(env!("CARGO_BIN_EXE_lcmdp"))
+        .arg("run")
+        .arg(&fork)
+        .args(["--quiet", "--out"])
+        .arg(d.0.join("fork"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    let good = std::fs::read_to_string(d.0.join("fork/policy.json")).unwrap();
+    let replay = |exp: &Path, policy: &Path| {
+        let o = Command::new(env!("CARGO_BIN_EXE_lcmdp")).arg("replay").arg(exp).arg(policy).output().unwrap();
+        (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    let cases: [(&str, String, &Path, &[&str]); 4] = [
+        ("truncated", good[..good.len() / 2].to_string(), &fork, &["truncated.json:1:", "EOF"]),
+        (
+            "version",
+            good.replace("\"version\":1", "\"version\":2"),
+            &fork,
+            &["version 2 is not supported", "version 1"],
+        ),
+        ("format", good.replace("lcmdp-policy", "prism-strategy"), &fork, &["format.json", "not a policy file"]),
+        (
+            "model",
+            good.clone(),
+            &root.join("configs/paper.toml"),
+            &["model.json", "model: the policy is for a model of", "this one has 2550"],
+        ),
+    ];
+    for (name, text, exp, words) in cases {
+        let file = d.write(&format!("{name}.json"), &text);
+        let (code, err) = replay(exp, &file);
+        assert_eq!(code, 2, "{name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{name}: {err}");
+        assert!(err.starts_with("error: "), "{name}: {err}");
+        for w in words {
+            assert!(err.contains(w), "{name}: '{w}' not in {err}");
+        }
+    }
+}

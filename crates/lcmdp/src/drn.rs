@@ -66,6 +66,10 @@
 //! non-uniform initial distribution (DRN only marks initial states), the reserved labels `init` / `goal` on
 //! other states, and names that cannot be written as one token.
 //!
+//! [`write_drn_dtmc`] writes a model with one choice per non-goal state (the chain a policy induces) as
+//! `@type: DTMC` in Storm's DTMC layout: no `action` lines, the choice's costs as state rewards in the state
+//! line, the transitions directly below it; the reader reads that layout back (every choice named `0`).
+//!
 //! # Example
 //! ```
 //! use lcmdp::drn::{parse_drn, to_drn_string, DrnOptions};
@@ -175,7 +179,7 @@ pub fn read_drn(path: &Path, options: &DrnOptions) -> Result<Lcmdp, Error> {
 /// # Errors
 /// Only the errors of `w`.
 pub fn write_drn(model: &Lcmdp, w: &mut impl io::Write) -> io::Result<()> {
-    render(model, 1 << 16, &mut |buf: &mut String| {
+    render(model, Kind::Mdp, 1 << 16, &mut |buf: &mut String| {
         w.write_all(buf.as_bytes())?;
         buf.clear();
         Ok(())
@@ -187,7 +191,7 @@ pub fn write_drn(model: &Lcmdp, w: &mut impl io::Write) -> io::Result<()> {
 pub fn to_drn_string(model: &Lcmdp) -> String {
     let mut out = String::new();
     // A sink that never fails and keeps everything in one buffer.
-    let _ = render(model, usize::MAX, &mut |buf: &mut String| {
+    let _ = render(model, Kind::Mdp, usize::MAX, &mut |buf: &mut String| {
         out.push_str(buf);
         buf.clear();
         Ok(())
@@ -195,13 +199,55 @@ pub fn to_drn_string(model: &Lcmdp) -> String {
     out
 }
 
+/// Writes `model`, which must have exactly one choice in every non-goal state (a Markov chain, such as the
+/// chain a policy induces), as a DRN `@type: DTMC`.
+///
+/// The layout is Storm's for DTMCs: no `action` lines; each state line carries the costs of the state's one
+/// choice as *state rewards* (`state ID [c1, c2, ...] labels...`), and its transitions follow directly below.
+/// Goal states get zero rewards and a self-loop (Storm needs a successor per state). Labels, the `init` /
+/// `goal` marks, cost names and the lossy corners are those of [`write_drn`]. Read back with [`read_drn`], the
+/// model is the same except for the action names: every choice is then named `0`, as Storm names the implicit
+/// action of a DTMC state.
+///
+/// # Errors
+/// [`io::ErrorKind::InvalidInput`], before anything is written, if a non-goal state has more than one choice
+/// (or none); otherwise only the errors of `w`.
+pub fn write_drn_dtmc(model: &Lcmdp, w: &mut impl io::Write) -> io::Result<()> {
+    for s in 0..model.num_states() {
+        let sid = StateId::new(s);
+        let choices = model.choice_range(sid).len();
+        if !model.is_goal(sid) && choices != 1 {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!(
+                    "cannot write the model as a DTMC: state {s} has {choices} choices, a DTMC needs exactly one per \
+                     non-goal state"
+                ),
+            ));
+        }
+    }
+    render(model, Kind::Dtmc, 1 << 16, &mut |buf: &mut String| {
+        w.write_all(buf.as_bytes())?;
+        buf.clear();
+        Ok(())
+    })?;
+    w.flush()
+}
+
 // ---------------------------------------------------------------------------------------------------------
 // Writing
 // ---------------------------------------------------------------------------------------------------------
 
 /// Renders the model into a buffer, handing the buffer to `sink` whenever it grows past `flush_at` bytes and
-/// once at the end.
-fn render(model: &Lcmdp, flush_at: usize, sink: &mut dyn FnMut(&mut String) -> io::Result<()>) -> io::Result<()> {
+/// once at the end. As [`Kind::Dtmc`], every non-goal state must have exactly one choice (checked by the caller):
+/// its costs go into the state line and its transitions follow without an `action` line.
+fn render(
+    model: &Lcmdp,
+    kind: Kind,
+    flush_at: usize,
+    sink: &mut dyn FnMut(&mut String) -> io::Result<()>,
+) -> io::Result<()> {
+    let dtmc = kind == Kind::Dtmc;
     let n = model.num_states();
     let k = model.cost_names().len();
     let mut is_initial = vec![false; n];
@@ -216,16 +262,20 @@ fn render(model: &Lcmdp, flush_at: usize, sink: &mut dyn FnMut(&mut String) -> i
 
     let mut buf = String::with_capacity(1 << 12);
     buf.push_str("// Exported by lcmdp (Storm explicit DRN format)\n");
-    buf.push_str(
-        "// Goal states carry the label 'goal'; their self-loop is only there because Storm needs an action.\n",
-    );
+    buf.push_str(if dtmc {
+        "// A Markov chain: each state's costs are its state rewards. Goal states carry the label 'goal'; their \
+         self-loop is only there because Storm needs a successor.\n"
+    } else {
+        "// Goal states carry the label 'goal'; their self-loop is only there because Storm needs an action.\n"
+    });
     if !uniform {
         buf.push_str(
             "// Note: the initial distribution was not uniform; DRN only marks initial states ('init'), so it reads \
              back as uniform over them.\n",
         );
     }
-    buf.push_str("@type: MDP\n@value_type: double\n@parameters\n\n@reward_models\n");
+    buf.push_str(if dtmc { "@type: DTMC\n" } else { "@type: MDP\n" });
+    buf.push_str("@value_type: double\n@parameters\n\n@reward_models\n");
     let names = unique_cost_names(model.cost_names());
     buf.push_str(&names.join(" "));
     let _ = write!(buf, "\n@nr_states\n{n}\n@nr_choices\n{}\n@model\n", model.num_choices() + num_goals);
@@ -234,6 +284,11 @@ fn render(model: &Lcmdp, flush_at: usize, sink: &mut dyn FnMut(&mut String) -> i
     for (s, &initial) in is_initial.iter().enumerate() {
         let sid = StateId::new(s);
         let _ = write!(buf, "state {s}");
+        if dtmc {
+            // The state rewards: the costs of the state's one choice (zero on goal states).
+            let choice = model.choice_range(sid).next().filter(|_| !model.is_goal(sid)).map(crate::ChoiceId::new);
+            push_rewards(&mut buf, (0..k).map(|j| choice.map_or(0.0, |c| model.cost(c, crate::CostId::new(j)))));
+        }
         for p in labels.state_props(sid) {
             if p != INIT_LABEL && p != DEFAULT_GOAL_LABEL {
                 push_label(&mut buf, p);
@@ -244,18 +299,22 @@ fn render(model: &Lcmdp, flush_at: usize, sink: &mut dyn FnMut(&mut String) -> i
         }
         if model.is_goal(sid) {
             push_label(&mut buf, DEFAULT_GOAL_LABEL);
-            buf.push_str("\n\taction ");
-            buf.push_str(NO_LABEL_ACTION);
-            push_rewards(&mut buf, (0..k).map(|_| 0.0));
+            if !dtmc {
+                buf.push_str("\n\taction ");
+                buf.push_str(NO_LABEL_ACTION);
+                push_rewards(&mut buf, (0..k).map(|_| 0.0));
+            }
             let _ = writeln!(buf, "\n\t\t{s} : 1");
         } else {
             buf.push('\n');
             for c in model.choice_range(sid) {
                 let c = crate::ChoiceId::new(c);
-                buf.push_str("\taction ");
-                push_token(&mut buf, model.action_name(c));
-                push_rewards(&mut buf, (0..k).map(|j| model.cost(c, crate::CostId::new(j))));
-                buf.push('\n');
+                if !dtmc {
+                    buf.push_str("\taction ");
+                    push_token(&mut buf, model.action_name(c));
+                    push_rewards(&mut buf, (0..k).map(|j| model.cost(c, crate::CostId::new(j))));
+                    buf.push('\n');
+                }
                 let (targets, probs) = model.successors(c);
                 for (t, p) in targets.iter().zip(probs) {
                     let _ = writeln!(buf, "\t\t{t} : {p}");
@@ -1110,6 +1169,77 @@ mod tests {
         push_rewards(&mut buf, [0.1, 2.0].into_iter());
         push_rewards(&mut buf, std::iter::empty());
         assert_eq!(buf, " [0.1, 2]");
+    }
+
+    /// A chain with one choice per state: 0 (A) -> 1/4 to 0, 3/4 to 1; 1 (B) -> goal 2 or goal 3; the goals
+    /// carry labels of their own.
+    fn chain() -> Lcmdp {
+        let s = StateId::new;
+        let mut b = crate::LcmdpBuilder::new(4, &["risk", "length"]);
+        b.add_choice(s(0), "go", &[(s(0), 0.25), (s(1), 0.75)], &[0.5, 1.0]);
+        b.add_choice(s(1), "on", &[(s(2), 0.1), (s(3), 0.9)], &[2.0, 1.0]);
+        b.set_goal(s(2)).set_goal(s(3)).set_initial(&[(s(0), 1.0)]);
+        for (x, l) in [(0, "A"), (1, "B"), (2, "C"), (3, "accepting_task")] {
+            b.add_label(s(x), l);
+        }
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn dtmc_round_trip() {
+        let model = chain();
+        let mut out = Vec::new();
+        write_drn_dtmc(&model, &mut out).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        // Storm's DTMC layout: the costs on the state line, transitions directly below, no action lines.
+        assert!(text.contains("@type: DTMC\n"), "{text}");
+        assert!(!text.lines().any(|l| l.trim_start().starts_with("action")), "{text}");
+        assert!(text.contains("state 0 [0.5, 1] A init\n\t\t0 : 0.25\n\t\t1 : 0.75\n"), "{text}");
+        assert!(text.contains("state 3 [0, 0] accepting_task goal\n\t\t3 : 1\n"), "{text}");
+        assert!(text.contains("@nr_choices\n4\n"), "{text}");
+
+        let back = parse_drn(&text, "chain.drn", &DrnOptions::default()).unwrap();
+        assert_eq!((back.num_states(), back.num_choices()), (4, 2));
+        assert_eq!(back.cost_names(), model.cost_names());
+        assert_eq!(back.goal_mask(), model.goal_mask());
+        assert_eq!(back.initial(), model.initial());
+        for c in 0..2 {
+            let c = crate::ChoiceId::new(c);
+            assert_eq!(back.successors(c), model.successors(c));
+            assert_eq!(back.state_of(c), model.state_of(c));
+            assert_eq!(back.action_name(c), "0");
+            for j in 0..2 {
+                assert_eq!(back.cost(c, crate::CostId::new(j)), model.cost(c, crate::CostId::new(j)));
+            }
+        }
+        for x in 0..4 {
+            let props = |m: &Lcmdp| {
+                let mut v: Vec<String> = m.labels().state_props(StateId::new(x)).map(String::from).collect();
+                v.retain(|p| p != INIT_LABEL && p != DEFAULT_GOAL_LABEL);
+                v.sort();
+                v
+            };
+            assert_eq!(props(&back), props(&model), "state {x}");
+        }
+        // Writing the chain that was read back gives the same text: the round trip is a fixed point.
+        let mut again = Vec::new();
+        write_drn_dtmc(&back, &mut again).unwrap();
+        assert_eq!(String::from_utf8(again).unwrap(), text);
+    }
+
+    #[test]
+    fn dtmc_refuses_two_choices_in_a_state() {
+        let s = StateId::new;
+        let mut b = crate::LcmdpBuilder::new(2, &["risk"]);
+        b.add_choice(s(0), "a", &[(s(1), 1.0)], &[1.0]);
+        b.add_choice(s(0), "b", &[(s(0), 0.5), (s(1), 0.5)], &[0.0]);
+        b.set_goal(s(1)).set_initial(&[(s(0), 1.0)]);
+        let model = b.build().unwrap();
+        let mut out = Vec::new();
+        let err = write_drn_dtmc(&model, &mut out).unwrap_err();
+        assert_eq!(err.kind(), io::ErrorKind::InvalidInput);
+        assert!(err.to_string().contains("state 0 has 2 choices"), "{err}");
+        assert!(out.is_empty(), "nothing is written before the check");
     }
 
     #[test]

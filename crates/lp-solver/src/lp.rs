@@ -110,14 +110,14 @@ fn reach_probability(model: &Lcmdp, index: &LpIndex, x: &[f64], target: &[bool])
     flow + initial_target_mass(model, target)
 }
 
-/// The policy of an optimal occupation measure, and the number of transient states that use the fallback.
+/// The policy of an optimal occupation measure, and which transient states use the fallback.
 fn extract_policy(
     model: &Lcmdp,
     index: &LpIndex,
     keep: Option<&[bool]>,
     x: &[f64],
     zero_occupation: f64,
-) -> Result<(Policy, usize), Error> {
+) -> Result<(Policy, Vec<bool>), Error> {
     let n = model.num_states();
     let mut occ = vec![0.0f64; n];
     for (s, o) in occ.iter_mut().enumerate() {
@@ -168,7 +168,7 @@ fn extract_policy(
             }
         }
     }
-    let mut fallback_states = 0;
+    let mut fallback_mask = vec![false; n];
     for (s, list) in lists.iter_mut().enumerate() {
         let sid = StateId::new(s);
         if model.is_goal(sid) || (reached[s] && !list.is_empty()) {
@@ -176,9 +176,9 @@ fn extract_policy(
         }
         list.clear();
         list.extend(fallback.entries(sid));
-        fallback_states += 1;
+        fallback_mask[s] = true;
     }
-    Ok((Policy::from_lists(model, &lists)?, fallback_states))
+    Ok((Policy::from_lists(model, &lists)?, fallback_mask))
 }
 
 /// Explains an infeasible LP by auxiliary solves: the flow alone, each cost's minimum, each reach probability's

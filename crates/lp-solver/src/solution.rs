@@ -69,9 +69,17 @@ pub struct LpSolution {
     pub occupation: Vec<f64>,
     /// The stationary randomized policy (for optimal statuses).
     pub policy: Option<Policy>,
+    /// The decomposition's answer as a mixture of deterministic plans `(weight, plan)`, weights summing to 1:
+    /// drawing one plan at the start with its weight and following it has the same expected costs and reach
+    /// probabilities as [`LpSolution::policy`]. Empty for the LP method (an interior point's solution is the
+    /// centre of the optimal face, not a vertex, so it is not a small mixture of deterministic policies) and
+    /// for non-optimal outcomes.
+    pub plans: Vec<(f64, Policy)>,
     /// Transient states whose action came from the fallback ([`Policy::toward_goal`]): unvisited states and
     /// states not in the LP.
     pub fallback_states: usize,
+    /// Per state of the model: whether its action came from the fallback (empty without a policy).
+    pub fallback: Vec<bool>,
     /// LP variables (kept choices of states in the LP).
     pub num_variables: usize,
     /// LP constraints other than `rho >= 0`: flow, cost bound and reach rows.
@@ -109,7 +117,8 @@ impl LpSolution {
         let model = problem.model;
         let nk = model.cost_names().len();
         let (nb, nr) = (problem.bounds.len(), problem.reach.len());
-        let Outcome { status, estimate, occupation, policy, lower_bound, diagnosis, stats, solve_seconds } = outcome;
+        let Outcome { status, estimate, occupation, policy, plans, lower_bound, diagnosis, stats, solve_seconds } =
+            outcome;
         let estimate = estimate.unwrap_or_else(|| Estimate {
             costs: vec![f64::NAN; nk],
             reach_probabilities: vec![f64::NAN; nr],
@@ -128,7 +137,8 @@ impl LpSolution {
         } else {
             estimate.costs[problem.objective.as_usize()]
         };
-        let (policy, fallback_states) = policy.map_or((None, 0), |(p, f)| (Some(p), f));
+        let (policy, fallback) = policy.map_or((None, Vec::new()), |(p, f)| (Some(p), f));
+        let fallback_states = fallback.iter().filter(|&&f| f).count();
         LpSolution {
             status,
             objective,
@@ -138,7 +148,9 @@ impl LpSolution {
             reach_duals: estimate.reach_duals,
             occupation: occupation.unwrap_or_else(|| vec![0.0; model.num_choices()]),
             policy,
+            plans,
             fallback_states,
+            fallback,
             num_variables: index.num_vars(),
             num_constraints: index.num_rows + nb + nr,
             solve_seconds,
@@ -168,8 +180,10 @@ pub(crate) struct Outcome {
     pub(crate) estimate: Option<Estimate>,
     /// `rho` per choice of the model, if the method has it.
     pub(crate) occupation: Option<Vec<f64>>,
-    /// The policy and its number of fallback states.
-    pub(crate) policy: Option<(Policy, usize)>,
+    /// The policy and which states took the fallback.
+    pub(crate) policy: Option<(Policy, Vec<bool>)>,
+    /// The decomposition's deterministic plans with their weights.
+    pub(crate) plans: Vec<(f64, Policy)>,
     /// The certified lower bound (NaN if none).
     pub(crate) lower_bound: f64,
     pub(crate) diagnosis: Option<Diagnosis>,
@@ -185,6 +199,7 @@ impl Outcome {
             estimate: None,
             occupation: None,
             policy: None,
+            plans: Vec::new(),
             lower_bound: f64::NAN,
             diagnosis: None,
             stats,

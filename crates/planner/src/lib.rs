@@ -63,6 +63,7 @@
 #![deny(missing_docs)]
 
 mod certificate;
+pub mod controller;
 mod error;
 pub mod experiment;
 mod export;

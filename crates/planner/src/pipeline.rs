@@ -95,6 +95,8 @@ pub struct Plan {
     pub evaluation: Option<Evaluation>,
     /// What proves the answer right (with the evaluation).
     pub certificate: Option<Certificate>,
+    /// The exact evaluation of each deterministic plan of `solution.plans` (the decomposition's mixture).
+    pub plan_evaluations: Vec<Evaluation>,
     /// The Monte Carlo simulation on the original model (with a policy and `simulation.trajectories > 0`).
     pub simulation: Option<SimResult>,
     /// Seconds per stage.
@@ -169,8 +171,12 @@ impl<'a> Pipeline<'a> {
         let solution = self.solve(&problem, &self.exp.solver.lp_settings())?;
         drop(problem);
         let (mut evaluation, mut certificate, mut simulation) = (None, None, None);
+        let mut plan_evaluations = Vec::new();
         if let Some(policy) = solution.policy.as_ref().filter(|_| solution.status == LpStatus::Optimal) {
             let e = self.evaluate(&product, policy)?;
+            for (_, plan) in &solution.plans {
+                plan_evaluations.push(self.evaluate(&product, plan)?);
+            }
             certificate = Some(Certificate::new(&solution, &e, &model, self.exp));
             evaluation = Some(e);
             if self.exp.simulation.trajectories > 0 {
@@ -186,6 +192,7 @@ impl<'a> Pipeline<'a> {
             solution,
             evaluation,
             certificate,
+            plan_evaluations,
             simulation,
             timings: self.timings,
         })

@@ -42,6 +42,9 @@ pub struct Report {
     pub evaluation: Option<EvaluationReport>,
     /// The certificate; `null` when there is no evaluation.
     pub certificate: Option<CertificateReport>,
+    /// The decomposition's answer as a mixture of deterministic plans (plans.json), each evaluated exactly;
+    /// `null` for the LP method (its interior-point answer is not such a mixture) and without an optimal policy.
+    pub mixture: Option<MixtureReport>,
     /// The Monte Carlo simulation; `null` without an optimal policy or with `simulation.trajectories = 0`.
     pub simulation: Option<SimulationReport>,
     /// Memory of the process.
@@ -307,6 +310,33 @@ pub struct ErrorBoundsReport {
     pub specs: BTreeMap<String, f64>,
 }
 
+/// The mixture of deterministic plans.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MixtureReport {
+    /// Each plan: its weight and its exact evaluation.
+    pub plans: Vec<PlanReport>,
+    /// The weighted sums of the plans' values: the mixture's costs.
+    pub costs: BTreeMap<String, f64>,
+    /// The weighted sums of the plans' probabilities.
+    pub specs: BTreeMap<String, SpecValue>,
+    /// The largest difference between the mixture's numbers and the randomized policy's evaluation (relative
+    /// to `max(1, |value|)` for costs): the two ways to execute the answer agree up to this.
+    pub max_difference: f64,
+}
+
+/// One deterministic plan.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PlanReport {
+    /// Its probability of being drawn.
+    pub weight: f64,
+    /// Per cost name: its expected total, evaluated exactly.
+    pub costs: BTreeMap<String, f64>,
+    /// Per spec name: its probability, evaluated exactly.
+    pub specs: BTreeMap<String, SpecValue>,
+}
+
 /// The certificate.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -430,6 +460,22 @@ fn keyed<'a, T, U>(
     names.into_iter().zip(values).map(|(n, v)| (n.clone(), f(v))).collect()
 }
 
+impl EvaluationReport {
+    /// The report of an evaluation, with the model's cost names and the specs' names.
+    pub fn new(e: &sim::Evaluation, costs: &[String], specs: &[&String]) -> Self {
+        EvaluationReport {
+            method: format!("{:?}", e.method).to_lowercase(),
+            costs: keyed(costs, &e.costs, |&v| v),
+            specs: keyed(specs.iter().copied(), &e.reach_probabilities, |&p| SpecValue { probability: finite(p) }),
+            absorption_probability: e.absorption_probability,
+            error_bounds: ErrorBoundsReport {
+                costs: keyed(costs, &e.error_bounds.costs, |&v| v),
+                specs: keyed(specs.iter().copied(), &e.error_bounds.reach_probabilities, |&v| v),
+            },
+        }
+    }
+}
+
 impl Plan {
     /// The report of this plan (memory is read from the running process).
     pub fn report(&self) -> Report {
@@ -491,15 +537,36 @@ impl Plan {
             ModelSource::Terrain(t) => ("terrain", Some(t.map.display().to_string())),
             ModelSource::Given(_) => ("given", None),
         };
-        let evaluation = self.evaluation.as_ref().map(|e| EvaluationReport {
-            method: format!("{:?}", e.method).to_lowercase(),
-            costs: keyed(costs, &e.costs, |&v| v),
-            specs: keyed(spec_names.iter().copied(), &e.reach_probabilities, |&p| SpecValue { probability: finite(p) }),
-            absorption_probability: e.absorption_probability,
-            error_bounds: ErrorBoundsReport {
-                costs: keyed(costs, &e.error_bounds.costs, |&v| v),
-                specs: keyed(spec_names.iter().copied(), &e.error_bounds.reach_probabilities, |&v| v),
-            },
+        let evaluation = self.evaluation.as_ref().map(|e| EvaluationReport::new(e, costs, &spec_names));
+        let mixture = self.evaluation.as_ref().filter(|_| !self.plan_evaluations.is_empty()).map(|e| {
+            let weights: Vec<f64> = self.solution.plans.iter().map(|(w, _)| *w).collect();
+            let weighted = |f: &dyn Fn(&sim::Evaluation) -> f64| -> f64 {
+                weights.iter().zip(&self.plan_evaluations).map(|(w, p)| w * f(p)).sum()
+            };
+            let mix_costs: Vec<f64> = (0..costs.len()).map(|k| weighted(&|p| p.costs[k])).collect();
+            let mix_specs: Vec<f64> = (0..spec_names.len()).map(|j| weighted(&|p| p.reach_probabilities[j])).collect();
+            let max_difference = mix_costs
+                .iter()
+                .zip(&e.costs)
+                .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
+                .chain(mix_specs.iter().zip(&e.reach_probabilities).map(|(a, b)| (a - b).abs()))
+                .fold(0.0, f64::max);
+            MixtureReport {
+                plans: weights
+                    .iter()
+                    .zip(&self.plan_evaluations)
+                    .map(|(&weight, p)| PlanReport {
+                        weight,
+                        costs: keyed(costs, &p.costs, |&v| v),
+                        specs: keyed(spec_names.iter().copied(), &p.reach_probabilities, |&v| SpecValue {
+                            probability: finite(v),
+                        }),
+                    })
+                    .collect(),
+                costs: keyed(costs, &mix_costs, |&v| v),
+                specs: keyed(spec_names.iter().copied(), &mix_specs, |&v| SpecValue { probability: finite(v) }),
+                max_difference,
+            }
         });
         let certificate = self.certificate.as_ref().map(|c| CertificateReport {
             lower_bound: c.lower_bound,
@@ -630,6 +697,7 @@ impl Plan {
             },
             evaluation,
             certificate,
+            mixture,
             simulation,
             memory: MemoryReport { peak_rss_mb: peak_rss_mb() },
             timings: self.timings,

@@ -154,3 +154,48 @@ fn experiment_file_errors_name_the_field() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn the_controller_is_the_plan_on_the_model() {
+    // The fork's plan as a controller: memory starts at the DFA state after reading A; in state 0 it takes
+    // long with probability 0.7 (the crate example), state 2 (C) has one action; the goals have no rule.
+    let exp = experiment(Objective::Minimize("risk".into()));
+    let plan = crate::plan(&exp).unwrap();
+    let model = fork();
+    let file = plan.policy_file().unwrap();
+    assert_eq!((file.format.as_str(), file.version), ("lcmdp-policy", 1));
+    assert_eq!(file.rules.len(), 2, "{:?}", file.rules);
+    assert_eq!(file.model.hash, crate::controller::model_hash(&model));
+    let c = crate::controller::Controller::new(file.clone(), &model).unwrap();
+    let s = StateId::new;
+    let mut m = c.start(s(0));
+    assert!(c.rule(s(0), &m).is_some());
+    let mut rng = <rand_pcg::Pcg64Mcg as rand::SeedableRng>::seed_from_u64(1);
+    let long = (0..4000).filter(|_| c.act(s(0), &m, &mut rng).unwrap().name == "long").count();
+    // 4000 draws of a 0.7 coin: 2800 +- 4.5 sd (sd = 29).
+    assert!((long as f64 - 2800.0).abs() < 4.5 * 29.0, "{long}");
+    c.observe(s(2), &mut m);
+    assert_eq!(c.act(s(2), &m, &mut rng).unwrap().name, "go");
+    c.observe(s(3), &mut m);
+    assert!(c.act(s(3), &m, &mut rng).is_none() && c.accepting(&m, 0), "goal D after A C: the task holds");
+    // The CSV has one line per action of a rule: 0 long, 0 short, 2 go.
+    assert_eq!(file.to_csv().lines().count(), 1 + 3);
+
+    // Another model (one cost changed) is refused by its hash.
+    let mut b = LcmdpBuilder::new(4, &["risk", "length"]);
+    b.add_choice(s(0), "short", &[(s(1), 1.0)], &[1.0, 1.0]);
+    b.add_choice(s(0), "long", &[(s(2), 1.0)], &[2.0, 1.0]);
+    b.add_choice(s(2), "go", &[(s(3), 1.0)], &[3.5, 1.0]);
+    b.set_goal(s(1)).set_goal(s(3)).set_initial(&[(s(0), 1.0)]);
+    for (x, l) in [(0, "A"), (1, "B"), (2, "C"), (3, "D")] {
+        b.add_label(s(x), l);
+    }
+    let other = b.build().unwrap();
+    let err = crate::controller::Controller::new(file.clone(), &other).unwrap_err().to_string();
+    assert!(err.contains("model.hash") && err.contains("another model"), "{err}");
+    // A rule naming an action the state does not have.
+    let mut bad = file;
+    bad.rules[0].actions[0].action = "fly".into();
+    let err = crate::controller::Controller::new(bad, &model).unwrap_err().to_string();
+    assert!(err.contains("rules[0]") && err.contains("no action 'fly'"), "{err}");
+}

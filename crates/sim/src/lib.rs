@@ -69,7 +69,7 @@ mod stats;
 
 pub use error::{Error, ProductMismatch};
 pub use eval::{ErrorBounds, EvalMethod, EvalSettings, Evaluation, evaluate, evaluate_with};
-pub use simulate::{SimConfig, SimResult, simulate};
+pub use simulate::{MAX_TOTALS, SimConfig, SimResult, simulate, trajectory_rng};
 pub use stats::{Proportion, Summary, Z95, within};
 
 #[cfg(test)]

@@ -60,6 +60,11 @@ pub struct SimResult {
     pub satisfaction: Vec<Proportion>,
     /// State sequences `s_0 .. s_T` (original-model states) of the first `keep_paths` trajectories.
     pub paths: Vec<Vec<StateId>>,
+    /// Per cost of the original model (in its order): the total cost of each trajectory, in trajectory order
+    /// (`totals[k][i]` is what trajectory `i` had accumulated of cost `k` when it stopped), for the first
+    /// `min(trajectories, MAX_TOTALS)` trajectories only, so that huge runs keep bounded memory
+    /// ([`MAX_TOTALS`] = 100 000 trajectories, 800 kB per cost). The same whatever the number of threads.
+    pub totals: Vec<Vec<f64>>,
     /// Steps simulated in all.
     pub total_steps: u64,
     /// Wall time of the run.
@@ -67,6 +72,9 @@ pub struct SimResult {
     /// `total_steps / seconds`.
     pub steps_per_second: f64,
 }
+
+/// The per-trajectory totals of [`SimResult::totals`] are kept for the first this many trajectories.
+pub const MAX_TOTALS: usize = 100_000;
 
 /// Trajectories per block. Blocks are the unit of parallel work; the statistics of a block are accumulated in
 /// trajectory order and blocks are merged in block order, so the floating-point results are bitwise the same
@@ -83,8 +91,9 @@ fn splitmix64(mut z: u64) -> u64 {
 }
 
 /// The generator of trajectory `index` under master seed `seed`: 128 bits of state from two SplitMix64 outputs
-/// of `seed ^ index * golden`.
-fn trajectory_rng(seed: u64, index: u64) -> Pcg64Mcg {
+/// of `seed ^ index * golden`. Every simulation of the planner seeds its trajectories this way (seeding
+/// `Pcg64Mcg::seed_from_u64` with nearby seeds instead gives measurably correlated streams).
+pub fn trajectory_rng(seed: u64, index: u64) -> Pcg64Mcg {
     let base = seed ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15);
     let hi = splitmix64(base);
     let lo = splitmix64(hi ^ 0xD1B5_4A32_D192_ED03);
@@ -249,7 +258,9 @@ impl Sim<'_> {
             off_policy: 0,
             total_steps: 0,
             paths: Vec::new(),
+            totals: vec![Vec::new(); num_costs],
         };
+        let kept = MAX_TOTALS.saturating_sub(range.start).min(len);
         for slot in 0..len {
             match ends[slot] {
                 End::Goal(x) => {
@@ -269,6 +280,11 @@ impl Sim<'_> {
             if let Some(p) = paths[slot].take() {
                 block.paths.push(p);
             }
+            if slot < kept {
+                for (t, &c) in block.totals.iter_mut().zip(&costs[slot * num_costs..(slot + 1) * num_costs]) {
+                    t.push(c);
+                }
+            }
         }
         block
     }
@@ -284,6 +300,8 @@ struct Block {
     off_policy: usize,
     total_steps: u64,
     paths: Vec<Vec<StateId>>,
+    /// Per cost: the totals of the block's first trajectories below [`MAX_TOTALS`], in trajectory order.
+    totals: Vec<Vec<f64>>,
 }
 
 /// Checks that `product` was built from `model` and that `policy` is a policy on the product.
@@ -389,6 +407,7 @@ pub fn simulate(model: &Lcmdp, product: &Product, policy: &Policy, config: &SimC
     let (mut goal_reached, mut truncated, mut off_policy, mut total_steps) = (0, 0, 0, 0u64);
     let mut satisfied = vec![0usize; k];
     let mut paths = Vec::new();
+    let mut totals: Vec<Vec<f64>> = vec![Vec::with_capacity(n_traj.min(MAX_TOTALS)); num_costs];
     for block in blocks {
         for (a, b) in cost_m.iter_mut().zip(&block.costs) {
             a.merge(b);
@@ -402,6 +421,9 @@ pub fn simulate(model: &Lcmdp, product: &Product, policy: &Policy, config: &SimC
             *a += b;
         }
         paths.extend(block.paths);
+        for (a, b) in totals.iter_mut().zip(block.totals) {
+            a.extend(b);
+        }
     }
     let seconds = start.elapsed().as_secs_f64();
     Ok(SimResult {
@@ -414,6 +436,7 @@ pub fn simulate(model: &Lcmdp, product: &Product, policy: &Policy, config: &SimC
         costs: cost_m.iter().map(Moments::summary).collect(),
         steps: steps_m.summary(),
         paths,
+        totals,
         total_steps,
         seconds,
         steps_per_second: if seconds > 0.0 { total_steps as f64 / seconds } else { f64::INFINITY },
@@ -509,5 +532,41 @@ mod tests {
         assert_eq!(got.steps, steps_m.summary());
         let want_paths: Vec<Vec<StateId>> = want.iter().take(300).map(|w| w.3.clone()).collect();
         assert_eq!(got.paths, want_paths);
+        // Per-trajectory totals, in trajectory order, bitwise.
+        for k in 0..2 {
+            let want_k: Vec<u64> = want.iter().map(|w| w.2[k].to_bits()).collect();
+            assert_eq!(got.totals[k].iter().map(|t| t.to_bits()).collect::<Vec<_>>(), want_k, "cost {k}");
+        }
+    }
+
+    #[test]
+    fn totals_are_the_same_on_any_number_of_threads_and_capped() {
+        let m = grid(8, 8);
+        let (_, p) = paper_product(&m);
+        let pi = crate::tests::random_policy(p.model(), 43);
+        let cfg = SimConfig { trajectories: 1001, seed: 99, max_steps: 1000, keep_paths: 0 };
+        let run = |threads: usize, cfg: &SimConfig| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| simulate(&m, &p, &pi, cfg).unwrap())
+        };
+        let bits = |r: &SimResult| -> Vec<Vec<u64>> {
+            r.totals.iter().map(|t| t.iter().map(|v| v.to_bits()).collect()).collect()
+        };
+        let (one, three) = (run(1, &cfg), run(3, &cfg));
+        assert_eq!(one.totals.len(), 2);
+        assert!(one.totals.iter().all(|t| t.len() == 1001));
+        assert_eq!(bits(&one), bits(&three));
+        // Their mean is the summary's mean (up to the summation order).
+        let mean = one.totals[0].iter().sum::<f64>() / 1001.0;
+        assert!((mean - one.costs[0].mean).abs() <= 1e-9 * mean.abs().max(1.0), "{mean} vs {}", one.costs[0].mean);
+        // Beyond the cap only the first MAX_TOTALS are kept, the same first ones.
+        let big = SimConfig { trajectories: MAX_TOTALS + 300, max_steps: 3, ..cfg };
+        let r = run(2, &big);
+        assert!(r.totals.iter().all(|t| t.len() == MAX_TOTALS));
+        let small = run(1, &SimConfig { trajectories: 1001, ..big });
+        assert_eq!(
+            bits(&small),
+            r.totals.iter().map(|t| t[..1001].iter().map(|v| v.to_bits()).collect::<Vec<_>>()).collect::<Vec<_>>()
+        );
     }
 }

@@ -97,6 +97,7 @@ enum Layer<'a> {
     Risk(&'a Layout),
     Regions(&'a Layout),
     Trajectories(&'a Layout, &'a [Vec<Cell>]),
+    Policy(&'a Layout, &'a PolicyLayer),
 }
 
 /// A map figure: a raster with axes, overlays, and a side panel with a colour bar and/or a legend.
@@ -124,7 +125,7 @@ impl MapFigure<'_> {
     fn layout(&self) -> Option<&Layout> {
         match self.layer {
             Layer::Terrain => None,
-            Layer::Risk(w) | Layer::Regions(w) | Layer::Trajectories(w, _) => Some(w),
+            Layer::Risk(w) | Layer::Regions(w) | Layer::Trajectories(w, _) | Layer::Policy(w, _) => Some(w),
         }
     }
 
@@ -150,6 +151,17 @@ impl MapFigure<'_> {
                 }
                 let RGBColor(r, g, b) = region_colour(w.letters()[i]);
                 shaded([r, g, b], shade, 0.25)
+            }
+            Layer::Policy(w, p) => {
+                if w.state_of_cell()[i].is_none() {
+                    return [NO_DATA.0, NO_DATA.1, NO_DATA.2];
+                }
+                match p.shade_t(i) {
+                    // Occupation colour, lightly hillshaded so that the relief stays readable.
+                    Some(t) => shaded(ramp(&OCCUPATION_STOPS, t), shade, 0.3),
+                    // Unvisited: grey hillshade, so that the visited cells stand out.
+                    None => shaded([228, 228, 228], shade, 0.45),
+                }
             }
         }
     }
@@ -196,6 +208,9 @@ impl Figure for MapFigure<'_> {
                 buf[o..o + 3].copy_from_slice(&rgb);
             }
         }
+        if let Layer::Policy(w, _) = self.layer {
+            region_borders(&mut buf, (pw, ph), &cols, w);
+        }
         if let Some(img) = BitMapElement::with_owned_buffer((0.0, 0.0), (pw, ph), buf) {
             chart.draw_series(std::iter::once(img))?;
         }
@@ -219,6 +234,10 @@ impl Figure for MapFigure<'_> {
                 });
                 chart.draw_series(LineSeries::new(points, colour.stroke_width(2)))?;
             }
+        }
+        if let Layer::Policy(w, p) = self.layer {
+            draw_arrows(&chart, p)?;
+            draw_region_letters(&chart, w)?;
         }
         if let Some(w) = self.layout() {
             let g = w.goal();
@@ -266,6 +285,27 @@ impl Figure for MapFigure<'_> {
                 }
                 legend(&rest.margin(40, 0, 0, 0), &items)?;
             }
+            Layer::Policy(_, p) => {
+                let (bar, rest) = side.split_vertically(side.dim_in_pixel().1 * 11 / 20);
+                let (lo, hi) = (p.floor.log10(), p.max.log10());
+                // Ticks at whole decades only.
+                let fmt = |v: &f64| {
+                    if (v - v.round()).abs() < 1e-6 { log_tick(10f64.powf(v.round())) } else { String::new() }
+                };
+                colour_bar_with(&bar, &OCCUPATION_STOPS, (lo, hi), "expected visits of the cell (log scale)", &fmt)?;
+                let mut items = vec![
+                    (LegendIcon::Start, "start".to_string()),
+                    (LegendIcon::Goal, "goal".into()),
+                    (LegendIcon::Arrow, "most likely move".into()),
+                    (LegendIcon::Square(RGBColor(215, 215, 215)), format!("< {} visits", log_tick(p.floor))),
+                ];
+                if p.stride > 1 {
+                    items.push((LegendIcon::Text, "one arrow per block".into()));
+                    items.push((LegendIcon::Text, format!("of {0} x {0} cells: its", p.stride)));
+                    items.push((LegendIcon::Text, "most visited move".into()));
+                }
+                legend(&rest.margin(40, 0, 0, 0), &items)?;
+            }
         }
         Ok(())
     }
@@ -276,6 +316,9 @@ enum LegendIcon {
     Line(RGBColor),
     Start,
     Goal,
+    Arrow,
+    /// No icon: a line of text.
+    Text,
 }
 
 fn draw_start<DB: DrawingBackend, CT: CoordTranslate>(area: &DrawingArea<DB, CT>, at: CT::From) -> Result<(), DrawError>
@@ -309,11 +352,6 @@ fn colour_bar<DB: DrawingBackend>(
     (lo, hi): (f64, f64),
     label: &str,
 ) -> Result<(), DrawError> {
-    let hi = if hi > lo { hi } else { lo + 1.0 };
-    let (bar_area, _) = area.split_horizontally(140);
-    let mut chart = ChartBuilder::on(&bar_area)
-        .set_label_area_size(LabelAreaPosition::Right, 92)
-        .build_cartesian_2d(0.0..1.0, lo..hi)?;
     let decimals = if hi - lo < 0.1 {
         3
     } else if hi - lo < 10.0 {
@@ -321,13 +359,29 @@ fn colour_bar<DB: DrawingBackend>(
     } else {
         0
     };
+    colour_bar_with(area, stops, (lo, hi), label, &|v| format!("{v:.decimals$}"))
+}
+
+/// [`colour_bar`] with the tick labels written by `fmt`.
+fn colour_bar_with<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    stops: &[(f64, [u8; 3])],
+    (lo, hi): (f64, f64),
+    label: &str,
+    fmt: &dyn Fn(&f64) -> String,
+) -> Result<(), DrawError> {
+    let hi = if hi > lo { hi } else { lo + 1.0 };
+    let (bar_area, _) = area.split_horizontally(140);
+    let mut chart = ChartBuilder::on(&bar_area)
+        .set_label_area_size(LabelAreaPosition::Right, 92)
+        .build_cartesian_2d(0.0..1.0, lo..hi)?;
     chart
         .configure_mesh()
         .disable_mesh()
         .disable_x_axis()
         .y_labels(8)
         .label_style((FAMILY, 17))
-        .y_label_formatter(&|v| format!("{v:.decimals$}"))
+        .y_label_formatter(fmt)
         .y_desc(label)
         .axis_desc_style((FAMILY, 19))
         .draw()?;
@@ -360,6 +414,11 @@ fn legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, items: &[(LegendIco
             LegendIcon::Line(c) => area.draw(&PathElement::new(vec![(4, y), (30, y)], c.stroke_width(3)))?,
             LegendIcon::Start => draw_start(area, (17, y))?,
             LegendIcon::Goal => draw_goal(area, (17, y))?,
+            LegendIcon::Arrow => {
+                area.draw(&PathElement::new(vec![(4, y), (24, y)], ARROW.stroke_width(2)))?;
+                area.draw(&Polygon::new(vec![(31, y), (22, y - 5), (22, y + 5)], ARROW.filled()))?;
+            }
+            LegendIcon::Text => {}
         }
         area.draw(&Text::new(label.as_str(), (40, y), font.clone()))?;
     }
@@ -543,6 +602,419 @@ pub fn plot_trajectories(layout: &Layout, paths: &[Vec<Cell>], stem: &Path) -> R
         shade: hillshade(layout.elevation(), layout.cell_size_m()),
     };
     render(&fig, fig.size(), stem)
+}
+
+/// Occupation colours of [`plot_policy`], few to many expected visits (light yellow to blue, light enough
+/// everywhere for the dark arrows to stand out).
+const OCCUPATION_STOPS: [(f64, [u8; 3]); 4] =
+    [(0.0, [255, 250, 190]), (0.35, [190, 230, 150]), (0.7, [95, 195, 200]), (1.0, [60, 130, 200])];
+
+/// The arrows' colour.
+const ARROW: RGBColor = RGBColor(25, 25, 25);
+
+/// Cells with fewer expected visits than this fraction of the largest are drawn as unvisited (no shading,
+/// no arrow): the exact occupation is positive almost everywhere a slip can lead.
+pub const POLICY_VISIT_FLOOR: f64 = 1e-3;
+
+/// At most this many arrows along each side of a [`plot_policy`] figure: larger grids get one arrow per
+/// block of cells.
+pub const MAX_ARROWS_PER_SIDE: usize = 60;
+
+/// What [`plot_policy`] draws over the map.
+struct PolicyLayer {
+    /// Per cell (row-major): expected visits, NaN for a cell without a policy entry.
+    visits: Vec<f64>,
+    /// The largest and the smallest shaded number of visits (`max * POLICY_VISIT_FLOOR`).
+    max: f64,
+    floor: f64,
+    /// Cells per arrow along each side.
+    stride: usize,
+    /// Arrows: centre (column, -row) in map coordinates, the move (index into [`crate::MOVES`]).
+    arrows: Vec<(f64, f64, usize)>,
+}
+
+impl PolicyLayer {
+    /// The position of cell `i` on the log colour scale, `None` if it is below the floor.
+    fn shade_t(&self, i: usize) -> Option<f64> {
+        let v = self.visits[i];
+        (v >= self.floor).then(|| {
+            let (lo, hi) = (self.floor.log10(), self.max.log10());
+            if hi > lo { (v.log10() - lo) / (hi - lo) } else { 1.0 }
+        })
+    }
+}
+
+/// Darkens the pixels of `buf` (`pw x ph`, columns of the pixels `cols`) where the region letter changes to
+/// the right or below, between cells that have a state.
+fn region_borders(buf: &mut [u8], (pw, ph): (u32, u32), cols: &[usize], w: &Layout) {
+    let (nr, nc) = (w.nrows(), w.ncols());
+    let rows: Vec<usize> = (0..ph).map(|y| (((y as f64 + 0.5) * nr as f64 / ph as f64) as usize).min(nr - 1)).collect();
+    let (letters, states) = (w.letters(), w.state_of_cell());
+    let differs = |a: usize, b: usize| a != b && states[a].is_some() && states[b].is_some() && letters[a] != letters[b];
+    for y in 0..ph as usize {
+        for x in 0..pw as usize {
+            let i = rows[y] * nc + cols[x];
+            let right = x + 1 < pw as usize && differs(i, rows[y] * nc + cols[x + 1]);
+            let below = y + 1 < ph as usize && differs(i, rows[y + 1] * nc + cols[x]);
+            if right || below {
+                let o = (y * pw as usize + x) * 3;
+                buf[o..o + 3].copy_from_slice(&[70, 70, 70]);
+            }
+        }
+    }
+}
+
+/// One letter per connected region (4-neighbours, same letter) of at least 4 cells, at its cell nearest to
+/// its centroid, on a white patch.
+fn draw_region_letters<DB: DrawingBackend>(
+    chart: &ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    w: &Layout,
+) -> Result<(), DrawError> {
+    let (nr, nc) = (w.nrows(), w.ncols());
+    let (letters, states) = (w.letters(), w.state_of_cell());
+    let mut seen = vec![false; nr * nc];
+    let mut stack = Vec::new();
+    let font = TextStyle::from((FAMILY, 22).into_font()).pos(Pos::new(HPos::Center, VPos::Center)).color(&BLACK);
+    for start in 0..nr * nc {
+        if seen[start] || states[start].is_none() {
+            continue;
+        }
+        seen[start] = true;
+        stack.push(start);
+        let mut members = Vec::new();
+        while let Some(i) = stack.pop() {
+            members.push(i);
+            let (r, c) = (i / nc, i % nc);
+            let mut push = |j: usize| {
+                if !seen[j] && states[j].is_some() && letters[j] == letters[start] {
+                    seen[j] = true;
+                    stack.push(j);
+                }
+            };
+            if r > 0 {
+                push(i - nc);
+            }
+            if r + 1 < nr {
+                push(i + nc);
+            }
+            if c > 0 {
+                push(i - 1);
+            }
+            if c + 1 < nc {
+                push(i + 1);
+            }
+        }
+        if members.len() < 4 {
+            continue;
+        }
+        let n = members.len() as f64;
+        let (mr, mc) = members.iter().fold((0.0, 0.0), |(a, b), &i| (a + (i / nc) as f64 / n, b + (i % nc) as f64 / n));
+        let d = |i: usize| ((i / nc) as f64 - mr).powi(2) + ((i % nc) as f64 - mc).powi(2);
+        let at = members.iter().copied().min_by(|&a, &b| d(a).total_cmp(&d(b))).unwrap_or(start);
+        let centre = ((at % nc) as f64 + 0.5, -((at / nc) as f64 + 0.5));
+        let text = (letters[start] as char).to_string();
+        chart.plotting_area().draw(
+            &(EmptyElement::at(centre)
+                + Rectangle::new([(-10, -12), (10, 12)], WHITE.mix(0.85).filled())
+                + Rectangle::new([(-10, -12), (10, 12)], RGBColor(70, 70, 70).stroke_width(1))
+                + Text::new(text, (0, 0), font.clone())),
+        )?;
+    }
+    Ok(())
+}
+
+/// The arrows of a policy layer, scaled to their block.
+fn draw_arrows<DB: DrawingBackend>(
+    chart: &ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    p: &PolicyLayer,
+) -> Result<(), DrawError> {
+    let (pw, _) = chart.plotting_area().dim_in_pixel();
+    let ncols = chart.x_range().end.max(1.0);
+    let block_px = pw as f64 / ncols * p.stride as f64;
+    let width = if block_px >= 16.0 { 2 } else { 1 };
+    let len = 0.8 * p.stride as f64;
+    for &(x, y, m) in &p.arrows {
+        let (_, dr, dc) = crate::MOVES[m];
+        let (dx, dy) = (dc as f64, -(dr as f64));
+        let (nx, ny) = (-dy, dx);
+        let tail = (x - 0.5 * len * dx, y - 0.5 * len * dy);
+        let tip = (x + 0.5 * len * dx, y + 0.5 * len * dy);
+        let base = (tip.0 - 0.45 * len * dx, tip.1 - 0.45 * len * dy);
+        let half = 0.25 * len;
+        chart.plotting_area().draw(&PathElement::new(vec![tail, base], ARROW.stroke_width(width)))?;
+        chart.plotting_area().draw(&Polygon::new(
+            vec![tip, (base.0 + half * nx, base.1 + half * ny), (base.0 - half * nx, base.1 - half * ny)],
+            ARROW.filled(),
+        ))?;
+    }
+    Ok(())
+}
+
+/// A policy over the map: for each cell with an entry `Some((move, visits))` (row-major, `nrows * ncols`
+/// entries; `move` an index into [`crate::MOVES`]: up, down, left, right), the cell is shaded by its expected
+/// number of visits on a log colour scale (with a colour bar) and an arrow points in the direction of the
+/// move. Cells with no entry, or fewer visits than [`POLICY_VISIT_FLOOR`] times the largest, are drawn as
+/// grey hillshade. Region borders and letters, the start and the goal are marked as in the other maps.
+///
+/// Grids wider or taller than [`MAX_ARROWS_PER_SIDE`] cells get one arrow per `k x k` block of cells (`k` the
+/// smallest that keeps at most that many arrows per side): the move with the most visits in the block
+/// (visits added up per move), at the block's centre; the legend says so. Writes `stem.png` and
+/// `stem.svg`.
+///
+/// # Errors
+/// [`Error::Plot`] if `cells` does not have one entry per cell, if an entry is on a cell without a state,
+/// has a move index beyond 3 or a number of visits that is not finite and `>= 0`, or if a file cannot be
+/// drawn or written.
+pub fn plot_policy(
+    layout: &Layout,
+    title: &str,
+    cells: &[Option<(usize, f64)>],
+    stem: &Path,
+) -> Result<Vec<PathBuf>, Error> {
+    let (nr, nc) = (layout.nrows(), layout.ncols());
+    let bad = |msg: String| Error::Plot { file: with_ext(stem, "png").display().to_string(), msg };
+    if cells.len() != nr * nc {
+        return Err(bad(format!("{} policy cells for a {nr} x {nc} grid, expected {}", cells.len(), nr * nc)));
+    }
+    let mut visits = vec![f64::NAN; nr * nc];
+    let mut max = 0.0f64;
+    for (i, e) in cells.iter().enumerate() {
+        let Some((m, v)) = *e else { continue };
+        let at = format!("cell (row {}, column {})", i / nc, i % nc);
+        if layout.state_of_cell()[i].is_none() {
+            return Err(bad(format!("{at} has a policy entry but no state")));
+        }
+        if m >= crate::MOVES.len() {
+            return Err(bad(format!("{at} has move {m}, expected 0..{} (up, down, left, right)", crate::MOVES.len())));
+        }
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(bad(format!("{at} has {v} expected visits, expected a finite number >= 0")));
+        }
+        visits[i] = v;
+        max = max.max(v);
+    }
+    let max = if max > 0.0 { max } else { 1.0 };
+    let floor = max * POLICY_VISIT_FLOOR;
+    let stride = nr.max(nc).div_ceil(MAX_ARROWS_PER_SIDE).max(1);
+    let mut arrows = Vec::new();
+    for br in (0..nr).step_by(stride) {
+        for bc in (0..nc).step_by(stride) {
+            let (re, ce) = ((br + stride).min(nr), (bc + stride).min(nc));
+            let mut per_move = [0.0f64; 4];
+            for r in br..re {
+                for c in bc..ce {
+                    if let Some((m, v)) = cells[r * nc + c].filter(|&(_, v)| v >= floor) {
+                        per_move[m] += v;
+                    }
+                }
+            }
+            let (m, &best) = per_move.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).unwrap_or((0, &0.0));
+            if best > 0.0 {
+                arrows.push(((bc + ce) as f64 / 2.0, -((br + re) as f64 / 2.0), m));
+            }
+        }
+    }
+    let policy = PolicyLayer { visits, max, floor, stride, arrows };
+    let fig = MapFigure {
+        grid: layout.elevation(),
+        layer: Layer::Policy(layout, &policy),
+        title: title.to_string(),
+        shade: hillshade(layout.elevation(), layout.cell_size_m()),
+    };
+    render(&fig, fig.size(), stem)
+}
+
+/// One panel of [`plot_histograms`], binned.
+struct HistPanel<'a> {
+    name: &'a str,
+    /// Bin edges `start + k * width`, counts per bin.
+    start: f64,
+    width: f64,
+    counts: Vec<usize>,
+    mean: f64,
+    bound: Option<f64>,
+    samples: usize,
+}
+
+/// Bins `samples` (finite, not empty): integer-valued samples get integer bins centred on integers; others
+/// about Rice's `2 n^(1/3)` bins (10 to 60).
+fn bin(samples: &[f64]) -> (f64, f64, Vec<usize>) {
+    let (lo, hi) = finite_range(samples);
+    let target = (2.0 * (samples.len() as f64).cbrt()).ceil().clamp(10.0, 60.0);
+    let integer = samples.iter().all(|v| v.fract() == 0.0 && v.abs() < 1e15);
+    let (start, width) = if integer {
+        // The lattice the samples lie on (path lengths on a grid all have the parity of the start-goal
+        // distance): bins are whole multiples of its step, each lattice point inside a bin, not on an edge.
+        let step = samples.iter().fold(0u64, |g, &v| gcd(g, (v - lo) as u64)).max(1) as f64;
+        let m = nice_width((hi - lo + step) / step / target).ceil().max(1.0);
+        (lo - step / 2.0, m * step)
+    } else if hi > lo {
+        let w = nice_width((hi - lo) / target);
+        ((lo / w).floor() * w, w)
+    } else {
+        (lo - 0.5, 0.1)
+    };
+    let n = (((hi - start) / width).floor() as usize + 1).max(1);
+    let mut counts = vec![0; n];
+    for &v in samples {
+        counts[(((v - start) / width).floor().max(0.0) as usize).min(n - 1)] += 1;
+    }
+    (start, width, counts)
+}
+
+fn gcd(a: u64, b: u64) -> u64 {
+    if b == 0 { a } else { gcd(b, a % b) }
+}
+
+/// The smallest of 1, 2, 2.5, 5 times a power of ten that is at least `w` (`w > 0`).
+fn nice_width(w: f64) -> f64 {
+    if !(w.is_finite() && w > 0.0) {
+        return 1.0;
+    }
+    let p = 10f64.powf(w.log10().floor());
+    [1.0, 2.0, 2.5, 5.0, 10.0].iter().map(|m| m * p).find(|&v| v >= w * (1.0 - 1e-12)).unwrap_or(10.0 * p)
+}
+
+/// What [`plot_histograms`] draws.
+struct Histograms<'a> {
+    title: &'a str,
+    panels: Vec<HistPanel<'a>>,
+}
+
+const HIST_PANEL_HEIGHT: u32 = 420;
+
+impl Figure for Histograms<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
+        root.fill(&WHITE)?;
+        let body = root.titled(self.title, (FAMILY, 26))?;
+        let areas = body.split_evenly((self.panels.len(), 1));
+        for (area, p) in areas.iter().zip(&self.panels) {
+            let end = p.start + p.width * p.counts.len() as f64;
+            let (mut x0, mut x1) = (p.start, end);
+            if let Some(b) = p.bound {
+                (x0, x1) = (x0.min(b), x1.max(b));
+            }
+            let pad = 0.04 * (x1 - x0).max(1e-9);
+            let top = *p.counts.iter().max().unwrap_or(&1) as f64 * 1.45;
+            let mut chart = ChartBuilder::on(area)
+                .margin(16)
+                .x_label_area_size(52)
+                .y_label_area_size(80)
+                .build_cartesian_2d((x0 - pad)..(x1 + pad), 0.0..top.max(1.0))?;
+            chart
+                .configure_mesh()
+                .disable_x_mesh()
+                .x_desc(p.name)
+                .y_desc("trajectories")
+                .label_style((FAMILY, 17))
+                .axis_desc_style((FAMILY, 19))
+                .x_label_formatter(&|v| short(*v))
+                .y_label_formatter(&|v| format!("{v:.0}"))
+                .light_line_style(WHITE.mix(0.0))
+                .bold_line_style(RGBColor(215, 215, 215))
+                .draw()?;
+            let fill = RGBColor(90, 140, 200);
+            chart
+                .draw_series(p.counts.iter().enumerate().filter(|&(_, &n)| n > 0).map(|(k, &n)| {
+                    let a = p.start + p.width * k as f64;
+                    Rectangle::new([(a, 0.0), (a + p.width, n as f64)], fill.filled())
+                }))?
+                .label(format!("{} trajectories (bins of {})", p.samples, short(p.width)))
+                .legend(move |(x, y)| Rectangle::new([(x, y - 7), (x + 20, y + 7)], fill.filled()));
+            chart.draw_series(p.counts.iter().enumerate().filter(|&(_, &n)| n > 0).map(|(k, &n)| {
+                let a = p.start + p.width * k as f64;
+                Rectangle::new([(a, 0.0), (a + p.width, n as f64)], WHITE.stroke_width(1))
+            }))?;
+            if let Some(b) = p.bound {
+                let red = RGBColor(210, 30, 30);
+                chart
+                    .draw_series(LineSeries::new(vec![(b, 0.0), (b, top)], red.stroke_width(4)))?
+                    .label(format!("bound on the mean {}", short(b)))
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(3)));
+            }
+            // The mean over the bound (dashes, so that both stay visible where they coincide), with a marker on
+            // top.
+            let mean = p.mean;
+            chart
+                .draw_series(DashedLineSeries::new(vec![(mean, 0.0), (mean, top)], 8, 6, BLACK.stroke_width(2)))?
+                .label(format!("mean {}", short(mean)))
+                .legend(|(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (8, 0)], BLACK.stroke_width(2))
+                        + PathElement::new(vec![(13, 0), (20, 0)], BLACK.stroke_width(2))
+                });
+            chart.plotting_area().draw(
+                &(EmptyElement::at((mean, top)) + Polygon::new(vec![(-7, 0), (7, 0), (0, 11)], BLACK.filled())),
+            )?;
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .label_font((FAMILY, 18))
+                .background_style(WHITE.mix(0.9))
+                .border_style(BLACK)
+                .draw()?;
+        }
+        Ok(())
+    }
+}
+
+/// A number for a legend: up to 4 significant digits, no trailing zeros.
+fn short(v: f64) -> String {
+    let digits = if v.abs() >= 1000.0 {
+        0
+    } else if v.abs() >= 100.0 {
+        1
+    } else if v.abs() >= 1.0 {
+        2
+    } else {
+        4
+    };
+    let s = format!("{v:.digits$}");
+    if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+}
+
+/// Histograms of samples (for example a cost per simulated trajectory), one panel per series, stacked:
+/// `(name, samples, bound)`; the mean is drawn as a dashed black line and the bound, if any (a bound on the
+/// mean, drawn where it lies), as a red line. Integer-valued samples (path lengths) get integer-aligned bins.
+/// Writes `stem.png` and `stem.svg`.
+///
+/// # Errors
+/// [`Error::Plot`] if there is no series, a series has no sample, a sample or a bound is not finite (naming
+/// the series and the sample), or if a file cannot be drawn or written.
+pub fn plot_histograms(
+    title: &str,
+    series: &[(&str, &[f64], Option<f64>)],
+    stem: &Path,
+) -> Result<Vec<PathBuf>, Error> {
+    let bad = |msg: String| Error::Plot { file: with_ext(stem, "png").display().to_string(), msg };
+    if series.is_empty() {
+        return Err(bad("no series to plot, expected at least one".into()));
+    }
+    let mut panels = Vec::with_capacity(series.len());
+    for &(name, samples, bound) in series {
+        if samples.is_empty() {
+            return Err(bad(format!("series '{name}' has no sample, expected at least one")));
+        }
+        if let Some(i) = samples.iter().position(|v| !v.is_finite()) {
+            return Err(bad(format!("series '{name}' sample {i} is {}, expected a finite number", samples[i])));
+        }
+        if let Some(b) = bound.filter(|b| !b.is_finite()) {
+            return Err(bad(format!("series '{name}' has bound {b}, expected a finite number")));
+        }
+        let (start, width, counts) = bin(samples);
+        let mean = samples.iter().sum::<f64>() / samples.len() as f64;
+        panels.push(HistPanel { name, start, width, counts, mean, bound, samples: samples.len() });
+    }
+    let fig = Histograms { title, panels };
+    render(&fig, (960, 50 + HIST_PANEL_HEIGHT * series.len() as u32), stem)
 }
 
 /// Line colours of [`plot_loglog`], one per series (cycling).
@@ -900,6 +1372,97 @@ mod tests {
         assert!(err.contains("series 'a' point 0 is (1, 0), expected finite coordinates > 0"), "{err}");
         let err = plot_loglog("t", "x", "y", &[("a", vec![])], &dir.join("empty")).unwrap_err().to_string();
         assert!(err.contains("no points to plot in 1 series"), "{err}");
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn policy_plot_files_and_input_checks() {
+        let w = paper_world();
+        let l = w.layout();
+        let (nr, nc) = (l.nrows(), l.ncols());
+        let dir = out_dir("policy");
+        // Move left along row 0, then down column 0: arrows along the border, visits falling with distance.
+        let mut cells: Vec<Option<(usize, f64)>> = vec![None; nr * nc];
+        for (c, cell) in cells.iter_mut().enumerate().take(nc).skip(1) {
+            *cell = Some((2, 1.0 / (nc - c) as f64));
+        }
+        for r in 0..nr - 1 {
+            cells[r * nc] = Some((1, 0.5));
+        }
+        check_files(&plot_policy(l, "test policy", &cells, &dir.join("policy")).unwrap(), 20_000);
+        // Wrong length, a bad move, bad visits: errors naming the problem, no panic.
+        let err = plot_policy(l, "t", &cells[1..], &dir.join("bad")).unwrap_err().to_string();
+        assert!(err.contains(&format!("{} policy cells for a 50 x 51 grid, expected 2550", nr * nc - 1)), "{err}");
+        let mut bad = cells.clone();
+        bad[3] = Some((4, 1.0));
+        let err = plot_policy(l, "t", &bad, &dir.join("bad")).unwrap_err().to_string();
+        assert!(err.contains("cell (row 0, column 3) has move 4, expected 0..4"), "{err}");
+        bad[3] = Some((0, f64::NAN));
+        let err = plot_policy(l, "t", &bad, &dir.join("bad")).unwrap_err().to_string();
+        assert!(err.contains("cell (row 0, column 3) has NaN expected visits"), "{err}");
+        bad[3] = Some((0, -1.0));
+        assert!(plot_policy(l, "t", &bad, &dir.join("bad")).is_err());
+        // No visited cell at all still draws (a blank map).
+        check_files(&plot_policy(l, "nothing", &vec![None; nr * nc], &dir.join("empty")).unwrap(), 20_000);
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn policy_plot_on_a_large_grid_subsamples_the_arrows() {
+        // 400 x 400 cells, every cell visited: at most MAX_ARROWS_PER_SIDE^2 arrows, quickly.
+        let n = 400;
+        let g = Grid::new(n, n, 10.0, (0..n * n).map(|i| Some(((i % n) as f64).sin() * 30.0)).collect()).unwrap();
+        let w = build_world(&g, &WorldConfig::new(Cell::new(0, n - 1), Rect::cell(Cell::new(n - 1, 0)))).unwrap();
+        let l = w.layout();
+        let cells: Vec<Option<(usize, f64)>> = (0..n * n)
+            .map(|i| l.state_of_cell()[i].map(|_| (if i % n == 0 { 1 } else { 2 }, 1.0 + (i / n) as f64)))
+            .collect();
+        let dir = out_dir("policy-large");
+        let t = std::time::Instant::now();
+        let files = plot_policy(l, "large", &cells, &dir.join("policy")).unwrap();
+        eprintln!("400 x 400 policy figure: {:.2} s", t.elapsed().as_secs_f64());
+        check_files(&files, 20_000);
+        let svg = std::fs::read_to_string(&files[1]).unwrap();
+        let polygons = svg.matches("<polygon").count();
+        assert!(polygons <= MAX_ARROWS_PER_SIDE * MAX_ARROWS_PER_SIDE + 10, "{polygons} polygons");
+        assert!(svg.contains("of 7 x 7 cells: its"), "the legend names the block size");
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn histograms_files_bins_and_input_checks() {
+        let dir = out_dir("hist");
+        // Odd path lengths 99..=181 (a grid's parity): bins are even, every length inside a bin.
+        let lengths: Vec<f64> = (0..1000).map(|i| 99.0 + 2.0 * ((i * 37) % 42) as f64).collect();
+        let risks: Vec<f64> = (0..1000).map(|i| 400.0 + ((i * 7919) % 1000) as f64 * 0.4).collect();
+        let files =
+            plot_histograms("t", &[("length", &lengths, Some(140.0)), ("risk", &risks, None)], &dir.join("h")).unwrap();
+        assert_eq!(files.len(), 2);
+        let svg = std::fs::read_to_string(&files[1]).unwrap();
+        assert!(svg.contains("bound on the mean 140") && svg.contains("mean "), "legend");
+        let (start, width, counts) = bin(&lengths);
+        assert_eq!(width % 2.0, 0.0, "width {width}");
+        assert_eq!(counts.iter().sum::<usize>(), 1000);
+        for &v in &lengths {
+            let f = (v - start) / width;
+            assert!(f.fract() > 0.0, "{v} on an edge (start {start}, width {width})");
+        }
+        let (_, w, c) = bin(&risks);
+        assert_eq!(
+            (c.iter().sum::<usize>(), [1.0, 2.0, 2.5, 5.0].contains(&(w / 10f64.powf(w.log10().floor())))),
+            (1000, true)
+        );
+        let (_, _, c) = bin(&[3.0; 5]);
+        assert_eq!(c, vec![5]);
+        // Errors: no series, no sample, a non-finite sample or bound.
+        let err = plot_histograms("t", &[], &dir.join("e")).unwrap_err().to_string();
+        assert!(err.contains("no series to plot"), "{err}");
+        let err = plot_histograms("t", &[("x", &[], None)], &dir.join("e")).unwrap_err().to_string();
+        assert!(err.contains("series 'x' has no sample"), "{err}");
+        let err = plot_histograms("t", &[("x", &[1.0, f64::INFINITY], None)], &dir.join("e")).unwrap_err().to_string();
+        assert!(err.contains("series 'x' sample 1 is inf"), "{err}");
+        let err = plot_histograms("t", &[("x", &[1.0], Some(f64::NAN))], &dir.join("e")).unwrap_err().to_string();
+        assert!(err.contains("series 'x' has bound NaN"), "{err}");
         let _ = std::fs::remove_dir_all(dir);
     }
 

@@ -395,15 +395,18 @@ fn generate_columns(ctx: &mut Ctx<'_>) -> Result<Outcome, Error> {
     let diagnosis = (status != LpStatus::Optimal).then(|| stalled("phase 2", status, &p2, ctx));
     let mut policy = None;
     let mut occupation = None;
+    let mut plans = Vec::new();
     if status.is_optimal() {
         let (pi, occ, fallback) = mixture(ctx, &columns, &support)?;
         policy = Some((pi, fallback));
         occupation = Some(occ);
+        plans = plans_of(ctx, &columns, &support)?;
     }
     let mut out = Outcome::new(status, stats(iterations, columns.len(), ctx));
     out.estimate = Some(estimate);
     out.occupation = occupation;
     out.policy = policy;
+    out.plans = plans;
     out.lower_bound = p2.lower_bound;
     out.diagnosis = diagnosis;
     Ok(out)
@@ -488,6 +491,29 @@ fn diagnose(ctx: &mut Ctx<'_>, min_costs: Vec<(lcmdp::CostId, f64)>) -> Result<D
     Ok(Diagnosis::infeasible(problem, min_costs, max_reach, cost_bounds_feasible))
 }
 
+/// The mixture `support` as deterministic plans with their weights: each column's choice on the states of
+/// the solve, [`Policy::toward_goal`] elsewhere.
+fn plans_of(ctx: &Ctx<'_>, columns: &[Column], support: &[(usize, f64)]) -> Result<Vec<(f64, Policy)>, Error> {
+    let model = ctx.problem.model;
+    let toward = Policy::toward_goal(model, ctx.problem.keep_choice);
+    support
+        .iter()
+        .map(|&(i, w)| {
+            let lists: Vec<Vec<(ChoiceId, f64)>> = (0..model.num_states())
+                .map(|s| {
+                    let sid = StateId::new(s);
+                    match columns[i].pick[s] {
+                        _ if model.is_goal(sid) => Vec::new(),
+                        u32::MAX => toward.entries(sid).collect(),
+                        c => vec![(ChoiceId::new(c as usize), 1.0)],
+                    }
+                })
+                .collect();
+            Ok((w, Policy::from_lists(model, &lists)?))
+        })
+        .collect()
+}
+
 /// The stationary randomized policy of the mixture `support` (column, weight) of deterministic columns:
 /// `pi(a|x) = sum_i w_i y_i(x) [pick_i(x) = a] / sum_i w_i y_i(x)` with `y_i` the columns' occupation measures, so
 /// that it has the mixture's occupation measure (Altman 1999, Thm 6.1). Unvisited states take the heaviest
@@ -497,7 +523,7 @@ fn mixture(
     ctx: &mut Ctx<'_>,
     columns: &[Column],
     support: &[(usize, f64)],
-) -> Result<(Policy, Vec<f64>, usize), Error> {
+) -> Result<(Policy, Vec<f64>, Vec<bool>), Error> {
     let model: &Lcmdp = ctx.problem.model;
     let ssp = &ctx.pricer.ssp;
     let max_sweeps = ctx.settings.max_sweeps;
@@ -513,7 +539,7 @@ fn mixture(
     let n = ssp.n;
     let mut occupation = vec![0.0; model.num_choices()];
     let mut lists: Vec<Vec<(ChoiceId, f64)>> = vec![Vec::new(); model.num_states()];
-    let mut fallback = 0;
+    let mut fallback = vec![false; model.num_states()];
     for i in 0..n {
         let s = ssp.state[i] as usize;
         let list = &mut lists[s];
@@ -532,7 +558,7 @@ fn mixture(
         if list.is_empty() {
             let col = support.get(heaviest).map(|&(c, _)| c).unwrap_or(0);
             list.push((ChoiceId::new(columns[col].pick[s] as usize), 1.0));
-            fallback += 1;
+            fallback[s] = true;
         }
         list.sort_by_key(|(c, _)| *c);
     }
@@ -544,7 +570,7 @@ fn mixture(
         }
         let fb = toward.get_or_insert_with(|| Policy::toward_goal(model, ctx.problem.keep_choice));
         lists[s].extend(fb.entries(sid));
-        fallback += 1;
+        fallback[s] = true;
     }
     Ok((Policy::from_lists(model, &lists)?, occupation, fallback))
 }

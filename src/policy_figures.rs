@@ -1,0 +1,171 @@
+//! The policy's pictures for terrain worlds: written by `lcmdp run` beside the other figures.
+//!
+//! - `policy_0`, `policy_1`, `policy_2` (PNG and SVG): the optimal policy of the memory values (tuples of DFA
+//!   states) that carry the most expected visits, in decreasing order: per cell the most likely move as an
+//!   arrow, the cell shaded by its expected number of visits in that memory (from the exact evaluation).
+//! - `lengths`, `risks` (one histogram per cost of the model, named after it): the distribution of the cost
+//!   over the simulated trajectories, with its mean and the experiment's bound on it.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use lcmdp::{Policy, StateId};
+use planner::Plan;
+use sim::Evaluation;
+use terrain::Layout;
+
+/// Policy figures drawn at most: one per memory value, by decreasing occupation.
+const MAX_MEMORIES: usize = 3;
+
+/// Draws the policy figures of a terrain plan into `dir` (nothing for other models). Returns the files.
+///
+/// # Errors
+/// A figure that cannot be drawn or written.
+pub fn policy_figures(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, terrain::Error> {
+    let Some(layout) = &plan.model.layout else { return Ok(Vec::new()) };
+    if !plan.experiment.figures.enabled {
+        return Ok(Vec::new());
+    }
+    let mut files = Vec::new();
+    if let (Some(policy), Some(eval)) = (plan.policy(), &plan.evaluation) {
+        files.extend(policy_maps(plan, layout, policy, eval, dir)?);
+    }
+    if plan.policy().is_some() {
+        files.extend(histograms(plan, dir)?);
+    }
+    Ok(files)
+}
+
+/// One memory value's share of the policy: expected visits and move weights per cell.
+struct Memory {
+    dfa_states: Vec<u32>,
+    visits: f64,
+}
+
+/// The policy maps of the (at most [`MAX_MEMORIES`]) memory values with the most expected visits.
+fn policy_maps(
+    plan: &Plan,
+    layout: &Layout,
+    policy: &Policy,
+    eval: &Evaluation,
+    dir: &Path,
+) -> Result<Vec<PathBuf>, terrain::Error> {
+    let product = &plan.product;
+    let pm = product.model();
+    let k = product.num_specs();
+    // The memory value of every visited transient product state (an index into `memories`), and the expected
+    // visits of every memory value.
+    let mut index: HashMap<Vec<u32>, usize> = HashMap::new();
+    let mut memories: Vec<Memory> = Vec::new();
+    let mut memory_of: Vec<Option<usize>> = vec![None; eval.state_occupation.len()];
+    let mut total = 0.0;
+    let mut key = Vec::with_capacity(k);
+    for (x, &y) in eval.state_occupation.iter().enumerate() {
+        let xid = StateId::new(x);
+        if y.is_nan() || y <= 0.0 || pm.is_goal(xid) {
+            continue;
+        }
+        key.clear();
+        key.extend((0..k).map(|j| product.dfa_state(xid, j).as_u32()));
+        let m = *index.entry(key.clone()).or_insert_with(|| {
+            memories.push(Memory { dfa_states: key.clone(), visits: 0.0 });
+            memories.len() - 1
+        });
+        memories[m].visits += y;
+        memory_of[x] = Some(m);
+        total += y;
+    }
+    // Decreasing visits; ties by DFA states, so that the order is deterministic.
+    let mut order: Vec<usize> = (0..memories.len()).collect();
+    order.sort_by(|&a, &b| {
+        let (a, b) = (&memories[a], &memories[b]);
+        b.visits.total_cmp(&a.visits).then_with(|| a.dfa_states.cmp(&b.dfa_states))
+    });
+    order.truncate(MAX_MEMORIES);
+
+    // The move index (into terrain::MOVES) of every action name of the model.
+    let move_of: Vec<Option<usize>> =
+        pm.action_names().iter().map(|a| terrain::MOVES.iter().position(|&(m, _, _)| m == a)).collect();
+    let (nr, nc) = (layout.nrows(), layout.ncols());
+    let mut files = Vec::new();
+    for (rank, &mi) in order.iter().enumerate() {
+        let mem = &memories[mi];
+        // Per cell: expected visits and the visit-weighted probability of each move.
+        let mut visits = vec![0.0f64; nr * nc];
+        let mut weights = vec![[0.0f64; 4]; nr * nc];
+        let mut present = vec![false; nr * nc];
+        for (x, &y) in eval.state_occupation.iter().enumerate() {
+            if memory_of[x] != Some(mi) {
+                continue;
+            }
+            let x = StateId::new(x);
+            let cell = layout.cell(product.origin(x));
+            let i = cell.row * nc + cell.col;
+            present[i] = true;
+            visits[i] += y;
+            let (choices, probs) = policy.distribution(x);
+            for (&c, &p) in choices.iter().zip(probs) {
+                if let Some(m) = move_of[pm.action(c).as_usize()] {
+                    weights[i][m] += y * p;
+                }
+            }
+        }
+        let cells: Vec<Option<(usize, f64)>> = (0..nr * nc)
+            .map(|i| {
+                present[i].then(|| {
+                    let m = (0..4).max_by(|&a, &b| weights[i][a].total_cmp(&weights[i][b])).unwrap_or(0);
+                    (m, visits[i])
+                })
+            })
+            .collect();
+        let names: Vec<String> = mem
+            .dfa_states
+            .iter()
+            .enumerate()
+            .map(|(j, &q)| {
+                let name = plan.experiment.specs.get(j).map_or("spec", |s| s.name.as_str());
+                let q_id = automaton::DfaState::from_u32(q);
+                let what = match plan.automata.get(j) {
+                    Some(d) if d.is_dead(q_id) => " (failed)",
+                    Some(d) if d.is_accepting(q_id) => " (accepting)",
+                    Some(d) if d.initial() == q_id => " (initial)",
+                    _ => "",
+                };
+                format!("{name} in q{q}{what}")
+            })
+            .collect();
+        let share = if total > 0.0 { 100.0 * mem.visits / total } else { 0.0 };
+        let title = format!("Policy, {}: {share:.0}% of the visits", names.join(", "));
+        files.extend(terrain::plot::plot_policy(layout, &title, &cells, &dir.join(format!("policy_{rank}")))?);
+    }
+    Ok(files)
+}
+
+/// One histogram per cost of the model over the simulated trajectories, with the experiment's bound on it.
+fn histograms(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, terrain::Error> {
+    let Some(sim) = &plan.simulation else { return Ok(Vec::new()) };
+    let mut files = Vec::new();
+    for (k, name) in plan.model.model.cost_names().iter().enumerate() {
+        let Some(samples) = sim.totals.get(k).filter(|t| !t.is_empty()) else { continue };
+        let bound = plan.experiment.bounds.iter().find(|b| &b.cost == name).map(|b| b.max);
+        let of = if samples.len() < sim.trajectories {
+            format!("the first {} of {} simulated trajectories", samples.len(), sim.trajectories)
+        } else {
+            format!("{} simulated trajectories", sim.trajectories)
+        };
+        let mut title = format!("Total {name} over {of}");
+        if k == plan.model.objective.as_usize() {
+            title.push_str(" (the objective)");
+        }
+        if sim.truncated + sim.off_policy > 0 {
+            title.push_str(&format!(" ({} stopped early)", sim.truncated + sim.off_policy));
+        }
+        let stem: String = name.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
+        files.extend(terrain::plot::plot_histograms(
+            &title,
+            &[(name.as_str(), samples.as_slice(), bound)],
+            &dir.join(format!("{stem}s")),
+        )?);
+    }
+    Ok(files)
+}
