@@ -487,7 +487,6 @@ impl Plan {
         let sol = &self.solution;
         let full = self.product.full_size();
         let stats = self.pruned.stats;
-        let optimal_numbers = sol.status.is_optimal();
         let diagnosis = sol.diagnosis.as_ref().map(|d| DiagnosisReport {
             kind: match d.kind {
                 DiagnosisKind::Infeasible => "infeasible",
@@ -676,7 +675,7 @@ impl Plan {
             lp: SolutionReport {
                 status: status_name(sol.status).into(),
                 method: sol.method().to_string(),
-                objective: finite(sol.objective).filter(|_| optimal_numbers || !sol.status.is_infeasible()),
+                objective: finite(sol.objective),
                 lower_bound: finite(sol.lower_bound),
                 costs: keyed(costs, &sol.costs, |&v| finite(v)),
                 specs: keyed(spec_names.iter().copied(), &sol.reach_probabilities, |&p| SpecValue {
