@@ -104,15 +104,16 @@ fn run(
     overrides: &Overrides,
 ) -> Result<ExitCode, RunError> {
     let exp = load(path, overrides)?;
+    let dir = out.unwrap_or_else(|| default_out_dir(path));
+    // The output folder is made (and found writable) before the work starts, not after a long solve.
+    prepare_out_dir(&dir)?;
     let progress = Progress::new(!quiet);
     let plan = planner::Pipeline::observed(&exp, &progress).run()?;
     drop(progress);
-    let dir = out.unwrap_or_else(|| path.with_extension(""));
     let written = |file: &Path| {
         let file = file.display().to_string();
         move |e: &dyn std::fmt::Display| RunError::Write { file, message: e.to_string() }
     };
-    std::fs::create_dir_all(&dir).map_err(|e| written(&dir)(&e))?;
     let report_file = dir.join("report.json");
     let text = serde_json::to_string_pretty(&plan.report()).map_err(|e| written(&report_file)(&e))?;
     std::fs::write(&report_file, text).map_err(|e| written(&report_file)(&e))?;
@@ -170,6 +171,37 @@ fn run(
         crate::print_stdout(&text);
     }
     Ok(if plan.is_optimal() { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}
+
+/// The default output folder of an experiment file: beside it, named after it without its extension (for a
+/// file without one, its name with `_out` appended, so that the folder is never the file itself).
+pub fn default_out_dir(path: &Path) -> PathBuf {
+    let dir = path.with_extension("");
+    if dir == path {
+        let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_else(|| "lcmdp".into());
+        name.push("_out");
+        path.with_file_name(name)
+    } else {
+        dir
+    }
+}
+
+/// Creates `dir` if needed and checks that a file can be written in it.
+///
+/// # Errors
+/// [`RunError::Input`] naming the folder: it is a file, lies under a file, or cannot be written.
+pub fn prepare_out_dir(dir: &Path) -> Result<(), RunError> {
+    let bad = |e: &dyn std::fmt::Display| {
+        RunError::Input(format!("{}: --out: cannot write the results here: {e}", dir.display()))
+    };
+    if dir.exists() && !dir.is_dir() {
+        return Err(bad(&"it is a file, not a folder"));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| bad(&e))?;
+    let probe = dir.join(format!(".lcmdp-write-test-{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(|e| bad(&e))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
 }
 
 /// Draws the figures of a terrain run into `dir`: terrain, risk map, regions, example trajectories. Returns

@@ -582,3 +582,33 @@ fn bad_policy_files_are_one_line_errors() {
         }
     }
 }
+
+/// Sizes that would not fit in memory and unusable output folders are one-line errors (exit 2) before any
+/// work; an experiment file without the `.toml` extension gets `<name>_out` as its default folder, not itself.
+#[test]
+fn limits_and_output_folders_are_checked_first() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let d = Dir::new("limits");
+    d.write("fork.drn", FORK_DRN);
+    let paper = root.join("configs/paper.toml");
+    let (code, err) = run_with(&paper, &["--size", "100000,100000", "--out", &d.0.join("big").display().to_string()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--size") && err.contains("limit of 25000000 cells"), "{err}");
+    let t = d.write("many.toml", &FORK_TOML.replace("trajectories = 2000", "trajectories = 1000000000000"));
+    let (code, err) = run(&t);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("simulation.trajectories") && err.contains("limit"), "{err}");
+    // --out names an existing file: refused before solving, the file untouched.
+    let t = d.write("exp.toml", FORK_TOML);
+    let file = d.write("taken", "keep me");
+    let (code, err) = run_with(&t, &["--out", &file.display().to_string()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--out") && err.contains("it is a file"), "{err}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep me");
+    // No extension: the results go to `noext_out/`.
+    let t = d.write("noext", FORK_TOML);
+    let (code, err) = run(&t);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(std::fs::read_to_string(&t).unwrap(), FORK_TOML, "the experiment file is left alone");
+    read_report(&d.0.join("noext_out/report.json"));
+}

@@ -9,6 +9,14 @@ use serde::Deserialize;
 
 use crate::Error;
 
+/// The most simulated trajectories of one run (each keeps a few numbers; 10^8 take about 10 GB of totals
+/// and hours).
+pub const MAX_TRAJECTORIES: usize = 100_000_000;
+
+/// The largest grid a terrain experiment may ask for (`terrain.size`, `terrain.window`, `--size`): 25 million
+/// cells, a product of about 75 million states with the paper's spec, which needs most of a 24 GB machine.
+pub const MAX_GRID_CELLS: usize = 25_000_000;
+
 /// The largest experiment file read (bytes): experiment files are a few kilobytes.
 pub const MAX_EXPERIMENT_BYTES: u64 = 1 << 20;
 
@@ -674,6 +682,24 @@ impl Experiment {
         }
         if s.max_sweeps == 0 {
             return field("solver.max_sweeps", "expected a number >= 1".into());
+        }
+        if self.simulation.trajectories > MAX_TRAJECTORIES {
+            return field(
+                "simulation.trajectories",
+                format!("{} is more than the limit of {MAX_TRAJECTORIES}", self.simulation.trajectories),
+            );
+        }
+        if let ModelSource::Terrain(t) = &self.model {
+            for (name, size) in [
+                ("terrain.size", t.size.map(|s| (s.rows, s.cols))),
+                ("terrain.window", t.window.map(|w| (w.rows, w.cols))),
+            ] {
+                if let Some((r, c)) = size
+                    && r.checked_mul(c).is_none_or(|n| n > MAX_GRID_CELLS)
+                {
+                    return field(name, format!("{r} x {c} cells is more than the limit of {MAX_GRID_CELLS} cells"));
+                }
+            }
         }
         if self.simulation.max_steps == 0 {
             return field("simulation.max_steps", "expected a number >= 1".into());

@@ -48,6 +48,12 @@ pub fn rescale(exp: &mut Experiment, rows: usize, cols: usize, scale_bounds: boo
     if t.label_raster.is_some() {
         return bad("terrain.label_raster", "a label raster has a fixed size and cannot be rescaled; use rectangles");
     }
+    if rows.checked_mul(cols).is_none_or(|n| n > crate::experiment::MAX_GRID_CELLS) {
+        return bad(
+            "terrain.size",
+            &format!("{rows} x {cols} cells is more than the limit of {} cells", crate::experiment::MAX_GRID_CELLS),
+        );
+    }
     let to = (rows, cols);
     let cell = |c: CellConfig| {
         let r = rescale_cell(Cell::new(c.row, c.col), from, to);
