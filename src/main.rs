@@ -49,6 +49,9 @@ enum Command {
         /// Do not draw the figures.
         #[arg(long)]
         no_figures: bool,
+        /// Do not write policy.json, policy.csv and plans.json (at 1000 x 1000 cells they take hundreds of MB).
+        #[arg(long)]
+        no_policy: bool,
     },
     /// Rescale one terrain experiment to several grid sizes and write the pruning table (Markdown, CSV) and
     /// log-log plots of LP time against LP variables, with and without pruning.
@@ -110,10 +113,16 @@ fn main() -> ExitCode {
             size,
             method,
             no_figures,
+            no_policy,
         } => {
             let overrides = run::Overrides { size, method, no_figures };
-            let exports =
-                run::Exports { product: export_product, model: export_model, induced: export_induced, lp: export_lp };
+            let exports = run::Exports {
+                product: export_product,
+                model: export_model,
+                induced: export_induced,
+                lp: export_lp,
+                policy: !no_policy,
+            };
             run::cli(experiment, out, quiet, exports, overrides)
         }
         Command::Sweep { config, out, quiet } => sweep::cli(config, out, quiet),

@@ -22,7 +22,7 @@ pub struct Overrides {
 }
 
 /// Which extra files `lcmdp run` writes.
-#[derive(Debug, Default, Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 pub struct Exports {
     /// `--export-product`: DIR/product.drn.
     pub product: bool,
@@ -32,6 +32,8 @@ pub struct Exports {
     pub induced: bool,
     /// `--export-lp`: DIR/lp.mps.
     pub lp: bool,
+    /// policy.json, policy.csv and plans.json (off with `--no-policy`).
+    pub policy: bool,
 }
 
 /// Why a run failed: bad input (exit 2) or a failure that is a bug (exit 3).
@@ -117,7 +119,7 @@ fn run(
     let report_file = dir.join("report.json");
     let text = serde_json::to_string_pretty(&plan.report()).map_err(|e| written(&report_file)(&e))?;
     std::fs::write(&report_file, text).map_err(|e| written(&report_file)(&e))?;
-    if plan.is_optimal() {
+    if exports.policy && plan.is_optimal() {
         let policy = plan.policy_file()?;
         let file = dir.join("policy.json");
         let text = serde_json::to_string(&policy).map_err(|e| written(&file)(&e))?;
@@ -163,7 +165,7 @@ fn run(
                 figures.iter().filter_map(|f| f.file_name().map(|n| n.to_string_lossy().into_owned())).collect();
             text.push_str(&format!("figures: {} in {}\n", names.join(", "), dir.display()));
         }
-        if plan.is_optimal() {
+        if exports.policy && plan.is_optimal() {
             let plans = if plan.solution.plans.is_empty() { "" } else { ", plans.json" };
             text.push_str(&format!("policy: {} (and policy.csv{plans})\n", dir.join("policy.json").display()));
         }

@@ -96,7 +96,7 @@ pub fn run_all(config: &Path, cfg: &ScalingConfig, dir: &Path, mut progress: imp
             let status = Command::new(&exe)
                 .arg("run")
                 .arg(&base)
-                .args(["--size", &format!("{r},{c}"), "--method", m, "--no-figures", "--quiet", "--out"])
+                .args(["--size", &format!("{r},{c}"), "--method", m, "--no-figures", "--no-policy", "--quiet", "--out"])
                 .arg(&out)
                 .status();
             let report = std::fs::read_to_string(out.join("report.json"))
