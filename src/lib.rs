@@ -4,6 +4,7 @@
 
 #![deny(missing_docs)]
 
+pub mod output;
 pub mod policy_figures;
 pub mod progress;
 pub mod run;

@@ -107,57 +107,40 @@ fn run(
 ) -> Result<ExitCode, RunError> {
     let exp = load(path, overrides)?;
     let dir = out.unwrap_or_else(|| default_out_dir(path));
-    // The output folder is made (and found writable) before the work starts, not after a long solve.
-    prepare_out_dir(&dir)?;
+    // The output folder is made, found writable and locked before the work starts, not after a long solve.
+    let output = crate::output::Output::begin(&dir)?;
     let progress = Progress::new(!quiet);
     let plan = planner::Pipeline::observed(&exp, &progress).run()?;
     drop(progress);
-    let written = |file: &Path| {
-        let file = file.display().to_string();
-        move |e: &dyn std::fmt::Display| RunError::Write { file, message: e.to_string() }
-    };
-    let report_file = dir.join("report.json");
-    let text = serde_json::to_string_pretty(&plan.report()).map_err(|e| written(&report_file)(&e))?;
-    std::fs::write(&report_file, text).map_err(|e| written(&report_file)(&e))?;
+    let json =
+        |name: &str, value: &dyn erased::Json| -> Result<(), RunError> { output.write_with(name, |w| value.write(w)) };
+    json("report.json", &plan.report())?;
     if exports.policy && plan.is_optimal() {
         let policy = plan.policy_file()?;
-        let file = dir.join("policy.json");
-        let text = serde_json::to_string(&policy).map_err(|e| written(&file)(&e))?;
-        std::fs::write(&file, text).map_err(|e| written(&file)(&e))?;
-        let file = dir.join("policy.csv");
-        std::fs::write(&file, policy.to_csv()).map_err(|e| written(&file)(&e))?;
+        json("policy.json", &policy)?;
+        output.write("policy.csv", policy.to_csv().as_bytes())?;
         if let Some(plans) = plan.plans_file() {
-            let file = dir.join("plans.json");
-            let text = serde_json::to_string(&plans).map_err(|e| written(&file)(&e))?;
-            std::fs::write(&file, text).map_err(|e| written(&file)(&e))?;
+            json("plans.json", &plans)?;
         }
     }
-    let write_drn = |name: &str, model: &lcmdp::Lcmdp| -> Result<(), RunError> {
-        let file = dir.join(name);
-        let f = std::fs::File::create(&file).map_err(|e| written(&file)(&e))?;
-        let mut w = std::io::BufWriter::new(f);
-        lcmdp::drn::write_drn(model, &mut w).map_err(|e| written(&file)(&e))
-    };
     if exports.product {
-        write_drn("product.drn", &plan.product_for_export()?)?;
+        let product = plan.product_for_export()?;
+        output.write_with("product.drn", |w| lcmdp::drn::write_drn(&product, w))?;
     }
     if exports.lp {
-        let file = dir.join("lp.mps");
-        let f = std::fs::File::create(&file).map_err(|e| written(&file)(&e))?;
-        let mut w = std::io::BufWriter::new(f);
-        lp_solver::write_mps(&plan.lp_problem(), &mut w).map_err(|e| written(&file)(&e))?;
+        output.write_with("lp.mps", |w| {
+            lp_solver::write_mps(&plan.lp_problem(), w).map(|_| ()).map_err(std::io::Error::other)
+        })?;
     }
     if exports.model {
-        write_drn("model.drn", &plan.model.model)?;
+        output.write_with("model.drn", |w| lcmdp::drn::write_drn(&plan.model.model, w))?;
     }
     if exports.induced && plan.is_optimal() {
-        let file = dir.join("induced.drn");
         let chain = plan.induced_chain()?;
-        let f = std::fs::File::create(&file).map_err(|e| written(&file)(&e))?;
-        let mut w = std::io::BufWriter::new(f);
-        lcmdp::drn::write_drn_dtmc(&chain, &mut w).map_err(|e| written(&file)(&e))?;
+        output.write_with("induced.drn", |w| lcmdp::drn::write_drn_dtmc(&chain, w))?;
     }
-    let figures = figures(&plan, &dir)?;
+    let figures = figures(&plan, output.stage())?;
+    output.commit()?;
     if !quiet {
         let mut text = summary(&plan);
         if !figures.is_empty() {
@@ -169,10 +152,37 @@ fn run(
             let plans = if plan.solution.plans.is_empty() { "" } else { ", plans.json" };
             text.push_str(&format!("policy: {} (and policy.csv{plans})\n", dir.join("policy.json").display()));
         }
-        text.push_str(&format!("report: {}\n", report_file.display()));
+        text.push_str(&format!("report: {}\n", dir.join("report.json").display()));
         crate::print_stdout(&text);
     }
     Ok(if plan.is_optimal() { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}
+
+/// Serialising any of the output types through one closure.
+mod erased {
+    /// A value written as JSON.
+    pub trait Json {
+        /// Writes it (pretty for the report, compact for the large policy files).
+        fn write(&self, w: &mut dyn std::io::Write) -> std::io::Result<()>;
+    }
+
+    impl Json for planner::Report {
+        fn write(&self, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+            serde_json::to_writer_pretty(w, self).map_err(std::io::Error::other)
+        }
+    }
+
+    impl Json for planner::controller::PolicyFile {
+        fn write(&self, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+            serde_json::to_writer(w, self).map_err(std::io::Error::other)
+        }
+    }
+
+    impl Json for planner::controller::PlansFile {
+        fn write(&self, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+            serde_json::to_writer(w, self).map_err(std::io::Error::other)
+        }
+    }
 }
 
 /// The default output folder of an experiment file: beside it, named after it without its extension (for a
@@ -186,24 +196,6 @@ pub fn default_out_dir(path: &Path) -> PathBuf {
     } else {
         dir
     }
-}
-
-/// Creates `dir` if needed and checks that a file can be written in it.
-///
-/// # Errors
-/// [`RunError::Input`] naming the folder: it is a file, lies under a file, or cannot be written.
-pub fn prepare_out_dir(dir: &Path) -> Result<(), RunError> {
-    let bad = |e: &dyn std::fmt::Display| {
-        RunError::Input(format!("{}: --out: cannot write the results here: {e}", dir.display()))
-    };
-    if dir.exists() && !dir.is_dir() {
-        return Err(bad(&"it is a file, not a folder"));
-    }
-    std::fs::create_dir_all(dir).map_err(|e| bad(&e))?;
-    let probe = dir.join(format!(".lcmdp-write-test-{}", std::process::id()));
-    std::fs::write(&probe, b"").map_err(|e| bad(&e))?;
-    let _ = std::fs::remove_file(&probe);
-    Ok(())
 }
 
 /// Draws the figures of a terrain run into `dir`: terrain, risk map, regions, example trajectories. Returns

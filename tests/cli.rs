@@ -612,3 +612,34 @@ fn limits_and_output_folders_are_checked_first() {
     assert_eq!(std::fs::read_to_string(&t).unwrap(), FORK_TOML, "the experiment file is left alone");
     read_report(&d.0.join("noext_out/report.json"));
 }
+
+/// Outputs are all-or-nothing: a finished run lists its files in `COMPLETE`, written last; no staging folder
+/// or lock is left behind; a folder locked by a live process (here pid 1) is refused before any work, and a
+/// lock left by a process that no longer exists is taken over.
+#[test]
+fn outputs_are_published_together_and_locked() {
+    let d = Dir::new("publish");
+    d.write("fork.drn", FORK_DRN);
+    let t = d.write("exp.toml", FORK_TOML);
+    let (code, err) = run(&t);
+    assert_eq!(code, 0, "{err}");
+    let out = d.0.join("exp");
+    let listed = std::fs::read_to_string(out.join("COMPLETE")).unwrap();
+    let listed: Vec<&str> = listed.lines().collect();
+    assert_eq!(listed, ["policy.csv", "policy.json", "report.json"], "the LP method writes no plans.json");
+    let mut names: Vec<String> =
+        std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    assert_eq!(names, ["COMPLETE", "policy.csv", "policy.json", "report.json"]);
+    // A live lock holder.
+    std::fs::write(out.join(".lcmdp.lock"), "1").unwrap();
+    let (code, err) = run(&t);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("another lcmdp run (process 1)"), "{err}");
+    assert!(out.join("COMPLETE").exists(), "a refused run leaves the previous results alone");
+    // A stale lock (no such process).
+    std::fs::write(out.join(".lcmdp.lock"), "4000000000").unwrap();
+    let (code, err) = run(&t);
+    assert_eq!(code, 0, "{err}");
+    assert!(!out.join(".lcmdp.lock").exists() && out.join("COMPLETE").exists());
+}
