@@ -16,6 +16,11 @@ use crate::language::parse_language;
 use crate::ltl::{self, Ltl};
 use crate::{DfaState, Error, Letter};
 
+/// The largest repetition count a regex may give (`A{1000}`, `A{2,1000}`, `A{1000,}`), and the largest
+/// product of the counts of nested repetitions (`(A{10}){100}`). Larger counts are an [`Error::Regex`] at
+/// parse time, before any automaton is built (a count of 100000 would otherwise take minutes to determinise).
+pub const MAX_REPETITION: u32 = 1000;
+
 /// Size limit (bytes) for regex-automata's NFA, its determinisation and its dense DFA. A spec whose automaton
 /// would exceed it (such as `(A|B)*A(A|B){30}`, with 2^31 states) is an [`Error::Build`], not an endless build.
 pub const SIZE_LIMIT: usize = 64 << 20;
@@ -92,6 +97,7 @@ impl Dfa {
         let ast = regex_syntax::ast::parse::Parser::new()
             .parse(pattern)
             .map_err(|e| regex_error(e.span().start.column, e.kind().to_string()))?;
+        check_repetitions(&ast, pattern)?;
         // Literals are checked on the AST: the HIR merges `A|E` into the class `[AE]`, hiding the `E`.
         check_ast_literals(&ast, &letters)?;
         let hir = regex_syntax::hir::translate::TranslatorBuilder::new()
@@ -451,6 +457,56 @@ fn unknown_prop(prop: &str, model: &[&str]) -> Error {
 
 fn unknown_letter(letter: char, letters: &[u8], hint: String) -> Error {
     Error::UnknownLetter { letter, letters: letter_list(letters), hint }
+}
+
+/// Rejects counted repetitions above [`MAX_REPETITION`], alone or multiplied along a nesting.
+fn check_repetitions(ast: &Ast, pattern: &str) -> Result<(), Error> {
+    struct Counts<'p> {
+        pattern: &'p str,
+        /// The product of the counts of the enclosing repetitions, one entry per open repetition.
+        stack: Vec<u64>,
+    }
+    impl Visitor for Counts<'_> {
+        type Output = ();
+        type Err = Error;
+        fn finish(self) -> Result<(), Error> {
+            Ok(())
+        }
+        fn visit_pre(&mut self, ast: &Ast) -> Result<(), Error> {
+            if let Ast::Repetition(rep) = ast {
+                let count = match &rep.op.kind {
+                    ast::RepetitionKind::Range(ast::RepetitionRange::Exactly(n))
+                    | ast::RepetitionKind::Range(ast::RepetitionRange::AtLeast(n)) => *n,
+                    ast::RepetitionKind::Range(ast::RepetitionRange::Bounded(m, n)) => (*m).max(*n),
+                    _ => 1,
+                };
+                let outer = self.stack.last().copied().unwrap_or(1);
+                let total = outer.saturating_mul(u64::from(count.max(1)));
+                let err = |message: String| Error::Regex {
+                    pattern: self.pattern.to_owned(),
+                    column: rep.op.span.start.column,
+                    message,
+                };
+                if count > MAX_REPETITION {
+                    return Err(err(format!("repetition count {count} is more than the limit of {MAX_REPETITION}")));
+                }
+                if total > u64::from(MAX_REPETITION) {
+                    return Err(err(format!(
+                        "nested repetition counts multiply to {total}, more than the limit of {MAX_REPETITION}"
+                    )));
+                }
+                self.stack.push(total);
+            }
+            Ok(())
+        }
+        fn visit_post(&mut self, ast: &Ast) -> Result<(), Error> {
+            if let Ast::Repetition(_) = ast {
+                self.stack.pop();
+            }
+            Ok(())
+        }
+    }
+    ast::visit(ast, Counts { pattern, stack: Vec::new() })
 }
 
 /// Every literal a regex names (outside classes) must be a letter of the model. Under a case-insensitive

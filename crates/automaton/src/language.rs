@@ -110,12 +110,18 @@ impl Parser<'_> {
     }
 
     fn postfix(&mut self) -> Result<Hir, Error> {
-        let mut hir = self.atom()?;
+        let hir = self.atom()?;
+        // `A**` is `A*`: one repetition however many stars (a long run of stars nests nothing).
+        let mut starred = false;
         while self.peek() == Some('*') {
             self.pos += 1;
-            hir = Hir::repetition(Repetition { min: 0, max: None, greedy: true, sub: Box::new(hir) });
+            starred = true;
         }
-        Ok(hir)
+        Ok(if starred {
+            Hir::repetition(Repetition { min: 0, max: None, greedy: true, sub: Box::new(hir) })
+        } else {
+            hir
+        })
     }
 
     fn atom(&mut self) -> Result<Hir, Error> {
@@ -210,6 +216,11 @@ mod tests {
         // Columns count characters, not bytes: 'ε' is two bytes in UTF-8.
         let e = err("ε+ε+");
         assert!(e.contains("column 5:"), "{e}");
+    }
+
+    #[test]
+    fn a_run_of_stars_is_one_star() {
+        assert_eq!(parse_language(&format!("A{}", "*".repeat(100_000))).unwrap().0, parse_language("A*").unwrap().0);
     }
 
     #[test]

@@ -85,6 +85,6 @@ mod ids;
 mod language;
 pub mod ltl;
 
-pub use dfa::{Dfa, SIZE_LIMIT, SpecSyntax};
+pub use dfa::{Dfa, MAX_REPETITION, SIZE_LIMIT, SpecSyntax};
 pub use error::Error;
 pub use ids::{DfaState, Letter};

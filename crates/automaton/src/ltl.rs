@@ -10,16 +10,21 @@
 //!          | ('!' | 'X' | 'F' | 'G') formula     prefix, tightest
 //!          | 'true' | 'false' | proposition | '(' formula ')'
 //! proposition := [A-Za-z_][A-Za-z0-9_]*, other than the keywords
+//!              | '"' any characters but '"' '"'    quoted: any name, keywords included
 //! ```
 //! Precedence, tightest first: the prefix operators `!` (not), `X` (next), `F` (eventually), `G` (always);
 //! then `U` (until), `W` (weak until), `R` (release), all three right-associative at one level
 //! (`a U b W c` is `a U (b W c)`); then `&`; then `|`; then `->` (right-associative: `a -> b -> c` is
-//! `a -> (b -> c)`). So `F a & b U c` is `(F a) & (b U c)`, and `!a U b` is `(!a) U b`.
+//! `a -> (b -> c)`). So `F a & b U c` is `(F a) & (b U c)`, and `!a U b` is `(!a) U b`. Chains of `&` or `|`
+//! longer than [`LEFT_DEEP_CHAIN`] terms are grouped as a balanced tree instead of to the left (the same
+//! formula). Chains of binary operators are parsed iteratively: only parentheses and prefix operators count
+//! towards [`MAX_DEPTH`], and the tree's height is bounded by [`MAX_HEIGHT`].
 //!
 //! **Keywords and propositions.** A word is read as a maximal run of `[A-Za-z0-9_]` starting with a letter or
 //! `_`; the words `true`, `false`, `X`, `F`, `G`, `U`, `W` and `R` are keywords, every other word is a
 //! proposition. So single capital letters such as the paper's regions `A`, `B`, `C`, `D` are propositions,
-//! while a proposition literally named `F` cannot be written. A prefix operator must be separated from a
+//! while a proposition literally named `F` must be quoted: `"F" & A` (a parse error that finds an operator
+//! letter where a proposition was expected says so). A prefix operator must be separated from a
 //! following word by whitespace or a parenthesis: `F a` and `F(a)` are "eventually a", but `Fa` is the
 //! proposition `Fa` (the DFA builder points this out when no state carries `Fa`). Whitespace is otherwise
 //! insignificant. A parse error gives the 1-based column (in characters) and says what was expected.
@@ -55,9 +60,21 @@ pub(crate) mod build;
 
 pub use build::LTL_STATE_LIMIT;
 
-/// How deep a parsed formula may nest (operators, and parentheses while parsing). Deeper formulas are an
-/// [`Error::Ltl`], which keeps every recursive algorithm of this crate far from the stack limit.
+/// How deep a parsed formula may nest parentheses and prefix operators (`!`, `X`, `F`, `G`), the parser's
+/// recursion. Deeper formulas are an [`Error::Ltl`]. Flat chains of binary operators (`a & b & ...`,
+/// `a U b U ...`) are parsed iteratively and do not count here (see [`MAX_HEIGHT`]).
 pub const MAX_DEPTH: usize = 256;
+
+/// The height limit of a parsed formula's syntax tree, which keeps every recursive algorithm of this crate
+/// far from the stack limit. Chains of `&` or `|` longer than [`LEFT_DEEP_CHAIN`] terms are grouped as a
+/// balanced tree (the same formula, as both are associative), so they add only a logarithmic height; a chain
+/// of the right-associative `U`, `W`, `R` or `->` adds one level per operator. Higher trees are an
+/// [`Error::Ltl`].
+pub const MAX_HEIGHT: usize = 1024;
+
+/// Chains of `&` or `|` with at most this many terms are grouped to the left (`((a & b) & c)`); longer ones
+/// as a balanced tree.
+pub const LEFT_DEEP_CHAIN: usize = 32;
 
 /// An LTLf formula over named atomic propositions. See the [module docs](self) for the syntax and semantics.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
@@ -98,8 +115,9 @@ impl Ltl {
     /// Parses a formula (syntax in the [module docs](self)).
     ///
     /// # Errors
-    /// [`Error::Ltl`] with the 1-based column and what was expected, if the text is not a formula or nests
-    /// deeper than [`MAX_DEPTH`].
+    /// [`Error::Ltl`] with the 1-based column and what was expected, if the text is not a formula, nests
+    /// deeper than [`MAX_DEPTH`] or its tree is higher than [`MAX_HEIGHT`]. A proposition that is also an
+    /// operator keyword (`F`, `G`, `X`, `U`, `W`, `R`) must be quoted (`"F" & A`); the error says so.
     ///
     /// # Example
     /// ```
@@ -261,7 +279,8 @@ impl fmt::Display for Ltl {
         match self {
             Ltl::True => f.write_str("true"),
             Ltl::False => f.write_str("false"),
-            Ltl::Prop(p) => f.write_str(p),
+            Ltl::Prop(p) if is_proposition_name(p) => f.write_str(p),
+            Ltl::Prop(p) => write!(f, "\"{p}\""),
             Ltl::Not(a) => write!(f, "!{a}"),
             Ltl::And(a, b) => bin(f, a, "&", b),
             Ltl::Or(a, b) => bin(f, a, "|", b),
@@ -344,6 +363,9 @@ impl fmt::Display for Tok {
     }
 }
 
+/// The constructor of a binary node.
+type Binary = fn(Box<Ltl>, Box<Ltl>) -> Ltl;
+
 const OPERAND: &str = "a proposition, `true`, `false`, `!`, `X`, `F`, `G` or `(`";
 
 /// Recursive descent over a token list; every token carries its 1-based column.
@@ -376,6 +398,15 @@ impl<'a> Parser<'a> {
                 ')' => (Tok::Close, 1),
                 '-' if next == Some('>') => (Tok::Implies, 2),
                 '-' => return Err(err(column, "expected `->`, found a lone `-`".to_owned())),
+                '"' => {
+                    let Some(len) = chars[i + 1..].iter().position(|&c| c == '"') else {
+                        return Err(err(column, "unterminated quoted proposition: expected a closing `\"`".to_owned()));
+                    };
+                    if len == 0 {
+                        return Err(err(column, "empty quoted proposition `\"\"`: expected a name".to_owned()));
+                    }
+                    (Tok::Prop(chars[i + 1..i + 1 + len].iter().collect()), len + 2)
+                }
                 c if c.is_ascii_alphabetic() || c == '_' => {
                     let len = chars[i..].iter().take_while(|c| c.is_ascii_alphanumeric() || **c == '_').count();
                     let word: String = chars[i..i + len].iter().collect();
@@ -387,7 +418,8 @@ impl<'a> Parser<'a> {
                         column,
                         format!(
                             "unexpected character {shown}; expected a proposition ([A-Za-z_][A-Za-z0-9_]*), \
-                             `true`, `false`, an operator (! X F G U W R & | ->) or a parenthesis"
+                             a quoted proposition (\"name\"), `true`, `false`, an operator (! X F G U W R & | ->) or a \
+                             parenthesis"
                         ),
                     ));
                 }
@@ -431,55 +463,98 @@ impl<'a> Parser<'a> {
         Ok(f)
     }
 
-    /// Builds a node whose children have heights `h`, checking the nesting limit.
+    /// Builds a node whose children have heights `h`, checking the height limit.
     fn node(&self, f: Ltl, h: usize, column: usize) -> Result<(Ltl, usize), Error> {
-        if h + 1 > MAX_DEPTH {
-            return Err(self.error(column, format!("the formula nests more than {MAX_DEPTH} operators deep")));
+        if h + 1 > MAX_HEIGHT {
+            return Err(self.error(column, format!("the formula's syntax tree is more than {MAX_HEIGHT} levels high")));
         }
         Ok((f, h + 1))
     }
 
-    fn implies(&mut self) -> Result<(Ltl, usize), Error> {
-        let (a, ha) = self.or()?;
-        if self.peek().0 == Tok::Implies {
-            let (_, column) = self.bump();
-            let (b, hb) = self.nested(Self::implies)?;
-            return self.node(Ltl::Implies(Box::new(a), Box::new(b)), ha.max(hb), column);
+    /// Folds operands `a_0 op_1 a_1 .. op_n a_n` to the right: `a_0 op_1 (a_1 op_2 (..))`.
+    fn fold_right(
+        &self,
+        mut operands: Vec<(Ltl, usize)>,
+        mut ops: Vec<(Binary, usize)>,
+    ) -> Result<(Ltl, usize), Error> {
+        let (mut b, mut hb) = operands.pop().expect("at least one operand");
+        while let (Some((make, column)), Some((a, ha))) = (ops.pop(), operands.pop()) {
+            (b, hb) = self.node(make(Box::new(a), Box::new(b)), ha.max(hb), column)?;
         }
-        Ok((a, ha))
+        Ok((b, hb))
+    }
+
+    /// Groups a chain of one associative operator: to the left when short, as a balanced tree when long.
+    fn associative(
+        &self,
+        mut operands: Vec<(Ltl, usize)>,
+        columns: &[usize],
+        make: Binary,
+    ) -> Result<(Ltl, usize), Error> {
+        if operands.len() <= LEFT_DEEP_CHAIN {
+            let mut rest = operands.drain(..);
+            let (mut a, mut ha) = rest.next().expect("at least one operand");
+            for ((b, hb), &column) in rest.zip(columns) {
+                (a, ha) = self.node(make(Box::new(a), Box::new(b)), ha.max(hb), column)?;
+            }
+            return Ok((a, ha));
+        }
+        // Balanced: split at the middle operator (the left half takes the extra term).
+        let mid = operands.len().div_ceil(2);
+        let right = operands.split_off(mid);
+        let (a, ha) = self.associative(operands, &columns[..mid - 1], make)?;
+        let (b, hb) = self.associative(right, &columns[mid..], make)?;
+        self.node(make(Box::new(a), Box::new(b)), ha.max(hb), columns[mid - 1])
+    }
+
+    fn implies(&mut self) -> Result<(Ltl, usize), Error> {
+        let mut operands = vec![self.or()?];
+        let mut ops: Vec<(Binary, usize)> = Vec::new();
+        while self.peek().0 == Tok::Implies {
+            let (_, column) = self.bump();
+            ops.push((Ltl::Implies, column));
+            operands.push(self.or()?);
+        }
+        self.fold_right(operands, ops)
     }
 
     fn or(&mut self) -> Result<(Ltl, usize), Error> {
-        let (mut a, mut ha) = self.and()?;
+        let mut operands = vec![self.and()?];
+        let mut columns = Vec::new();
         while self.peek().0 == Tok::Or {
             let (_, column) = self.bump();
-            let (b, hb) = self.and()?;
-            (a, ha) = self.node(Ltl::Or(Box::new(a), Box::new(b)), ha.max(hb), column)?;
+            columns.push(column);
+            operands.push(self.and()?);
         }
-        Ok((a, ha))
+        self.associative(operands, &columns, Ltl::Or)
     }
 
     fn and(&mut self) -> Result<(Ltl, usize), Error> {
-        let (mut a, mut ha) = self.until()?;
+        let mut operands = vec![self.until()?];
+        let mut columns = Vec::new();
         while self.peek().0 == Tok::And {
             let (_, column) = self.bump();
-            let (b, hb) = self.until()?;
-            (a, ha) = self.node(Ltl::And(Box::new(a), Box::new(b)), ha.max(hb), column)?;
+            columns.push(column);
+            operands.push(self.until()?);
         }
-        Ok((a, ha))
+        self.associative(operands, &columns, Ltl::And)
     }
 
     fn until(&mut self) -> Result<(Ltl, usize), Error> {
-        let (a, ha) = self.unary()?;
-        let make: fn(Box<Ltl>, Box<Ltl>) -> Ltl = match self.peek().0 {
-            Tok::Until => Ltl::Until,
-            Tok::WeakUntil => Ltl::WeakUntil,
-            Tok::Release => Ltl::Release,
-            _ => return Ok((a, ha)),
-        };
-        let (_, column) = self.bump();
-        let (b, hb) = self.nested(Self::until)?;
-        self.node(make(Box::new(a), Box::new(b)), ha.max(hb), column)
+        let mut operands = vec![self.unary()?];
+        let mut ops: Vec<(Binary, usize)> = Vec::new();
+        loop {
+            let make: Binary = match self.peek().0 {
+                Tok::Until => Ltl::Until,
+                Tok::WeakUntil => Ltl::WeakUntil,
+                Tok::Release => Ltl::Release,
+                _ => break,
+            };
+            let (_, column) = self.bump();
+            ops.push((make, column));
+            operands.push(self.unary()?);
+        }
+        self.fold_right(operands, ops)
     }
 
     /// Runs a recursive rule one level deeper, refusing to recurse past the nesting limit.
@@ -492,6 +567,38 @@ impl<'a> Parser<'a> {
         let out = rule(self);
         self.depth -= 1;
         out
+    }
+
+    /// When an operand is missing: a hint if the author probably meant an operator letter as a proposition
+    /// (`A & U`, `F & A`, `A U F`).
+    fn operator_hint(&self, found: &Tok) -> String {
+        let letter = |t: &Tok| match t {
+            Tok::Next => Some('X'),
+            Tok::Eventually => Some('F'),
+            Tok::Always => Some('G'),
+            Tok::Until => Some('U'),
+            Tok::WeakUntil => Some('W'),
+            Tok::Release => Some('R'),
+            _ => None,
+        };
+        // `found` itself is a binary operator keyword in operand position; or the token before it is a prefix
+        // operator keyword left without an operand.
+        let op = letter(found).filter(|_| matches!(found, Tok::Until | Tok::WeakUntil | Tok::Release)).or_else(|| {
+            let found_at = if *found == Tok::End { self.pos } else { self.pos.checked_sub(1)? };
+            let before = &self.toks[found_at.checked_sub(1)?].0;
+            let op = letter(before).filter(|_| matches!(before, Tok::Next | Tok::Eventually | Tok::Always))?;
+            matches!(
+                found,
+                Tok::End | Tok::Close | Tok::And | Tok::Or | Tok::Implies | Tok::Until | Tok::WeakUntil | Tok::Release
+            )
+            .then_some(op)
+        });
+        op.map_or_else(String::new, |c| {
+            format!(
+                "; '{c}' is an operator; a proposition named {c} must be quoted as \"{c}\" (the operator letters \
+                 are X, F, G, U, W and R)"
+            )
+        })
     }
 
     fn unary(&mut self) -> Result<(Ltl, usize), Error> {
@@ -517,7 +624,10 @@ impl<'a> Parser<'a> {
                 }
                 return Ok(inner);
             }
-            other => return Err(self.error(column, format!("expected {OPERAND}, found {other}"))),
+            other => {
+                let hint = self.operator_hint(&other);
+                return Err(self.error(column, format!("expected {OPERAND}, found {other}{hint}")));
+            }
         };
         let (a, h) = self.nested(Self::unary)?;
         self.node(make(Box::new(a)), h, column)

@@ -734,3 +734,38 @@ impl LcmdpBuilder {
         Lcmdp::from_parts_unvalidated(parts)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two states, one choice from state 0 to the goal 1 with the given cost.
+    fn parts(cost: f64) -> LcmdpParts {
+        LcmdpParts {
+            row_groups: vec![0, 1, 1],
+            row_ptr: vec![0, 1],
+            col_idx: vec![1],
+            values: vec![1.0],
+            choice_action: vec![ActionId::new(0)],
+            action_names: vec!["go".into()],
+            costs: vec![cost],
+            cost_names: vec!["risk".into()],
+            labels: None,
+            initial: vec![(StateId::new(0), 1.0)],
+            goal: vec![false, true],
+        }
+    }
+
+    #[test]
+    fn non_finite_costs_are_rejected_naming_state_choice_and_cost() {
+        for (v, text) in [(f64::INFINITY, "inf"), (f64::NEG_INFINITY, "-inf"), (f64::NAN, "NaN")] {
+            let err = Lcmdp::from_parts(parts(v)).unwrap_err().to_string();
+            assert_eq!(err, format!("cost 'risk' of choice 0 of state 0 is {text}, expected a finite number >= 0"));
+            // The unvalidated constructor accepts the arrays; validate() then rejects the cost.
+            let m = Lcmdp::from_parts_unvalidated(parts(v)).unwrap();
+            assert!(matches!(m.validate(), Err(Error::BadCost { state: 0, choice: 0, .. })));
+        }
+        assert!(Lcmdp::from_parts(parts(f64::MAX)).is_ok());
+        assert!(Lcmdp::from_parts(parts(0.0)).is_ok());
+    }
+}

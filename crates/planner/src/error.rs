@@ -47,6 +47,9 @@ pub enum Error {
         /// Which state has no region letter, or several.
         message: String,
     },
+    /// The elevation map or the label raster cannot be read (the terrain crate's error names the file and line).
+    #[error("{0}")]
+    Map(terrain::Error),
     /// The terrain map, raster or world is malformed.
     #[error("{file}{}: {source}", field.as_ref().map(|f| format!(": {f}")).unwrap_or_default())]
     Terrain {

@@ -409,8 +409,7 @@ fn build_terrain(exp: &Experiment, t: &crate::experiment::TerrainConfig) -> Resu
         let field = Some(field.to_string());
         move |source| Error::Terrain { file, field, source }
     };
-    let map_file = t.map.display().to_string();
-    let mut grid = Grid::read_asc(&t.map).map_err(|source| Error::Terrain { file: map_file, field: None, source })?;
+    let mut grid = Grid::read_asc(&t.map).map_err(Error::Map)?;
     if let Some(w) = t.window {
         grid = grid.window(w.row, w.col, w.rows, w.cols).map_err(at("terrain.window"))?;
     }
@@ -425,8 +424,7 @@ fn build_terrain(exp: &Experiment, t: &crate::experiment::TerrainConfig) -> Resu
     let raster = match &t.label_raster {
         None => None,
         Some(p) => {
-            let raster_file = p.display().to_string();
-            let grid = Grid::read_asc(p).map_err(|source| Error::Terrain { file: raster_file, field: None, source })?;
+            let grid = Grid::read_asc(p).map_err(Error::Map)?;
             let mut codes = Vec::new();
             for (k, &letter) in &t.label_codes {
                 let code: i64 = k.parse().map_err(|_| Error::Field {

@@ -31,10 +31,65 @@ pub struct Grid {
     values: Vec<Option<f64>>,
 }
 
+/// Kind of a file that is not a regular file, for error messages.
+fn file_kind(ft: std::fs::FileType) -> &'static str {
+    if ft.is_dir() {
+        return "a directory";
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt as _;
+        if ft.is_char_device() {
+            return "a character device";
+        } else if ft.is_block_device() {
+            return "a block device";
+        } else if ft.is_fifo() {
+            return "a fifo";
+        } else if ft.is_socket() {
+            return "a socket";
+        }
+    }
+    "a special file"
+}
+
+/// The bytes of the regular file at `path`, at most `limit` of them: anything else (a directory, a device, a
+/// fifo, a file larger than `limit`) is refused before reading (the size is checked again while reading, for
+/// files that grow).
+fn read_bounded(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::Read as _;
+    let invalid = |msg: String| std::io::Error::new(std::io::ErrorKind::InvalidInput, msg);
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(invalid(format!("is {}, expected a regular file", file_kind(meta.file_type()))));
+    }
+    if meta.len() > limit {
+        return Err(invalid(format!("the file has {} bytes, more than the limit of {limit} bytes", meta.len())));
+    }
+    let f = std::fs::File::open(path)?;
+    // The open file must still be a regular file (the path may have been swapped since the check).
+    let meta = f.metadata()?;
+    if !meta.is_file() {
+        return Err(invalid(format!("is {}, expected a regular file", file_kind(meta.file_type()))));
+    }
+    let mut bytes = Vec::with_capacity(usize::try_from(meta.len().min(limit)).unwrap_or(0));
+    f.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(invalid(format!("the file is larger than the limit of {limit} bytes")));
+    }
+    Ok(bytes)
+}
+
 /// Header keys of an ESRI ASCII grid, as they are matched (case-insensitively).
 const HEADER_KEYS: &str = "ncols, nrows, xllcorner, xllcenter, yllcorner, yllcenter, cellsize, dx, dy, nodata_value";
 
 impl Grid {
+    /// The largest `.asc` file [`Grid::read_asc`] reads: 2 GiB. Larger files are refused before reading.
+    pub const MAX_ASC_BYTES: u64 = 2 << 30;
+
+    /// The most cells (`nrows * ncols`) an `.asc` header may declare: 25,000,000, the planner's limit on grid
+    /// sizes (`MAX_GRID_CELLS`) too. Larger headers are refused before any allocation.
+    pub const MAX_ASC_CELLS: usize = 25_000_000;
+
     /// A grid with square cells of `cellsize` and its lower-left corner at the origin.
     ///
     /// # Errors
@@ -174,11 +229,15 @@ impl Grid {
     /// Reads an ESRI ASCII grid (`.asc`) file. See [`Grid::parse_asc`] for the format.
     ///
     /// # Errors
-    /// [`Error::Io`] if the file cannot be read, [`Error::Asc`] (with file and line) if it is malformed.
+    /// [`Error::Io`] if the file cannot be read, is not a regular file (a directory, a device, a fifo), is
+    /// larger than [`Grid::MAX_ASC_BYTES`] (all refused before reading) or is not UTF-8; [`Error::Asc`] (with file and line) if it is malformed.
     pub fn read_asc(path: &Path) -> Result<Self, Error> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| Error::Io { file: path.display().to_string(), source })?;
-        Grid::parse_asc(&text, &path.display().to_string())
+        let file = path.display().to_string();
+        let io_err = |source| Error::Io { file: file.clone(), source };
+        let bytes = read_bounded(path, Self::MAX_ASC_BYTES).map_err(io_err)?;
+        let text = String::from_utf8(bytes)
+            .map_err(|_| io_err(std::io::Error::new(std::io::ErrorKind::InvalidData, "the file is not valid UTF-8")))?;
+        Grid::parse_asc(&text, &file)
     }
 
     /// Parses the text of an ESRI ASCII grid; `file` names it in error messages.
@@ -190,13 +249,17 @@ impl Grid {
     ///
     /// # Errors
     /// [`Error::Asc`] naming the line: an unknown, repeated or missing header key, a bad header value, a value
-    /// that is not a finite number, too few or too many values.
+    /// that is not a finite number, too few or too many values; a header declaring more than
+    /// [`Grid::MAX_ASC_CELLS`] cells, or more cells than the text can hold (at least two bytes per value), is
+    /// refused at the later of its `ncols` / `nrows` lines before anything of the declared size is allocated.
     pub fn parse_asc(text: &str, file: &str) -> Result<Self, Error> {
         let err = |line: usize, msg: String| Error::Asc { file: file.to_string(), line, msg };
         let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l)).peekable();
         let (mut ncols, mut nrows, mut nodata) = (None, None, None);
         let (mut x, mut y, mut cellsize, mut dx, mut dy) = (None, None, None, None, None);
         let mut last_header_line = 0;
+        // The line of the later of `ncols` / `nrows`, named by size errors.
+        let mut size_line = 0;
         // Header: lines whose first token is not a number.
         while let Some(&(no, line)) = lines.peek() {
             let mut tokens = line.split_ascii_whitespace();
@@ -237,8 +300,11 @@ impl Grid {
             };
             let lower = key.to_ascii_lowercase();
             let slot_filled = match lower.as_str() {
-                "ncols" => ncols.replace(positive_int()?).is_some(),
-                "nrows" => nrows.replace(positive_int()?).is_some(),
+                "ncols" | "nrows" => {
+                    size_line = size_line.max(no);
+                    let slot = if lower == "ncols" { &mut ncols } else { &mut nrows };
+                    slot.replace(positive_int()?).is_some()
+                }
                 "xllcorner" | "xllcenter" => x.replace((number(key)?, lower == "xllcenter")).is_some(),
                 "yllcorner" | "yllcenter" => y.replace((number(key)?, lower == "yllcenter")).is_some(),
                 "cellsize" => cellsize.replace(positive(key)?).is_some(),
@@ -266,7 +332,29 @@ impl Grid {
         let xll = if x_centre { x - 0.5 * cw } else { x };
         let yll = if y_centre { y - 0.5 * ch } else { y };
 
-        let expected = nrows.checked_mul(ncols).ok_or_else(|| err(data_line, "nrows x ncols overflows".into()))?;
+        let cells = (ncols as u128) * (nrows as u128);
+        if cells > Self::MAX_ASC_CELLS as u128 {
+            return Err(err(
+                size_line,
+                format!(
+                    "ncols x nrows = {ncols} x {nrows} = {cells} cells is more than the limit of {}",
+                    Self::MAX_ASC_CELLS
+                ),
+            ));
+        }
+        let expected = cells as usize;
+        // Each value takes at least two bytes of text (a digit and a separator): a header declaring more cells
+        // than that is refused, with the number of values the file does have, before the allocation.
+        if expected > text.len() / 2 + 1 {
+            let found: usize = lines.clone().map(|(_, l)| l.split_ascii_whitespace().count()).sum();
+            return Err(err(
+                size_line,
+                format!(
+                    "the header declares {expected} cells ({nrows} rows x {ncols} columns) but the file has only \
+                     {found} values"
+                ),
+            ));
+        }
         let mut values = Vec::with_capacity(expected);
         let mut last_line = data_line;
         for (no, line) in lines {

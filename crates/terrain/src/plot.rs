@@ -133,7 +133,7 @@ impl MapFigure<'_> {
     fn cell_colour(&self, i: usize, elev: (f64, f64), risk: (f64, f64)) -> [u8; 3] {
         let shade = self.shade[i];
         let Some(h) = self.grid.values()[i] else { return [NO_DATA.0, NO_DATA.1, NO_DATA.2] };
-        let t = |v: f64, (lo, hi): (f64, f64)| if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
+        let t = fraction;
         match self.layer {
             Layer::Terrain => shaded(ramp(&TERRAIN_STOPS, t(h, elev)), shade, 0.55),
             Layer::Trajectories(..) => {
@@ -193,7 +193,7 @@ impl Figure for MapFigure<'_> {
             .draw()?;
 
         // The raster, at the plotting area's pixel size.
-        let elev = self.grid.min_max().unwrap_or((0.0, 1.0));
+        let elev = finite_range_of(self.grid.values().iter().flatten().copied());
         let risk = self.layout().map_or((0.0, 1.0), |w| finite_range(w.risk_map()));
         let (pw, ph) = chart.plotting_area().dim_in_pixel();
         let (pw, ph) = (pw.max(1), ph.max(1));
@@ -352,17 +352,81 @@ fn colour_bar<DB: DrawingBackend>(
     (lo, hi): (f64, f64),
     label: &str,
 ) -> Result<(), DrawError> {
-    let decimals = if hi - lo < 0.1 {
+    let span = safe_span(lo, hi);
+    let decimals = if span < 0.1 {
         3
-    } else if hi - lo < 10.0 {
+    } else if span < 10.0 {
         2
     } else {
         0
     };
-    colour_bar_with(area, stops, (lo, hi), label, &|v| format!("{v:.decimals$}"))
+    let fmt = |v: &f64| {
+        if v.abs() >= 1e7 { format!("{v:.2e}") } else { format!("{:.decimals$}", v + 0.0) }
+    };
+    colour_bar_with(area, stops, (lo, hi), label, &fmt)
+}
+
+/// At most this many ticks on an axis computed by [`axis_ticks`].
+const MAX_TICKS: usize = 8;
+
+/// `hi - lo` without overflow: the difference scaled by the larger magnitude, scaled back, so that it is
+/// `f64::MAX` rather than infinite for `-1e308..1e308` (NaN if either end is not finite).
+fn safe_span(lo: f64, hi: f64) -> f64 {
+    if !(lo.is_finite() && hi.is_finite()) {
+        return f64::NAN;
+    }
+    let s = lo.abs().max(hi.abs());
+    if s == 0.0 {
+        return 0.0;
+    }
+    ((hi / s - lo / s) * s).clamp(-f64::MAX, f64::MAX)
+}
+
+/// Where `v` lies in `lo..=hi`, as a fraction (0.5 if the range is empty or not finite), computed on values
+/// scaled by the largest magnitude, so that it cannot overflow.
+fn fraction(v: f64, (lo, hi): (f64, f64)) -> f64 {
+    let s = lo.abs().max(hi.abs()).max(v.abs());
+    if !(s.is_finite() && s > 0.0) {
+        return 0.5;
+    }
+    let (v, lo, hi) = (v / s, lo / s, hi / s);
+    if hi > lo { (v - lo) / (hi - lo) } else { 0.5 }
+}
+
+/// Tick values for an axis over `lo..=hi`: at most [`MAX_TICKS`] multiples of a round step (1, 2, 2.5 or 5
+/// times a power of ten), finite, increasing. A single tick (`lo`, or none if `lo` is not finite) when the
+/// range is empty, not finite, or too narrow for distinct ticks at `f64` precision.
+fn axis_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let single = if lo.is_finite() { vec![lo] } else { vec![] };
+    if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+        return single;
+    }
+    // Work on values scaled by the largest magnitude (in [-1, 1]): nothing can overflow.
+    let s = lo.abs().max(hi.abs());
+    let (a, b) = (lo / s, hi / s);
+    if b - a < 1e-12 {
+        return single;
+    }
+    // A round step in the values' units: at most 2 * f64::MAX / 7 before rounding, so finite.
+    let mut step = nice_width((b - a) / (MAX_TICKS - 1) as f64 * s);
+    let mut ticks = Vec::new();
+    for _ in 0..4 {
+        let (k0, k1) = ((lo / step).ceil(), (hi / step).floor());
+        if step.is_finite() && k1 - k0 + 1.0 <= MAX_TICKS as f64 {
+            ticks = (0..=(k1 - k0).max(-1.0) as i64).map(|i| (k0 + i as f64) * step).collect();
+            break;
+        }
+        step = nice_width(step * 1.5);
+    }
+    ticks.retain(|t: &f64| t.is_finite());
+    ticks.dedup();
+    if ticks.is_empty() { single } else { ticks }
 }
 
 /// [`colour_bar`] with the tick labels written by `fmt`.
+///
+/// The bar is drawn on a normalised axis (`0..1`) and its ticks ([`axis_ticks`]) are placed by hand, so that
+/// any finite range, however large or small, draws in bounded time.
 fn colour_bar_with<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     stops: &[(f64, [u8; 3])],
@@ -370,18 +434,15 @@ fn colour_bar_with<DB: DrawingBackend>(
     label: &str,
     fmt: &dyn Fn(&f64) -> String,
 ) -> Result<(), DrawError> {
-    let hi = if hi > lo { hi } else { lo + 1.0 };
     let (bar_area, _) = area.split_horizontally(140);
     let mut chart = ChartBuilder::on(&bar_area)
         .set_label_area_size(LabelAreaPosition::Right, 92)
-        .build_cartesian_2d(0.0..1.0, lo..hi)?;
+        .build_cartesian_2d(0.0..1.0, 0.0..1.0)?;
     chart
         .configure_mesh()
         .disable_mesh()
         .disable_x_axis()
-        .y_labels(8)
-        .label_style((FAMILY, 17))
-        .y_label_formatter(fmt)
+        .y_labels(0)
         .y_desc(label)
         .axis_desc_style((FAMILY, 19))
         .draw()?;
@@ -394,10 +455,20 @@ fn colour_bar_with<DB: DrawingBackend>(
             buf.extend_from_slice(&rgb);
         }
     }
-    if let Some(img) = BitMapElement::with_owned_buffer((0.0, hi), (pw, ph), buf) {
+    if let Some(img) = BitMapElement::with_owned_buffer((0.0, 1.0), (pw, ph), buf) {
         chart.draw_series(std::iter::once(img))?;
     }
-    chart.draw_series(std::iter::once(Rectangle::new([(0.0, lo), (1.0, hi)], BLACK.stroke_width(1))))?;
+    chart.draw_series(std::iter::once(Rectangle::new([(0.0, 0.0), (1.0, 1.0)], BLACK.stroke_width(1))))?;
+    let font = TextStyle::from((FAMILY, 17).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+    let ticks = axis_ticks(lo, hi);
+    for t in &ticks {
+        let f = if ticks.len() == 1 { 0.5 } else { fraction(*t, (lo, hi)).clamp(0.0, 1.0) };
+        chart.plotting_area().draw(
+            &(EmptyElement::at((1.0, f))
+                + PathElement::new(vec![(0, 0), (6, 0)], BLACK.stroke_width(1))
+                + Text::new(fmt(t), (10, 0), font.clone())),
+        )?;
+    }
     Ok(())
 }
 
@@ -448,9 +519,13 @@ pub fn region_colour(letter: u8) -> RGBColor {
 }
 
 fn finite_range(v: &[f64]) -> (f64, f64) {
-    v.iter()
-        .filter(|x| x.is_finite())
-        .fold(None, |acc: Option<(f64, f64)>, &x| match acc {
+    finite_range_of(v.iter().copied())
+}
+
+/// The smallest and largest finite values, `(0, 1)` if there is none.
+fn finite_range_of(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    v.filter(|x| x.is_finite())
+        .fold(None, |acc: Option<(f64, f64)>, x| match acc {
             None => Some((x, x)),
             Some((lo, hi)) => Some((lo.min(x), hi.max(x))),
         })
@@ -857,15 +932,18 @@ fn bin(samples: &[f64]) -> (f64, f64, Vec<usize>) {
         let m = nice_width((hi - lo + step) / step / target).ceil().max(1.0);
         (lo - step / 2.0, m * step)
     } else if hi > lo {
-        let w = nice_width((hi - lo) / target);
+        let w = nice_width(safe_span(lo, hi) / target);
         ((lo / w).floor() * w, w)
     } else {
         (lo - 0.5, 0.1)
     };
-    let n = (((hi - start) / width).floor() as usize + 1).max(1);
+    // Bin indices from values divided by the width first, so that no difference overflows; at most 4 times
+    // the target number of bins whatever rounding does.
+    let index = |v: f64| (v / width - start / width).floor().max(0.0);
+    let n = (index(hi) + 1.0).clamp(1.0, 4.0 * target) as usize;
     let mut counts = vec![0; n];
     for &v in samples {
-        counts[(((v - start) / width).floor().max(0.0) as usize).min(n - 1)] += 1;
+        counts[(index(v) as usize).min(n - 1)] += 1;
     }
     (start, width, counts)
 }
@@ -981,14 +1059,17 @@ fn short(v: f64) -> String {
     if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
 }
 
+/// The largest magnitude of a sample or bound of [`plot_histograms`]: axes over wider ranges would overflow.
+const MAX_HIST_VALUE: f64 = 1e300;
+
 /// Histograms of samples (for example a cost per simulated trajectory), one panel per series, stacked:
 /// `(name, samples, bound)`; the mean is drawn as a dashed black line and the bound, if any (a bound on the
 /// mean, drawn where it lies), as a red line. Integer-valued samples (path lengths) get integer-aligned bins.
 /// Writes `stem.png` and `stem.svg`.
 ///
 /// # Errors
-/// [`Error::Plot`] if there is no series, a series has no sample, a sample or a bound is not finite (naming
-/// the series and the sample), or if a file cannot be drawn or written.
+/// [`Error::Plot`] if there is no series, a series has no sample, a sample or a bound is not finite or
+/// beyond `1e300` in magnitude (naming the series and the sample), or if a file cannot be drawn or written.
 pub fn plot_histograms(
     title: &str,
     series: &[(&str, &[f64], Option<f64>)],
@@ -1008,6 +1089,17 @@ pub fn plot_histograms(
         }
         if let Some(b) = bound.filter(|b| !b.is_finite()) {
             return Err(bad(format!("series '{name}' has bound {b}, expected a finite number")));
+        }
+        if let Some(i) = samples.iter().position(|v| v.abs() > MAX_HIST_VALUE) {
+            return Err(bad(format!(
+                "series '{name}' sample {i} is {:e}, expected at most 1e300 in magnitude (the axis would overflow)",
+                samples[i]
+            )));
+        }
+        if let Some(b) = bound.filter(|b| b.abs() > MAX_HIST_VALUE) {
+            return Err(bad(format!(
+                "series '{name}' has bound {b:e}, expected at most 1e300 in magnitude (the axis would overflow)"
+            )));
         }
         let (start, width, counts) = bin(samples);
         let mean = samples.iter().sum::<f64>() / samples.len() as f64;
@@ -1044,9 +1136,14 @@ fn log_tick(v: f64) -> String {
 
 /// The decade-aligned range `[10^floor(log10 lo), 10^ceil(log10 hi)]` (one more decade each side if it
 /// would be empty).
+///
+/// The decades are clamped to `1e-307..=1e308` (normal, finite `f64`), so that the axis stays finite even
+/// for points near the ends of the `f64` range (those beyond are clipped).
 fn decades(lo: f64, hi: f64) -> (f64, f64) {
     let (a, b) = (lo.log10().floor(), hi.log10().ceil());
     let (a, b) = if a < b { (a, b) } else { (a - 1.0, b + 1.0) };
+    let (a, b) = (a.clamp(-307.0, 307.0), b.clamp(-306.0, 308.0));
+    let b = if b > a { b } else { a + 1.0 };
     (10f64.powf(a), 10f64.powf(b))
 }
 
@@ -1463,7 +1560,66 @@ mod tests {
         assert!(err.contains("series 'x' sample 1 is inf"), "{err}");
         let err = plot_histograms("t", &[("x", &[1.0], Some(f64::NAN))], &dir.join("e")).unwrap_err().to_string();
         assert!(err.contains("series 'x' has bound NaN"), "{err}");
+        let err = plot_histograms("t", &[("x", &[1.0, -1e308], None)], &dir.join("e")).unwrap_err().to_string();
+        assert!(err.contains("series 'x' sample 1 is -1e308, expected at most 1e300 in magnitude"), "{err}");
+        let err = plot_histograms("t", &[("x", &[1.0], Some(1e308))], &dir.join("e")).unwrap_err().to_string();
+        assert!(err.contains("series 'x' has bound 1e308, expected at most 1e300"), "{err}");
+        // The widest accepted range bins and draws quickly; binning is bounded even far beyond it.
+        let t = std::time::Instant::now();
+        let files = plot_histograms("t", &[("x", &[-1e300, 1e300], Some(0.0))], &dir.join("wide")).unwrap();
+        assert!(files.iter().all(|f| std::fs::metadata(f).is_ok_and(|m| m.len() > 1_000)), "{files:?}");
+        assert!(t.elapsed().as_secs_f64() < 2.0, "{:?}", t.elapsed());
+        for v in [vec![-1e308, 1e308, 0.0], vec![1e308; 3]] {
+            let (start, width, c) = bin(&v);
+            assert!(start.is_finite() && width.is_finite() && width > 0.0 && (1..=240).contains(&c.len()), "{v:?}");
+            assert_eq!(c.iter().sum::<usize>(), v.len());
+        }
         let _ = std::fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn extreme_elevations_draw_in_bounded_time() {
+        // Ranges that overflow (-1e308..1e308), that are empty (all equal, also at 1e308), and huge but finite.
+        let grids = [
+            vec![vec![Some(1e308), Some(-1e308)], vec![Some(-1e308), Some(1e308)]],
+            vec![vec![Some(5.0), Some(5.0)], vec![Some(5.0), Some(5.0)]],
+            vec![vec![Some(1e308), Some(1e308)], vec![Some(1e308), Some(1e308)]],
+            vec![vec![Some(-1.7e308), Some(0.0)], vec![Some(3.0), Some(1.7e308)]],
+            vec![vec![Some(1e308), Some(1e308 * (1.0 + 1e-15))], vec![Some(1e308), None]],
+        ];
+        let dir = out_dir("extreme");
+        for (k, rows) in grids.iter().enumerate() {
+            let g = Grid::from_rows(rows, 10.0).unwrap();
+            let t = std::time::Instant::now();
+            let files = plot_terrain(&g, &dir.join(format!("terrain{k}"))).unwrap();
+            assert!(t.elapsed().as_secs_f64() < 1.0, "grid {k}: {:?}", t.elapsed());
+            check_files(&files, 1_000);
+        }
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn axis_ticks_are_bounded_and_finite() {
+        let check = |lo: f64, hi: f64| {
+            let t = axis_ticks(lo, hi);
+            assert!(!t.is_empty() && t.len() <= MAX_TICKS, "{lo}..{hi}: {t:?}");
+            assert!(t.iter().all(|v| v.is_finite()) && t.windows(2).all(|w| w[0] < w[1]), "{lo}..{hi}: {t:?}");
+            t
+        };
+        assert_eq!(check(0.0, 10.0), vec![0.0, 2.0, 4.0, 6.0, 8.0, 10.0]);
+        assert_eq!(check(-1e308, 1e308).len(), 5);
+        assert_eq!(check(-f64::MAX, f64::MAX).len(), 3);
+        assert_eq!(check(1e308, 1e308), vec![1e308]);
+        assert_eq!(check(1e308, 1e308 * (1.0 + 1e-15)), vec![1e308]);
+        assert_eq!(check(3.0, 3.0), vec![3.0]);
+        check(1e-300, 2e-300);
+        check(-5e-324, 5e-324);
+        assert_eq!(axis_ticks(f64::NAN, 1.0), Vec::<f64>::new());
+        assert_eq!(axis_ticks(0.0, f64::INFINITY), vec![0.0]);
+        assert_eq!(safe_span(-1e308, 1e308), f64::MAX);
+        assert_eq!(fraction(0.0, (-1e308, 1e308)), 0.5);
+        assert_eq!(fraction(1e308, (-1e308, 1e308)), 1.0);
+        assert_eq!(fraction(2.0, (2.0, 2.0)), 0.5);
     }
 
     #[test]
@@ -1477,6 +1633,10 @@ mod tests {
         assert_eq!(log_tick(0.001), "1e-3");
         assert_eq!(decades(1527.0, 1.2e6), (1e3, 1e7));
         assert_eq!(decades(10.0, 10.0), (1.0, 100.0));
+        // Clamped to finite, normal decades at the ends of the f64 range.
+        assert_eq!(decades(1e-320, f64::MAX), (1e-307, 1e308));
+        assert_eq!(decades(f64::MAX, f64::MAX), (1e307, 1e308));
+        assert_eq!(decades(5e-324, 5e-324), (1e-307, 1e-306));
     }
 
     #[test]

@@ -44,8 +44,14 @@ impl Default for RiskModel {
     }
 }
 
+/// The largest risk cost a move may get, `risk_scale * p_max`: far beyond any meaningful scale, and small
+/// enough that sums of costs over any number of moves a planner or simulation meets (and their squares, in
+/// statistics) stay finite.
+pub const MAX_RISK_COST: f64 = 1e100;
+
 impl RiskModel {
-    /// Checks the parameters: `0 <= p_min <= p_max < 1`, `gain >= 0`, `risk_scale >= 0`, all finite.
+    /// Checks the parameters: `0 <= p_min <= p_max < 1`, `gain >= 0`, `risk_scale >= 0`, all finite, and
+    /// `risk_scale * p_max <= MAX_RISK_COST` (so that no risk cost, nor a sum of them, overflows).
     ///
     /// # Errors
     /// [`Error::Config`] naming the parameter and the range expected.
@@ -65,13 +71,24 @@ impl RiskModel {
         if !(self.risk_scale.is_finite() && self.risk_scale >= 0.0) {
             return bad("risk_scale", self.risk_scale, "a finite number >= 0");
         }
+        let top = self.risk_scale * self.p_max;
+        if !(top.is_finite() && top <= MAX_RISK_COST) {
+            return bad(
+                "risk_scale",
+                self.risk_scale,
+                "a number with risk_scale * p_max <= 1e100 (risk costs overflow)",
+            );
+        }
         Ok(())
     }
 
     /// The failure probability of a move that changes elevation by `dh` metres over `run` metres.
     #[inline]
     pub fn p_fail(&self, dh: f64, run: f64) -> f64 {
-        (self.p_min + self.gain * dh.abs() / run).min(self.p_max)
+        // `gain = 0` ignores the slope even if it overflowed to infinity (0 * inf would be NaN); a NaN or
+        // infinite grade otherwise saturates at `p_max`.
+        let slope = if self.gain > 0.0 { self.gain * dh.abs() / run } else { 0.0 };
+        (self.p_min + slope).min(self.p_max)
     }
 
     /// The risk cost of a move that fails with probability `p_fail`.
@@ -108,5 +125,34 @@ mod tests {
         let e = RiskModel { risk_scale: f64::NAN, ..Default::default() }.validate().unwrap_err().to_string();
         assert!(e.contains("risk_scale is NaN"), "{e}");
         assert!(RiskModel::default().validate().is_ok());
+        for v in [f64::INFINITY, f64::NEG_INFINITY] {
+            let e = RiskModel { risk_scale: v, ..Default::default() }.validate().unwrap_err().to_string();
+            assert!(e.contains(&format!("risk_scale is {v}")), "{e}");
+            let e = RiskModel { gain: v, ..Default::default() }.validate().unwrap_err().to_string();
+            assert!(e.contains(&format!("gain is {v}")), "{e}");
+        }
+        for field in ["p_min", "p_max"] {
+            let mut m = RiskModel::default();
+            *(if field == "p_min" { &mut m.p_min } else { &mut m.p_max }) = f64::NAN;
+            let e = m.validate().unwrap_err().to_string();
+            assert!(e.contains(&format!("{field} is NaN")), "{e}");
+        }
+    }
+
+    #[test]
+    fn risk_scales_whose_costs_overflow_are_rejected() {
+        let e = RiskModel { risk_scale: 1e308, ..Default::default() }.validate().unwrap_err().to_string();
+        // (The value is written in full, 309 digits, by the error's Display.)
+        assert!(e.starts_with("world config: risk model: risk_scale is 1000"), "{e}");
+        assert!(e.ends_with(", expected a number with risk_scale * p_max <= 1e100 (risk costs overflow)"), "{e}");
+        assert!(RiskModel { risk_scale: f64::MAX, ..Default::default() }.validate().is_err());
+        // The bound is on the largest cost: 2e100 * p_max 0.5 = 1e100 passes.
+        let m = RiskModel { risk_scale: 2e100, ..Default::default() };
+        assert!(m.validate().is_ok());
+        assert!(m.risk_cost(m.p_fail(1e308, 1.0)).is_finite());
+        // Overflowing slopes saturate (or are ignored with gain 0) instead of giving NaN.
+        assert_eq!(m.p_fail(f64::INFINITY, 1.0), 0.5);
+        assert_eq!(m.p_fail(f64::NAN, 1.0), 0.5);
+        assert_eq!(RiskModel { gain: 0.0, ..m }.p_fail(f64::INFINITY, 1.0), 0.01);
     }
 }

@@ -555,6 +555,26 @@ mod tests {
         assert!(build_world(&g, &cfg).unwrap_err().to_string().contains("cell size is 0 m x 1 m"));
     }
 
+    #[test]
+    fn overflowing_risk_scales_and_extreme_elevations() {
+        // A risk scale whose costs (or sums of them) would overflow is a config error naming the field.
+        let g = Grid::from_rows(&[vec![Some(1e308), Some(-1e308)], vec![Some(-1e308), Some(1e308)]], 10.0).unwrap();
+        let mut cfg = WorldConfig::new(Cell::new(0, 0), Rect::cell(Cell::new(1, 1)));
+        cfg.risk.risk_scale = 1e308;
+        let err = build_world(&g, &cfg).unwrap_err().to_string();
+        assert!(err.contains("risk model: risk_scale is 1000") && err.contains("risk_scale * p_max <= 1e100"), "{err}");
+        // Elevation differences that overflow (1e308 - -1e308 = inf) saturate at p_max: every cost is finite.
+        cfg.risk.risk_scale = 100.0;
+        let w = build_world(&g, &cfg).unwrap();
+        let risk = w.model().cost_id("risk").unwrap();
+        for c in 0..w.model().num_choices() {
+            assert_eq!(w.model().cost(ChoiceId::new(c), risk), 50.0, "choice {c}");
+        }
+        cfg.risk.gain = 0.0;
+        let w = build_world(&g, &cfg).unwrap();
+        assert!((0..w.model().num_choices()).all(|c| w.model().cost(ChoiceId::new(c), risk) == 1.0));
+    }
+
     /// Scale check: the shipped map resampled to 1000 x 1000 cells gives 10^6 states and, with four moves
     /// except on the border, about 4 * 10^6 choices (under a second even in the dev profile).
     #[test]

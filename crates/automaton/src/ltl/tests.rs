@@ -74,8 +74,11 @@ fn keywords_and_propositions() {
 fn parse_errors_give_the_column_and_what_was_expected() {
     let operand = "expected a proposition, `true`, `false`, `!`, `X`, `F`, `G` or `(`";
     assert_eq!(parse_err(""), (1, format!("{operand}, found the end of the formula")));
-    assert_eq!(parse_err("F"), (2, format!("{operand}, found the end of the formula")));
-    assert_eq!(parse_err("a U U b"), (5, format!("{operand}, found `U`")));
+    let hint = "; 'F' is an operator; a proposition named F must be quoted as \"F\" (the operator letters are X, F, \
+                G, U, W and R)";
+    assert_eq!(parse_err("F"), (2, format!("{operand}, found the end of the formula{hint}")));
+    let (col, msg) = parse_err("a U U b");
+    assert!(col == 5 && msg.starts_with(&format!("{operand}, found `U`; 'U' is an operator")), "{msg}");
     assert_eq!(parse_err("& a"), (1, format!("{operand}, found `&`")));
     let (col, msg) = parse_err("a b");
     assert_eq!(col, 3);
@@ -108,10 +111,62 @@ fn nesting_is_limited_instead_of_overflowing_the_stack() {
     assert!(Ltl::parse(&deep(200)).is_ok());
     assert!(parse_err(&deep(MAX_DEPTH + 1)).1.contains("nests more than 256"));
     assert!(parse_err(&format!("{}a", "!".repeat(300))).1.contains("nests more than 256"));
-    assert!(parse_err(&vec!["a"; 300].join(" & ")).1.contains("nests more than 256"));
-    assert!(parse_err(&vec!["a"; 300].join(" U ")).1.contains("nests more than 256"));
-    assert!(parse_err(&vec!["a"; 300].join(" -> ")).1.contains("nests more than 256"));
-    assert!(Ltl::parse(&vec!["a"; 200].join(" | ")).is_ok());
+    // Flat chains of binary operators are no nesting: they parse iteratively.
+    for op in [" & ", " | ", " U ", " W ", " R ", " -> ", " && "] {
+        let f = Ltl::parse(&vec!["a"; 300].join(op)).unwrap_or_else(|e| panic!("{op}: {e}"));
+        // The balanced associative chains round-trip through their (fully parenthesised) printed form.
+        if matches!(op, " & " | " | " | " && ") {
+            assert_eq!(Ltl::parse(&f.to_string()).unwrap(), f, "{op}");
+        }
+    }
+    // Long associative chains are balanced: 100000 terms, a tree of height about 17.
+    let big = Ltl::parse(&vec!["a"; 100_000].join(" & ")).unwrap();
+    assert!(big.holds(&[["a"]], 0));
+    // Right-associative chains are genuinely as high as they are long, up to MAX_HEIGHT.
+    let e = parse_err(&vec!["a"; MAX_HEIGHT + 1].join(" U ")).1;
+    assert!(e.contains("syntax tree is more than 1024 levels high"), "{e}");
+    assert!(Ltl::parse(&vec!["a"; MAX_HEIGHT].join(" U ")).is_ok());
+    // Nesting inside a flat chain still counts.
+    let nested = format!("{}a{}", "(a & ".repeat(300), ")".repeat(300));
+    assert!(parse_err(&nested).1.contains("nests more than 256"));
+}
+
+#[test]
+fn long_flat_chains_build_dfas() {
+    let alphabet = [vec!["a".to_owned()], vec!["b".to_owned()]];
+    for op in [" & ", " | ", " U "] {
+        let dfa = Dfa::from_ltl(&vec!["a"; 300].join(op), &alphabet).unwrap();
+        assert_eq!(dfa, Dfa::from_ltl("a", &alphabet).unwrap(), "{op}");
+    }
+    // A chain as high as allowed still builds on a test thread's stack.
+    let dfa = Dfa::from_ltl(&vec!["a"; MAX_HEIGHT - 1].join(" U ").replace("a U a U", "b U a U"), &alphabet);
+    assert!(dfa.is_ok(), "{dfa:?}");
+}
+
+#[test]
+fn operator_letters_as_propositions_get_a_hint_and_can_be_quoted() {
+    let hint = |c: char| format!("'{c}' is an operator; a proposition named {c} must be quoted as \"{c}\"");
+    for (text, c) in [("F & A", 'F'), ("A U F", 'F'), ("A & U", 'U'), ("G", 'G'), ("(X) & A", 'X'), ("W | A", 'W')] {
+        let e = parse_err(text).1;
+        assert!(e.contains(&hint(c)) && e.contains("X, F, G, U, W and R"), "{text}: {e}");
+    }
+    // No hint when the operator is plainly an operator.
+    assert!(!parse_err("a U").1.contains("quoted"));
+    // Quoted names are propositions, whatever they spell.
+    let f = Ltl::parse("\"F\" & F A").unwrap();
+    assert_eq!(
+        f,
+        Ltl::And(Box::new(Ltl::Prop("F".into())), Box::new(Ltl::Eventually(Box::new(Ltl::Prop("A".into())))))
+    );
+    assert_eq!(f.to_string(), "(\"F\" & F A)");
+    assert_eq!(Ltl::parse(&f.to_string()).unwrap(), f);
+    assert_eq!(Ltl::parse("\"a b\" U \"true\"").unwrap().props(), ["a b", "true"]);
+    let alphabet = [vec!["F".to_owned()], vec!["A".to_owned()]];
+    let dfa = Dfa::from_ltl("\"F\" U A", &alphabet).unwrap();
+    let (f_, a) = (Letter::new(0), Letter::new(1));
+    assert!(dfa.accepts(&[f_, f_, a]) && !dfa.accepts(&[f_]));
+    assert!(parse_err("\"F").1.contains("unterminated quoted proposition"));
+    assert!(parse_err("\"\" & a").1.contains("empty quoted proposition"));
 }
 
 #[test]
