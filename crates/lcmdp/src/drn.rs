@@ -148,55 +148,6 @@ pub fn parse_drn(text: &str, file_name: &str, options: &DrnOptions) -> Result<Lc
 /// The largest DRN file [`read_drn`] reads: 4 GiB. Larger files are refused before reading.
 pub const MAX_DRN_BYTES: u64 = 4 << 30;
 
-/// Kind of a file that is not a regular file, for error messages.
-fn file_kind(ft: std::fs::FileType) -> &'static str {
-    if ft.is_dir() {
-        return "a directory";
-    }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt as _;
-        if ft.is_char_device() {
-            return "a character device";
-        } else if ft.is_block_device() {
-            return "a block device";
-        } else if ft.is_fifo() {
-            return "a fifo";
-        } else if ft.is_socket() {
-            return "a socket";
-        }
-    }
-    "a special file"
-}
-
-/// The bytes of the regular file at `path`, at most `limit` of them: anything else (a directory, a device, a
-/// fifo, a file larger than `limit`) is refused before reading (the size is checked again while reading, for
-/// files that grow).
-fn read_bounded(path: &Path, limit: u64) -> io::Result<Vec<u8>> {
-    use io::Read as _;
-    let invalid = |msg: String| io::Error::new(io::ErrorKind::InvalidInput, msg);
-    let too_big = || invalid(format!("the file is larger than the limit of {limit} bytes"));
-    let meta = std::fs::metadata(path)?;
-    if !meta.is_file() {
-        return Err(invalid(format!("is {}, expected a regular file", file_kind(meta.file_type()))));
-    }
-    if meta.len() > limit {
-        return Err(invalid(format!("the file has {} bytes, more than the limit of {limit} bytes", meta.len())));
-    }
-    let f = std::fs::File::open(path)?;
-    // The open file must still be a regular file (the path may have been swapped since the check).
-    let meta = f.metadata()?;
-    if !meta.is_file() {
-        return Err(invalid(format!("is {}, expected a regular file", file_kind(meta.file_type()))));
-    }
-    let mut bytes = Vec::with_capacity(usize::try_from(meta.len().min(limit)).unwrap_or(0));
-    f.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
-    if bytes.len() as u64 > limit {
-        return Err(too_big());
-    }
-    Ok(bytes)
-}
-
 /// Reads a model from a DRN file (see [`parse_drn`]).
 ///
 /// # Errors
@@ -205,7 +156,8 @@ fn read_bounded(path: &Path, limit: u64) -> io::Result<Vec<u8>> {
 /// error of [`parse_drn`].
 pub fn read_drn(path: &Path, options: &DrnOptions) -> Result<Lcmdp, Error> {
     let file = path.display().to_string();
-    let bytes = read_bounded(path, MAX_DRN_BYTES).map_err(|source| Error::Io { file: file.clone(), source })?;
+    let bytes =
+        crate::files::read_bounded(path, MAX_DRN_BYTES).map_err(|source| Error::Io { file: file.clone(), source })?;
     let text = match String::from_utf8(bytes) {
         Ok(text) => text,
         Err(e) => {

@@ -43,6 +43,7 @@
 
 pub mod drn;
 mod error;
+pub mod files;
 mod ids;
 mod model;
 mod policy;

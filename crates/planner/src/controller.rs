@@ -250,6 +250,21 @@ impl Plan {
         let policy = self
             .policy()
             .ok_or_else(|| Error::Internal { stage: Stage::Solve, message: "the plan has no optimal policy".into() })?;
+        let (model, alphabet, specs) = self.header();
+        Ok(PolicyFile {
+            format: POLICY_FORMAT.into(),
+            version: POLICY_VERSION,
+            model,
+            alphabet,
+            specs,
+            rules: self.rules(policy),
+        })
+    }
+}
+
+impl Plan {
+    /// What policy and plans files share: the model's fingerprint, its label alphabet, the specs' DFAs.
+    fn header(&self) -> (ModelFingerprint, Vec<Vec<String>>, Vec<SpecMachine>) {
         let model = &self.model.model;
         let labels = model.labels();
         let alphabet = labels
@@ -257,19 +272,9 @@ impl Plan {
             .iter()
             .map(|set| set.iter().map(|p| labels.props()[p.as_usize()].clone()).collect())
             .collect();
-        let rules = self.rules(policy);
-        Ok(PolicyFile {
-            format: POLICY_FORMAT.into(),
-            version: POLICY_VERSION,
-            model: fingerprint(model),
-            alphabet,
-            specs: machines(self),
-            rules,
-        })
+        (fingerprint(model), alphabet, machines(self))
     }
-}
 
-impl Plan {
     /// One rule per non-goal product state that has an action under `policy`.
     fn rules(&self, policy: &Policy) -> Vec<Rule> {
         let pm = self.product.model();
@@ -301,20 +306,13 @@ impl Plan {
     /// The decomposition's answer as deterministic plans with their weights (`None` for the LP method, whose
     /// answer is not such a mixture, and without an optimal policy).
     pub fn plans_file(&self) -> Option<PlansFile> {
-        let first = self.policy_file().ok()?;
-        if self.solution.plans.is_empty() {
+        if self.policy().is_none() || self.solution.plans.is_empty() {
             return None;
         }
         let plans =
             self.solution.plans.iter().map(|(w, p)| WeightedPlan { weight: *w, rules: self.rules(p) }).collect();
-        Some(PlansFile {
-            format: PLANS_FORMAT.into(),
-            version: POLICY_VERSION,
-            model: first.model,
-            alphabet: first.alphabet,
-            specs: first.specs,
-            plans,
-        })
+        let (model, alphabet, specs) = self.header();
+        Some(PlansFile { format: PLANS_FORMAT.into(), version: POLICY_VERSION, model, alphabet, specs, plans })
     }
 }
 
@@ -446,31 +444,75 @@ impl PolicyFile {
     /// Reads a policy file.
     ///
     /// # Errors
-    /// [`Error::Read`] or [`Error::Syntax`] (not JSON, a missing key, a wrong format or version).
+    /// See [`read_file`]; a plans file is an error here.
     pub fn read(path: &Path) -> Result<PolicyFile, Error> {
-        let file = path.display().to_string();
-        let text = crate::experiment::read_text(path, MAX_POLICY_BYTES)?;
-        let syntax = |line: Option<usize>, message: String| Error::Syntax { file: file.clone(), line, message };
-        // The header first, so that a file of another format or version says so rather than "missing field".
-        #[derive(Deserialize)]
-        struct Header {
-            format: Option<String>,
-            version: Option<u32>,
+        match read_file(path)? {
+            Written::Policy(f) => Ok(f),
+            Written::Plans(_) => Err(Error::Syntax {
+                file: path.display().to_string(),
+                line: None,
+                message: format!("a plans file, expected a policy file (\"format\": \"{POLICY_FORMAT}\")"),
+            }),
         }
-        let header: Header = serde_json::from_str(&text).map_err(|e| syntax(Some(e.line()), e.to_string()))?;
-        if header.format.as_deref() != Some(POLICY_FORMAT) {
-            return Err(syntax(None, format!("not a policy file: expected \"format\": \"{POLICY_FORMAT}\"")));
-        }
-        if header.version != Some(POLICY_VERSION) {
+    }
+}
+
+/// A policy file or a plans file, as [`read_file`] found it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Written {
+    /// `lcmdp-policy`.
+    Policy(PolicyFile),
+    /// `lcmdp-plans`.
+    Plans(PlansFile),
+}
+
+/// Reads a policy or a plans file, telling them apart by their `format`.
+///
+/// # Errors
+/// [`Error::Read`] or [`Error::Syntax`]: not JSON, another format or version (said so before any missing key),
+/// a missing or malformed key.
+pub fn read_file(path: &Path) -> Result<Written, Error> {
+    let file = path.display().to_string();
+    let text = crate::experiment::read_text(path, MAX_POLICY_BYTES)?;
+    let syntax = |line: Option<usize>, message: String| Error::Syntax { file: file.clone(), line, message };
+    #[derive(Deserialize)]
+    struct Header {
+        format: Option<String>,
+        version: Option<u32>,
+    }
+    let header: Header = serde_json::from_str(&text).map_err(|e| syntax(Some(e.line()), e.to_string()))?;
+    let kind = match header.format.as_deref() {
+        Some(POLICY_FORMAT) => "policy",
+        Some(PLANS_FORMAT) => "plans",
+        _ => {
             return Err(syntax(
                 None,
-                format!(
-                    "policy file version {} is not supported; this planner reads version {POLICY_VERSION}",
-                    header.version.map_or("(none)".into(), |v| v.to_string())
-                ),
+                format!("not a policy file: expected \"format\": \"{POLICY_FORMAT}\" or \"{PLANS_FORMAT}\""),
             ));
         }
-        serde_json::from_str(&text).map_err(|e| syntax(Some(e.line()), e.to_string()))
+    };
+    if header.version != Some(POLICY_VERSION) {
+        return Err(syntax(
+            None,
+            format!(
+                "{kind} file version {} is not supported; this planner reads version {POLICY_VERSION}",
+                header.version.map_or("(none)".into(), |v| v.to_string())
+            ),
+        ));
+    }
+    let parsed = if kind == "policy" {
+        serde_json::from_str(&text).map(Written::Policy)
+    } else {
+        serde_json::from_str(&text).map(Written::Plans)
+    };
+    parsed.map_err(|e| syntax(Some(e.line()), e.to_string()))
+}
+
+/// Errors of checking a file against a model name the file.
+fn in_file(path: &Path) -> impl Fn(Error) -> Error + '_ {
+    move |e| match e {
+        Error::Field { field, message, .. } => Error::Field { file: path.display().to_string(), field, message },
+        other => other,
     }
 }
 
@@ -518,11 +560,7 @@ impl Controller {
     /// # Errors
     /// See [`PolicyFile::read`] and [`Controller::new`]; errors name the file.
     pub fn load(path: &Path, model: &Lcmdp) -> Result<Controller, Error> {
-        let file = PolicyFile::read(path)?;
-        Controller::new(file, model).map_err(|e| match e {
-            Error::Field { field, message, .. } => Error::Field { file: path.display().to_string(), field, message },
-            other => other,
-        })
+        Controller::new(PolicyFile::read(path)?, model).map_err(in_file(path))
     }
 
     /// Checks `file` against `model` (size and hash, then every table and rule) and indexes it.
@@ -763,7 +801,7 @@ pub fn simulate(
     seed: u64,
     max_steps: usize,
 ) -> ReplaySimulation {
-    simulate_with(model, &|_| controller, trajectories, seed, max_steps)
+    simulate_with(model, &controller.file.specs, &|_| controller, trajectories, seed, max_steps)
 }
 
 /// Like [`simulate`], with a mixture of plans: each trajectory first draws its plan.
@@ -774,22 +812,22 @@ pub fn simulate_mixture(
     seed: u64,
     max_steps: usize,
 ) -> ReplaySimulation {
-    simulate_with(model, &|rng| mixture.draw(rng), trajectories, seed, max_steps)
+    let specs = &mixture.plans[0].file.specs; // every plan has the file's specs; `new` refuses an empty mixture
+    simulate_with(model, specs, &|rng| mixture.draw(rng), trajectories, seed, max_steps)
 }
 
 type Pick<'c> = dyn Fn(&mut rand_pcg::Pcg64Mcg) -> &'c Controller + 'c;
 
 fn simulate_with<'c>(
     model: &Lcmdp,
+    specs: &[SpecMachine],
     pick: &Pick<'c>,
     trajectories: usize,
     seed: u64,
     max_steps: usize,
 ) -> ReplaySimulation {
     let nk = model.cost_names().len();
-    let mut probe = sim::trajectory_rng(seed, u64::MAX);
-    let names: Vec<String> = pick(&mut probe).file.specs.iter().map(|s| s.name.clone()).collect();
-    let nspec = names.len();
+    let nspec = specs.len();
     let mut totals: Vec<Vec<f64>> = vec![Vec::with_capacity(trajectories.min(1 << 20)); nk];
     let mut satisfied = vec![0usize; nspec];
     let (mut truncated, mut off_policy) = (0u64, 0u64);
@@ -858,12 +896,12 @@ fn simulate_with<'c>(
             (name.clone(), mean)
         })
         .collect();
-    let specs = names
+    let specs = specs
         .iter()
         .zip(&satisfied)
-        .map(|(name, &k)| {
+        .map(|(s, &k)| {
             let p = sim::Proportion::wilson(k, n);
-            (name.clone(), crate::report::SatisfactionReport { satisfied: k as u64, probability: p.p, ci95: p.ci95 })
+            (s.name.clone(), crate::report::SatisfactionReport { satisfied: k as u64, probability: p.p, ci95: p.ci95 })
         })
         .collect();
     ReplaySimulation { trajectories: trajectories as u64, seed, truncated, off_policy, costs, specs }
@@ -879,26 +917,21 @@ fn simulate_with<'c>(
 pub fn replay(exp: &crate::Experiment, policy: &Path, trajectories: usize) -> Result<ReplayReport, Error> {
     let mut p = crate::Pipeline::new(exp);
     let m = p.model()?;
-    let plans = read_plans(policy)?;
+    let written = read_file(policy)?;
     let automata = p.automata(&m)?;
     let product = p.product(&m, &automata, product::ProductMode::Reachable)?;
     let names: Vec<&String> = exp.specs.iter().map(|s| &s.name).collect();
-    let (evaluation, simulation, hash, rules) = match plans {
-        None => {
-            let controller = Controller::load(policy, &m.model)?;
+    let (evaluation, simulation, hash, rules) = match written {
+        Written::Policy(file) => {
+            let controller = Controller::new(file, &m.model).map_err(in_file(policy))?;
             let e = p.evaluate(&product, &controller.product_policy(&product, &automata)?)?;
             let sim = (trajectories > 0)
                 .then(|| simulate(&m.model, &controller, trajectories, exp.simulation.seed, exp.simulation.max_steps));
             let rules = controller.file.rules.len() as u64;
             (e, sim, controller.file.model.hash.clone(), rules)
         }
-        Some(file) => {
-            let mixture = MixtureController::new(&file, &m.model).map_err(|e| match e {
-                Error::Field { field, message, .. } => {
-                    Error::Field { file: policy.display().to_string(), field, message }
-                }
-                other => other,
-            })?;
+        Written::Plans(file) => {
+            let mixture = MixtureController::new(&file, &m.model).map_err(in_file(policy))?;
             // The mixture's exact values: the weighted sum of each plan's.
             let mut total: Option<sim::Evaluation> = None;
             for (w, c) in mixture.plans() {
@@ -937,35 +970,5 @@ pub fn replay(exp: &crate::Experiment, policy: &Path, trajectories: usize) -> Re
         rules,
         evaluation: crate::report::EvaluationReport::new(&evaluation, m.model.cost_names(), &names),
         simulation,
-    })
-}
-
-/// Reads `path` as a plans file if it says it is one (`"format": "lcmdp-plans"`); `None` for any other file.
-fn read_plans(path: &Path) -> Result<Option<PlansFile>, Error> {
-    let file = path.display().to_string();
-    let text = crate::experiment::read_text(path, MAX_POLICY_BYTES)?;
-    #[derive(Deserialize)]
-    struct Header {
-        format: Option<String>,
-        version: Option<u32>,
-    }
-    let Ok(header) = serde_json::from_str::<Header>(&text) else { return Ok(None) };
-    if header.format.as_deref() != Some(PLANS_FORMAT) {
-        return Ok(None);
-    }
-    if header.version != Some(POLICY_VERSION) {
-        return Err(Error::Syntax {
-            file,
-            line: None,
-            message: format!(
-                "plans file version {:?} is not supported; this planner reads version {POLICY_VERSION}",
-                header.version
-            ),
-        });
-    }
-    serde_json::from_str(&text).map(Some).map_err(|e| Error::Syntax {
-        file,
-        line: Some(e.line()),
-        message: e.to_string(),
     })
 }

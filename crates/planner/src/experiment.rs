@@ -499,19 +499,9 @@ impl<'de, T: Deserialize<'de>> Deserialize<'de> for OneOrMany<T> {
 /// # Errors
 /// [`Error::Read`] naming the file.
 pub fn read_text(path: &Path, limit: u64) -> Result<String, Error> {
-    use std::io::Read;
-    let file = path.display().to_string();
-    let err = |source| Error::Read { file: file.clone(), source };
-    let meta = std::fs::metadata(path).map_err(err)?;
-    if !meta.is_file() {
-        return Err(err(std::io::Error::other("not a regular file")));
-    }
-    let mut text = String::new();
-    std::fs::File::open(path).map_err(err)?.take(limit + 1).read_to_string(&mut text).map_err(err)?;
-    if text.len() as u64 > limit {
-        return Err(err(std::io::Error::other(format!("larger than {limit} bytes"))));
-    }
-    Ok(text)
+    let err = |source| Error::Read { file: path.display().to_string(), source };
+    let bytes = lcmdp::files::read_bounded(path, limit).map_err(err)?;
+    String::from_utf8(bytes).map_err(|_| err(std::io::Error::new(std::io::ErrorKind::InvalidData, "not valid UTF-8")))
 }
 
 impl Experiment {

@@ -186,24 +186,16 @@ impl Plan {
 mod tests {
     use std::sync::Arc;
 
-    use lcmdp::{LcmdpBuilder, Policy, StateId};
+    use lcmdp::{Policy, StateId};
 
     use crate::{Experiment, ModelSource, Objective, Spec, SpecForm};
 
     /// The fork of the crate example: Pr(task) = pi(long | 0) = 0.7 at the optimum, risk 0.3 * 1 + 0.7 * 5.
     fn fork_plan() -> crate::Plan {
-        let s = StateId::new;
-        let mut b = LcmdpBuilder::new(4, &["risk", "length"]);
-        b.add_choice(s(0), "short", &[(s(1), 1.0)], &[1.0, 1.0]);
-        b.add_choice(s(0), "long", &[(s(2), 1.0)], &[2.0, 1.0]);
-        b.add_choice(s(2), "go", &[(s(3), 1.0)], &[3.0, 1.0]);
-        b.set_goal(s(1)).set_goal(s(3)).set_initial(&[(s(0), 1.0)]);
-        for (x, l) in [(0, "A"), (1, "B"), (2, "C"), (3, "D")] {
-            b.add_label(s(x), l);
-        }
-        let exp = Experiment::new(ModelSource::Given(Arc::new(b.build().unwrap())), Objective::Minimize("risk".into()))
-            .with_spec(Spec::new("task", SpecForm::Language("(A+B+C)*D(D+C)*".into()), 0.7))
-            .with_bound("length", 140.0);
+        let exp =
+            Experiment::new(ModelSource::Given(Arc::new(crate::tests::fork())), Objective::Minimize("risk".into()))
+                .with_spec(Spec::new("task", SpecForm::Language("(A+B+C)*D(D+C)*".into()), 0.7))
+                .with_bound("length", 140.0);
         crate::plan(&exp).unwrap()
     }
 

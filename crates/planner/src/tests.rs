@@ -7,7 +7,8 @@ use lcmdp::{LcmdpBuilder, StateId};
 
 use crate::{Error, Experiment, ModelSource, Objective, Spec, SpecForm};
 
-fn fork() -> lcmdp::Lcmdp {
+/// The fork of the crate example (shared by the crate's unit tests).
+pub(crate) fn fork() -> lcmdp::Lcmdp {
     let s = StateId::new;
     let mut b = LcmdpBuilder::new(4, &["risk", "length"]);
     b.add_choice(s(0), "short", &[(s(1), 1.0)], &[1.0, 1.0]);

@@ -31,54 +31,6 @@ pub struct Grid {
     values: Vec<Option<f64>>,
 }
 
-/// Kind of a file that is not a regular file, for error messages.
-fn file_kind(ft: std::fs::FileType) -> &'static str {
-    if ft.is_dir() {
-        return "a directory";
-    }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt as _;
-        if ft.is_char_device() {
-            return "a character device";
-        } else if ft.is_block_device() {
-            return "a block device";
-        } else if ft.is_fifo() {
-            return "a fifo";
-        } else if ft.is_socket() {
-            return "a socket";
-        }
-    }
-    "a special file"
-}
-
-/// The bytes of the regular file at `path`, at most `limit` of them: anything else (a directory, a device, a
-/// fifo, a file larger than `limit`) is refused before reading (the size is checked again while reading, for
-/// files that grow).
-fn read_bounded(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
-    use std::io::Read as _;
-    let invalid = |msg: String| std::io::Error::new(std::io::ErrorKind::InvalidInput, msg);
-    let meta = std::fs::metadata(path)?;
-    if !meta.is_file() {
-        return Err(invalid(format!("is {}, expected a regular file", file_kind(meta.file_type()))));
-    }
-    if meta.len() > limit {
-        return Err(invalid(format!("the file has {} bytes, more than the limit of {limit} bytes", meta.len())));
-    }
-    let f = std::fs::File::open(path)?;
-    // The open file must still be a regular file (the path may have been swapped since the check).
-    let meta = f.metadata()?;
-    if !meta.is_file() {
-        return Err(invalid(format!("is {}, expected a regular file", file_kind(meta.file_type()))));
-    }
-    let mut bytes = Vec::with_capacity(usize::try_from(meta.len().min(limit)).unwrap_or(0));
-    f.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
-    if bytes.len() as u64 > limit {
-        return Err(invalid(format!("the file is larger than the limit of {limit} bytes")));
-    }
-    Ok(bytes)
-}
-
 /// Header keys of an ESRI ASCII grid, as they are matched (case-insensitively).
 const HEADER_KEYS: &str = "ncols, nrows, xllcorner, xllcenter, yllcorner, yllcenter, cellsize, dx, dy, nodata_value";
 
@@ -234,7 +186,7 @@ impl Grid {
     pub fn read_asc(path: &Path) -> Result<Self, Error> {
         let file = path.display().to_string();
         let io_err = |source| Error::Io { file: file.clone(), source };
-        let bytes = read_bounded(path, Self::MAX_ASC_BYTES).map_err(io_err)?;
+        let bytes = lcmdp::files::read_bounded(path, Self::MAX_ASC_BYTES).map_err(io_err)?;
         let text = String::from_utf8(bytes)
             .map_err(|_| io_err(std::io::Error::new(std::io::ErrorKind::InvalidData, "the file is not valid UTF-8")))?;
         Grid::parse_asc(&text, &file)
