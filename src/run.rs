@@ -337,7 +337,12 @@ pub fn summary(plan: &Plan) -> String {
         let _ = writeln!(out, "  dual of {} <= {}: {:.6}", b.cost, b.max, d);
     }
     for (spec, d) in specs.iter().zip(&lp.reach_duals) {
-        let _ = writeln!(out, "  dual of {} >= {}: {:.6}", spec.name, spec.min_probability, d);
+        let note = if spec.min_probability >= 1.0 {
+            " (a bound of 1 is enforced on the product's graph, not in the LP)"
+        } else {
+            ""
+        };
+        let _ = writeln!(out, "  dual of {} >= {}: {:.6}{note}", spec.name, spec.min_probability, d);
     }
     if let Some(s) = sim {
         let parts: Vec<String> = names.iter().zip(&s.costs).map(|(n, c)| format!("mean {n} {:.1}", c.mean)).collect();

@@ -74,6 +74,24 @@ const FLOW_INFEASIBLE: &str = "no occupation measure satisfies the flow constrai
                                initial states the kept choices never reach a goal state";
 
 impl Diagnosis {
+    /// Reach bound `j` of `problem` asks for probability 1, and no policy reaches its target surely (a graph
+    /// property the caller has checked, e.g. with `prune::almost_sure`): infeasible, with no largest
+    /// probability computed (it is below 1, possibly by less than any solver tolerance).
+    pub fn unreachable_surely(problem: &LpProblem<'_>, j: usize) -> Diagnosis {
+        let nr = problem.reach.len();
+        let mut d = Diagnosis::plain(
+            DiagnosisKind::Infeasible,
+            format!(
+                "reach bound '{}' cannot be met: it asks for probability 1, and under every policy the run ends, \
+                 with positive probability, where '{}' cannot be accepted (a graph property, found before solving)",
+                problem.reach[j].name, problem.reach[j].name
+            ),
+            nr,
+        );
+        d.violations = vec![Violation { constraint: Constraint::Reach(j), required: 1.0, best: f64::NAN }];
+        d
+    }
+
     /// A diagnosis with no numbers (for outcomes other than infeasibility).
     fn plain(kind: DiagnosisKind, message: String, num_reach: usize) -> Diagnosis {
         Diagnosis {

@@ -110,6 +110,16 @@ impl LpSolution {
         self.stats.method()
     }
 
+    /// The answer "infeasible" to `problem` without solving, for a reason the caller has proved (for example
+    /// by graph analysis: no policy reaches a target with probability 1): no numbers, no policy, and
+    /// `diagnosis`.
+    pub fn proven_infeasible(problem: &LpProblem<'_>, diagnosis: Diagnosis) -> LpSolution {
+        let index = LpIndex::new(problem.model, problem.keep_choice);
+        let mut outcome = Outcome::new(LpStatus::Infeasible, MethodStats::Lp { iterations: 0, bound_sweeps: 0 });
+        outcome.diagnosis = Some(diagnosis);
+        LpSolution::assemble(problem, &index, outcome)
+    }
+
     /// The answer to `problem` (whose LP is `index`) from what a method found: the one place an `LpSolution` is
     /// built. Numbers the outcome does not have are NaN (the occupation zero); the objective is the objective
     /// cost's expected value, or `-inf` / `+inf` (by the sense) for an unbounded status.

@@ -47,6 +47,14 @@ pub enum Error {
         /// Which state has no region letter, or several.
         message: String,
     },
+    /// No policy of the model reaches a goal state with probability 1 (the LP needs an absorbing model).
+    #[error("{file}: {message}")]
+    NotAbsorbing {
+        /// The model file (`<model>` for one built in code).
+        file: String,
+        /// Which states are stuck.
+        message: String,
+    },
     /// The elevation map or the label raster cannot be read (the terrain crate's error names the file and line).
     #[error("{0}")]
     Map(terrain::Error),

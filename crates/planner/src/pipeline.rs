@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use automaton::Dfa;
-use lcmdp::{CostId, Lcmdp, Policy};
+use lcmdp::{ChoiceId, CostId, Lcmdp, Policy, StateId};
 use lp_solver::{CostBound, LpProblem, LpSettings, LpSolution, LpStatus, ReachBound, Sense};
 use product::{Product, ProductMode, SpecAutomaton};
 use prune::Pruned;
@@ -168,7 +168,13 @@ impl<'a> Pipeline<'a> {
         let product = self.product(&model, &automata, self.product_mode())?;
         let pruned = self.prune(&product, self.exp.prune);
         let problem = lp_problem(self.exp, &model, &product, Some(&pruned.keep_choice));
-        let solution = self.solve(&problem, &self.exp.solver.lp_settings())?;
+        // A bound `min_probability = 1` that the prune stage could not enforce is out of reach of every policy.
+        let unreachable = (0..self.exp.specs.len())
+            .find(|&j| self.exp.specs[j].min_probability >= 1.0 && !surely_accepted(&product, j, &pruned.keep_choice));
+        let solution = match unreachable {
+            Some(j) => LpSolution::proven_infeasible(&problem, lp_solver::Diagnosis::unreachable_surely(&problem, j)),
+            None => self.solve(&problem, &self.exp.solver.lp_settings())?,
+        };
         drop(problem);
         let (mut evaluation, mut certificate, mut simulation) = (None, None, None);
         let mut plan_evaluations = Vec::new();
@@ -206,7 +212,15 @@ impl<'a> Pipeline<'a> {
     pub fn model(&mut self) -> Result<Model, Error> {
         let exp = self.exp;
         exp.check()?;
-        let (model, layout, file) = self.stage(Stage::Model, "reading the model", || load_model(exp))?;
+        let (model, layout, file) = self.stage(Stage::Model, "reading the model", || {
+            let (model, layout, file) = load_model(exp)?;
+            // A terrain world is a connected grid whose moves all succeed or slip to a neighbour, so every policy
+            // reaches the goal almost surely; a DRN file or a model built in code is checked.
+            if layout.is_none() {
+                check_absorbing(&model, &file)?;
+            }
+            Ok::<_, Error>((model, layout, file))
+        })?;
         let cost_id = |field: &str, name: &str| -> Result<CostId, Error> {
             model.cost_id(name).ok_or_else(|| Error::Field {
                 file: exp.file_name(),
@@ -265,13 +279,32 @@ impl<'a> Pipeline<'a> {
             PruneMode::Paper => prune::PruneMode::Paper,
             PruneMode::None => prune::PruneMode::None,
         };
+        let exp = self.exp;
         self.stage(Stage::Prune, "pruning", || {
             let accepting: Vec<&[bool]> = (0..product.num_specs()).map(|j| product.accepting(j)).collect();
-            prune::prune(product.model(), Some(&accepting), mode)
+            let mut pruned = prune::prune(product.model(), Some(&accepting), mode);
+            // A bound `min_probability = 1` is a graph property: keep only what a policy that meets it can use
+            // (Prob1E of the accepting states of every such spec). The LP then drops the bound
+            // ([`Pipeline::problem`]). When no policy meets it the LP keeps the bound and diagnoses it.
+            let sure: Vec<usize> = (0..exp.specs.len()).filter(|&j| exp.specs[j].min_probability >= 1.0).collect();
+            if !sure.is_empty() {
+                let pm = product.model();
+                let target: Vec<bool> =
+                    (0..pm.num_states()).map(|s| sure.iter().all(|&j| product.accepting(j)[s])).collect();
+                let almost = prune::almost_sure(pm, &target);
+                if almost.keeps_initial(pm) {
+                    pruned.intersect(pm, &almost);
+                }
+            }
+            pruned
         })
     }
 
-    /// The LP of the experiment over `product`, keeping the choices of `keep` (all with `None`).
+    /// The LP of the experiment over `product`, keeping the choices of `keep` (all with `None`). A spec with
+    /// `min_probability = 1` whose accepting states every kept choice is sure to end in (as after
+    /// [`Pipeline::prune`]) gets no LP bound: every occupation measure over `keep` meets it, and a bound that
+    /// every feasible point meets with equality leaves an interior-point method no interior and the
+    /// decomposition's master no slack. Its dual is then reported as 0.
     pub fn problem<'p>(&self, m: &'p Model, product: &'p Product, keep: Option<&'p [bool]>) -> LpProblem<'p> {
         lp_problem(self.exp, m, product, keep)
     }
@@ -337,10 +370,93 @@ fn lp_problem<'p>(exp: &Experiment, m: &Model, product: &'p Product, keep: Optio
             .map(|(j, s)| ReachBound {
                 name: s.name.clone(),
                 target: product.accepting(j),
-                min_probability: s.min_probability,
+                min_probability: match keep {
+                    Some(keep) if s.min_probability >= 1.0 && surely_accepted(product, j, keep) => 0.0,
+                    _ => s.min_probability,
+                },
             })
             .collect(),
     }
+}
+
+/// Whether every occupation measure over the kept choices ends in an accepting state of spec `j`: no kept
+/// choice moves to a goal state that does not accept, and every initial state is either an accepting goal or
+/// has a kept choice.
+fn surely_accepted(product: &Product, j: usize, keep: &[bool]) -> bool {
+    let pm = product.model();
+    let acc = product.accepting(j);
+    let bad = |t: usize| pm.is_goal(StateId::new(t)) && !acc[t];
+    let initial_ok =
+        pm.initial().iter().all(|&(s, _)| (pm.is_goal(s) && acc[s.as_usize()]) || pm.choice_range(s).any(|c| keep[c]));
+    initial_ok
+        && (0..pm.num_choices()).filter(|&c| keep[c]).all(|c| {
+            let (ts, ps) = pm.successors(ChoiceId::new(c));
+            ts.iter().zip(ps).all(|(&t, &p)| p == 0.0 || !bad(t as usize))
+        })
+}
+
+/// Checks that some policy of `model` reaches a goal state with probability 1 (the LP needs an absorbing
+/// model: DESIGN.md section 1). Otherwise names a state from which no goal state is reachable and that an
+/// initial state reaches.
+fn check_absorbing(model: &Lcmdp, file: &str) -> Result<(), Error> {
+    let goals: Vec<bool> = (0..model.num_states()).map(|s| model.is_goal(StateId::new(s))).collect();
+    if prune::almost_sure(model, &goals).keeps_initial(model) {
+        return Ok(());
+    }
+    // The witness: a state, reachable from an initial one, with no path to a goal (one exists: otherwise the
+    // policy choosing uniformly at random would reach a goal almost surely).
+    let n = model.num_states();
+    let mut preds: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for s in 0..n {
+        for c in model.choice_range(StateId::new(s)) {
+            let (ts, ps) = model.successors(ChoiceId::new(c));
+            for (&t, &p) in ts.iter().zip(ps) {
+                if p > 0.0 {
+                    preds[t as usize].push(s as u32);
+                }
+            }
+        }
+    }
+    let mut live = goals.clone();
+    let mut stack: Vec<usize> = (0..n).filter(|&s| goals[s]).collect();
+    while let Some(t) = stack.pop() {
+        for &s in &preds[t] {
+            if !std::mem::replace(&mut live[s as usize], true) {
+                stack.push(s as usize);
+            }
+        }
+    }
+    let mut seen = vec![false; n];
+    let mut stack: Vec<usize> = model.initial().iter().map(|(s, _)| s.as_usize()).collect();
+    stack.iter().for_each(|&s| seen[s] = true);
+    let mut stuck = Vec::new();
+    while let Some(s) = stack.pop() {
+        if !live[s] {
+            stuck.push(s);
+        }
+        for c in model.choice_range(StateId::new(s)) {
+            let (ts, ps) = model.successors(ChoiceId::new(c));
+            for (&t, &p) in ts.iter().zip(ps) {
+                if p > 0.0 && !std::mem::replace(&mut seen[t as usize], true) {
+                    stack.push(t as usize);
+                }
+            }
+        }
+    }
+    stuck.sort_unstable();
+    let example = stuck.first().map_or_else(String::new, |&s| {
+        let labels: Vec<&str> = model.labels().state_props(StateId::new(s)).collect();
+        let labels = if labels.is_empty() { String::new() } else { format!(", labels {}", labels.join(" ")) };
+        let more = if stuck.len() == 1 { String::new() } else { format!("; {} such states", stuck.len()) };
+        format!(" (e.g. state {s}{labels}{more})")
+    });
+    Err(Error::NotAbsorbing {
+        file: file.to_string(),
+        message: format!(
+            "no policy reaches a goal state with probability 1: every policy reaches, with positive probability, \
+             states from which no goal state is reachable{example}; make such states goals or give them a way out"
+        ),
+    })
 }
 
 /// The DFA of every spec, over the model's symbols.

@@ -200,3 +200,73 @@ fn the_controller_is_the_plan_on_the_model() {
     let err = crate::controller::Controller::new(bad, &model).unwrap_err().to_string();
     assert!(err.contains("rules[0]") && err.contains("no action 'fly'"), "{err}");
 }
+
+/// `min_probability = 1`: only `long` meets the task surely, so by hand risk 5, length 2, Pr 1; the bound is
+/// enforced by the almost-sure restriction (`short` is pruned), so both methods solve it and its dual is 0 (up to the
+/// interior point's tolerance).
+#[test]
+fn probability_one_is_solved_on_the_almost_sure_part() {
+    for method in [crate::Method::Lp, crate::Method::Decomposition] {
+        let mut exp = experiment(Objective::Minimize("risk".into()));
+        exp.specs[0].min_probability = 1.0;
+        exp.solver.method = method;
+        let plan = crate::plan(&exp).unwrap();
+        assert!(plan.is_optimal(), "{method:?}: {:?}", plan.solution.diagnosis);
+        assert!((plan.solution.objective - 5.0).abs() < 1e-6, "{method:?}: {}", plan.solution.objective);
+        assert_eq!(plan.pruned.stats.variables_after, 2, "{method:?}: long and go");
+        assert!(plan.solution.reach_duals[0].abs() < 1e-6, "{method:?}: {}", plan.solution.reach_duals[0]);
+        let e = plan.evaluation.as_ref().unwrap();
+        assert!((e.reach_probabilities[0] - 1.0).abs() < 1e-12 && (e.costs[1] - 2.0).abs() < 1e-12);
+        assert!(plan.certificate.as_ref().unwrap().certified);
+    }
+}
+
+/// `min_probability = 1` out of reach by a hair: `long` now slips to goal B (where the task fails) with
+/// probability 1e-12, so the largest probability is 1 - 1e-12, below 1 by less than any solver tolerance. The
+/// graph analysis proves it infeasible before solving.
+#[test]
+fn probability_one_out_of_reach_by_a_hair_is_infeasible() {
+    let s = StateId::new;
+    let mut b = LcmdpBuilder::new(4, &["risk", "length"]);
+    b.add_choice(s(0), "short", &[(s(1), 1.0)], &[1.0, 1.0]);
+    b.add_choice(s(0), "long", &[(s(2), 1.0 - 1e-12), (s(1), 1e-12)], &[2.0, 1.0]);
+    b.add_choice(s(2), "go", &[(s(3), 1.0)], &[3.0, 1.0]);
+    b.set_goal(s(1)).set_goal(s(3)).set_initial(&[(s(0), 1.0)]);
+    for (x, l) in [(0, "A"), (1, "B"), (2, "C"), (3, "D")] {
+        b.add_label(s(x), l);
+    }
+    let exp = Experiment::new(ModelSource::Given(Arc::new(b.build().unwrap())), Objective::Minimize("risk".into()))
+        .with_spec(Spec::new("task", SpecForm::Language("(A+B+C)*D(D+C)*".into()), 1.0));
+    let plan = crate::plan(&exp).unwrap();
+    assert_eq!(plan.solution.status, lp_solver::LpStatus::Infeasible);
+    let r = plan.report();
+    validate(&r);
+    let d = r.lp.diagnosis.as_ref().unwrap();
+    assert_eq!((d.kind.as_str(), d.violations[0].name.as_deref()), ("infeasible", Some("task")));
+    assert!(d.message.contains("probability 1"), "{}", d.message);
+}
+
+/// A model in which every policy reaches, with probability 0.1, a non-goal state that only loops: the LP has
+/// no feasible point (no policy is absorbing); the model stage refuses it and names the state.
+#[test]
+fn an_unavoidable_trap_is_refused_naming_the_state() {
+    let s = StateId::new;
+    let mut b = LcmdpBuilder::new(4, &["risk", "length"]);
+    b.add_choice(s(0), "short", &[(s(1), 0.9), (s(3), 0.1)], &[1.0, 1.0]);
+    b.add_choice(s(0), "long", &[(s(2), 0.9), (s(3), 0.1)], &[2.0, 1.0]);
+    b.add_choice(s(2), "go", &[(s(1), 1.0)], &[3.0, 1.0]);
+    b.add_choice(s(3), "stay", &[(s(3), 1.0)], &[0.0, 0.0]);
+    b.set_goal(s(1)).set_initial(&[(s(0), 1.0)]);
+    for (x, l) in [(0, "A"), (1, "B"), (2, "C"), (3, "A")] {
+        b.add_label(s(x), l);
+    }
+    let exp = Experiment::new(ModelSource::Given(Arc::new(b.build().unwrap())), Objective::Minimize("risk".into()))
+        .with_spec(Spec::new("any", SpecForm::Language("(A+B+C)*".into()), 0.0));
+    for mode in [crate::PruneMode::Exact, crate::PruneMode::Paper, crate::PruneMode::None] {
+        let mut exp = exp.clone();
+        exp.prune = mode;
+        let e = crate::plan(&exp).unwrap_err();
+        assert!(matches!(e, Error::NotAbsorbing { .. }) && e.is_input(), "{mode:?}: {e}");
+        assert!(e.to_string().contains("e.g. state 3"), "{e}");
+    }
+}

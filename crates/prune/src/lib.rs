@@ -414,31 +414,9 @@ pub fn prune(model: &Lcmdp, accepting: Option<&[&[bool]]>, mode: PruneMode) -> P
     let keep_state = match mode {
         PruneMode::None => vec![true; n],
         PruneMode::Exact => {
-            let graphs = Graphs::new(model);
-            let choice_state = &graphs.choice_state;
-            loop {
-                rounds += 1;
-                let reach = graphs.forward(&keep_choice);
-                let live = graphs.backward(&keep_choice, |s| model.is_goal(StateId::new(s)));
-                let keep: Vec<bool> = reach.par_iter().zip(&live).map(|(&r, &l)| r && l).collect();
-                let changed = keep_choice
-                    .par_iter_mut()
-                    .enumerate()
-                    .map(|(c, kc)| {
-                        if !*kc {
-                            return false;
-                        }
-                        let (ts, ps) = model.successors(ChoiceId::new(c));
-                        let ok = keep[choice_state[c] as usize]
-                            && ts.iter().zip(ps).all(|(&t, &p)| p == 0.0 || keep[t as usize]);
-                        *kc = ok;
-                        !ok
-                    })
-                    .reduce(|| false, |a, b| a || b);
-                if !changed {
-                    break keep;
-                }
-            }
+            let (keep, r) = exact(model, &Graphs::new(model), &mut keep_choice, |s| model.is_goal(StateId::new(s)));
+            rounds = r;
+            keep
         }
         PruneMode::Paper => {
             let graphs = Graphs::new(model);
@@ -458,15 +436,105 @@ pub fn prune(model: &Lcmdp, accepting: Option<&[&[bool]]>, mode: PruneMode) -> P
     if mode == PruneMode::None {
         keep_choice.iter_mut().for_each(|k| *k = true);
     }
-    let stats = PruneStats {
+    Pruned { stats: stats(model, &keep_state, &keep_choice, rounds), keep_state, keep_choice }
+}
+
+/// The states and choices a policy can use if it is to reach `target` (a mask over the model's states; only
+/// its goal states count) with probability 1 from the initial states: the exact rule of [`PruneMode::Exact`]
+/// with `target` in place of the goal states (PRISM's and Storm's `Prob1E`, restricted to what the initial
+/// states reach). A policy reaches `target` almost surely iff it uses only kept choices, so a bound
+/// `Pr(target) >= 1` is met by every occupation measure over the kept choices; no policy meets it when
+/// [`Pruned::keeps_initial`] is false.
+///
+/// # Example
+/// ```
+/// use lcmdp::{LcmdpBuilder, StateId};
+///
+/// // From 0, `safe` reaches goal 1 surely; `risky` reaches goal 1 or goal 2 with probability 1/2 each.
+/// let s = StateId::new;
+/// let mut b = LcmdpBuilder::new(3, &["risk"]);
+/// b.add_choice(s(0), "safe", &[(s(1), 1.0)], &[2.0]);
+/// b.add_choice(s(0), "risky", &[(s(1), 0.5), (s(2), 0.5)], &[1.0]);
+/// b.set_goal(s(1)).set_goal(s(2)).set_initial(&[(s(0), 1.0)]);
+/// let model = b.build()?;
+/// let sure = prune::almost_sure(&model, &[false, true, false]);
+/// assert_eq!(sure.keep_choice[..2], [true, false]);
+/// assert!(sure.keeps_initial(&model));
+/// assert!(!prune::almost_sure(&model, &[false, false, true]).keeps_initial(&model));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn almost_sure(model: &Lcmdp, target: &[bool]) -> Pruned {
+    let mut keep_choice = vec![true; model.num_choices()];
+    let (keep_state, rounds) =
+        exact(model, &Graphs::new(model), &mut keep_choice, |s| target[s] && model.is_goal(StateId::new(s)));
+    Pruned { stats: stats(model, &keep_state, &keep_choice, rounds), keep_state, keep_choice }
+}
+
+impl Pruned {
+    /// Keeps only what both `self` and `other` (a pruning of the same `model`) keep, and recounts the sizes.
+    pub fn intersect(&mut self, model: &Lcmdp, other: &Pruned) {
+        self.keep_state.iter_mut().zip(&other.keep_state).for_each(|(a, &b)| *a &= b);
+        self.keep_choice.iter_mut().zip(&other.keep_choice).for_each(|(a, &b)| *a &= b);
+        self.stats = PruneStats {
+            rounds: self.stats.rounds + other.stats.rounds,
+            ..stats(model, &self.keep_state, &self.keep_choice, 0)
+        };
+    }
+
+    /// Whether every state of the initial distribution's support is kept (with [`almost_sure`]: whether some
+    /// policy reaches the target with probability 1).
+    pub fn keeps_initial(&self, model: &Lcmdp) -> bool {
+        model.initial().iter().all(|(s, _)| self.keep_state[s.as_usize()])
+    }
+}
+
+/// The exact rule's fixpoint with `is_target` as the goal: repeatedly drop states not reachable from the
+/// initial support or that cannot reach a target, and every choice that can move to a dropped state. Returns
+/// the kept states and the number of rounds; `keep_choice` is updated in place.
+fn exact(
+    model: &Lcmdp,
+    graphs: &Graphs<'_>,
+    keep_choice: &mut [bool],
+    is_target: impl Fn(usize) -> bool + Sync,
+) -> (Vec<bool>, usize) {
+    let choice_state = &graphs.choice_state;
+    let mut rounds = 0;
+    loop {
+        rounds += 1;
+        let reach = graphs.forward(keep_choice);
+        let live = graphs.backward(keep_choice, &is_target);
+        let keep: Vec<bool> = reach.par_iter().zip(&live).map(|(&r, &l)| r && l).collect();
+        let changed = keep_choice
+            .par_iter_mut()
+            .enumerate()
+            .map(|(c, kc)| {
+                if !*kc {
+                    return false;
+                }
+                let (ts, ps) = model.successors(ChoiceId::new(c));
+                let ok =
+                    keep[choice_state[c] as usize] && ts.iter().zip(ps).all(|(&t, &p)| p == 0.0 || keep[t as usize]);
+                *kc = ok;
+                !ok
+            })
+            .reduce(|| false, |a, b| a || b);
+        if !changed {
+            return (keep, rounds);
+        }
+    }
+}
+
+/// The sizes of a pruning result.
+fn stats(model: &Lcmdp, keep_state: &[bool], keep_choice: &[bool], rounds: usize) -> PruneStats {
+    let n = model.num_states();
+    PruneStats {
         states_before: n,
-        variables_before: m,
+        variables_before: model.num_choices(),
         states_after: keep_state.par_iter().filter(|&&k| k).count(),
         transient_after: (0..n).into_par_iter().filter(|&s| keep_state[s] && !model.is_goal(StateId::new(s))).count(),
         variables_after: keep_choice.par_iter().filter(|&&k| k).count(),
         rounds,
-    };
-    Pruned { keep_state, keep_choice, stats }
+    }
 }
 
 #[cfg(test)]
@@ -653,5 +721,55 @@ mod tests {
                 assert_eq!(&(&rev).neighbors(t as u32).collect::<Vec<_>>(), e, "state {t}, {threads} threads");
             }
         }
+    }
+
+    /// `almost_sure` against the textbook `Prob1E` (Baier & Katoen, Algorithm 46), written independently:
+    /// `U` = all states; repeat { `R` = the states that reach `target` through choices whose successors all lie
+    /// in `U` (backward search); `U = R` } until `U` is stable. The initial states are kept exactly when they
+    /// lie in `U`; every kept choice stays in `U`.
+    #[test]
+    fn almost_sure_matches_textbook_prob1e() {
+        let mut sure_some = 0;
+        for seed in 0..60 {
+            let m = random_model(seed, 40 + seed as usize % 50);
+            let n = m.num_states();
+            // Target: every other goal state.
+            let target: Vec<bool> = (0..n).map(|s| m.is_goal(StateId::new(s)) && s % 2 == 0).collect();
+            let mut u = vec![true; n];
+            loop {
+                let mut r: Vec<bool> = target.clone();
+                let mut changed = true;
+                while changed {
+                    changed = false;
+                    for s in 0..n {
+                        if r[s] || !u[s] || m.is_goal(StateId::new(s)) {
+                            continue;
+                        }
+                        let ok = m.choice_range(StateId::new(s)).any(|c| {
+                            let (ts, ps) = m.successors(ChoiceId::new(c));
+                            let stays = ts.iter().zip(ps).all(|(&t, &p)| p == 0.0 || u[t as usize]);
+                            stays && ts.iter().zip(ps).any(|(&t, &p)| p > 0.0 && r[t as usize])
+                        });
+                        if ok {
+                            r[s] = true;
+                            changed = true;
+                        }
+                    }
+                }
+                if r == u {
+                    break;
+                }
+                u = r;
+            }
+            let sure = almost_sure(&m, &target);
+            let expected = m.initial().iter().all(|(s, _)| u[s.as_usize()]);
+            assert_eq!(sure.keeps_initial(&m), expected, "seed {seed}");
+            sure_some += usize::from(expected);
+            for s in 0..n {
+                assert!(!sure.keep_state[s] || u[s], "seed {seed}: state {s} kept outside Prob1E");
+            }
+        }
+        // Both outcomes occur among the seeds (the test would be vacuous otherwise).
+        assert!(sure_some > 0 && sure_some < 60, "{sure_some} of 60 seeds reach the target surely");
     }
 }
