@@ -765,8 +765,8 @@ mod tests {
             let expected = m.initial().iter().all(|(s, _)| u[s.as_usize()]);
             assert_eq!(sure.keeps_initial(&m), expected, "seed {seed}");
             sure_some += usize::from(expected);
-            for s in 0..n {
-                assert!(!sure.keep_state[s] || u[s], "seed {seed}: state {s} kept outside Prob1E");
+            for (s, (&kept, &inside)) in sure.keep_state.iter().zip(&u).enumerate() {
+                assert!(!kept || inside, "seed {seed}: state {s} kept outside Prob1E");
             }
         }
         // Both outcomes occur among the seeds (the test would be vacuous otherwise).
