@@ -148,3 +148,21 @@ impl Drop for Output {
         let _ = self.committed;
     }
 }
+
+/// Writes one file all-or-nothing: into a temporary file beside it (`.NAME.partial-<pid>`), renamed over `file`
+/// when complete; the temporary file is removed on failure.
+///
+/// # Errors
+/// [`RunError::Write`] naming `file`.
+pub fn write_atomic(file: &Path, bytes: &[u8]) -> Result<(), RunError> {
+    use std::io::Write;
+    let name = file.file_name().map_or_else(|| "output".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = file.with_file_name(format!(".{name}.partial-{}", std::process::id()));
+    let result = std::fs::File::create(&tmp)
+        .and_then(|mut f| f.write_all(bytes).and_then(|_| f.sync_all()))
+        .and_then(|_| std::fs::rename(&tmp, file));
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        write_error(file, &e)
+    })
+}

@@ -36,7 +36,8 @@ pub struct Exports {
     pub policy: bool,
 }
 
-/// Why a run failed: bad input (exit 2) or a failure that is a bug (exit 3).
+/// Why a run failed: bad input (exit 2), a failure that is a bug (exit 3), or an output that cannot be
+/// written (exit 4).
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
     /// The experiment, model, spec or command line is malformed; the message names the file and line or field.
@@ -56,12 +57,14 @@ pub enum RunError {
 }
 
 impl RunError {
-    /// The exit code: 2 for bad input, 3 for a failure.
+    /// The exit code: 2 for bad input, 3 for an internal failure (a bug), 4 when an output cannot be written
+    /// (disk full, permissions changed during the run).
     pub fn exit_code(&self) -> u8 {
         match self {
             RunError::Input(_) => 2,
             RunError::Planner(e) if e.is_input() => 2,
-            _ => 3,
+            RunError::Planner(_) => 3,
+            RunError::Write { .. } => 4,
         }
     }
 }
@@ -378,8 +381,7 @@ pub fn replay_cli(
         if let Some(file) = &out {
             let text = serde_json::to_string_pretty(&r)
                 .map_err(|e| RunError::Write { file: file.display().to_string(), message: e.to_string() })?;
-            std::fs::write(file, text)
-                .map_err(|e| RunError::Write { file: file.display().to_string(), message: e.to_string() })?;
+            crate::output::write_atomic(file, text.as_bytes())?;
         }
         if !quiet {
             use std::fmt::Write;

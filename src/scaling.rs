@@ -14,7 +14,7 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, ExitCode};
+use std::process::{Command, ExitCode, Stdio};
 
 use planner::Report;
 use serde::Deserialize;
@@ -93,20 +93,34 @@ pub fn run_all(config: &Path, cfg: &ScalingConfig, dir: &Path, mut progress: imp
             }
             let out = dir.join(format!("{r}x{c}_{m}"));
             progress(&format!("{r} x {c} {m}: running"));
-            let status = Command::new(&exe)
+            // The child's error lines are captured and relayed as the child's, not printed as our own.
+            let child = Command::new(&exe)
                 .arg("run")
                 .arg(&base)
                 .args(["--size", &format!("{r},{c}"), "--method", m, "--no-figures", "--no-policy", "--quiet", "--out"])
                 .arg(&out)
-                .status();
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .output();
             let report = std::fs::read_to_string(out.join("report.json"))
                 .ok()
                 .and_then(|t| serde_json::from_str::<Report>(&t).ok());
-            let note = match (&status, &report) {
-                (Ok(s), Some(_)) if s.success() => String::new(),
-                (Ok(s), Some(_)) => format!("exit {}", s.code().unwrap_or(-1)),
-                (Ok(s), None) => format!("failed (exit {}), no report", s.code().unwrap_or(-1)),
-                (Err(e), _) => format!("could not start: {e}"),
+            let exit = |s: &std::process::ExitStatus| match s.code() {
+                Some(c) => format!("exit {c}"),
+                None => "killed by a signal".to_string(),
+            };
+            let note = match (&child, &report) {
+                (Ok(o), Some(_)) if o.status.success() => String::new(),
+                (Ok(o), Some(_)) => exit(&o.status),
+                (Ok(o), None) => {
+                    let text = String::from_utf8_lossy(&o.stderr);
+                    let last = text.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("").trim();
+                    progress(&format!("{r} x {c} {m}: the run failed ({}): {last}", exit(&o.status)));
+                    format!("failed ({}), no report", exit(&o.status))
+                }
+                (Err(e), _) => {
+                    format!("could not start: {e}")
+                }
             };
             if let Some(rep) = &report {
                 vars_here = Some(rep.lp.variables as f64);
@@ -218,28 +232,67 @@ pub fn markdown(rows: &[Row]) -> String {
 /// The `lcmdp scaling CONFIG [--out DIR] [--quiet]` command: runs everything, writes `DIR/scaling.{md,csv}`
 /// and the log-log plot `DIR/scaling.{png,svg}` (solve time against LP variables, per method).
 pub fn cli(config: PathBuf, out: Option<PathBuf>, quiet: bool) -> ExitCode {
-    let cfg = match load(&config) {
+    let cfg = match load(&config).and_then(|cfg| check_base(&config, &cfg).map(|()| cfg)) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
     };
-    let dir = out.unwrap_or_else(|| config.with_extension(""));
-    if let Err(e) = std::fs::create_dir_all(&dir) {
-        eprintln!("error: {}: cannot create: {e}", dir.display());
-        return ExitCode::from(3);
-    }
+    // The output folder is made, checked and locked before the runs; the tables and plots are staged and moved
+    // into place at the end, `COMPLETE` last. Each run writes its own subfolder, all-or-nothing as well.
+    let dir = out.unwrap_or_else(|| crate::run::default_out_dir(&config));
+    let output = match crate::output::Output::begin(&dir) {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(e.exit_code());
+        }
+    };
     let rows = run_all(&config, &cfg, &dir, |line| {
         if !quiet {
             eprintln!("scaling: {line}");
         }
     });
-    let write = |name: &str, text: String| std::fs::write(dir.join(name), text);
-    if let Err(e) = write("scaling.md", markdown(&rows)).and_then(|_| write("scaling.csv", csv(&rows))) {
-        eprintln!("error: {}: cannot write the table: {e}", dir.display());
-        return ExitCode::from(3);
+    let written = write_outputs(&rows, &cfg, output.stage()).and_then(|()| output.commit());
+    if let Err(e) = written {
+        eprintln!("error: {e}");
+        return ExitCode::from(e.exit_code());
     }
+    if !quiet {
+        crate::print_stdout(&format!(
+            "{}written: scaling.md, scaling.csv, scaling.png, scaling.svg in {}\n",
+            markdown(&rows),
+            dir.display()
+        ));
+    }
+    if rows.iter().any(|r| r.report.is_none() && !r.note.starts_with("skipped")) {
+        eprintln!("error: some runs failed without a report (see their lines above); each is a bug to report");
+        ExitCode::from(3)
+    } else {
+        ExitCode::SUCCESS
+    }
+}
+
+/// Checks the base experiment before any run: it loads, is a terrain experiment, and rescales to every size.
+fn check_base(config: &Path, cfg: &ScalingConfig) -> Result<(), String> {
+    let file = config.display();
+    let base = config.parent().unwrap_or(Path::new(".")).join(&cfg.base);
+    let exp = planner::Experiment::load(&base).map_err(|e| format!("{file}: scaling.base: {e}"))?;
+    for (i, &[r, c]) in cfg.sizes.iter().enumerate() {
+        planner::rescale(&mut exp.clone(), r, c, true).map_err(|e| format!("{file}: scaling.sizes[{i}]: {e}"))?;
+    }
+    Ok(())
+}
+
+/// Writes `scaling.md`, `scaling.csv` and the log-log plot `scaling.{png,svg}` into `dir`.
+fn write_outputs(rows: &[Row], cfg: &ScalingConfig, dir: &Path) -> Result<(), crate::run::RunError> {
+    let write = |name: &str, text: String| {
+        std::fs::write(dir.join(name), text)
+            .map_err(|e| crate::run::RunError::Write { file: name.to_string(), message: e.to_string() })
+    };
+    write("scaling.md", markdown(rows))?;
+    write("scaling.csv", csv(rows))?;
     let mut series: Vec<(&str, Vec<(f64, f64)>)> = Vec::new();
     for m in &cfg.methods {
         let points: Vec<(f64, f64)> = rows
@@ -253,27 +306,17 @@ pub fn cli(config: PathBuf, out: Option<PathBuf>, quiet: bool) -> ExitCode {
             series.push((m.as_str(), points));
         }
     }
-    if !series.is_empty()
-        && let Err(e) = terrain::plot::plot_loglog(
+    if !series.is_empty() {
+        terrain::plot::plot_loglog(
             "Solve time against LP size",
             "LP variables (pruned product choices)",
             "solve time (s)",
             &series,
             &dir.join("scaling"),
         )
-    {
-        eprintln!("error: {e}");
-        return ExitCode::from(3);
+        .map_err(|e| crate::run::RunError::Write { file: "scaling.png".into(), message: e.to_string() })?;
     }
-    if !quiet {
-        print!("{}", markdown(&rows));
-        println!("written: scaling.md, scaling.csv, scaling.png, scaling.svg in {}", dir.display());
-    }
-    if rows.iter().any(|r| r.report.is_none() && !r.note.starts_with("skipped")) {
-        ExitCode::from(3)
-    } else {
-        ExitCode::SUCCESS
-    }
+    Ok(())
 }
 
 #[cfg(test)]

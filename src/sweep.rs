@@ -230,14 +230,24 @@ pub fn write_outputs(rows: &[SizeResult], cfg: &SweepConfig, dir: &Path, stem: &
 
 /// The `lcmdp sweep CONFIG [--out DIR] [--quiet]` command: runs the sweep, writes the outputs into `DIR`
 /// (default: beside the config file, named after it) and prints a line per step to stderr unless `quiet`.
-/// Exit code 0 on success, 1 if some NP and WP objectives disagree, 2 for a bad config, 3 for a failure
-/// while running or writing.
+/// Exit code 0 on success, 1 if some NP and WP objectives disagree, 2 for a bad config or output folder, 3 for
+/// a failure while running (a bug), 4 when the outputs cannot be written.
 pub fn cli(config: PathBuf, out: Option<PathBuf>, quiet: bool) -> ExitCode {
     let cfg = match load(&config) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
+        }
+    };
+    // The output folder is made, checked and locked before the work starts; the files are staged and moved
+    // into place at the end, `COMPLETE` last (as for `lcmdp run`).
+    let dir = out.unwrap_or_else(|| crate::run::default_out_dir(&config));
+    let output = match crate::output::Output::begin(&dir) {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(e.exit_code());
         }
     };
     let rows = match run_sweep(&config, &cfg, |line| {
@@ -251,13 +261,15 @@ pub fn cli(config: PathBuf, out: Option<PathBuf>, quiet: bool) -> ExitCode {
             return ExitCode::from(if e.is_input() { 2 } else { 3 });
         }
     };
-    let dir = out.unwrap_or_else(|| config.with_extension(""));
     let stem = config.file_stem().map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
-    let files = match write_outputs(&rows, &cfg, &dir, &stem) {
+    let files = match write_outputs(&rows, &cfg, output.stage(), &stem)
+        .map_err(|e| crate::run::RunError::Write { file: dir.display().to_string(), message: e.to_string() })
+        .and_then(|_| output.commit())
+    {
         Ok(f) => f,
         Err(e) => {
             eprintln!("error: {e}");
-            return ExitCode::from(3);
+            return ExitCode::from(e.exit_code());
         }
     };
     if !quiet {

@@ -9,7 +9,7 @@ use testkit::{CostSpec, Goals, Initial, ModelOptions};
 
 use planner::SpecForm;
 
-use crate::common::{PAPER, close, experiment, plan};
+use crate::common::{PAPER, absorbing, close, experiment, plan};
 
 /// A random absorbing model from the shared generator: 4..=10 states, the last one or two are goals, a
 /// transient state may be a trap (it only loops, so it cannot reach a goal and everything leading to it must be
@@ -46,6 +46,15 @@ proptest! {
         // A length bound somewhere between tight and loose (the minimum expected length is >= 1): about a third of
         // the cases are optimal, the rest infeasible (often the spec cannot reach P_l; both outcomes are compared).
         let bound = 1.0 + slack * 10.0;
+        if !absorbing(&m) {
+            // A trap every policy may fall into: refused before solving, whatever the pruning.
+            for mode in [PruneMode::Exact, PruneMode::None, PruneMode::Paper] {
+                let specs = [("spec", SpecForm::Language(PAPER.into()), p_l)];
+                let e = planner::plan(&experiment(&m, &specs, CostId::new(0), &[], mode)).unwrap_err();
+                prop_assert!(matches!(e, planner::Error::NotAbsorbing { .. }), "{e}\n{}", describe(seed, &m));
+            }
+            return Ok(());
+        }
         let pruned = plan(&m, PAPER, CostId::new(0), &[(CostId::new(1), bound)], p_l, PruneMode::Exact);
         let full = plan(&m, PAPER, CostId::new(0), &[(CostId::new(1), bound)], p_l, PruneMode::None);
         prop_assert_eq!(pruned.solution.status, full.solution.status, "{}", describe(seed, &m));
@@ -72,6 +81,7 @@ proptest! {
     #[test]
     fn simulation_matches_exact_evaluation(seed in any::<u64>()) {
         let m = random_model(seed);
+        prop_assume!(absorbing(&m));
         let specs = [("spec", SpecForm::Language(PAPER.into()), 0.3)];
         let mut exp = experiment(&m, &specs, CostId::new(0), &[], PruneMode::Exact);
         (exp.simulation.trajectories, exp.simulation.seed, exp.simulation.max_steps) = (4000, seed, 100_000);
@@ -102,6 +112,7 @@ proptest! {
     #[test]
     fn two_specs_pruned_equals_unpruned(seed in any::<u64>(), p1 in 0.0..1.0f64, p2 in 0.0..1.0f64) {
         let m = random_model(seed);
+        prop_assume!(absorbing(&m));
         let specs = [("paper", SpecForm::Language(PAPER.into()), p1), ("b", SpecForm::Regex(".*B.*".into()), p2)];
         let mut results = Vec::new();
         for mode in [PruneMode::Exact, PruneMode::None] {

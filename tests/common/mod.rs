@@ -44,6 +44,13 @@ pub fn plan(
     planner::plan(&experiment(model, &specs, objective, bounds, mode)).unwrap()
 }
 
+/// Whether some policy of `m` reaches a goal state with probability 1 (the planner refuses the other models at
+/// its model stage): the almost-sure part of the goal states keeps the initial states.
+pub fn absorbing(m: &Lcmdp) -> bool {
+    let goals: Vec<bool> = (0..m.num_states()).map(|s| m.is_goal(lcmdp::StateId::new(s))).collect();
+    prune::almost_sure(m, &goals).keeps_initial(m)
+}
+
 /// |a - b| <= tol * max(1, |a|, |b|).
 pub fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * 1f64.max(a.abs()).max(b.abs())

@@ -316,8 +316,12 @@ impl<'a> Pipeline<'a> {
     pub fn solve(&mut self, problem: &LpProblem<'_>, settings: &LpSettings) -> Result<LpSolution, Error> {
         let what = format!("solving (method {})", settings.method);
         let file = self.exp.file_name();
-        self.stage(Stage::Solve, &what, || lp_solver::solve(problem, settings))
-            .map_err(|source| Error::Solver { file, source })
+        self.stage(Stage::Solve, &what, || lp_solver::solve(problem, settings)).map_err(|source| match source {
+            lp_solver::Error::DecompositionCannotMaximize => {
+                Error::Field { file, field: "solver.method".into(), message: source.to_string() }
+            }
+            source => Error::Solver { file, source },
+        })
     }
 
     /// The evaluation stage: the policy's exact values on the product.
@@ -459,6 +463,27 @@ fn check_absorbing(model: &Lcmdp, file: &str) -> Result<(), Error> {
     })
 }
 
+/// A letter the spec names that a terrain experiment's regions give, but no cell of the resampled grid carries:
+/// says why (a region smaller than a cell at this size, or one a later rectangle covers).
+fn vanished(exp: &Experiment, m: &Model, e: automaton::Error) -> automaton::Error {
+    let (ModelSource::Terrain(t), Some(layout)) = (&exp.model, &m.layout) else { return e };
+    match e {
+        automaton::Error::UnknownLetter { letter, letters, hint }
+            if hint.is_empty() && t.region.iter().any(|r| r.letter == letter) =>
+        {
+            let hint = format!(
+                "; the regions give letter {letter:?}, but no cell of the {} x {} grid has it: at this size its \
+                 rectangles are covered by later ones or are smaller than a cell (use a larger terrain.size or \
+                 --size)",
+                layout.nrows(),
+                layout.ncols()
+            );
+            automaton::Error::UnknownLetter { letter, letters, hint }
+        }
+        e => e,
+    }
+}
+
 /// The DFA of every spec, over the model's symbols.
 fn build_automata(exp: &Experiment, m: &Model) -> Result<Vec<Dfa>, Error> {
     let model = &m.model;
@@ -467,7 +492,8 @@ fn build_automata(exp: &Experiment, m: &Model) -> Result<Vec<Dfa>, Error> {
     let mut dfas = Vec::with_capacity(exp.specs.len());
     for (i, spec) in exp.specs.iter().enumerate() {
         let field = if many { format!("spec[{i}]") } else { "spec".into() };
-        let err = |source| Error::Spec { file: exp.file_name(), field: field.clone(), source };
+        let err =
+            |source| Error::Spec { file: exp.file_name(), field: field.clone(), source: vanished(exp, m, source) };
         let dfa = match &spec.form {
             SpecForm::Ltl(text) => {
                 let sets: Vec<Vec<String>> = model
@@ -507,7 +533,18 @@ fn load_model(exp: &Experiment) -> Result<(Lcmdp, Option<Layout>, String), Error
         ModelSource::Given(model) => Ok(((**model).clone(), None, "<model>".to_string())),
         ModelSource::Drn { path, goal_label } => {
             let options = lcmdp::drn::DrnOptions { goal_label: goal_label.clone() };
-            let model = lcmdp::drn::read_drn(path, &options)?;
+            // Name the experiment file's field as well as the model file (whose error names its line).
+            let model = lcmdp::drn::read_drn(path, &options).map_err(|e| {
+                let inner = match &e {
+                    lcmdp::Error::InFile { source, .. } => source.as_ref(),
+                    e => e,
+                };
+                let field = match inner {
+                    lcmdp::Error::NoGoalLabel { .. } => "model.goal_label",
+                    _ => "model.drn",
+                };
+                Error::Field { file: exp.file_name(), field: field.into(), message: e.to_string() }
+            })?;
             Ok((model, None, path.display().to_string()))
         }
         ModelSource::Terrain(t) => {
@@ -560,6 +597,7 @@ fn build_terrain(exp: &Experiment, t: &crate::experiment::TerrainConfig) -> Resu
     };
     let risk = RiskModel { p_min: t.risk.p_min, gain: t.risk.gain, p_max: t.risk.p_max, risk_scale: t.risk.risk_scale };
     let config = WorldConfig { risk, regions, start: Cell::new(t.start.row, t.start.col), goal, cell_size_m: None };
+    config.risk.validate().map_err(at("terrain.risk"))?;
     let world = terrain::build_world(&grid, &config).map_err(at("terrain"))?;
     Ok(world.into_parts())
 }

@@ -204,7 +204,7 @@ pub enum ConfigError {
         codes: Vec<i64>,
     },
     /// A parameter of the [`crate::RiskModel`] out of range.
-    #[error("risk model: {field} is {value}, expected {expected}")]
+    #[error("risk model: {field} is {}, expected {expected}", short(*.value))]
     RiskModel {
         /// The parameter's name (`p_min`, `p_max`, `gain`, `risk_scale`).
         field: &'static str,
@@ -261,4 +261,10 @@ pub enum ConfigError {
         /// The start cell.
         start: Cell,
     },
+}
+
+/// A number as a person reads it: in full when moderate, in scientific notation when huge or tiny (`1e308`,
+/// not its 309 digits).
+fn short(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e15).contains(&v.abs()) { format!("{v:e}") } else { format!("{v}") }
 }

@@ -1159,27 +1159,36 @@ struct LogLog<'a> {
 
 impl Figure for LogLog<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
+        // The axes are linear in log10 units, labelled at whole decades: plotters' own log scale generates its
+        // key points decade by decade and does not finish over the hundreds of decades of f64's range.
         let (x_range, y_range) = (self.x_range, self.y_range);
+        let lg = |r: (f64, f64)| r.0.log10()..r.1.log10();
+        let decade =
+            |v: &f64| if (v - v.round()).abs() < 1e-6 { log_tick(10f64.powf(v.round())) } else { String::new() };
+        let labels = |r: (f64, f64)| ((r.1.log10() - r.0.log10()).round().clamp(1.0, 11.0) as usize) + 1;
         root.fill(&WHITE)?;
         let mut chart = ChartBuilder::on(root)
             .caption(self.title, (FAMILY, 26))
             .margin(16)
             .x_label_area_size(56)
             .y_label_area_size(80)
-            .build_cartesian_2d((x_range.0..x_range.1).log_scale(), (y_range.0..y_range.1).log_scale())?;
+            .build_cartesian_2d(lg(x_range), lg(y_range))?;
         chart
             .configure_mesh()
             .x_desc(self.x_label)
             .y_desc(self.y_label)
             .label_style((FAMILY, 17))
             .axis_desc_style((FAMILY, 19))
-            .x_label_formatter(&|v| log_tick(*v))
-            .y_label_formatter(&|v| log_tick(*v))
+            .x_labels(labels(x_range))
+            .y_labels(labels(y_range))
+            .x_label_formatter(&decade)
+            .y_label_formatter(&decade)
             .light_line_style(RGBColor(235, 235, 235))
             .bold_line_style(RGBColor(200, 200, 200))
             .draw()?;
         for (k, (name, points)) in self.series.iter().enumerate() {
             let colour = SERIES_COLOURS[k % SERIES_COLOURS.len()];
+            let points: Vec<(f64, f64)> = points.iter().map(|&(x, y)| (x.log10(), y.log10())).collect();
             chart
                 .draw_series(LineSeries::new(points.iter().copied(), colour.stroke_width(2)))?
                 .label(*name)
@@ -1469,6 +1478,12 @@ mod tests {
         assert!(err.contains("series 'a' point 0 is (1, 0), expected finite coordinates > 0"), "{err}");
         let err = plot_loglog("t", "x", "y", &[("a", vec![])], &dir.join("empty")).unwrap_err().to_string();
         assert!(err.contains("no points to plot in 1 series"), "{err}");
+        // Extreme ranges (the smallest positive double to the largest) draw in bounded time.
+        let t = std::time::Instant::now();
+        let wide = vec![(f64::MIN_POSITIVE, 5e-324_f64.max(1e-300)), (f64::MAX, f64::MAX)];
+        let files = plot_loglog("t", "x", "y", &[("wide", wide)], &dir.join("wide")).unwrap();
+        assert_eq!(files.len(), 2);
+        assert!(t.elapsed().as_secs() < 60, "{:?}", t.elapsed());
         let _ = std::fs::remove_dir_all(dir);
     }
 

@@ -142,8 +142,8 @@ mod tests {
     #[test]
     fn risk_scales_whose_costs_overflow_are_rejected() {
         let e = RiskModel { risk_scale: 1e308, ..Default::default() }.validate().unwrap_err().to_string();
-        // (The value is written in full, 309 digits, by the error's Display.)
-        assert!(e.starts_with("world config: risk model: risk_scale is 1000"), "{e}");
+        // Huge values are written in scientific notation, not in their 309 digits.
+        assert!(e.starts_with("world config: risk model: risk_scale is 1e308,"), "{e}");
         assert!(e.ends_with(", expected a number with risk_scale * p_max <= 1e100 (risk costs overflow)"), "{e}");
         assert!(RiskModel { risk_scale: f64::MAX, ..Default::default() }.validate().is_err());
         // The bound is on the largest cost: 2e100 * p_max 0.5 = 1e100 passes.

@@ -562,7 +562,10 @@ mod tests {
         let mut cfg = WorldConfig::new(Cell::new(0, 0), Rect::cell(Cell::new(1, 1)));
         cfg.risk.risk_scale = 1e308;
         let err = build_world(&g, &cfg).unwrap_err().to_string();
-        assert!(err.contains("risk model: risk_scale is 1000") && err.contains("risk_scale * p_max <= 1e100"), "{err}");
+        assert!(
+            err.contains("risk model: risk_scale is 1e308,") && err.contains("risk_scale * p_max <= 1e100"),
+            "{err}"
+        );
         // Elevation differences that overflow (1e308 - -1e308 = inf) saturate at p_max: every cost is finite.
         cfg.risk.risk_scale = 100.0;
         let w = build_world(&g, &cfg).unwrap();
