@@ -535,7 +535,8 @@ impl Chain {
         })
     }
 
-    /// The occupation `y` (of `A y = beta`) and the expected steps `t` (of `A^T t = 1`) by one sparse LU.
+    /// The occupation `y` (of `A y = beta`) and the expected steps `t` (of `A^T t = 1`) by one sparse LU,
+    /// computed sequentially (the same numbers on any number of threads).
     fn solve_lu(&self) -> Result<(Vec<f64>, Vec<f64>), Error> {
         let m = self.states.len();
         if m == 0 {
@@ -543,6 +544,9 @@ impl Chain {
         }
         let symbolic = SymbolicSparseColMat::new_checked(m, m, self.col_ptr.clone(), None, self.row_idx.clone());
         let a = SparseColMat::<u32, f64>::new(symbolic, self.values.clone());
+        // faer's sparse LU and its solves run with faer's global parallelism, and their rounding depends on the
+        // number of threads: run them sequentially so that the numbers do not (the setting is restored after).
+        let _seq = Sequential::new();
         let lu = a.sp_lu().map_err(|e| Error::Factorization { size: m, reason: format!("{e:?}") })?;
         drop(a);
         let mut rhs = Mat::<f64>::from_fn(m, 1, |i, _| self.beta[i]);
@@ -824,6 +828,23 @@ impl Chain {
             sweeps: 0,
             seconds: 0.0,
         }
+    }
+}
+
+/// Sets faer's global parallelism to sequential while alive, and restores the previous setting on drop.
+struct Sequential(faer::Par);
+
+impl Sequential {
+    fn new() -> Self {
+        let previous = faer::get_global_parallelism();
+        faer::set_global_parallelism(faer::Par::Seq);
+        Sequential(previous)
+    }
+}
+
+impl Drop for Sequential {
+    fn drop(&mut self) {
+        faer::set_global_parallelism(self.0);
     }
 }
 
@@ -1109,6 +1130,29 @@ mod tests {
         one.seconds = 0.0;
         two.seconds = 0.0;
         assert_eq!(one, two);
+    }
+
+    /// The sparse LU gives the same bits on one and two threads (faer's LU is run sequentially; with faer's
+    /// default parallelism, 89,599 states here, the costs differ in the last digits).
+    #[test]
+    fn lu_ignores_threads() {
+        let (m, acc) = testkit::layered_terrain(200, 3);
+        let pi = Policy::toward_goal(&m, None);
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let mut e = pool.install(|| evaluate_with(&m, &pi, &[&acc], &with(EvalMethod::Lu)).unwrap());
+            e.seconds = 0.0;
+            e
+        };
+        let (one, two) = (run(1), run(2));
+        assert!(
+            one == two,
+            "1 vs 2 threads: costs {:?} vs {:?}, bounds {:?} vs {:?}",
+            one.costs,
+            two.costs,
+            one.error_bounds,
+            two.error_bounds
+        );
     }
 
     proptest! {
