@@ -377,6 +377,12 @@ pub fn replay_cli(
     let run = || -> Result<(), RunError> {
         let exp = load(&experiment, &Overrides::default())?;
         let n = trajectories.unwrap_or(exp.simulation.trajectories);
+        if n > planner::experiment::MAX_TRAJECTORIES {
+            return Err(RunError::Input(format!(
+                "--trajectories: {n} is more than the limit of {}",
+                planner::experiment::MAX_TRAJECTORIES
+            )));
+        }
         let r = planner::controller::replay(&exp, &policy, n)?;
         if let Some(file) = &out {
             let text = serde_json::to_string_pretty(&r)

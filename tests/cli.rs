@@ -456,6 +456,43 @@ fn shipped_experiments_run_from_the_committed_files() {
     }
 }
 
+/// The shipped sweep and scaling files run from the committed files, each at one small size: their own
+/// settings and base, with `sizes` replaced by `[[12, 12]]` (a scaling run also with every method it lists).
+#[test]
+fn shipped_sweep_and_scaling_run_at_one_small_size() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let d = Dir::new("shipped-tables");
+    for (command, file, table, outputs) in [
+        ("sweep", "pruning.toml", "sweep", &["small.md", "small.csv", "small.png", "small_variables.png"][..]),
+        ("scaling", "scaling.toml", "scaling", &["scaling.md", "scaling.csv", "scaling.png"][..]),
+    ] {
+        let text = std::fs::read_to_string(root.join("configs").join(file)).unwrap();
+        let mut value: toml::Table = toml::from_str(&text).unwrap();
+        let t = value[table].as_table_mut().unwrap();
+        let base = root.join("configs").join(t["base"].as_str().unwrap());
+        t.insert("base".into(), toml::Value::String(base.display().to_string()));
+        t.insert("sizes".into(), toml::Value::try_from(vec![vec![12, 12]]).unwrap());
+        let cfg = d.write("small.toml", &toml::to_string(&value).unwrap());
+        let out = d.0.join(command);
+        let o = Command::new(env!("CARGO_BIN_EXE_lcmdp"))
+            .arg(command)
+            .arg(&cfg)
+            .arg("--quiet")
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{command}: {}", String::from_utf8_lossy(&o.stderr));
+        let complete = std::fs::read_to_string(out.join("COMPLETE")).unwrap();
+        for f in outputs {
+            assert!(complete.lines().any(|l| l == *f), "{command}: {f} not in COMPLETE: {complete}");
+            assert!(out.join(f).metadata().unwrap().len() > 100, "{command}: {f}");
+        }
+        let md = std::fs::read_to_string(out.join(outputs[0])).unwrap();
+        assert!(md.contains("12 x 12"), "{command}: {md}");
+    }
+}
+
 /// The policy leaves the planner and comes back: `lcmdp run` writes policy.json and policy.csv, and
 /// `lcmdp replay` on them (no solve) reproduces the report's exact evaluation to 1e-9; its own step-by-step
 /// simulation of the controller lands within 4.5 standard errors of the exact probabilities. On the fork, the

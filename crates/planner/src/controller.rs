@@ -915,6 +915,13 @@ fn simulate_with<'c>(
 /// # Errors
 /// Bad input of the experiment, a policy file that is malformed or does not fit it, or a failed evaluation.
 pub fn replay(exp: &crate::Experiment, policy: &Path, trajectories: usize) -> Result<ReplayReport, Error> {
+    if trajectories > crate::experiment::MAX_TRAJECTORIES {
+        return Err(Error::Field {
+            file: exp.file_name(),
+            field: "trajectories".into(),
+            message: format!("{trajectories} is more than the limit of {}", crate::experiment::MAX_TRAJECTORIES),
+        });
+    }
     let mut p = crate::Pipeline::new(exp);
     let m = p.model()?;
     let written = read_file(policy)?;

@@ -194,11 +194,23 @@ impl SizeResult {
 /// [`Error::Field`] where it matters.
 pub fn run_sweep(path: &Path, cfg: &SweepConfig, mut progress: impl FnMut(&str)) -> Result<Vec<SizeResult>, Error> {
     let base = path.parent().unwrap_or(Path::new(".")).join(&cfg.base);
-    let loaded = Experiment::load(&base)?;
-    let mut out = Vec::with_capacity(cfg.sizes.len());
-    for &[rows, cols] in &cfg.sizes {
+    let file = path.display().to_string();
+    let field = |field: String| {
+        let file = file.clone();
+        move |e: Error| {
+            if e.is_input() { Error::Field { file, field, message: e.to_string() } } else { e }
+        }
+    };
+    let loaded = Experiment::load(&base).map_err(field("sweep.base".into()))?;
+    // Every size is checked before the first is run.
+    let mut scaled = Vec::with_capacity(cfg.sizes.len());
+    for (i, &[rows, cols]) in cfg.sizes.iter().enumerate() {
         let mut exp = loaded.clone();
-        rescale(&mut exp, rows, cols, cfg.scale_bounds)?;
+        rescale(&mut exp, rows, cols, cfg.scale_bounds).map_err(field(format!("sweep.sizes[{i}]")))?;
+        scaled.push(exp);
+    }
+    let mut out = Vec::with_capacity(cfg.sizes.len());
+    for (&[rows, cols], exp) in cfg.sizes.iter().zip(scaled) {
         let mut p = Pipeline::new(&exp);
         let model = p.model()?;
         let automata = p.automata(&model)?;
