@@ -16,7 +16,7 @@ from conftest import ROOT
 PAPER_OBJECTIVE = 564.2449570043897
 
 # Report fields that measure the run, not the answer.
-VOLATILE = [("timings",), ("memory",), ("lp", "solve_seconds")]
+VOLATILE = [("timings",), ("memory",), ("lp", "solve_seconds"), ("simulation", "steps_per_second")]
 
 
 def strip(report):
