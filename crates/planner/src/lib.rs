@@ -72,6 +72,7 @@ mod pipeline;
 pub mod report;
 mod rescale;
 pub mod sweep;
+pub mod tradeoff;
 
 pub use certificate::Certificate;
 pub use error::Error;

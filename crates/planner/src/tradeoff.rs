@@ -1,0 +1,930 @@
+//! Trade-off curves: the optimal value as an exact function of one bound's right-hand side, and grids of
+//! such curves over a second parameter.
+//!
+//! For the occupation-measure LP, the optimal value `V(x)` as a function of one right-hand side `x` (a cost
+//! budget `bound[i].max`, or a spec's `min_probability`) is convex and piecewise linear when minimising
+//! (concave when maximising: the code works with `W = -V` then). The LP's duals are subgradients of `V`:
+//!
+//! - a budget: `bound_duals[i] = lambda >= 0` is the objective's improvement per unit of extra budget, so
+//!   `dV/dx = -lambda` when minimising (`+lambda` when maximising);
+//! - a probability bound: `reach_duals[j] = mu >= 0` is the objective's worsening per unit of required
+//!   probability, so `dV/dx = +mu` when minimising (`-mu` when maximising).
+//!
+//! [`curve`] computes `V` exactly on an interval with the sandwich (Eisner–Severance) method: solve at both
+//! ends; intersect the two tangent lines; solve there; if the solved value equals the lines' value within the
+//! certificate tolerance the intersection is a breakpoint and `V` is those two lines on the interval, else
+//! recurse on both halves. The number of solves is proportional to the number of breakpoints, not to a grid.
+//! Where the interval runs into infeasibility, the feasibility boundary is computed (for a budget: the
+//! smallest expected cost under the other constraints, an LP of its own; for a probability: the largest
+//! probability the diagnosis finds, checked by a solve, with a bisection as the fallback) and the infeasible
+//! part is reported.
+//!
+//! Model, automata, product and pruning are built once ([`Session`]); each point re-solves the LP with a
+//! changed right-hand side. The solver itself starts cold each time (the lp-solver crate has no warm-start
+//! API); [`CurveStats`] records the setup time that the reuse saves.
+//!
+//! # Example
+//! The fork of the crate's example: risk `1 + 4p` for task probability `p` (the length budget is slack), a
+//! straight line without breakpoints, found with the two end solves.
+//! ```
+//! use planner::{Experiment, tradeoff::{self, Parameter}};
+//! let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/fork.toml");
+//! let exp = Experiment::load(std::path::Path::new(file))?;
+//! let p = Parameter::parse("spec.task.min_probability")?;
+//! let c = tradeoff::curve(&exp, &p, 0.0, 1.0, &planner::Silent, &mut |_| {})?;
+//! assert!(c.breakpoints.is_empty());
+//! assert!((c.value_at(0.5).unwrap() - 3.0).abs() < 1e-6);
+//! assert_eq!(c.stats.solves, 2);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use std::time::Instant;
+
+use lp_solver::{LpSolution, LpStatus, Sense};
+use product::Product;
+use prune::Pruned;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use crate::report::status_name;
+use crate::{Certificate, Error, Experiment, Model, Observer, Pipeline, Silent, Stage};
+
+/// The version of tradeoff.json's layout.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// The most solves of one curve (a guard against a runaway recursion on inconsistent duals).
+pub const MAX_SOLVES: usize = 400;
+
+/// A right-hand side that a trade-off varies.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, rename_all = "snake_case", tag = "kind", content = "name")]
+pub enum Parameter {
+    /// `bound.<cost>`: the `max` of the bound on that cost.
+    Bound(String),
+    /// `spec.<name>.min_probability`: the probability bound of that spec.
+    Spec(String),
+}
+
+impl Parameter {
+    /// Reads `bound.<cost>` (or `bound.<cost>.max`) and `spec.<name>.min_probability` (or `spec.<name>`).
+    ///
+    /// # Errors
+    /// A one-line message saying what was expected.
+    pub fn parse(s: &str) -> Result<Parameter, String> {
+        let bad = || format!("'{s}': expected bound.<cost> or spec.<name>.min_probability");
+        if let Some(rest) = s.strip_prefix("bound.") {
+            let cost = rest.strip_suffix(".max").unwrap_or(rest);
+            if cost.is_empty() {
+                return Err(bad());
+            }
+            return Ok(Parameter::Bound(cost.to_string()));
+        }
+        if let Some(rest) = s.strip_prefix("spec.") {
+            let name = rest.strip_suffix(".min_probability").unwrap_or(rest);
+            if name.is_empty() || name.contains('.') {
+                return Err(bad());
+            }
+            return Ok(Parameter::Spec(name.to_string()));
+        }
+        Err(bad())
+    }
+
+    /// Its key: `bound.<cost>` or `spec.<name>.min_probability`.
+    pub fn key(&self) -> String {
+        match self {
+            Parameter::Bound(c) => format!("bound.{c}"),
+            Parameter::Spec(n) => format!("spec.{n}.min_probability"),
+        }
+    }
+
+    /// Which bound or spec of `exp` it is.
+    ///
+    /// # Errors
+    /// A one-line message naming what `exp` has instead, e.g. `no bound on cost 'foo' (bounded: length)`.
+    pub fn resolve(&self, exp: &Experiment) -> Result<Slot, String> {
+        match self {
+            Parameter::Bound(c) => exp.bounds.iter().position(|b| &b.cost == c).map(Slot::Bound).ok_or_else(|| {
+                let names: Vec<&str> = exp.bounds.iter().map(|b| b.cost.as_str()).collect();
+                format!(
+                    "no bound on cost '{c}' (bounded: {})",
+                    if names.is_empty() { "none".to_string() } else { names.join(", ") }
+                )
+            }),
+            Parameter::Spec(n) => exp.specs.iter().position(|s| &s.name == n).map(Slot::Spec).ok_or_else(|| {
+                let names: Vec<&str> = exp.specs.iter().map(|s| s.name.as_str()).collect();
+                format!("no spec named '{n}' (specs: {})", names.join(", "))
+            }),
+        }
+    }
+
+    /// The values it may take: any finite number for a budget, `[0, 1]` for a probability.
+    pub fn domain(&self) -> (f64, f64) {
+        match self {
+            Parameter::Bound(_) => (f64::MIN, f64::MAX),
+            Parameter::Spec(_) => (0.0, 1.0),
+        }
+    }
+}
+
+/// A resolved [`Parameter`]: the index of the bound or the spec in the experiment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Slot {
+    /// `exp.bounds[i]`.
+    Bound(usize),
+    /// `exp.specs[j]`.
+    Spec(usize),
+}
+
+impl Slot {
+    /// The experiment's value of this right-hand side.
+    pub fn get(self, exp: &Experiment) -> f64 {
+        match self {
+            Slot::Bound(i) => exp.bounds[i].max,
+            Slot::Spec(j) => exp.specs[j].min_probability,
+        }
+    }
+
+    /// Sets it in `exp`.
+    pub fn set(self, exp: &mut Experiment, x: f64) {
+        match self {
+            Slot::Bound(i) => exp.bounds[i].max = x,
+            Slot::Spec(j) => exp.specs[j].min_probability = x,
+        }
+    }
+
+    /// Larger values are feasible for more problems (a budget), or fewer (a probability).
+    fn feasible_above(self) -> bool {
+        matches!(self, Slot::Bound(_))
+    }
+}
+
+/// One solve of a curve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CurvePoint {
+    /// The parameter's value.
+    pub x: f64,
+    /// Why it was solved: `end` (an end of the interval), `probe` (a tangent intersection), `boundary` (the
+    /// feasibility boundary) or `bisection` (a feasibility search, the fallback).
+    pub role: String,
+    /// The solver's status, as in report.json's `lp.status`.
+    pub status: String,
+    /// The optimal value; `null` when not optimal.
+    pub value: Option<f64>,
+    /// `dV/dx` from the dual (a subgradient: at a breakpoint it may be either side's slope); `null` when not
+    /// optimal.
+    pub slope: Option<f64>,
+    /// The certificate's relative gap; `null` without one (maximisation, not optimal).
+    pub gap: Option<f64>,
+    /// Whether the certificate holds; `null` when not optimal.
+    pub certified: Option<bool>,
+    /// Seconds of this solve (LP, evaluation and certificate).
+    pub seconds: f64,
+}
+
+/// A kink of the curve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Breakpoint {
+    /// Where.
+    pub x: f64,
+    /// `V(x)`, solved.
+    pub value: f64,
+    /// The slope of `V` left of `x`.
+    pub left_slope: f64,
+    /// The slope of `V` right of `x`.
+    pub right_slope: f64,
+    /// The certificate's relative gap of the solve at `x`; `null` when maximising.
+    pub gap: Option<f64>,
+    /// Whether that solve's certificate holds.
+    pub certified: bool,
+}
+
+/// Where the problem stops being feasible.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Boundary {
+    /// The boundary: for a budget the smallest feasible `max` (the least expected cost under the other
+    /// constraints), for a probability the largest feasible `min_probability`.
+    pub at: f64,
+    /// How it was found: `min_cost` (an LP minimising the bounded cost), `max_probability` (the diagnosis's
+    /// largest probability) or `bisection`.
+    pub method: String,
+    /// Where the curve's feasible end was solved (`at`, or `at` moved into the feasible side by the tolerance
+    /// when the solve exactly at the boundary is not optimal); `null` when the boundary is outside the interval.
+    pub solved_at: Option<f64>,
+}
+
+/// Counters and timings of a curve.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CurveStats {
+    /// LP solves (each point, plus the boundary's own LP).
+    pub solves: u64,
+    /// Breakpoints found.
+    pub breakpoints: u64,
+    /// Wall-clock seconds of the curve (without the setup).
+    pub seconds: f64,
+    /// Seconds of the solver alone, summed over the solves.
+    pub solve_seconds: f64,
+    /// Seconds of the model, automata, product and pruning stages, run once for the whole curve.
+    pub setup_seconds: f64,
+    /// What running each solve as a full pipeline would have cost in setup: `(solves - 1) * setup_seconds`.
+    pub setup_seconds_saved: f64,
+}
+
+/// The exact piecewise-linear curve `V(x)` on an interval.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Curve {
+    /// What varies.
+    pub parameter: Parameter,
+    /// Its key (`bound.length`, `spec.task.min_probability`).
+    pub key: String,
+    /// The objective cost.
+    pub objective: String,
+    /// `minimize` or `maximize`.
+    pub sense: String,
+    /// The interval asked for.
+    pub from: f64,
+    /// The interval asked for.
+    pub to: f64,
+    /// The base experiment's value of the parameter.
+    pub base: f64,
+    /// `V(base)` when `base` lies in the feasible part of the interval (read off the curve).
+    pub base_value: Option<f64>,
+    /// The feasible part of the interval `[lo, hi]`; `null` when none of it is feasible.
+    pub feasible: Option<[f64; 2]>,
+    /// The infeasible parts of the interval.
+    pub infeasible: Vec<[f64; 2]>,
+    /// The feasibility boundary, when one was needed (an end of the interval is infeasible).
+    pub boundary: Option<Boundary>,
+    /// The curve: `(x, V)` at the feasible part's ends and at every breakpoint, by increasing `x`; `V` is the
+    /// linear interpolation between them.
+    pub vertices: Vec<[f64; 2]>,
+    /// The kinks, by increasing `x`.
+    pub breakpoints: Vec<Breakpoint>,
+    /// Every solve, by increasing `x`.
+    pub points: Vec<CurvePoint>,
+    /// Two values agree when they differ by at most `tolerance * max(1, |V|)`: the certificate tolerance.
+    pub tolerance: f64,
+    /// Solves that ended neither optimal nor infeasible (the curve is then not exact near them).
+    pub warnings: Vec<String>,
+    /// Counters and timings.
+    pub stats: CurveStats,
+}
+
+impl Curve {
+    /// `V(x)` read off the curve (linear interpolation between the vertices); `None` outside the feasible
+    /// part.
+    pub fn value_at(&self, x: f64) -> Option<f64> {
+        let v = &self.vertices;
+        let [lo, hi] = self.feasible?;
+        if v.is_empty() || x < lo - 1e-12 * lo.abs().max(1.0) || x > hi + 1e-12 * hi.abs().max(1.0) {
+            return None;
+        }
+        if v.len() == 1 {
+            return Some(v[0][1]);
+        }
+        let k = v.partition_point(|p| p[0] < x).clamp(1, v.len() - 1);
+        let ([x0, y0], [x1, y1]) = (v[k - 1], v[k]);
+        if x1 <= x0 {
+            return Some(y1);
+        }
+        Some(y0 + (y1 - y0) * (x - x0) / (x1 - x0))
+    }
+}
+
+/// A second parameter: one curve of the first parameter per value of the second.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Surface {
+    /// The second parameter (one row per value).
+    pub parameter: Parameter,
+    /// Its key.
+    pub key: String,
+    /// The base experiment's value of the second parameter.
+    pub base: f64,
+    /// The rows: the value of the second parameter and the exact curve of the first along it.
+    pub rows: Vec<SurfaceRow>,
+    /// Solves in all.
+    pub solves: u64,
+    /// Wall-clock seconds in all (with the one setup).
+    pub seconds: f64,
+}
+
+/// One row of a [`Surface`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SurfaceRow {
+    /// The second parameter's value.
+    pub y: f64,
+    /// The exact curve of the first parameter at it.
+    pub curve: Curve,
+}
+
+/// tradeoff.json: a curve, or a surface (a curve per row).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TradeoffReport {
+    /// [`SCHEMA_VERSION`].
+    pub schema_version: u32,
+    /// The planner's version.
+    pub planner_version: String,
+    /// The experiment file; `null` for one built in code.
+    pub experiment: Option<String>,
+    /// The one-parameter curve (`null` for a surface).
+    pub curve: Option<Curve>,
+    /// The two-parameter surface (`null` for a curve).
+    pub surface: Option<Surface>,
+}
+
+impl TradeoffReport {
+    /// The report of `curve` or `surface` on `exp`.
+    pub fn new(exp: &Experiment, curve: Option<Curve>, surface: Option<Surface>) -> Self {
+        TradeoffReport {
+            schema_version: SCHEMA_VERSION,
+            planner_version: env!("CARGO_PKG_VERSION").to_string(),
+            experiment: exp.file.as_ref().map(|f| f.display().to_string()),
+            curve,
+            surface,
+        }
+    }
+}
+
+/// The JSON Schema of tradeoff.json.
+pub fn schema() -> serde_json::Value {
+    serde_json::to_value(schemars::schema_for!(TradeoffReport)).unwrap_or_default()
+}
+
+/// The product and its pruning, built once; the LP re-solved with changed right-hand sides.
+pub struct Session<'a> {
+    exp: &'a Experiment,
+    model: Model,
+    product: Product,
+    pruned: Pruned,
+    /// Seconds of the setup stages.
+    pub setup_seconds: f64,
+    /// LP solves so far.
+    pub solves: u64,
+    /// Solver seconds so far.
+    pub solve_seconds: f64,
+}
+
+/// One solve's numbers.
+struct Solved {
+    status: LpStatus,
+    solution: LpSolution,
+    certificate: Option<Certificate>,
+    seconds: f64,
+}
+
+impl<'a> Session<'a> {
+    /// Builds the model, the automata, the product and the pruning of `exp`, telling `observer`.
+    ///
+    /// # Errors
+    /// Bad input, as [`crate::plan`].
+    pub fn new(exp: &'a Experiment, observer: &dyn Observer) -> Result<Session<'a>, Error> {
+        let t = Instant::now();
+        let mut pipe = Pipeline::observed(exp, observer);
+        let model = pipe.model()?;
+        let automata = pipe.automata(&model)?;
+        let product = pipe.product(&model, &automata, pipe.product_mode())?;
+        let pruned = pipe.prune(&product, exp.prune);
+        Ok(Session {
+            exp,
+            model,
+            product,
+            pruned,
+            setup_seconds: t.elapsed().as_secs_f64(),
+            solves: 0,
+            solve_seconds: 0.0,
+        })
+    }
+
+    /// The experiment with `assign` applied.
+    fn experiment(&self, assign: &[(Slot, f64)]) -> Experiment {
+        let mut exp = self.exp.clone();
+        for &(slot, x) in assign {
+            slot.set(&mut exp, x);
+        }
+        exp
+    }
+
+    /// Solves the LP with the right-hand sides of `assign`, evaluates and certifies an optimal policy.
+    fn solve(&mut self, assign: &[(Slot, f64)]) -> Result<Solved, Error> {
+        let t = Instant::now();
+        let exp = self.experiment(assign);
+        for (b, e) in self.model.bounds.iter_mut().zip(&exp.bounds) {
+            b.max = e.max;
+        }
+        let mut pipe = Pipeline::observed(&exp, &Silent);
+        let problem = pipe.problem(&self.model, &self.product, Some(&self.pruned.keep_choice));
+        let solution = pipe.solve(&problem, &exp.solver.lp_settings())?;
+        drop(problem);
+        self.solves += 1;
+        self.solve_seconds += pipe.timings.get(Stage::Solve);
+        let mut certificate = None;
+        if let Some(policy) = solution.policy.as_ref().filter(|_| solution.status.is_optimal()) {
+            let e = pipe.evaluate(&self.product, policy)?;
+            certificate = Some(Certificate::new(&solution, &e, &self.model, &exp));
+        }
+        Ok(Solved { status: solution.status, solution, certificate, seconds: t.elapsed().as_secs_f64() })
+    }
+
+    /// The smallest expected value of bound `i`'s cost under the other constraints (of `assign`): an LP of its
+    /// own. `None` when those constraints are infeasible or the solve fails.
+    fn min_cost(&mut self, i: usize, assign: &[(Slot, f64)]) -> Result<Option<f64>, Error> {
+        let exp = self.experiment(assign);
+        for (b, e) in self.model.bounds.iter_mut().zip(&exp.bounds) {
+            b.max = e.max;
+        }
+        let mut pipe = Pipeline::observed(&exp, &Silent);
+        let mut problem = pipe.problem(&self.model, &self.product, Some(&self.pruned.keep_choice));
+        problem.objective = problem.bounds[i].cost;
+        problem.sense = Sense::Minimize;
+        problem.bounds.remove(i);
+        let solution = pipe.solve(&problem, &exp.solver.lp_settings())?;
+        self.solves += 1;
+        self.solve_seconds += pipe.timings.get(Stage::Solve);
+        Ok(solution.status.is_optimal().then_some(solution.objective))
+    }
+
+    /// The objective's cost name.
+    fn objective_name(&self) -> String {
+        self.model.model.cost_names()[self.model.objective.as_usize()].clone()
+    }
+}
+
+/// A solved point of the recursion in the convex orientation: `w = sign * V`, `s = dW/dx`.
+#[derive(Clone, Copy, Debug)]
+struct Tangent {
+    x: f64,
+    w: f64,
+    s: f64,
+}
+
+/// The state of one curve's computation.
+struct Builder<'s, 'a> {
+    session: &'s mut Session<'a>,
+    slot: Slot,
+    fixed: Vec<(Slot, f64)>,
+    sign: f64,
+    tol: f64,
+    points: Vec<CurvePoint>,
+    breakpoints: Vec<Breakpoint>,
+    warnings: Vec<String>,
+    progress: &'s mut dyn FnMut(&CurvePoint),
+}
+
+impl Builder<'_, '_> {
+    fn tol_at(&self, w: f64) -> f64 {
+        self.tol * w.abs().max(1.0)
+    }
+
+    /// Solves at `x`; returns the tangent when optimal.
+    fn probe(&mut self, x: f64, role: &str) -> Result<(Option<Tangent>, LpStatus, Option<f64>), Error> {
+        let mut assign = self.fixed.clone();
+        assign.push((self.slot, x));
+        let s = self.session.solve(&assign)?;
+        let optimal = s.status.is_optimal();
+        let sense_min = self.sign > 0.0;
+        let slope = optimal.then(|| match self.slot {
+            Slot::Bound(i) => {
+                let d = s.solution.bound_duals[i];
+                if sense_min { -d } else { d }
+            }
+            Slot::Spec(j) => {
+                let d = s.solution.reach_duals[j];
+                if sense_min { d } else { -d }
+            }
+        });
+        let value = optimal.then_some(s.solution.objective);
+        let point = CurvePoint {
+            x,
+            role: role.to_string(),
+            status: status_name(s.status).to_string(),
+            value,
+            slope,
+            gap: s.certificate.as_ref().and_then(|c| c.gap),
+            certified: s.certificate.as_ref().map(|c| c.certified),
+            seconds: s.seconds,
+        };
+        (self.progress)(&point);
+        self.points.push(point);
+        if !optimal && !s.status.is_infeasible() {
+            self.warnings.push(format!("{} = {x}: the solve ended {}", self.key(), s.status));
+        }
+        let max_reach = match self.slot {
+            Slot::Spec(j) => s.solution.diagnosis.as_ref().and_then(|d| d.max_reach_probability.get(j).copied().flatten()),
+            Slot::Bound(_) => None,
+        };
+        let t = match (value, slope) {
+            (Some(v), Some(sl)) => Some(Tangent { x, w: self.sign * v, s: self.sign * sl }),
+            _ => None,
+        };
+        Ok((t, s.status, max_reach))
+    }
+
+    fn key(&self) -> String {
+        match self.slot {
+            Slot::Bound(i) => format!("bound.{}", self.session.exp.bounds[i].cost),
+            Slot::Spec(j) => format!("spec.{}.min_probability", self.session.exp.specs[j].name),
+        }
+    }
+
+    /// The sandwich recursion on `[a, c]` (iterative, depth first, left to right).
+    fn refine(&mut self, a: Tangent, c: Tangent, xtol: f64) -> Result<(), Error> {
+        let mut stack = vec![(a, c)];
+        while let Some((a, c)) = stack.pop() {
+            if c.x - a.x <= xtol {
+                continue;
+            }
+            // a's tangent through c (or c's through a): V is that line on [a, c].
+            let at_c = a.w + a.s * (c.x - a.x);
+            let at_a = c.w - c.s * (c.x - a.x);
+            if (at_c - c.w).abs() <= self.tol_at(c.w) || (at_a - a.w).abs() <= self.tol_at(a.w) {
+                continue;
+            }
+            if self.session.solves as usize >= MAX_SOLVES {
+                self.warnings.push(format!("stopped after {MAX_SOLVES} solves: the curve is not exact on [{}, {}]", a.x, c.x));
+                continue;
+            }
+            // The tangents' intersection: a.w + a.s (m - a.x) = c.w + c.s (m - c.x).
+            let denom = c.s - a.s;
+            let mut m = if denom > 0.0 { (a.w - c.w + c.s * c.x - a.s * a.x) / denom } else { f64::NAN };
+            let intersection = m.is_finite() && m - a.x > xtol && c.x - m > xtol;
+            if !intersection {
+                // Inconsistent duals (rounding): split in the middle.
+                m = 0.5 * (a.x + c.x);
+            }
+            let line = (a.w + a.s * (m - a.x)).max(c.w + c.s * (m - c.x));
+            let (t, _, _) = self.probe(m, "probe")?;
+            let Some(t) = t else { continue };
+            if intersection && t.w - line <= self.tol_at(t.w) {
+                let (gap, certified) = self.points.last().map_or((None, false), |p| (p.gap, p.certified == Some(true)));
+                self.breakpoints.push(Breakpoint {
+                    x: m,
+                    value: self.sign * t.w,
+                    left_slope: self.sign * a.s,
+                    right_slope: self.sign * c.s,
+                    gap,
+                    certified,
+                });
+                continue;
+            }
+            stack.push((t, c));
+            stack.push((a, t));
+        }
+        Ok(())
+    }
+}
+
+/// The exact curve of `parameter` on `[from, to]` for `exp`, with the other right-hand sides as in `exp`.
+/// `observer` hears the setup stages; `progress` is told of each solve.
+///
+/// # Errors
+/// Bad input: an unknown parameter, an interval outside the parameter's domain or empty; as [`crate::plan`].
+pub fn curve(
+    exp: &Experiment,
+    parameter: &Parameter,
+    from: f64,
+    to: f64,
+    observer: &dyn Observer,
+    progress: &mut dyn FnMut(&CurvePoint),
+) -> Result<Curve, Error> {
+    let slot = check(exp, parameter, from, to, "--vary")?;
+    let mut session = Session::new(exp, observer)?;
+    curve_in(&mut session, parameter, slot, &[], from, to, progress)
+}
+
+/// Checks the parameter and the interval.
+fn check(exp: &Experiment, parameter: &Parameter, from: f64, to: f64, flag: &str) -> Result<Slot, Error> {
+    let field = |message: String| Error::Field { file: exp.file_name(), field: flag.to_string(), message };
+    let slot = parameter.resolve(exp).map_err(|m| field(format!("{}: {m}", parameter.key())))?;
+    let (lo, hi) = parameter.domain();
+    if !(from.is_finite() && to.is_finite() && from < to && from >= lo && to <= hi) {
+        return Err(field(format!(
+            "{}: the interval [{from}, {to}] must be finite with from < to{}",
+            parameter.key(),
+            if matches!(parameter, Parameter::Spec(_)) { ", inside [0, 1]" } else { "" }
+        )));
+    }
+    Ok(slot)
+}
+
+/// The curve on a built session, with `fixed` right-hand sides set first.
+fn curve_in(
+    session: &mut Session<'_>,
+    parameter: &Parameter,
+    slot: Slot,
+    fixed: &[(Slot, f64)],
+    from: f64,
+    to: f64,
+    progress: &mut dyn FnMut(&CurvePoint),
+) -> Result<Curve, Error> {
+    let t0 = Instant::now();
+    let solves0 = session.solves;
+    let solve_seconds0 = session.solve_seconds;
+    let exp = session.exp;
+    let sign = if exp.objective.sense() == Sense::Minimize { 1.0 } else { -1.0 };
+    let tol = exp.solver.certificate_tolerance;
+    let xtol = 1e-9 * (to - from);
+    let mut b = Builder {
+        session,
+        slot,
+        fixed: fixed.to_vec(),
+        sign,
+        tol,
+        points: Vec::new(),
+        breakpoints: Vec::new(),
+        warnings: Vec::new(),
+        progress,
+    };
+    let (ta, sa, ra) = b.probe(from, "end")?;
+    let (tc, sc, rc) = b.probe(to, "end")?;
+    let mut boundary = None;
+    let mut infeasible = Vec::new();
+    let mut feasible = None;
+    let ends = match (ta, tc) {
+        (Some(a), Some(c)) => Some((a, c)),
+        (None, None) if sa.is_infeasible() && sc.is_infeasible() => {
+            // Monotone feasibility: the whole interval is on the infeasible side. Say where the boundary is.
+            let at = match slot {
+                Slot::Bound(i) => {
+                    let mut assign = b.fixed.clone();
+                    assign.push((slot, to));
+                    b.session.min_cost(i, &assign)?.map(|v| (v, "min_cost"))
+                }
+                Slot::Spec(_) => ra.or(rc).map(|v| (v, "max_probability")),
+            };
+            boundary = at.map(|(at, m)| Boundary { at, method: m.to_string(), solved_at: None });
+            infeasible.push([from, to]);
+            None
+        }
+        (Some(_), None) | (None, Some(_)) if sa.is_infeasible() || sc.is_infeasible() => {
+            let (good, bad_x, reach) = match (ta, tc) {
+                (Some(a), _) => (a, to, rc),
+                (_, Some(c)) => (c, from, ra),
+                _ => unreachable!(),
+            };
+            let (at, method) = match slot {
+                Slot::Bound(i) => {
+                    let mut assign = b.fixed.clone();
+                    assign.push((slot, good.x));
+                    (b.session.min_cost(i, &assign)?, "min_cost")
+                }
+                Slot::Spec(_) => (reach, "max_probability"),
+            };
+            let up = slot.feasible_above();
+            // The boundary must lie between the infeasible end and the feasible one.
+            let inside = |v: f64| if up { v > bad_x && v <= good.x } else { v < bad_x && v >= good.x };
+            let mut found = None;
+            if let Some(at) = at.filter(|&v| inside(v)) {
+                let nudge = b.tol_at(at) * if up { 1.0 } else { -1.0 };
+                for (x, role) in [(at, "boundary"), (at + nudge, "boundary")] {
+                    if !inside(x) {
+                        continue;
+                    }
+                    if let (Some(t), _, _) = b.probe(x, role)? {
+                        found = Some((t, at, method));
+                        break;
+                    }
+                }
+            }
+            if found.is_none() {
+                // Bisection between the feasible and the infeasible end.
+                let (mut ok, mut no) = (good, bad_x);
+                for _ in 0..40 {
+                    if (ok.x - no).abs() <= 1e-7 * (to - from) {
+                        break;
+                    }
+                    let m = 0.5 * (ok.x + no);
+                    match b.probe(m, "bisection")? {
+                        (Some(t), _, _) => ok = t,
+                        (None, s, _) if s.is_infeasible() => no = m,
+                        _ => break,
+                    }
+                }
+                found = Some((ok, ok.x, "bisection"));
+            }
+            let (t, at, method) = found.unwrap_or((good, good.x, "bisection"));
+            boundary = Some(Boundary { at, method: method.to_string(), solved_at: Some(t.x) });
+            if up {
+                infeasible.push([from, at]);
+                Some((t, good))
+            } else {
+                infeasible.push([at, to]);
+                Some((good, t))
+            }
+        }
+        _ => {
+            b.warnings.push(format!("{}: the ends of the interval could not both be solved", b.key()));
+            None
+        }
+    };
+    if let Some((a, c)) = ends {
+        feasible = Some([a.x, c.x]);
+        b.refine(a, c, xtol)?;
+    }
+    let Builder { mut points, mut breakpoints, warnings, session, .. } = b;
+    points.sort_by(|p, q| p.x.total_cmp(&q.x));
+    breakpoints.sort_by(|p, q| p.x.total_cmp(&q.x));
+    let mut vertices = Vec::new();
+    if let Some([lo, hi]) = feasible {
+        let value = |x: f64| points.iter().find(|p| p.x == x).and_then(|p| p.value);
+        if let Some(v) = value(lo) {
+            vertices.push([lo, v]);
+        }
+        vertices.extend(breakpoints.iter().map(|bp| [bp.x, bp.value]));
+        if let Some(v) = value(hi)
+            && hi > lo
+        {
+            vertices.push([hi, v]);
+        }
+    }
+    let base = slot.get(exp);
+    let objective = session.objective_name();
+    let setup = session.setup_seconds;
+    let solves = session.solves - solves0;
+    let mut curve = Curve {
+        parameter: parameter.clone(),
+        key: parameter.key(),
+        objective,
+        sense: if sign > 0.0 { "minimize" } else { "maximize" }.to_string(),
+        from,
+        to,
+        base,
+        base_value: None,
+        feasible,
+        infeasible,
+        boundary,
+        vertices,
+        stats: CurveStats {
+            solves,
+            breakpoints: breakpoints.len() as u64,
+            seconds: t0.elapsed().as_secs_f64(),
+            solve_seconds: session.solve_seconds - solve_seconds0,
+            setup_seconds: setup,
+            setup_seconds_saved: solves.saturating_sub(1) as f64 * setup,
+        },
+        breakpoints,
+        points,
+        tolerance: tol,
+        warnings,
+    };
+    curve.base_value = curve.value_at(base);
+    Ok(curve)
+}
+
+/// One exact curve of `first` on `[from, to]` per value of `second` in `ys` (the product is built once).
+///
+/// # Errors
+/// As [`curve`]; a second parameter equal to the first, or a value of `ys` outside its domain.
+#[allow(clippy::too_many_arguments)]
+pub fn surface(
+    exp: &Experiment,
+    first: &Parameter,
+    from: f64,
+    to: f64,
+    second: &Parameter,
+    ys: &[f64],
+    observer: &dyn Observer,
+    progress: &mut dyn FnMut(&CurvePoint),
+) -> Result<Surface, Error> {
+    let t0 = Instant::now();
+    let slot = check(exp, first, from, to, "--vary")?;
+    let field = |message: String| Error::Field { file: exp.file_name(), field: "--vary2".into(), message };
+    let slot2 = second.resolve(exp).map_err(|m| field(format!("{}: {m}", second.key())))?;
+    if slot2 == slot {
+        return Err(field(format!("{}: the second parameter must differ from the first", second.key())));
+    }
+    let (lo, hi) = second.domain();
+    if let Some(y) = ys.iter().find(|y| !(y.is_finite() && **y >= lo && **y <= hi)) {
+        return Err(field(format!("{}: the value {y} is outside [{lo}, {hi}]", second.key())));
+    }
+    let mut session = Session::new(exp, observer)?;
+    let mut rows = Vec::with_capacity(ys.len());
+    for &y in ys {
+        let c = curve_in(&mut session, first, slot, &[(slot2, y)], from, to, progress)?;
+        rows.push(SurfaceRow { y, curve: c });
+    }
+    Ok(Surface {
+        parameter: second.clone(),
+        key: second.key(),
+        base: slot2.get(exp),
+        rows,
+        solves: session.solves,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn detour() -> Experiment {
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/detour.toml");
+        Experiment::load(std::path::Path::new(file)).unwrap()
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-6 * a.abs().max(1.0)
+    }
+
+    /// The detour (configs/detour.toml), by hand. Deterministic plans as (risk, length, task): short (1, 1, 0),
+    /// long (5, 2, 1), safe (1.5, 4, 1); the LP mixes them with weights (s, l, f) summing to 1.
+    ///
+    /// Risk against the length budget b at Pr(task) >= 0.7: the task needs l + f >= 0.7, and the length is
+    /// s + 2l + 4f >= 1.7 (all of it on long), so b < 1.7 is infeasible. Short is the cheapest plan in risk
+    /// and length, so s = 0.3 and l + f = 0.7 exactly; the length 1.7 + 2f <= b gives f = (b - 1.7) / 2 and
+    /// the risk 0.3 + 5l + 1.5f = 3.8 - 3.5f = 3.8 - 1.75 (b - 1.7), until f = 0.7 at b = 3.1 (risk 1.35);
+    /// then the budget is slack and the risk stays 1.35. One breakpoint: b = 3.1, slopes -1.75 and 0. The
+    /// slope -1.75 is -lambda, from equal reduced costs of the three plans in the support: 1 + lambda =
+    /// 5 + 2 lambda - mu = 1.5 + 4 lambda - mu gives lambda = 1.75, mu = 5.75.
+    #[test]
+    fn detour_length_curve_by_hand() {
+        let exp = detour();
+        let c = curve(&exp, &Parameter::parse("bound.length").unwrap(), 1.0, 5.0, &Silent, &mut |_| {}).unwrap();
+        let b = c.boundary.as_ref().unwrap();
+        assert!(close(b.at, 1.7), "{c:#?}");
+        assert_eq!(b.method, "min_cost");
+        assert_eq!(c.infeasible.len(), 1);
+        assert!(close(c.infeasible[0][1], 1.7));
+        assert_eq!(c.breakpoints.len(), 1, "{c:#?}");
+        let bp = &c.breakpoints[0];
+        assert!(close(bp.x, 3.1) && close(bp.value, 1.35), "{bp:?}");
+        assert!(close(bp.left_slope, -1.75) && close(bp.right_slope, 0.0), "{bp:?}");
+        assert!(bp.certified);
+        assert!(close(c.value_at(1.7).unwrap(), 3.8) && close(c.value_at(5.0).unwrap(), 1.35));
+        assert!(close(c.base_value.unwrap(), 3.45));
+        assert!(c.value_at(1.5).is_none());
+        // Ends, boundary LP, boundary solve, one probe: a handful of solves, not a grid.
+        assert!(c.stats.solves <= 6, "{}", c.stats.solves);
+        assert!(c.warnings.is_empty(), "{:?}", c.warnings);
+    }
+
+    /// Risk against the task probability p at length budget 1.9 (the file's). For small p the task is met on
+    /// the safe way alone: s = 1 - p, f = p, length 1 + 3p <= 1.9 while p <= 0.3, risk 1 + 0.5p (slope mu =
+    /// 0.5). Above 0.3 the length binds and all three plans mix: f = (0.9 - p) / 2, l = (3p - 0.9) / 2, risk
+    /// 5.75p - 0.575 (slope mu = 5.75, as above), until f = 0 at p = 0.9 (risk 4.6, all on long and short,
+    /// length 1.9); above 0.9 even the long way is too long: infeasible. One breakpoint p = 0.3 (value 1.15,
+    /// slopes 0.5 and 5.75), boundary 0.9.
+    #[test]
+    fn detour_probability_curve_by_hand() {
+        let exp = detour();
+        let p = Parameter::parse("spec.task.min_probability").unwrap();
+        let c = curve(&exp, &p, 0.0, 1.0, &Silent, &mut |_| {}).unwrap();
+        let b = c.boundary.as_ref().unwrap();
+        assert!(close(b.at, 0.9), "{c:#?}");
+        assert!(close(c.feasible.unwrap()[1], 0.9));
+        assert_eq!(c.breakpoints.len(), 1, "{c:#?}");
+        let bp = &c.breakpoints[0];
+        assert!(close(bp.x, 0.3) && close(bp.value, 1.15), "{bp:?}");
+        assert!(close(bp.left_slope, 0.5) && close(bp.right_slope, 5.75), "{bp:?}");
+        assert!(close(c.value_at(0.0).unwrap(), 1.0));
+        assert!(close(c.value_at(0.9).unwrap(), 4.6));
+        assert!(close(c.value_at(0.7).unwrap(), 3.45));
+        assert!(c.value_at(0.95).is_none());
+    }
+
+    /// The duals are the slopes: finite differences of solved values on the detour agree with the reported
+    /// slope (away from the breakpoints), with the signs of the module doc.
+    #[test]
+    fn duals_are_slopes() {
+        let exp = detour();
+        let mut session = Session::new(&exp, &Silent).unwrap();
+        for (slot, x, slope) in [(Slot::Bound(0), 2.5, -1.75), (Slot::Bound(0), 4.0, 0.0), (Slot::Spec(0), 0.6, 5.75)] {
+            let h = 1e-3;
+            let v = |s: &mut Session<'_>, x: f64| s.solve(&[(slot, x)]).unwrap().solution.objective;
+            let fd = (v(&mut session, x + h) - v(&mut session, x - h)) / (2.0 * h);
+            let sol = session.solve(&[(slot, x)]).unwrap().solution;
+            let dual = match slot {
+                Slot::Bound(i) => -sol.bound_duals[i],
+                Slot::Spec(j) => sol.reach_duals[j],
+            };
+            assert!((fd - slope).abs() < 1e-5 && (dual - slope).abs() < 1e-5, "{slot:?} {x}: fd {fd} dual {dual}");
+        }
+    }
+
+    #[test]
+    fn bad_parameters_name_what_exists() {
+        let exp = detour();
+        let e = curve(&exp, &Parameter::parse("bound.foo").unwrap(), 1.0, 2.0, &Silent, &mut |_| {}).unwrap_err();
+        assert!(e.to_string().ends_with("--vary: bound.foo: no bound on cost 'foo' (bounded: length)"), "{e}");
+        let p = Parameter::parse("spec.task").unwrap();
+        let e = curve(&exp, &p, 0.5, 1.5, &Silent, &mut |_| {}).unwrap_err();
+        assert!(e.to_string().contains("inside [0, 1]"), "{e}");
+    }
+
+    #[test]
+    fn parameters_parse() {
+        assert_eq!(Parameter::parse("bound.length"), Ok(Parameter::Bound("length".into())));
+        assert_eq!(Parameter::parse("bound.length.max"), Ok(Parameter::Bound("length".into())));
+        assert_eq!(Parameter::parse("spec.task.min_probability"), Ok(Parameter::Spec("task".into())));
+        assert_eq!(Parameter::parse("spec.task"), Ok(Parameter::Spec("task".into())));
+        assert!(Parameter::parse("length").unwrap_err().contains("expected bound.<cost>"));
+        assert!(Parameter::parse("bound.").is_err());
+        assert_eq!(Parameter::Spec("t".into()).key(), "spec.t.min_probability");
+    }
+}
