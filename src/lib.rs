@@ -10,6 +10,7 @@ pub mod progress;
 pub mod run;
 pub mod scaling;
 pub mod sweep;
+pub mod tradeoff;
 
 /// Prints `text` on stdout; a closed or full stdout ends the output quietly instead of panicking (the report
 /// and the figures are written before anything is printed).

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use lcmdp_planner::{run, scaling, sweep};
+use lcmdp_planner::{run, scaling, sweep, tradeoff};
 
 #[derive(Parser)]
 #[command(name = "lcmdp", version, about = "Risk-aware planning with temporal-logic tasks on labeled constrained MDPs")]
@@ -84,6 +84,66 @@ enum Command {
     },
     /// Print the JSON Schema of report.json (what docs/report.schema.json holds).
     Schema,
+    /// The exact trade-off curve of the optimal value against one bound (`--vary bound.<cost>` or
+    /// `--vary spec.<name>.min_probability`) over [--from, --to], from the LP's duals: every breakpoint with
+    /// its slopes, the feasibility boundary; with `--vary2` one exact curve per value of a second parameter (a
+    /// heat map). Writes DIR/tradeoff.csv, tradeoff.json and tradeoff.png/.svg; `--emit-jobs` writes job
+    /// files for GNU parallel or a Slurm array instead.
+    Tradeoff {
+        /// The experiment file (TOML).
+        experiment: PathBuf,
+        /// The parameter: bound.<cost> or spec.<name>.min_probability.
+        #[arg(long)]
+        vary: String,
+        /// The interval's start.
+        #[arg(long, allow_negative_numbers = true)]
+        from: f64,
+        /// The interval's end.
+        #[arg(long, allow_negative_numbers = true)]
+        to: f64,
+        /// A second parameter: one exact curve of --vary per value of it.
+        #[arg(long)]
+        vary2: Option<String>,
+        /// The second parameter's start.
+        #[arg(long, allow_negative_numbers = true)]
+        from2: Option<f64>,
+        /// The second parameter's end.
+        #[arg(long, allow_negative_numbers = true)]
+        to2: Option<f64>,
+        /// Values of the second parameter, evenly spaced.
+        #[arg(long, default_value_t = 11)]
+        steps2: usize,
+        /// Grid points of --vary for --emit-jobs and for the heat map's columns.
+        #[arg(long, default_value_t = 41)]
+        steps: usize,
+        /// Output folder (default: beside the experiment file, `<name>_tradeoff`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print nothing but errors.
+        #[arg(long)]
+        quiet: bool,
+        /// Override `solver.method`: lp, decomposition or auto.
+        #[arg(long)]
+        method: Option<String>,
+        /// Also write the optimal policy at each vertex of the curve (policy-<k>.json, as policy.json).
+        #[arg(long)]
+        policies: bool,
+        /// Do not solve: write one experiment file per grid point, jobs.txt, slurm.sh and jobs.json into DIR.
+        #[arg(long, value_name = "DIR")]
+        emit_jobs: Option<PathBuf>,
+    },
+    /// Merge the report.json files of the runs emitted by `lcmdp tradeoff --emit-jobs DIR` into tradeoff.csv
+    /// and the figure (in DIR/collected, or --out).
+    Collect {
+        /// The jobs folder (with jobs.json).
+        dir: PathBuf,
+        /// Output folder (default: DIR/collected).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print nothing but errors.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Run one terrain experiment end to end at several grid sizes with each solver method (each run in its
     /// own process) and write the phase timings, peak memory and certificate table and a log-log plot of solve
     /// time against LP variables.
@@ -130,6 +190,38 @@ fn main() -> ExitCode {
         Command::Replay { experiment, policy, trajectories, out, quiet } => {
             run::replay_cli(experiment, policy, trajectories, out, quiet)
         }
+        Command::Tradeoff {
+            experiment,
+            vary,
+            from,
+            to,
+            vary2,
+            from2,
+            to2,
+            steps2,
+            steps,
+            out,
+            quiet,
+            method,
+            policies,
+            emit_jobs,
+        } => tradeoff::cli(tradeoff::Args {
+            experiment,
+            vary,
+            from,
+            to,
+            vary2,
+            from2,
+            to2,
+            steps2,
+            steps,
+            out,
+            quiet,
+            method,
+            policies,
+            emit_jobs,
+        }),
+        Command::Collect { dir, out, quiet } => tradeoff::collect_cli(dir, out, quiet),
         Command::Schema => {
             let text = serde_json::to_string_pretty(&planner::report::schema()).unwrap_or_default();
             lcmdp_planner::print_stdout(&format!("{text}\n"));

@@ -6,3 +6,4 @@ mod cli;
 mod hand;
 mod properties;
 mod sweep;
+mod tradeoff;

@@ -421,8 +421,8 @@ impl<'a> Session<'a> {
         let mut pipe = Pipeline::observed(&exp, &Silent);
         let problem = pipe.problem(&self.model, &self.product, Some(&self.pruned.keep_choice));
         let solution = pipe.solve(&problem, &exp.solver.lp_settings())?;
-        drop(problem);
         self.solves += 1;
+        drop(problem);
         self.solve_seconds += pipe.timings.get(Stage::Solve);
         let mut certificate = None;
         if let Some(policy) = solution.policy.as_ref().filter(|_| solution.status.is_optimal()) {
@@ -446,6 +446,7 @@ impl<'a> Session<'a> {
         problem.bounds.remove(i);
         let solution = pipe.solve(&problem, &exp.solver.lp_settings())?;
         self.solves += 1;
+
         self.solve_seconds += pipe.timings.get(Stage::Solve);
         Ok(solution.status.is_optimal().then_some(solution.objective))
     }
@@ -486,7 +487,28 @@ impl Builder<'_, '_> {
     fn probe(&mut self, x: f64, role: &str) -> Result<(Option<Tangent>, LpStatus, Option<f64>), Error> {
         let mut assign = self.fixed.clone();
         assign.push((self.slot, x));
-        let s = self.session.solve(&assign)?;
+        let s = match self.session.solve(&assign) {
+            Ok(s) => s,
+            Err(Error::Solver { source, .. }) => {
+                // The solver gave up on this right-hand side (near the boundary the decomposition's pricing can
+                // fail to converge): an unsolved point, not the end of the curve.
+                self.warnings.push(format!("{} = {x}: the solver failed: {source}", self.key()));
+                let point = CurvePoint {
+                    x,
+                    role: role.to_string(),
+                    status: "solver_error".into(),
+                    value: None,
+                    slope: None,
+                    gap: None,
+                    certified: None,
+                    seconds: 0.0,
+                };
+                (self.progress)(&point);
+                self.points.push(point);
+                return Ok((None, LpStatus::NumericalError, None));
+            }
+            Err(e) => return Err(e),
+        };
         let optimal = s.status.is_optimal();
         let sense_min = self.sign > 0.0;
         let slope = optimal.then(|| match self.slot {
@@ -516,7 +538,9 @@ impl Builder<'_, '_> {
             self.warnings.push(format!("{} = {x}: the solve ended {}", self.key(), s.status));
         }
         let max_reach = match self.slot {
-            Slot::Spec(j) => s.solution.diagnosis.as_ref().and_then(|d| d.max_reach_probability.get(j).copied().flatten()),
+            Slot::Spec(j) => {
+                s.solution.diagnosis.as_ref().and_then(|d| d.max_reach_probability.get(j).copied().flatten())
+            }
             Slot::Bound(_) => None,
         };
         let t = match (value, slope) {
@@ -547,7 +571,8 @@ impl Builder<'_, '_> {
                 continue;
             }
             if self.session.solves as usize >= MAX_SOLVES {
-                self.warnings.push(format!("stopped after {MAX_SOLVES} solves: the curve is not exact on [{}, {}]", a.x, c.x));
+                self.warnings
+                    .push(format!("stopped after {MAX_SOLVES} solves: the curve is not exact on [{}, {}]", a.x, c.x));
                 continue;
             }
             // The tangents' intersection: a.w + a.s (m - a.x) = c.w + c.s (m - c.x).
@@ -662,7 +687,9 @@ fn curve_in(
             infeasible.push([from, to]);
             None
         }
-        (Some(_), None) | (None, Some(_)) if sa.is_infeasible() || sc.is_infeasible() => {
+        // One end feasible, the other infeasible, or not solved (the decomposition can stall at an infeasible
+        // right-hand side): the boundary lies between them.
+        (Some(_), None) | (None, Some(_)) => {
             let (good, bad_x, reach) = match (ta, tc) {
                 (Some(a), _) => (a, to, rc),
                 (_, Some(c)) => (c, from, ra),
@@ -702,8 +729,7 @@ fn curve_in(
                     let m = 0.5 * (ok.x + no);
                     match b.probe(m, "bisection")? {
                         (Some(t), _, _) => ok = t,
-                        (None, s, _) if s.is_infeasible() => no = m,
-                        _ => break,
+                        (None, _, _) => no = m,
                     }
                 }
                 found = Some((ok, ok.x, "bisection"));
@@ -718,8 +744,8 @@ fn curve_in(
                 Some((good, t))
             }
         }
-        _ => {
-            b.warnings.push(format!("{}: the ends of the interval could not both be solved", b.key()));
+        (None, None) => {
+            b.warnings.push(format!("{}: neither end of the interval could be solved", b.key()));
             None
         }
     };

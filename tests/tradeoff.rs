@@ -1,0 +1,282 @@
+//! Trade-off curves: the exact curve against brute-force solves on a fine grid of random models, and the
+//! `lcmdp tradeoff` / `--emit-jobs` / `lcmdp collect` commands end to end on the detour (configs/detour.toml,
+//! whose curves are derived by hand in `planner::tradeoff`'s tests and in the file's header).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use planner::tradeoff::{self, Parameter};
+use planner::{Experiment, PruneMode, Silent, SpecForm};
+
+use crate::common::{PAPER, experiment};
+use crate::properties::random_model;
+
+/// The exact curve of `key` on `[from, to]` against full, independent `planner::plan` runs at 41 points:
+/// every optimal grid value lies on the curve within the tolerance, every infeasible grid point is outside
+/// its feasible part (a point closer than 1e-6 to the boundary may be either). Returns the breakpoints.
+fn against_grid(exp: &Experiment, key: &str, from: f64, to: f64, what: &str) -> usize {
+    let p = Parameter::parse(key).unwrap();
+    let c = tradeoff::curve(exp, &p, from, to, &Silent, &mut |_| {}).unwrap();
+    assert!(c.warnings.is_empty(), "{what}: {:?}", c.warnings);
+    let slot = p.resolve(exp).unwrap();
+    for k in 0..=40 {
+        let x = from + (to - from) * k as f64 / 40.0;
+        let mut e = exp.clone();
+        slot.set(&mut e, x);
+        let plan = planner::plan(&e).unwrap();
+        let near_boundary = c.boundary.as_ref().is_some_and(|b| (b.at - x).abs() <= 1e-6);
+        match (plan.is_optimal(), c.value_at(x)) {
+            (true, Some(v)) => {
+                let tol = 1e-6 * v.abs().max(1.0);
+                assert!(
+                    (plan.solution.objective - v).abs() <= tol,
+                    "{what}: at {x} solved {} curve {v}\n{c:#?}",
+                    plan.solution.objective
+                );
+            }
+            (false, None) => assert!(plan.solution.status.is_infeasible(), "{what}: at {x}: {}", plan.solution.status),
+            _ if near_boundary => {}
+            (solved, curve) => {
+                panic!("{what}: at {x}: solved {solved} ({}), curve {curve:?}\n{c:#?}", plan.solution.status)
+            }
+        }
+    }
+    c.breakpoints.len()
+}
+
+/// On random models (a length budget and a task probability of the paper's spec), every one of 41 brute-force
+/// grid values lies on the exact curve; over the seeds, the curves have breakpoints to find.
+#[test]
+fn curves_match_brute_force_on_random_models() {
+    let (mut with_kinks, mut tried) = (0, 0);
+    for seed in 0..40u64 {
+        let m = random_model(seed);
+        let (risk, length) = (m.cost_id("risk").unwrap(), m.cost_id("length").unwrap());
+        let lang = SpecForm::Language(PAPER.into());
+        // The risk-optimal plan's expected length without a budget, and the largest task probability.
+        let free = experiment(&m, &[("task", lang.clone(), 0.0)], risk, &[(length, 1e6)], PruneMode::Exact);
+        let plan = planner::plan(&free).unwrap();
+        if !plan.is_optimal() {
+            continue;
+        }
+        let slack_length = plan.solution.costs[length.as_usize()];
+        if !(slack_length > 1.5) {
+            continue;
+        }
+        tried += 1;
+        let mut exp = experiment(&m, &[("task", lang, 0.2)], risk, &[(length, slack_length)], PruneMode::Exact);
+        let what = format!("seed {seed}\n{}", lcmdp::drn::to_drn_string(&m));
+        let a = against_grid(&exp, "bound.length", 0.5, 1.3 * slack_length, &format!("length, {what}"));
+        exp.bounds[0].max = 0.8 * slack_length;
+        let b = against_grid(&exp, "spec.task.min_probability", 0.0, 1.0, &format!("task, {what}"));
+        if a + b > 0 {
+            with_kinks += 1;
+        }
+        if tried == 6 {
+            break;
+        }
+    }
+    assert!(tried >= 4 && with_kinks >= 2, "{tried} models tried, {with_kinks} with breakpoints");
+}
+
+fn detour() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/detour.toml")
+}
+
+struct Dir(PathBuf);
+
+impl Dir {
+    fn new(name: &str) -> Dir {
+        let d = std::env::temp_dir().join(format!("lcmdp-tradeoff-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        Dir(d)
+    }
+}
+
+impl Drop for Dir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn lcmdp(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_lcmdp")).args(args).output().unwrap();
+    let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
+    (out.status.code().unwrap_or(-1), text(&out.stdout), text(&out.stderr))
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-6 * a.abs().max(1.0)
+}
+
+/// `lcmdp tradeoff` on the detour finds the hand-derived curves (see configs/detour.toml): against the task
+/// probability at length budget 1.9 one breakpoint at 0.3 (risk 1.15, slopes 0.5 and 5.75) and the boundary
+/// 0.9; against the length budget one breakpoint at 3.1 (risk 1.35, slopes -1.75 and 0) and the boundary 1.7.
+#[test]
+fn tradeoff_command_finds_the_hand_derived_breakpoints() {
+    let d = Dir::new("cmd");
+    let exp = detour();
+    let out = d.0.join("p");
+    let args = ["tradeoff", exp.to_str().unwrap(), "--vary", "spec.task.min_probability", "--from", "0", "--to", "1"];
+    let (code, stdout, err) = lcmdp(&[&args[..], &["--out", out.to_str().unwrap(), "--policies"]].concat());
+    assert_eq!(code, 0, "{stdout}{err}");
+    for f in ["tradeoff.csv", "tradeoff.json", "tradeoff.png", "tradeoff.svg", "COMPLETE", "policy-0.json"] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("tradeoff.json")).unwrap()).unwrap();
+    let c = &json["curve"];
+    assert_eq!(c["breakpoints"].as_array().unwrap().len(), 1, "{c:#}");
+    let bp = &c["breakpoints"][0];
+    let num = |v: &serde_json::Value| v.as_f64().unwrap();
+    assert!(close(num(&bp["x"]), 0.3) && close(num(&bp["value"]), 1.15), "{bp}");
+    assert!(close(num(&bp["left_slope"]), 0.5) && close(num(&bp["right_slope"]), 5.75), "{bp}");
+    assert!(close(num(&c["boundary"]["at"]), 0.9), "{c:#}");
+    assert!(close(num(&c["base_value"]), 3.45), "{c:#}");
+    let csv = std::fs::read_to_string(out.join("tradeoff.csv")).unwrap();
+    assert!(
+        csv.starts_with("spec.task.min_probability,kind,status,value,left_slope,right_slope,gap,certified\n"),
+        "{csv}"
+    );
+    assert!(csv.lines().any(|l| l.contains(",breakpoint,optimal,")), "{csv}");
+
+    let out = d.0.join("b");
+    let (code, stdout, err) = lcmdp(&[
+        "tradeoff",
+        exp.to_str().unwrap(),
+        "--vary",
+        "bound.length",
+        "--from",
+        "1",
+        "--to",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    assert!(stdout.contains("breakpoint 3.1: risk 1.35, slope -1.75 left, 0 right"), "{stdout}");
+    assert!(stdout.contains("feasibility boundary: bound.length = 1.7 (min_cost)"), "{stdout}");
+
+    // Two parameters: a row per probability, each an exact curve of the budget.
+    let out = d.0.join("s");
+    let (code, stdout, err) = lcmdp(&[
+        "tradeoff",
+        exp.to_str().unwrap(),
+        "--vary",
+        "bound.length",
+        "--from",
+        "1",
+        "--to",
+        "5",
+        "--vary2",
+        "spec.task.min_probability",
+        "--from2",
+        "0",
+        "--to2",
+        "1",
+        "--steps2",
+        "5",
+        "--steps",
+        "9",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    let csv = std::fs::read_to_string(out.join("tradeoff.csv")).unwrap();
+    assert_eq!(csv.lines().filter(|l| l.contains(",grid,")).count(), 45, "{csv}");
+    // At p = 0.75, b = 2: 0.25 short, and l + f = 0.75 with length 1.75 + 2f = 2, so f = 0.125: risk 4 - 3.5f.
+    let at = csv.lines().find(|l| l.starts_with("0.75,2,grid,")).unwrap();
+    assert!(close(at.split(',').nth(4).unwrap().parse().unwrap(), 3.5625), "{at}");
+    assert!(out.join("tradeoff.png").exists());
+}
+
+/// Bad input exits 2 with one line naming the flag and what exists.
+#[test]
+fn tradeoff_bad_input() {
+    let exp = detour();
+    let e = exp.to_str().unwrap();
+    for (args, fragment) in [
+        (
+            vec!["--vary", "bound.foo", "--from", "1", "--to", "2"],
+            "--vary bound.foo: no bound on cost 'foo' (bounded: length)",
+        ),
+        (vec!["--vary", "spec.nope", "--from", "0", "--to", "1"], "no spec named 'nope' (specs: task)"),
+        (vec!["--vary", "length", "--from", "0", "--to", "1"], "expected bound.<cost> or spec.<name>.min_probability"),
+        (vec!["--vary", "spec.task", "--from", "0.5", "--to", "1.5"], "expected values in [0, 1]"),
+        (vec!["--vary", "bound.length", "--from", "3", "--to", "2"], "--from 3 --to 2: expected finite numbers"),
+    ] {
+        let (code, _, err) = lcmdp(&[&["tradeoff", e][..], &args].concat());
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.starts_with("error: ") && err.contains(fragment), "{args:?}: {err}");
+    }
+}
+
+/// `--emit-jobs` writes one experiment per point and a job list; running the list sequentially (as GNU
+/// parallel or a Slurm array would, one `lcmdp run` per line) and `lcmdp collect` give the exact curve's values.
+#[test]
+fn emit_jobs_run_and_collect_round_trip() {
+    let d = Dir::new("jobs");
+    let exp = detour();
+    let jobs = d.0.join("jobs");
+    let (code, stdout, err) = lcmdp(&[
+        "tradeoff",
+        exp.to_str().unwrap(),
+        "--vary",
+        "spec.task.min_probability",
+        "--from",
+        "0",
+        "--to",
+        "1",
+        "--steps",
+        "6",
+        "--emit-jobs",
+        jobs.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    assert!(stdout.contains("6 jobs in"), "{stdout}");
+    let list = std::fs::read_to_string(jobs.join("jobs.txt")).unwrap();
+    assert_eq!(list.lines().count(), 6);
+    assert!(std::fs::read_to_string(jobs.join("slurm.sh")).unwrap().contains("#SBATCH --array=0-5"));
+    // Before any run, collect reports the missing points.
+    let (code, _, err) = lcmdp(&["collect", jobs.to_str().unwrap(), "--quiet"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("6 of 6 points have no finished report"), "{err}");
+    for line in list.lines() {
+        let status = Command::new("sh")
+            .arg("-c")
+            .arg(line)
+            .current_dir(&jobs)
+            .env("LCMDP", env!("CARGO_BIN_EXE_lcmdp"))
+            .status()
+            .unwrap();
+        // 0 optimal, 1 infeasible (p = 1 is above the boundary 0.9).
+        assert!(matches!(status.code(), Some(0 | 1)), "{line}: {status}");
+    }
+    let (code, stdout, err) = lcmdp(&["collect", jobs.to_str().unwrap()]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    let csv = std::fs::read_to_string(jobs.join("collected/tradeoff.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 6, "{csv}");
+    // The hand-derived curve at p = 0, 0.2, ..., 1 (length budget 1.9): 1 + 0.5p up to 0.3, 5.75p - 0.575
+    // up to 0.9, infeasible above.
+    let expect = |p: f64| {
+        if p <= 0.3 {
+            Some(1.0 + 0.5 * p)
+        } else if p <= 0.9 {
+            Some(5.75 * p - 0.575)
+        } else {
+            None
+        }
+    };
+    for r in &rows {
+        let p: f64 = r[0].parse().unwrap();
+        match expect(p) {
+            Some(v) => assert!(r[2] == "optimal" && close(r[3].parse().unwrap(), v), "{r:?}"),
+            None => assert_eq!(r[2], "infeasible", "{r:?}"),
+        }
+    }
+    assert!(jobs.join("collected/tradeoff.png").exists());
+}
