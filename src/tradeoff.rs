@@ -365,16 +365,28 @@ fn axis(key: &str) -> String {
 
 fn plot_curve(c: &Curve, stem: &Path) -> Result<Vec<PathBuf>, RunError> {
     let line: Vec<(f64, f64)> = c.vertices.iter().map(|v| (v[0], v[1])).collect();
+    // Labels (the slopes) only where they do not overlap: at least a tenth of the axis apart.
+    let mut last = f64::NEG_INFINITY;
     let breakpoints = c
         .breakpoints
         .iter()
-        .map(|b| (b.x, b.value, format!("{}: slopes {} | {}", short(b.x), short(b.left_slope), short(b.right_slope))))
+        .map(|b| {
+            let label = if b.x - last >= (c.to - c.from) / 10.0 {
+                last = b.x;
+                format!("{}: slopes {} | {}", short(b.x), short(b.left_slope), short(b.right_slope))
+            } else {
+                String::new()
+            };
+            (b.x, b.value, label)
+        })
         .collect();
     let solves = c.points.iter().filter_map(|p| p.value.map(|v| (p.x, v))).collect();
     let base = c.base_value.map(|v| (c.base, v, format!("base experiment ({} = {})", c.key, short(c.base))));
     let mut note = String::new();
     let slopes: Vec<String> = pieces(c).iter().map(|s| short(*s)).collect();
-    if !slopes.is_empty() {
+    if slopes.len() > 6 {
+        note = format!("{} linear pieces, slopes from {} to {}", slopes.len(), slopes[0], slopes[slopes.len() - 1]);
+    } else if !slopes.is_empty() {
         note = format!("slopes of the pieces, left to right: {}", slopes.join(", "));
     }
     let fig = CurvePlot {

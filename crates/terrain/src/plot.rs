@@ -1318,14 +1318,15 @@ impl Figure for CurvePlot {
             .label("solves")
             .legend(|(x, y)| Circle::new((x + 10, y), 4, BLACK.stroke_width(1)));
         let red = SERIES_COLOURS[0];
+        let radius = if self.breakpoints.len() > 12 { 4 } else { 7 };
         if !self.breakpoints.is_empty() {
             chart
-                .draw_series(self.breakpoints.iter().map(|b| Circle::new((b.0, b.1), 7, red.filled())))?
+                .draw_series(self.breakpoints.iter().map(|b| Circle::new((b.0, b.1), radius, red.filled())))?
                 .label("breakpoints")
                 .legend(move |(x, y)| Circle::new((x + 10, y), 6, red.filled()));
         }
         let font = TextStyle::from((FAMILY, 16).into_font()).pos(Pos::new(HPos::Left, VPos::Bottom));
-        for b in &self.breakpoints {
+        for b in self.breakpoints.iter().filter(|b| !b.2.is_empty()) {
             chart
                 .plotting_area()
                 .draw(&(EmptyElement::at((b.0, b.1)) + Text::new(b.2.clone(), (8, -8), font.clone())))?;
