@@ -7,3 +7,4 @@ mod cli;
 mod hand;
 mod properties;
 mod sweep;
+mod tradeoff;
