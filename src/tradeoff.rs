@@ -414,7 +414,7 @@ fn pieces(c: &Curve) -> Vec<f64> {
 
 /// Contour lines of rows of piecewise-linear functions: per level, polylines through each row's first
 /// crossing of the level (rows without one break the line).
-fn contours(rows: &[(f64, Vec<[f64; 2]>)], levels: &[f64]) -> Vec<(f64, Vec<Vec<(f64, f64)>>)> {
+fn contours(rows: &[(f64, Vec<[f64; 2]>)], levels: &[f64]) -> Vec<(f64, Vec<terrain::plot::Polyline>)> {
     let crossing = |v: &[[f64; 2]], level: f64| -> Option<f64> {
         v.windows(2).find_map(|w| {
             let ([x0, y0], [x1, y1]) = (w[0], w[1]);
@@ -451,7 +451,7 @@ fn contours(rows: &[(f64, Vec<[f64; 2]>)], levels: &[f64]) -> Vec<(f64, Vec<Vec<
 
 /// About `n` round levels strictly inside `[lo, hi]`.
 fn levels(lo: f64, hi: f64, n: usize) -> Vec<f64> {
-    if !(hi > lo) {
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         return Vec::new();
     }
     let raw = (hi - lo) / (n + 1) as f64;

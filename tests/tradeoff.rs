@@ -61,7 +61,7 @@ fn curves_match_brute_force_on_random_models() {
             continue;
         }
         let slack_length = plan.solution.costs[length.as_usize()];
-        if !(slack_length > 1.5) {
+        if slack_length.is_nan() || slack_length <= 1.5 {
             continue;
         }
         tried += 1;

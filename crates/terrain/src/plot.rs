@@ -1286,7 +1286,7 @@ impl Figure for CurvePlot {
         root.fill(&WHITE)?;
         let ys = self.line.iter().chain(&self.solves).map(|p| p.1).chain(self.breakpoints.iter().map(|b| b.1));
         let (mut y0, mut y1) = finite_range_of(ys);
-        if !(y1 > y0) {
+        if y1.partial_cmp(&y0) != Some(std::cmp::Ordering::Greater) {
             (y0, y1) = (y0 - 1.0, y0 + 1.0);
         }
         let pad = 0.08 * (y1 - y0);
@@ -1378,6 +1378,9 @@ pub fn plot_curve(fig: &CurvePlot, stem: &Path) -> Result<Vec<PathBuf>, Error> {
     render(fig, (960, 640), stem)
 }
 
+/// A polyline of a contour: points `(x, y)` in order.
+pub type Polyline = Vec<(f64, f64)>;
+
 /// What [`plot_heatmap`] draws: values on a grid (NaN = infeasible) with contour lines.
 #[derive(Debug, Clone, Default)]
 pub struct HeatmapPlot {
@@ -1396,7 +1399,7 @@ pub struct HeatmapPlot {
     /// `values[row][col]`; NaN where infeasible.
     pub values: Vec<Vec<f64>>,
     /// Contour lines: `(level, polylines)`.
-    pub contours: Vec<(f64, Vec<Vec<(f64, f64)>>)>,
+    pub contours: Vec<(f64, Vec<Polyline>)>,
     /// The base experiment's point.
     pub base: Option<(f64, f64)>,
 }
