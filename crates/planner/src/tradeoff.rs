@@ -25,7 +25,8 @@
 //!
 //! # Example
 //! The fork of the crate's example: risk `1 + 4p` for task probability `p` (the length budget is slack), a
-//! straight line without breakpoints, found with the two end solves.
+//! straight line without breakpoints, found with the two end solves and at most one probe (at `p = 1` the
+//! LP's dual is some subgradient `>= 4`, the feasible set ending there).
 //! ```
 //! use planner::{Experiment, tradeoff::{self, Parameter}};
 //! let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/fork.toml");
@@ -34,7 +35,7 @@
 //! let c = tradeoff::curve(&exp, &p, 0.0, 1.0, &planner::Silent, &mut |_| {})?;
 //! assert!(c.breakpoints.is_empty());
 //! assert!((c.value_at(0.5).unwrap() - 3.0).abs() < 1e-6);
-//! assert_eq!(c.stats.solves, 2);
+//! assert!(c.stats.solves <= 3, "{}", c.stats.solves);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
