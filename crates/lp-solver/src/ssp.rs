@@ -26,6 +26,33 @@ pub(crate) const ZERO_COST: f64 = 1e-12;
 /// threads. On the 300 x 300 terrain the whole solve took 12.0 s this way against 14.8 s with one block.
 pub(crate) const PARALLEL_SLOTS: usize = 100_000;
 
+/// Sweeps of the greedy policy alone after each Bellman sweep of value iteration (modified policy iteration).
+/// On the 300 x 300 terrain, in one run: 0 (plain value iteration) 45.4 s and 4,583 sweeps, 16: 25.1 s and
+/// 6,614 sweeps, 32: 20.3 s and 9,615 sweeps for the whole solve.
+const POLICY_SWEEPS: usize = 16;
+
+/// A deterministic policy's system `x = rhs + P x` in Gauss-Seidel form (rows in slot order, self-loops solved
+/// out): row `i` reads `x[col[e]]` with weight `val[e]` for `e` in `ptr[i]..ptr[i + 1]`.
+struct PolicySystem {
+    ptr: Vec<u32>,
+    col: Vec<u32>,
+    val: Vec<f64>,
+    rhs: Vec<f64>,
+}
+
+impl PolicySystem {
+    /// One Gauss-Seidel sweep in place, in increasing slot order.
+    fn sweep(&self, x: &mut [f64]) {
+        for i in 0..self.rhs.len() {
+            let mut acc = self.rhs[i];
+            for e in self.ptr[i] as usize..self.ptr[i + 1] as usize {
+                acc += self.val[e] * x[self.col[e] as usize];
+            }
+            x[i] = acc;
+        }
+    }
+}
+
 /// Self-loop probabilities at least this close to 1 make a choice a pure self-loop (never proper).
 const PURE_LOOP: f64 = 1.0 - 1e-12;
 
@@ -242,6 +269,9 @@ impl Ssp {
     /// and `v <= T v` holds throughout: each iterate is then feasible for the dual LP. With zero-cost choices,
     /// pass their end components (`mecs`): each is updated as one state (its best exit), which is what makes the
     /// iteration from below climb to the optimum over proper policies instead of stalling in a cycle.
+    ///
+    /// With every cost positive each Bellman sweep is followed by [`POLICY_SWEEPS`] sweeps of its greedy policy
+    /// alone (modified policy iteration); the count returned includes them.
     pub(crate) fn value_iteration(
         &self,
         cc: &[f64],
@@ -257,20 +287,29 @@ impl Ssp {
         // Large problems sweep two halves of the slots at once (see [`PARALLEL_SLOTS`]).
         let mid = if n >= PARALLEL_SLOTS { n / 2 } else { n };
         let mut prev = if mid < n { v.to_vec() } else { Vec::new() };
+        let mut pick = vec![NONE; n];
         let (mut smallest, mut stalled) = (f64::INFINITY, 0);
-        for sweep in 1..=max_sweeps {
+        let mut sweeps = 0;
+        // Policy sweeps only with every cost positive: started below the fixed point (zero-cost choices, see
+        // above) they could overshoot it, and the caller then relies on the iterate being dual feasible.
+        let policy_sweeps = if Self::positive_costs(cc) { POLICY_SWEEPS } else { 0 };
+        while sweeps < max_sweeps {
+            sweeps += 1;
             let (change, scale) = if mid < n {
                 prev.copy_from_slice(v);
                 let (lo, hi) = v.split_at_mut(mid);
+                let (plo, phi) = pick.split_at_mut(mid);
                 let prev = &prev;
-                let (a, b) =
-                    rayon::join(|| self.vi_block(cc, 0..mid, lo, 0, prev), || self.vi_block(cc, mid..n, hi, mid, prev));
+                let (a, b) = rayon::join(
+                    || self.vi_block(cc, 0..mid, lo, plo, 0, prev),
+                    || self.vi_block(cc, mid..n, hi, phi, mid, prev),
+                );
                 (a.0.max(b.0), a.1.max(b.1))
             } else {
-                self.vi_block(cc, 0..n, v, 0, &[])
+                self.vi_block(cc, 0..n, v, &mut pick, 0, &[])
             };
             if change <= tol * scale {
-                return Some(sweep);
+                return Some(sweeps);
             }
             // At the rounding floor the change stops shrinking: that is as converged as doubles get.
             if change < smallest {
@@ -279,21 +318,75 @@ impl Ssp {
             } else {
                 stalled += 1;
                 if stalled >= 8 && change <= 1e-12 * scale {
-                    return Some(sweep);
+                    return Some(sweeps);
                 }
+            }
+            if policy_sweeps == 0 || sweeps >= max_sweeps || pick.contains(&NONE) {
+                continue;
+            }
+            // Modified policy iteration: sweeps of the greedy policy of this sweep alone, stored compactly in
+            // sweep order (about a quarter of a Bellman sweep's reads each), then the Bellman operator again.
+            // Only the Bellman sweep decides convergence, so the stopping test (and what the certificate reads)
+            // is unchanged.
+            let sys = self.policy_system(cc, v, &pick);
+            let k = policy_sweeps.min(max_sweeps - sweeps);
+            let mut x = v[..n].to_vec();
+            for _ in 0..k {
+                sys.sweep(&mut x);
+            }
+            sweeps += k;
+            if x.iter().all(|v| v.is_finite()) {
+                v[..n].copy_from_slice(&x);
             }
         }
         None
     }
 
+    /// The system `v = c_pi + P_pi v` of the deterministic policy `pick` on the transient slots, self-loops
+    /// solved out and terminal slots (read from `v`) moved into the right-hand side.
+    fn policy_system(&self, cc: &[f64], v: &[f64], pick: &[u32]) -> PolicySystem {
+        let n = self.n;
+        let mut ptr = Vec::with_capacity(n + 1);
+        ptr.push(0u32);
+        let mut col = Vec::with_capacity(4 * n);
+        let mut val = Vec::with_capacity(4 * n);
+        let mut rhs = Vec::with_capacity(n);
+        for i in 0..n {
+            let c = pick[i] as usize;
+            let d = 1.0 / (1.0 - self.self_p[c]);
+            let mut b = cc[c];
+            for e in self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize {
+                let t = self.tr_to[e] as usize;
+                if t < n {
+                    col.push(t as u32);
+                    val.push(self.tr_p[e] * d);
+                } else {
+                    b += self.tr_p[e] * v[t];
+                }
+            }
+            rhs.push(b * d);
+            ptr.push(col.len() as u32);
+        }
+        PolicySystem { ptr, col, val, rhs }
+    }
+
     /// One Gauss-Seidel pass of value iteration over the transient slots `range`, updating `own` (the values of
     /// slots `offset..offset + own.len()`) in place and reading every other slot from `prev` (the values at the
     /// start of the sweep). Returns the largest change and the largest magnitude (at least 1).
-    fn vi_block(&self, cc: &[f64], range: Range<usize>, own: &mut [f64], offset: usize, prev: &[f64]) -> (f64, f64) {
+    fn vi_block(
+        &self,
+        cc: &[f64],
+        range: Range<usize>,
+        own: &mut [f64],
+        pick: &mut [u32],
+        offset: usize,
+        prev: &[f64],
+    ) -> (f64, f64) {
         let (mut change, mut scale) = (0.0f64, 1.0f64);
         let len = own.len();
         for i in range {
             let mut best = f64::INFINITY;
+            let mut bc = NONE;
             for c in self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize {
                 let sp = self.self_p[c];
                 if sp >= PURE_LOOP {
@@ -308,8 +401,10 @@ impl Ssp {
                 let q = q / (1.0 - sp);
                 if q < best {
                     best = q;
+                    bc = c as u32;
                 }
             }
+            pick[i - offset] = bc;
             let slot = &mut own[i - offset];
             change = change.max((best - *slot).abs());
             scale = scale.max(best.abs());
@@ -906,7 +1001,8 @@ impl Ssp {
             let (mut change, mut scale) = (0.0f64, 1.0f64);
             // Decreasing slot order: slots are numbered by increasing value, the flow runs the other way. (A
             // sweep in the policy's own flow order is robust to ties but reads memory at random: on the 300 x 300
-            // terrain it made the whole solve 3.5x slower.)
+            // terrain it made the whole solve 3.5x slower. GMRES on this sweep, restarted every 20 or 60
+            // vectors, needed more sweeps than the sweep alone at 300 x 300.)
             for i in (0..n).rev() {
                 let mut inflow = self.beta[i];
                 for k in ptr[i] as usize..ptr[i + 1] as usize {
