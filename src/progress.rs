@@ -1,46 +1,50 @@
-//! Progress on stderr for phases that take more than about a second, silent otherwise.
+//! Progress on stderr for phases that take more than about a second, silent otherwise: an indicatif spinner
+//! with the phase's description and its elapsed time, replaced by `... done in X s` when the phase ends.
 
-use std::io::Write;
-use std::sync::mpsc;
-use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-/// Shows `label...` on stderr once a phase has run for a second, and `done in X s` when it ends.
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+/// A phase shown on stderr once it has run for a second.
 pub struct Phase {
-    tx: Option<mpsc::Sender<()>>,
-    handle: Option<JoinHandle<()>>,
+    bar: Option<ProgressBar>,
 }
 
 impl Phase {
-    /// Starts a phase; prints nothing unless `enabled` and the phase lasts longer than a second.
+    /// Starts a phase; shows nothing unless `enabled`, and nothing during the phase's first second.
     pub fn start(enabled: bool, label: String) -> Phase {
         if !enabled {
-            return Phase { tx: None, handle: None };
+            return Phase { bar: None };
         }
-        let (tx, rx) = mpsc::channel::<()>();
-        let start = Instant::now();
-        let handle = std::thread::spawn(move || {
-            if rx.recv_timeout(Duration::from_secs(1)) != Err(mpsc::RecvTimeoutError::Timeout) {
-                return;
+        // Hidden for the first second: a phase that ends sooner leaves no trace.
+        let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
+        let style = ProgressStyle::with_template("{spinner} {msg} [{elapsed_precise}]")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner());
+        bar.set_style(style);
+        bar.set_message(label);
+        let shown = bar.clone();
+        std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_secs(1));
+            if !shown.is_finished() {
+                shown.set_draw_target(ProgressDrawTarget::stderr());
+                shown.enable_steady_tick(Duration::from_millis(120));
             }
-            let mut err = std::io::stderr().lock();
-            let _ = write!(err, "{label}...");
-            let _ = err.flush();
-            drop(err);
-            let _ = rx.recv();
-            eprintln!(" done in {:.1} s", start.elapsed().as_secs_f64());
         });
-        Phase { tx: Some(tx), handle: Some(handle) }
+        Phase { bar: Some(bar) }
     }
 }
 
 impl Drop for Phase {
     fn drop(&mut self) {
-        if let Some(tx) = self.tx.take() {
-            let _ = tx.send(());
-        }
-        if let Some(h) = self.handle.take() {
-            let _ = h.join();
+        if let Some(bar) = self.bar.take() {
+            let seconds = bar.elapsed().as_secs_f64();
+            if seconds >= 1.0 {
+                let msg = bar.message();
+                bar.finish_and_clear();
+                eprintln!("{msg}... done in {seconds:.1} s");
+            } else {
+                bar.finish_and_clear();
+            }
         }
     }
 }
