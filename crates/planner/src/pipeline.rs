@@ -168,9 +168,9 @@ impl<'a> Pipeline<'a> {
         let product = self.product(&model, &automata, self.product_mode())?;
         let pruned = self.prune(&product, self.exp.prune);
         let problem = lp_problem(self.exp, &model, &product, Some(&pruned.keep_choice));
-        // A bound `min_probability = 1` that the prune stage could not enforce is out of reach of every policy.
-        let unreachable = (0..self.exp.specs.len())
-            .find(|&j| self.exp.specs[j].min_probability >= 1.0 && !surely_accepted(&product, j, &pruned.keep_choice));
+        // A bound `min_probability = 1` that the LP kept (the prune stage could not enforce it on the graph) is out
+        // of reach of every policy.
+        let unreachable = (0..problem.reach.len()).find(|&j| problem.reach[j].min_probability >= 1.0);
         let solution = match unreachable {
             Some(j) => LpSolution::proven_infeasible(&problem, lp_solver::Diagnosis::unreachable_surely(&problem, j)),
             None => self.solve(&problem, &self.exp.solver.lp_settings())?,
