@@ -92,15 +92,15 @@ enum Command {
     Tradeoff {
         /// The experiment file (TOML).
         experiment: PathBuf,
-        /// The parameter: bound.<cost> or spec.<name>.min_probability.
+        /// The parameter: bound.<cost> or spec.<name>.min_probability (default: the file's [tradeoff] table).
         #[arg(long)]
-        vary: String,
+        vary: Option<String>,
         /// The interval's start.
         #[arg(long, allow_negative_numbers = true)]
-        from: f64,
+        from: Option<f64>,
         /// The interval's end.
         #[arg(long, allow_negative_numbers = true)]
-        to: f64,
+        to: Option<f64>,
         /// A second parameter: one exact curve of --vary per value of it.
         #[arg(long)]
         vary2: Option<String>,
@@ -110,12 +110,12 @@ enum Command {
         /// The second parameter's end.
         #[arg(long, allow_negative_numbers = true)]
         to2: Option<f64>,
-        /// Values of the second parameter, evenly spaced.
-        #[arg(long, default_value_t = 11)]
-        steps2: usize,
-        /// Grid points of --vary for --emit-jobs and for the heat map's columns.
-        #[arg(long, default_value_t = 41)]
-        steps: usize,
+        /// Values of the second parameter, evenly spaced [default: 11].
+        #[arg(long)]
+        steps2: Option<usize>,
+        /// Grid points of --vary for --emit-jobs and for the heat map's columns [default: 41].
+        #[arg(long)]
+        steps: Option<usize>,
         /// Output folder (default: beside the experiment file, `<name>_tradeoff`).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -128,6 +128,9 @@ enum Command {
         /// Also write the optimal policy at each vertex of the curve (policy-<k>.json, as policy.json).
         #[arg(long)]
         policies: bool,
+        /// Solve every point from scratch instead of from the earlier solves' work (to measure the warm starts).
+        #[arg(long)]
+        cold: bool,
         /// Do not solve: write one experiment file per grid point, jobs.txt, slurm.sh and jobs.json into DIR.
         #[arg(long, value_name = "DIR")]
         emit_jobs: Option<PathBuf>,
@@ -204,6 +207,7 @@ fn main() -> ExitCode {
             quiet,
             method,
             policies,
+            cold,
             emit_jobs,
         } => tradeoff::cli(tradeoff::Args {
             experiment,
@@ -219,6 +223,7 @@ fn main() -> ExitCode {
             quiet,
             method,
             policies,
+            cold,
             emit_jobs,
         }),
         Command::Collect { dir, out, quiet } => tradeoff::collect_cli(dir, out, quiet),

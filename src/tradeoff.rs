@@ -16,17 +16,17 @@ use crate::output::Output;
 use crate::progress::Progress;
 use crate::run::RunError;
 
-/// The flags of `lcmdp tradeoff`.
+/// The flags of `lcmdp tradeoff`. The study's fields left out come from the experiment's `[tradeoff]` table.
 #[derive(Debug, Clone)]
 pub struct Args {
     /// The experiment file.
     pub experiment: PathBuf,
     /// `--vary`: the first parameter.
-    pub vary: String,
+    pub vary: Option<String>,
     /// `--from`.
-    pub from: f64,
+    pub from: Option<f64>,
     /// `--to`.
-    pub to: f64,
+    pub to: Option<f64>,
     /// `--vary2`: the second parameter (a surface).
     pub vary2: Option<String>,
     /// `--from2`.
@@ -34,9 +34,9 @@ pub struct Args {
     /// `--to2`.
     pub to2: Option<f64>,
     /// `--steps2`: values of the second parameter.
-    pub steps2: usize,
+    pub steps2: Option<usize>,
     /// `--steps`: grid points of the first parameter (for `--emit-jobs` and the heat map's columns).
-    pub steps: usize,
+    pub steps: Option<usize>,
     /// `--out`.
     pub out: Option<PathBuf>,
     /// `--quiet`.
@@ -45,8 +45,68 @@ pub struct Args {
     pub method: Option<String>,
     /// `--policies`: write the policy at each breakpoint.
     pub policies: bool,
+    /// `--cold`: solve every point from scratch (to measure what the warm starts save).
+    pub cold: bool,
     /// `--emit-jobs DIR`: write job files instead of solving.
     pub emit_jobs: Option<PathBuf>,
+}
+
+/// The study: the flags with the experiment's `[tradeoff]` table filling in what they leave out.
+#[derive(Debug, Clone)]
+struct Study {
+    experiment: PathBuf,
+    vary: String,
+    from: f64,
+    to: f64,
+    vary2: Option<String>,
+    from2: Option<f64>,
+    to2: Option<f64>,
+    steps2: usize,
+    steps: usize,
+    out: Option<PathBuf>,
+    quiet: bool,
+    method: Option<String>,
+    policies: bool,
+    emit_jobs: Option<PathBuf>,
+}
+
+impl Study {
+    /// The flags over `exp.tradeoff`; `--vary` (or the table) is required, and `--from`/`--to` with it.
+    fn new(args: &Args, exp: &Experiment) -> Result<Study, RunError> {
+        let table = exp.tradeoff.as_ref();
+        let file = args.experiment.display();
+        let Some(vary) = args.vary.clone().or_else(|| table.map(|t| t.vary.clone())) else {
+            return Err(input(format!(
+                "--vary: not given, and {file} has no [tradeoff] table (expected --vary bound.<cost> or \
+                 --vary spec.<name>.min_probability with --from and --to)"
+            )));
+        };
+        // The table's interval goes with the table's parameter.
+        let same = table.is_some_and(|t| t.vary == vary);
+        let pick = |flag: Option<f64>, t: Option<f64>, name: &str| {
+            flag.or(t.filter(|_| same)).ok_or_else(|| input(format!("{name}: expected a number with --vary {vary}")))
+        };
+        let from = pick(args.from, table.map(|t| t.from), "--from")?;
+        let to = pick(args.to, table.map(|t| t.to), "--to")?;
+        let vary2 = args.vary2.clone().or_else(|| table.and_then(|t| t.vary2.clone()).filter(|_| args.vary.is_none()));
+        let same2 = table.is_some_and(|t| t.vary2 == vary2);
+        Ok(Study {
+            experiment: args.experiment.clone(),
+            vary,
+            from,
+            to,
+            from2: args.from2.or(table.and_then(|t| t.from2).filter(|_| same2)),
+            to2: args.to2.or(table.and_then(|t| t.to2).filter(|_| same2)),
+            vary2,
+            steps2: args.steps2.or(table.map(|t| t.steps2)).unwrap_or(11),
+            steps: args.steps.or(table.map(|t| t.steps)).unwrap_or(41),
+            out: args.out.clone(),
+            quiet: args.quiet,
+            method: args.method.clone(),
+            policies: args.policies || table.is_some_and(|t| t.policies),
+            emit_jobs: args.emit_jobs.clone(),
+        })
+    }
 }
 
 /// The manifest of `--emit-jobs` (DIR/jobs.json), read back by `lcmdp collect`.
@@ -132,7 +192,24 @@ pub fn cli(args: Args) -> ExitCode {
 
 fn run(args: &Args) -> Result<ExitCode, RunError> {
     let overrides = crate::run::Overrides { size: None, method: args.method.clone(), no_figures: true };
-    let exp = crate::run::load(&args.experiment, &overrides)?;
+    let mut exp = crate::run::load(&args.experiment, &overrides)?;
+    let study = Study::new(args, &exp)?;
+    if args.cold {
+        let t = exp.tradeoff.get_or_insert_with(|| planner::TradeoffSettings {
+            vary: study.vary.clone(),
+            from: study.from,
+            to: study.to,
+            vary2: None,
+            from2: None,
+            to2: None,
+            steps2: study.steps2,
+            steps: study.steps,
+            policies: false,
+            warm_starts: true,
+        });
+        t.warm_starts = false;
+    }
+    let args = &study;
     let (p1, _) = parse_param("--vary", &args.vary, &exp)?;
     check_interval(("--from", "--to"), &p1, args.from, args.to)?;
     let second = match &args.vary2 {
@@ -223,7 +300,10 @@ fn short(v: f64) -> String {
     if v.abs() < 1e-9 {
         return "0".into();
     }
-    let s = if v.abs() >= 1e5 || v.abs() < 1e-3 { format!("{v:.4e}") } else { format!("{v:.6}") };
+    // Just below 1 (a probability near its largest) show three digits of `1 - v`.
+    let near_one = 1.0 - v.abs();
+    let decimals = if near_one > 0.0 && near_one < 1e-4 { (-near_one.log10()).ceil() as usize + 2 } else { 6 };
+    let s = if v.abs() >= 1e5 || v.abs() < 1e-3 { format!("{v:.4e}") } else { format!("{v:.decimals$}") };
     if s.contains('.') && !s.contains('e') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
 }
 
@@ -296,18 +376,20 @@ pub fn surface_csv(s: &Surface, xs: &[f64]) -> String {
 
 fn curve_summary(c: &Curve) -> String {
     let mut t = format!(
-        "tradeoff of {} ({}) over {} in [{}, {}]: {} solves, {} breakpoints, {:.3} s (setup {:.3} s, once; the LP \
-         alone {:.3} s)\n",
+        "tradeoff of {} ({}) over {} in [{}, {}]: {} solves ({}), {} breakpoints, {:.3} s (setup {:.3} s, once; \
+         the solver alone {:.3} s, {} sweeps)\n",
         c.objective,
         c.sense,
         c.key,
         short(c.from),
         short(c.to),
         c.stats.solves,
+        if c.stats.warm_starts { "warm started" } else { "cold" },
         c.stats.breakpoints,
         c.stats.seconds,
         c.stats.setup_seconds,
-        c.stats.solve_seconds
+        c.stats.solve_seconds,
+        c.stats.sweeps
     );
     if let Some(b) = &c.boundary {
         let _ = writeln!(t, "  feasibility boundary: {} = {} ({})", c.key, short(b.at), b.method);
@@ -548,7 +630,7 @@ fn write_policies(exp: &Experiment, c: &Curve, output: &Output) -> Result<String
 /// `--emit-jobs DIR`: one experiment file per grid point, `jobs.txt` (one `lcmdp run` per line), `slurm.sh`
 /// (a job array over those lines) and `jobs.json` (what `lcmdp collect` reads).
 fn emit_jobs(
-    args: &Args,
+    args: &Study,
     exp: &Experiment,
     p1: &Parameter,
     second: Option<&(Parameter, Vec<f64>)>,

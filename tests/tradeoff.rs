@@ -142,22 +142,20 @@ fn tradeoff_command_finds_the_hand_derived_breakpoints() {
     );
     assert!(csv.lines().any(|l| l.contains(",breakpoint,optimal,")), "{csv}");
 
-    let out = d.0.join("b");
-    let (code, stdout, err) = lcmdp(&[
-        "tradeoff",
-        exp.to_str().unwrap(),
-        "--vary",
-        "bound.length",
-        "--from",
-        "1",
-        "--to",
-        "5",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{stdout}{err}");
-    assert!(stdout.contains("breakpoint 3.1: risk 1.35, slope -1.75 left, 0 right"), "{stdout}");
-    assert!(stdout.contains("feasibility boundary: bound.length = 1.7 (min_cost)"), "{stdout}");
+    // The file's [tradeoff] table: the length budget over [1, 5], no flags; then the same cold.
+    for cold in [false, true] {
+        let out = d.0.join(format!("b{cold}"));
+        let mut args = vec!["tradeoff", exp.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        if cold {
+            args.push("--cold");
+        }
+        let (code, stdout, err) = lcmdp(&args);
+        assert_eq!(code, 0, "{stdout}{err}");
+        assert!(stdout.contains("over bound.length in [1, 5]"), "{stdout}");
+        assert!(stdout.contains(if cold { "(cold)" } else { "(warm started)" }), "{stdout}");
+        assert!(stdout.contains("breakpoint 3.1: risk 1.35, slope -1.75 left, 0 right"), "{stdout}");
+        assert!(stdout.contains("feasibility boundary: bound.length = 1.7 (min_cost)"), "{stdout}");
+    }
 
     // Two parameters: a row per probability, each an exact curve of the budget.
     let out = d.0.join("s");
@@ -207,12 +205,44 @@ fn tradeoff_bad_input() {
         (vec!["--vary", "length", "--from", "0", "--to", "1"], "expected bound.<cost> or spec.<name>.min_probability"),
         (vec!["--vary", "spec.task", "--from", "0.5", "--to", "1.5"], "expected values in [0, 1]"),
         (vec!["--vary", "bound.length", "--from", "3", "--to", "2"], "--from 3 --to 2: expected finite numbers"),
+        // The table's interval belongs to the table's parameter.
+        (vec!["--vary", "spec.task"], "--from: expected a number with --vary spec.task"),
     ] {
         let (code, _, err) = lcmdp(&[&["tradeoff", e][..], &args].concat());
         assert_eq!(code, 2, "{args:?}: {err}");
         assert_eq!(err.lines().count(), 1, "{err}");
         assert!(err.starts_with("error: ") && err.contains(fragment), "{args:?}: {err}");
     }
+}
+
+/// A `[tradeoff]` table with a bad field is refused when the file is read, naming the field; without a table
+/// `lcmdp tradeoff` asks for `--vary`.
+#[test]
+fn tradeoff_table_bad_input() {
+    let d = Dir::new("table");
+    let base = std::fs::read_to_string(detour()).unwrap();
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/models/detour.drn");
+    let base = base.replace("models/detour.drn", models.to_str().unwrap());
+    let (head, _) = base.split_once("[tradeoff]").unwrap();
+    for (table, fragment) in [
+        ("vary = \"bound.foo\"\nfrom = 1.0\nto = 2.0", "tradeoff.vary: no bound on cost 'foo' (bounded: length)"),
+        ("vary = \"spec.task\"\nfrom = 0.0\nto = 2.0", "tradeoff.from: [0, 2]: expected finite numbers"),
+        ("vary = \"bound.length\"\nfrom = 1.0\nto = 2.0\nvary2 = \"spec.task\"", "give vary2, from2 and to2"),
+        ("vary = \"bound.length\"\nfrom = 1.0\nto = 2.0\nstep = 3", "unknown field `step`"),
+        ("vary = \"bound.length\"\nfrom = 1.0\nto = 2.0\nsteps = 1", "tradeoff.steps: 1: expected at least 2"),
+    ] {
+        let file = d.0.join("t.toml");
+        std::fs::write(&file, format!("{head}[tradeoff]\n{table}\n")).unwrap();
+        let (code, _, err) = lcmdp(&["tradeoff", file.to_str().unwrap(), "--out", d.0.join("o").to_str().unwrap()]);
+        assert_eq!(code, 2, "{table}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains(fragment), "{table}: {err}");
+    }
+    let file = d.0.join("none.toml");
+    std::fs::write(&file, head).unwrap();
+    let (code, _, err) = lcmdp(&["tradeoff", file.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--vary: not given, and") && err.contains("has no [tradeoff] table"), "{err}");
 }
 
 /// `--emit-jobs` writes one experiment per point and a job list; running the list sequentially (as GNU

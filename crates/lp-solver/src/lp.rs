@@ -83,6 +83,38 @@ pub(crate) fn solve(problem: &LpProblem<'_>, settings: &LpSettings, index: LpInd
     Ok(LpSolution::assemble(problem, &index, out))
 }
 
+/// The largest probability of reach bound `j` under the cost bounds and the other reach bounds (see
+/// [`crate::max_reach_probability`]): one clarabel solve.
+pub(crate) fn max_reach(
+    problem: &LpProblem<'_>,
+    settings: &LpSettings,
+    index: LpIndex,
+    j: usize,
+) -> Result<crate::ReachMax, Error> {
+    let model = problem.model;
+    let target = problem.reach[j].target;
+    let others: Vec<RawReach<'_>> = problem
+        .reach
+        .iter()
+        .enumerate()
+        .filter(|&(i, _)| i != j)
+        .map(|(_, r)| RawReach { target: r.target, min: r.min_probability })
+        .collect();
+    let raw = solve_raw(model, &index, Objective::Reach(target), &problem.bounds, &others, settings)?;
+    let probability = if raw.status.is_optimal() {
+        reach_probability(model, &index, &raw.x, target).clamp(0.0, 1.0)
+    } else {
+        f64::NAN
+    };
+    Ok(crate::ReachMax {
+        status: raw.status,
+        probability,
+        upper_bound: f64::NAN,
+        stats: MethodStats::Lp { iterations: raw.iterations, bound_sweeps: 0 },
+        solve_seconds: raw.seconds,
+    })
+}
+
 /// The message for a solve that stopped without an answer (or with a reduced-accuracy one).
 fn stall_message(status: LpStatus, raw: &RawSolution) -> String {
     let advice = match status {

@@ -3,7 +3,9 @@
 
 use crate::index::LpIndex;
 use crate::validate::validate;
-use crate::{AUTO_DECOMPOSITION_VARIABLES, Error, LpProblem, LpSettings, LpSolution, Method, Sense};
+use crate::{
+    AUTO_DECOMPOSITION_VARIABLES, Error, LpProblem, LpSettings, LpSolution, LpStatus, Method, MethodStats, Sense,
+};
 
 /// Solves the occupation-measure LP of `problem` (see [`LpProblem`] for which variables exist) with the
 /// method of [`LpSettings::method`]: clarabel on the whole LP (described below), or column generation (see
@@ -27,18 +29,177 @@ use crate::{AUTO_DECOMPOSITION_VARIABLES, Error, LpProblem, LpSettings, LpSoluti
 /// with its sparse LDL factorisation of the KKT system. Decomposition: a few dozen to a few thousand
 /// Gauss-Seidel sweeps over the kept transitions (docs/benchmarks.md), memory linear in the transitions.
 pub fn solve(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<LpSolution, Error> {
+    solve_inner(problem, settings, None)
+}
+
+/// [`solve`], reusing what earlier solves left in `warm` and leaving this one's there: for a sequence of solves
+/// of the same model, kept choices and reach targets with other right-hand sides, objectives or bounds (a
+/// trade-off curve, a parameter sweep).
+///
+/// The decomposition then skips its seed solves when the objective and the bounded costs are those of the last
+/// seeding, starts from the columns (deterministic policies with their exact costs) of the earlier solves, and
+/// reuses its renumbered shortest-path problem. Every pricing solve and the certified lower bound are computed
+/// afresh, so the answer is as certified as a cold one; it can be a different optimal mixture when the optimum is
+/// not unique. A problem that differs in its model, kept choices or targets (checked by a hash over them, one
+/// pass over the transitions) starts cold and replaces the warm start. The LP method has no warm start
+/// (clarabel's interior point starts from its own central point) and leaves `warm` as it is.
+///
+/// # Errors
+/// As [`solve`].
+///
+/// # Example
+/// ```
+/// use lcmdp::{CostId, LcmdpBuilder, StateId};
+/// use lp_solver::{CostBound, LpProblem, LpSettings, Method, WarmStart, solve_warm};
+///
+/// let mut b = LcmdpBuilder::new(2, &["risk", "length"]);
+/// b.add_choice(StateId::new(0), "safe", &[(StateId::new(1), 1.0)], &[0.0, 4.0]);
+/// b.add_choice(StateId::new(0), "fast", &[(StateId::new(0), 0.5), (StateId::new(1), 0.5)], &[1.0, 1.0]);
+/// b.set_goal(StateId::new(1)).set_initial(&[(StateId::new(0), 1.0)]);
+/// let model = b.build()?;
+/// let settings = LpSettings { method: Method::Decomposition, ..LpSettings::default() };
+/// let mut warm = WarmStart::new();
+/// // Risk 4 - B for a length budget B in [2, 4] (the crate example): one solve per budget.
+/// for budget in [2.5, 3.0, 3.5] {
+///     let mut problem = LpProblem::new(&model, CostId::new(0));
+///     problem.bounds.push(CostBound { cost: CostId::new(1), max: budget });
+///     let sol = solve_warm(&problem, &settings, &mut warm)?;
+///     assert!((sol.objective - (4.0 - budget)).abs() < 1e-9);
+/// }
+/// assert_eq!(warm.columns(), 2);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn solve_warm(problem: &LpProblem<'_>, settings: &LpSettings, warm: &mut WarmStart) -> Result<LpSolution, Error> {
+    solve_inner(problem, settings, Some(warm))
+}
+
+fn solve_inner(
+    problem: &LpProblem<'_>,
+    settings: &LpSettings,
+    warm: Option<&mut WarmStart>,
+) -> Result<LpSolution, Error> {
     validate(problem, settings)?;
     let index = LpIndex::new(problem.model, problem.keep_choice);
-    let method = match settings.method {
+    match method(problem, settings, &index) {
+        Method::Decomposition => crate::decomp::solve(problem, settings, index, warm.map(|w| &mut w.inner)),
+        _ => crate::lp::solve(problem, settings, index),
+    }
+}
+
+/// The method [`LpSettings::method`] implies for `problem`.
+fn method(problem: &LpProblem<'_>, settings: &LpSettings, index: &LpIndex) -> Method {
+    match settings.method {
         Method::Auto if problem.sense == Sense::Minimize && index.num_vars() > AUTO_DECOMPOSITION_VARIABLES => {
             Method::Decomposition
         }
         Method::Auto => Method::Lp,
         m => m,
-    };
-    match method {
-        Method::Decomposition => crate::decomp::solve(problem, settings, index),
-        _ => crate::lp::solve(problem, settings, index),
+    }
+}
+
+/// What [`solve_warm`] and [`max_reach_probability`] carry from one solve to the next (opaque): the
+/// decomposition's columns (at most 128, and at most 256 MB of policies; the most recently used stay), its
+/// renumbered shortest-path problem and its seed solves' results.
+#[derive(Default)]
+pub struct WarmStart {
+    inner: Option<crate::decomp::Warm>,
+}
+
+impl WarmStart {
+    /// An empty warm start: the next solve starts cold.
+    pub fn new() -> WarmStart {
+        WarmStart::default()
+    }
+
+    /// The columns (deterministic policies) held.
+    pub fn columns(&self) -> usize {
+        self.inner.as_ref().map_or(0, |w| w.num_columns())
+    }
+
+    /// Forgets everything: the next solve starts cold.
+    pub fn clear(&mut self) {
+        self.inner = None;
+    }
+}
+
+impl std::fmt::Debug for WarmStart {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("WarmStart").field("columns", &self.columns()).finish()
+    }
+}
+
+/// The answer of [`max_reach_probability`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReachMax {
+    /// `Optimal` when the probability was found; `Infeasible` when the other constraints cannot be met; a
+    /// not-solved status otherwise.
+    pub status: LpStatus,
+    /// The largest probability found, achieved by a policy that meets the other constraints (NaN unless
+    /// optimal).
+    pub probability: f64,
+    /// The decomposition's certified upper bound on the largest probability (NaN for the LP method, whose
+    /// answer is clarabel's to its tolerance, and unless optimal).
+    pub upper_bound: f64,
+    /// What the method did.
+    pub stats: MethodStats,
+    /// Wall-clock seconds.
+    pub solve_seconds: f64,
+}
+
+/// The largest probability of reaching reach bound `j`'s target that the cost bounds and the other reach
+/// bounds of `problem` allow (bound `j`'s own `min_probability` and the objective are ignored): the feasibility
+/// boundary of bound `j`. One LP, or one column generation (maximising a probability is well posed for it: the
+/// pricing problem is a shortest path with terminal rewards), with the method of `settings` (`Auto` picks as
+/// for minimisation); `warm` as for [`solve_warm`].
+///
+/// # Errors
+/// As [`solve`]; `j` out of range is [`Error::Settings`] with the field `reach bound`.
+///
+/// # Example
+/// ```
+/// use lcmdp::{CostId, LcmdpBuilder, StateId};
+/// use lp_solver::{CostBound, LpProblem, LpSettings, LpStatus, Method, ReachBound, WarmStart, max_reach_probability};
+///
+/// // From 0, `long` reaches the target (state 1) surely at length 2; `short` ends in state 2 at length 1.
+/// let mut b = LcmdpBuilder::new(3, &["length"]);
+/// b.add_choice(StateId::new(0), "long", &[(StateId::new(1), 1.0)], &[2.0]);
+/// b.add_choice(StateId::new(0), "short", &[(StateId::new(2), 1.0)], &[1.0]);
+/// b.set_goal(StateId::new(1)).set_goal(StateId::new(2)).set_initial(&[(StateId::new(0), 1.0)]);
+/// let model = b.build()?;
+/// let target = [false, true, false];
+/// let mut problem = LpProblem::new(&model, CostId::new(0));
+/// problem.bounds.push(CostBound { cost: CostId::new(0), max: 1.5 });
+/// problem.reach.push(ReachBound { name: "task".into(), target: &target, min_probability: 0.9 });
+/// // Length 1 + p <= 1.5: at most half of the runs can take the long way.
+/// for method in [Method::Lp, Method::Decomposition] {
+///     let settings = LpSettings { method, ..LpSettings::default() };
+///     let best = max_reach_probability(&problem, 0, &settings, &mut WarmStart::new())?;
+///     assert_eq!(best.status, LpStatus::Optimal);
+///     assert!((best.probability - 0.5).abs() < 1e-7, "{best:?}");
+/// }
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn max_reach_probability(
+    problem: &LpProblem<'_>,
+    j: usize,
+    settings: &LpSettings,
+    warm: &mut WarmStart,
+) -> Result<ReachMax, Error> {
+    if j >= problem.reach.len() {
+        return Err(Error::Settings {
+            field: "reach bound",
+            value: j.to_string(),
+            expected: "the index of one of the problem's reach bounds",
+        });
+    }
+    let mut problem = problem.clone();
+    problem.reach[j].min_probability = 0.0;
+    problem.sense = Sense::Minimize;
+    validate(&problem, settings)?;
+    let index = LpIndex::new(problem.model, problem.keep_choice);
+    match method(&problem, settings, &index) {
+        Method::Decomposition => crate::decomp::max_reach(&problem, settings, index, j, Some(&mut warm.inner)),
+        _ => crate::lp::max_reach(&problem, settings, index, j),
     }
 }
 

@@ -42,6 +42,8 @@ pub struct Experiment {
     pub simulation: SimulationSettings,
     /// Pictures (terrain worlds only; drawn by the front end).
     pub figures: FigureSettings,
+    /// What `lcmdp tradeoff` varies by default (`[tradeoff]`; `None` without the table).
+    pub tradeoff: Option<TradeoffSettings>,
 }
 
 /// Where the model comes from.
@@ -282,6 +284,53 @@ impl Default for FigureSettings {
     }
 }
 
+/// `[tradeoff]`: the trade-off study of the experiment, what `lcmdp tradeoff` computes when no `--vary` is
+/// given (each flag overrides its field). See [`crate::tradeoff`].
+#[derive(Debug, Deserialize, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TradeoffSettings {
+    /// The parameter: `bound.<cost>` or `spec.<name>.min_probability`.
+    pub vary: String,
+    /// The interval's start.
+    pub from: f64,
+    /// The interval's end.
+    pub to: f64,
+    /// A second parameter: one exact curve of `vary` per value of it.
+    #[serde(default)]
+    pub vary2: Option<String>,
+    /// The second parameter's start.
+    #[serde(default)]
+    pub from2: Option<f64>,
+    /// The second parameter's end.
+    #[serde(default)]
+    pub to2: Option<f64>,
+    /// Values of the second parameter, evenly spaced (default 11).
+    #[serde(default = "default_steps2")]
+    pub steps2: usize,
+    /// Grid points of `vary` for job files and the heat map's columns (default 41).
+    #[serde(default = "default_steps")]
+    pub steps: usize,
+    /// Also write the policy at each vertex of the curve (default `false`).
+    #[serde(default)]
+    pub policies: bool,
+    /// Start each solve from the earlier solves' work ([`lp_solver::solve_warm`]; default `true`). `false`
+    /// solves every point cold, to measure what the warm starts save.
+    #[serde(default = "default_true")]
+    pub warm_starts: bool,
+}
+
+fn default_steps2() -> usize {
+    11
+}
+
+fn default_steps() -> usize {
+    41
+}
+
+fn default_true() -> bool {
+    true
+}
+
 /// `[terrain]`: a grid world over an ESRI ASCII elevation map (see `terrain::build_world`).
 ///
 /// Coordinates (`start`, `goal`, regions) are cells of the FINAL grid: after `window` and `size`, row 0 north,
@@ -427,6 +476,7 @@ struct ExperimentFile {
     simulation: SimulationSettings,
     #[serde(default)]
     figures: FigureSettings,
+    tradeoff: Option<TradeoffSettings>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -517,6 +567,7 @@ impl Experiment {
             solver: SolverSettings::default(),
             simulation: SimulationSettings::default(),
             figures: FigureSettings::default(),
+            tradeoff: None,
         }
     }
 
@@ -610,6 +661,7 @@ impl Experiment {
             solver: raw.solver,
             simulation: raw.simulation,
             figures: raw.figures,
+            tradeoff: raw.tradeoff,
         };
         exp.check()?;
         Ok(exp)
@@ -694,6 +746,55 @@ impl Experiment {
         if self.simulation.max_steps == 0 {
             return field("simulation.max_steps", "expected a number >= 1".into());
         }
+        if let Some(t) = &self.tradeoff {
+            self.check_tradeoff(t)?;
+        }
         Ok(())
+    }
+
+    /// Checks `[tradeoff]`: known parameters, two different ones, intervals inside their domains, step counts.
+    fn check_tradeoff(&self, t: &TradeoffSettings) -> Result<(), Error> {
+        use crate::tradeoff::Parameter;
+        let field = |f: &str, m: String| Err(Error::Field { file: self.file_name(), field: f.to_string(), message: m });
+        let resolve =
+            |f: &str, v: &str| -> Result<Parameter, Error> {
+                let p = Parameter::parse(v)
+                    .and_then(|p| p.resolve(self).map(|_| p))
+                    .map_err(|message| Error::Field { file: self.file_name(), field: f.to_string(), message })?;
+                Ok(p)
+            };
+        let interval = |f: &str, p: &Parameter, a: f64, b: f64| {
+            let (lo, hi) = p.domain();
+            if !(a.is_finite() && b.is_finite() && a < b && a >= lo && b <= hi) {
+                return field(
+                    f,
+                    format!(
+                        "[{a}, {b}]: expected finite numbers with from < to{}",
+                        if matches!(p, Parameter::Spec(_)) { ", inside [0, 1] (a probability)" } else { "" }
+                    ),
+                );
+            }
+            Ok(())
+        };
+        let first = resolve("tradeoff.vary", &t.vary)?;
+        interval("tradeoff.from", &first, t.from, t.to)?;
+        if t.steps < 2 {
+            return field("tradeoff.steps", format!("{}: expected at least 2", t.steps));
+        }
+        match (&t.vary2, t.from2, t.to2) {
+            (None, None, None) => Ok(()),
+            (Some(v), Some(a), Some(b)) => {
+                let second = resolve("tradeoff.vary2", v)?;
+                if second == first {
+                    return field("tradeoff.vary2", format!("'{v}': must differ from tradeoff.vary"));
+                }
+                interval("tradeoff.from2", &second, a, b)?;
+                if t.steps2 < 2 {
+                    return field("tradeoff.steps2", format!("{}: expected at least 2", t.steps2));
+                }
+                Ok(())
+            }
+            _ => field("tradeoff.vary2", "give vary2, from2 and to2 together".into()),
+        }
     }
 }

@@ -76,7 +76,7 @@ pub mod tradeoff;
 
 pub use certificate::Certificate;
 pub use error::Error;
-pub use experiment::{Bound, Experiment, Method, ModelSource, Objective, PruneMode, Spec, SpecForm};
+pub use experiment::{Bound, Experiment, Method, ModelSource, Objective, PruneMode, Spec, SpecForm, TradeoffSettings};
 pub use observer::{Observer, Silent, Stage};
 pub use pipeline::{Model, Pipeline, Plan, Timings, plan};
 pub use report::Report;

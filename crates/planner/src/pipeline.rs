@@ -279,24 +279,14 @@ impl<'a> Pipeline<'a> {
             PruneMode::Paper => prune::PruneMode::Paper,
             PruneMode::None => prune::PruneMode::None,
         };
-        let exp = self.exp;
+        let sure: Vec<usize> =
+            (0..self.exp.specs.len()).filter(|&j| self.exp.specs[j].min_probability >= 1.0).collect();
         self.stage(Stage::Prune, "pruning", || {
-            let accepting: Vec<&[bool]> = (0..product.num_specs()).map(|j| product.accepting(j)).collect();
-            let mut pruned = prune::prune(product.model(), Some(&accepting), mode);
-            // A bound `min_probability = 1` is a graph property: keep only what a policy that meets it can use
-            // (Prob1E of the accepting states of every such spec). The LP then drops the bound
-            // ([`Pipeline::problem`]). When no policy meets it the LP keeps the bound and diagnoses it.
-            let sure: Vec<usize> = (0..exp.specs.len()).filter(|&j| exp.specs[j].min_probability >= 1.0).collect();
-            if !sure.is_empty() {
-                let pm = product.model();
-                let target: Vec<bool> =
-                    (0..pm.num_states()).map(|s| sure.iter().all(|&j| product.accepting(j)[s])).collect();
-                let almost = prune::almost_sure(pm, &target);
-                if almost.keeps_initial(pm) {
-                    pruned.intersect(pm, &almost);
-                }
-            }
-            pruned
+            let pruned = prune_base(product, mode);
+            // A bound `min_probability = 1` is a graph property: keep only what a policy that meets it can use.
+            // The LP then drops the bound ([`Pipeline::problem`]). When no policy meets it the LP keeps the bound
+            // and the solve stage reports it infeasible.
+            if sure.is_empty() { pruned } else { restrict_sure(product, &pruned, &sure).unwrap_or(pruned) }
         })
     }
 
@@ -314,9 +304,35 @@ impl<'a> Pipeline<'a> {
     /// # Errors
     /// [`Error::Solver`] when the solver refuses the problem or the settings.
     pub fn solve(&mut self, problem: &LpProblem<'_>, settings: &LpSettings) -> Result<LpSolution, Error> {
+        self.solve_with(problem, settings, None)
+    }
+
+    /// The solve stage, reusing and leaving the work of other solves in `warm` ([`lp_solver::solve_warm`]).
+    ///
+    /// # Errors
+    /// As [`Pipeline::solve`].
+    pub fn solve_warm(
+        &mut self,
+        problem: &LpProblem<'_>,
+        settings: &LpSettings,
+        warm: &mut lp_solver::WarmStart,
+    ) -> Result<LpSolution, Error> {
+        self.solve_with(problem, settings, Some(warm))
+    }
+
+    fn solve_with(
+        &mut self,
+        problem: &LpProblem<'_>,
+        settings: &LpSettings,
+        warm: Option<&mut lp_solver::WarmStart>,
+    ) -> Result<LpSolution, Error> {
         let what = format!("solving (method {})", settings.method);
         let file = self.exp.file_name();
-        self.stage(Stage::Solve, &what, || lp_solver::solve(problem, settings)).map_err(|source| match source {
+        let solve = || match warm {
+            Some(w) => lp_solver::solve_warm(problem, settings, w),
+            None => lp_solver::solve(problem, settings),
+        };
+        self.stage(Stage::Solve, &what, solve).map_err(|source| match source {
             lp_solver::Error::DecompositionCannotMaximize => {
                 Error::Field { file, field: "solver.method".into(), message: source.to_string() }
             }
@@ -357,6 +373,31 @@ impl<'a> Pipeline<'a> {
                 .map_err(|e| Error::Internal { stage: Stage::Simulate, message: format!("simulation failed: {e}") })
         })
     }
+}
+
+/// The pruning of `product` with `mode` for the specs' acceptance, before any restriction for probability-1
+/// bounds.
+pub(crate) fn prune_base(product: &Product, mode: prune::PruneMode) -> Pruned {
+    let accepting: Vec<&[bool]> = (0..product.num_specs()).map(|j| product.accepting(j)).collect();
+    prune::prune(product.model(), Some(&accepting), mode)
+}
+
+/// `pruned` restricted to what a policy that reaches the accepting states of every spec in `sure` with
+/// probability 1 can use (Prob1E of their intersection); `None` when no policy does, `pruned` itself when `sure`
+/// is empty.
+pub(crate) fn restrict_sure(product: &Product, pruned: &Pruned, sure: &[usize]) -> Option<Pruned> {
+    let mut out = pruned.clone();
+    if sure.is_empty() {
+        return Some(out);
+    }
+    let pm = product.model();
+    let target: Vec<bool> = (0..pm.num_states()).map(|s| sure.iter().all(|&j| product.accepting(j)[s])).collect();
+    let almost = prune::almost_sure(pm, &target);
+    if !almost.keeps_initial(pm) {
+        return None;
+    }
+    out.intersect(pm, &almost);
+    Some(out)
 }
 
 /// The occupation-measure LP: objective, cost bounds, one probability bound per spec.

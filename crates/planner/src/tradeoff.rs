@@ -41,14 +41,14 @@
 
 use std::time::Instant;
 
-use lp_solver::{LpSolution, LpStatus, Sense};
+use lp_solver::{LpProblem, LpSolution, LpStatus, Sense, WarmStart};
 use product::Product;
 use prune::Pruned;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::report::status_name;
-use crate::{Certificate, Error, Experiment, Model, Observer, Pipeline, Silent, Stage};
+use crate::{Certificate, Error, Experiment, Model, Observer, Pipeline, Silent};
 
 /// The version of tradeoff.json's layout.
 pub const SCHEMA_VERSION: u32 = 1;
@@ -232,6 +232,10 @@ pub struct CurveStats {
     pub setup_seconds: f64,
     /// What running each solve as a full pipeline would have cost in setup: `(solves - 1) * setup_seconds`.
     pub setup_seconds_saved: f64,
+    /// Whether each solve started from the earlier solves' work ([`lp_solver::solve_warm`]).
+    pub warm_starts: bool,
+    /// Gauss-Seidel sweeps of the decomposition's solves in all (0 for the LP method).
+    pub sweeps: u64,
 }
 
 /// The exact piecewise-linear curve `V(x)` on an interval.
@@ -358,18 +362,28 @@ pub fn schema() -> serde_json::Value {
     serde_json::to_value(schemars::schema_for!(TradeoffReport)).unwrap_or_default()
 }
 
-/// The product and its pruning, built once; the LP re-solved with changed right-hand sides.
+/// The product and its pruning, built once; the LP re-solved with changed right-hand sides, each solve warm
+/// started from the earlier ones ([`lp_solver::solve_warm`]) unless [`Session::warm_starts`] is off.
 pub struct Session<'a> {
     exp: &'a Experiment,
     model: Model,
     product: Product,
+    /// The pruning for the specs' acceptance, before any restriction for probability-1 bounds.
     pruned: Pruned,
+    /// Per set of specs asked at probability 1 (indices, increasing): the pruning restricted to the policies
+    /// that meet them surely ([`crate::pipeline::restrict_sure`]), `None` when no policy does, and its warm
+    /// start. The empty set is the unrestricted pruning.
+    variants: Vec<(Vec<usize>, Option<Pruned>, WarmStart)>,
+    /// Whether solves reuse the earlier solves' work (default `true`; `false` measures cold solves).
+    pub warm_starts: bool,
     /// Seconds of the setup stages.
     pub setup_seconds: f64,
     /// LP solves so far.
     pub solves: u64,
     /// Solver seconds so far.
     pub solve_seconds: f64,
+    /// The decomposition's Gauss-Seidel sweeps so far.
+    pub sweeps: u64,
 }
 
 /// One solve's numbers.
@@ -391,15 +405,21 @@ impl<'a> Session<'a> {
         let model = pipe.model()?;
         let automata = pipe.automata(&model)?;
         let product = pipe.product(&model, &automata, pipe.product_mode())?;
-        let pruned = pipe.prune(&product, exp.prune);
+        // The experiment's own probability-1 bounds must not restrict the pruning of points that ask for less.
+        let mut base = exp.clone();
+        base.specs.iter_mut().filter(|s| s.min_probability >= 1.0).for_each(|s| s.min_probability = 0.0);
+        let pruned = Pipeline::observed(&base, observer).prune(&product, exp.prune);
         Ok(Session {
             exp,
             model,
             product,
             pruned,
+            variants: Vec::new(),
+            warm_starts: exp.tradeoff.as_ref().is_none_or(|t| t.warm_starts),
             setup_seconds: t.elapsed().as_secs_f64(),
             solves: 0,
             solve_seconds: 0.0,
+            sweeps: 0,
         })
     }
 
@@ -412,22 +432,83 @@ impl<'a> Session<'a> {
         exp
     }
 
-    /// Solves the LP with the right-hand sides of `assign`, evaluates and certifies an optimal policy.
-    fn solve(&mut self, assign: &[(Slot, f64)]) -> Result<Solved, Error> {
-        let t = Instant::now();
+    /// The index in [`Session::variants`] for `exp`'s probability-1 specs, built on first use.
+    fn variant(&mut self, exp: &Experiment) -> usize {
+        let sure: Vec<usize> = (0..exp.specs.len()).filter(|&j| exp.specs[j].min_probability >= 1.0).collect();
+        match self.variants.iter().position(|(s, _, _)| *s == sure) {
+            Some(k) => k,
+            None => {
+                let pruned = crate::pipeline::restrict_sure(&self.product, &self.pruned, &sure);
+                self.variants.push((sure, pruned, WarmStart::new()));
+                self.variants.len() - 1
+            }
+        }
+    }
+
+    /// The experiment with `assign` applied, with the model's bounds set from it.
+    fn assigned(&mut self, assign: &[(Slot, f64)]) -> Experiment {
         let exp = self.experiment(assign);
         for (b, e) in self.model.bounds.iter_mut().zip(&exp.bounds) {
             b.max = e.max;
         }
-        let mut pipe = Pipeline::observed(&exp, &Silent);
-        let problem = pipe.problem(&self.model, &self.product, Some(&self.pruned.keep_choice));
-        let solution = pipe.solve(&problem, &exp.solver.lp_settings())?;
+        exp
+    }
+
+    /// Solves the LP of `exp` on variant `k`, changed by `edit` (warm started unless [`Session::warm_starts`] is
+    /// off), counting the solve. `None` when the variant has no policy (a probability-1 bound no policy meets).
+    fn run_lp<T>(
+        &mut self,
+        exp: &Experiment,
+        k: usize,
+        run: impl FnOnce(&mut Pipeline<'_>, LpProblem<'_>, &mut WarmStart) -> Result<T, Error>,
+    ) -> Result<Option<T>, Error> {
+        let Session { model, product, variants, warm_starts, .. } = self;
+        let (_, pruned, warm) = &mut variants[k];
+        let Some(pruned) = pruned.as_ref() else { return Ok(None) };
+        if !*warm_starts {
+            warm.clear();
+        }
+        let mut pipe = Pipeline::observed(exp, &Silent);
+        let problem = pipe.problem(model, product, Some(&pruned.keep_choice));
+        let t = Instant::now();
+        let out = run(&mut pipe, problem, warm);
         self.solves += 1;
-        drop(problem);
-        self.solve_seconds += pipe.timings.get(Stage::Solve);
+        self.solve_seconds += t.elapsed().as_secs_f64();
+        out.map(Some)
+    }
+
+    /// Solves the LP with the right-hand sides of `assign`, evaluates and certifies an optimal policy. A spec at
+    /// probability 1 is solved on the pruning restricted to the policies that meet it surely, or proven
+    /// infeasible when there are none (as [`Pipeline::run`] does).
+    fn solve(&mut self, assign: &[(Slot, f64)]) -> Result<Solved, Error> {
+        let t = Instant::now();
+        let exp = self.assigned(assign);
+        let k = self.variant(&exp);
+        let settings = exp.solver.lp_settings();
+        let solved = self.run_lp(&exp, k, |pipe, problem, warm| {
+            // A probability-1 bound the LP kept: the restriction could not make it hold surely.
+            match (0..problem.reach.len()).find(|&j| problem.reach[j].min_probability >= 1.0) {
+                Some(j) => {
+                    Ok(LpSolution::proven_infeasible(&problem, lp_solver::Diagnosis::unreachable_surely(&problem, j)))
+                }
+                None => pipe.solve_warm(&problem, &settings, warm),
+            }
+        })?;
+        self.sweeps += solved.as_ref().map_or(0, |s| sweeps_of(&s.stats));
+        let solution = match solved {
+            Some(s) => s,
+            None => {
+                // No policy meets the probability-1 bounds: the answer needs no LP.
+                self.solves += 1;
+                let pipe = Pipeline::observed(&exp, &Silent);
+                let problem = pipe.problem(&self.model, &self.product, Some(&self.pruned.keep_choice));
+                let j = (0..problem.reach.len()).find(|&j| problem.reach[j].min_probability >= 1.0).unwrap_or(0);
+                LpSolution::proven_infeasible(&problem, lp_solver::Diagnosis::unreachable_surely(&problem, j))
+            }
+        };
         let mut certificate = None;
         if let Some(policy) = solution.policy.as_ref().filter(|_| solution.status.is_optimal()) {
-            let e = pipe.evaluate(&self.product, policy)?;
+            let e = Pipeline::observed(&exp, &Silent).evaluate(&self.product, policy)?;
             certificate = Some(Certificate::new(&solution, &e, &self.model, &exp));
         }
         Ok(Solved { status: solution.status, solution, certificate, seconds: t.elapsed().as_secs_f64() })
@@ -436,25 +517,46 @@ impl<'a> Session<'a> {
     /// The smallest expected value of bound `i`'s cost under the other constraints (of `assign`): an LP of its
     /// own. `None` when those constraints are infeasible or the solve fails.
     fn min_cost(&mut self, i: usize, assign: &[(Slot, f64)]) -> Result<Option<f64>, Error> {
-        let exp = self.experiment(assign);
-        for (b, e) in self.model.bounds.iter_mut().zip(&exp.bounds) {
-            b.max = e.max;
-        }
-        let mut pipe = Pipeline::observed(&exp, &Silent);
-        let mut problem = pipe.problem(&self.model, &self.product, Some(&self.pruned.keep_choice));
-        problem.objective = problem.bounds[i].cost;
-        problem.sense = Sense::Minimize;
-        problem.bounds.remove(i);
-        let solution = pipe.solve(&problem, &exp.solver.lp_settings())?;
-        self.solves += 1;
+        let exp = self.assigned(assign);
+        let k = self.variant(&exp);
+        let settings = exp.solver.lp_settings();
+        let solution = self.run_lp(&exp, k, |pipe, mut problem, warm| {
+            problem.objective = problem.bounds[i].cost;
+            problem.sense = Sense::Minimize;
+            problem.bounds.remove(i);
+            pipe.solve_warm(&problem, &settings, warm)
+        })?;
+        self.sweeps += solution.as_ref().map_or(0, |s| sweeps_of(&s.stats));
+        Ok(solution.filter(|s| s.status.is_optimal()).map(|s| s.objective))
+    }
 
-        self.solve_seconds += pipe.timings.get(Stage::Solve);
-        Ok(solution.status.is_optimal().then_some(solution.objective))
+    /// The largest probability of spec `j` under the other constraints (of `assign`): an LP of its own
+    /// ([`lp_solver::max_reach_probability`]). `None` when those constraints are infeasible or the solve fails.
+    fn max_probability(&mut self, j: usize, assign: &[(Slot, f64)]) -> Result<Option<f64>, Error> {
+        let mut exp = self.assigned(assign);
+        exp.specs[j].min_probability = 0.0;
+        let k = self.variant(&exp);
+        let settings = exp.solver.lp_settings();
+        let file = exp.file_name();
+        let best = self.run_lp(&exp, k, |_, problem, warm| {
+            lp_solver::max_reach_probability(&problem, j, &settings, warm)
+                .map_err(|source| Error::Solver { file, source })
+        })?;
+        self.sweeps += best.as_ref().map_or(0, |b| sweeps_of(&b.stats));
+        Ok(best.filter(|b| b.status == LpStatus::Optimal).map(|b| b.probability))
     }
 
     /// The objective's cost name.
     fn objective_name(&self) -> String {
         self.model.model.cost_names()[self.model.objective.as_usize()].clone()
+    }
+}
+
+/// The Gauss-Seidel sweeps of a solve (0 for the LP method).
+fn sweeps_of(stats: &lp_solver::MethodStats) -> u64 {
+    match *stats {
+        lp_solver::MethodStats::Decomposition { sweeps, .. } => sweeps as u64,
+        lp_solver::MethodStats::Lp { bound_sweeps, .. } => bound_sweeps as u64,
     }
 }
 
@@ -485,7 +587,7 @@ impl Builder<'_, '_> {
     }
 
     /// Solves at `x`; returns the tangent when optimal.
-    fn probe(&mut self, x: f64, role: &str) -> Result<(Option<Tangent>, LpStatus, Option<f64>), Error> {
+    fn probe(&mut self, x: f64, role: &str) -> Result<(Option<Tangent>, LpStatus), Error> {
         let mut assign = self.fixed.clone();
         assign.push((self.slot, x));
         let s = match self.session.solve(&assign) {
@@ -506,7 +608,7 @@ impl Builder<'_, '_> {
                 };
                 (self.progress)(&point);
                 self.points.push(point);
-                return Ok((None, LpStatus::NumericalError, None));
+                return Ok((None, LpStatus::NumericalError));
             }
             Err(e) => return Err(e),
         };
@@ -517,6 +619,10 @@ impl Builder<'_, '_> {
                 let d = s.solution.bound_duals[i];
                 if sense_min { -d } else { d }
             }
+            // At probability 1 the solve ran on the policies that meet the spec surely, without the bound (see
+            // [`Session::solve`]), so it has no dual; the feasible set ends there and `V` rises without bound to
+            // its right: the one-sided slope is infinite.
+            Slot::Spec(_) if x >= 1.0 => self.sign * f64::INFINITY,
             Slot::Spec(j) => {
                 let d = s.solution.reach_duals[j];
                 if sense_min { d } else { -d }
@@ -538,17 +644,11 @@ impl Builder<'_, '_> {
         if !optimal && !s.status.is_infeasible() {
             self.warnings.push(format!("{} = {x}: the solve ended {}", self.key(), s.status));
         }
-        let max_reach = match self.slot {
-            Slot::Spec(j) => {
-                s.solution.diagnosis.as_ref().and_then(|d| d.max_reach_probability.get(j).copied().flatten())
-            }
-            Slot::Bound(_) => None,
-        };
         let t = match (value, slope) {
             (Some(v), Some(sl)) => Some(Tangent { x, w: self.sign * v, s: self.sign * sl }),
             _ => None,
         };
-        Ok((t, s.status, max_reach))
+        Ok((t, s.status))
     }
 
     fn key(&self) -> String {
@@ -585,7 +685,7 @@ impl Builder<'_, '_> {
                 m = 0.5 * (a.x + c.x);
             }
             let line = (a.w + a.s * (m - a.x)).max(c.w + c.s * (m - c.x));
-            let (t, _, _) = self.probe(m, "probe")?;
+            let (t, _) = self.probe(m, "probe")?;
             let Some(t) = t else { continue };
             if intersection && t.w - line <= self.tol_at(t.w) {
                 let (gap, certified) = self.points.last().map_or((None, false), |p| (p.gap, p.certified == Some(true)));
@@ -651,6 +751,7 @@ fn curve_in(
 ) -> Result<Curve, Error> {
     let t0 = Instant::now();
     let solves0 = session.solves;
+    let sweeps0 = session.sweeps;
     let solve_seconds0 = session.solve_seconds;
     let exp = session.exp;
     let sign = if exp.objective.sense() == Sense::Minimize { 1.0 } else { -1.0 };
@@ -667,8 +768,8 @@ fn curve_in(
         warnings: Vec::new(),
         progress,
     };
-    let (ta, sa, ra) = b.probe(from, "end")?;
-    let (tc, sc, rc) = b.probe(to, "end")?;
+    let (ta, sa) = b.probe(from, "end")?;
+    let (tc, sc) = b.probe(to, "end")?;
     let mut boundary = None;
     let mut infeasible = Vec::new();
     let mut feasible = None;
@@ -682,7 +783,7 @@ fn curve_in(
                     assign.push((slot, to));
                     b.session.min_cost(i, &assign)?.map(|v| (v, "min_cost"))
                 }
-                Slot::Spec(_) => ra.or(rc).map(|v| (v, "max_probability")),
+                Slot::Spec(j) => b.session.max_probability(j, &b.fixed)?.map(|v| (v, "max_probability")),
             };
             boundary = at.map(|(at, m)| Boundary { at, method: m.to_string(), solved_at: None });
             infeasible.push([from, to]);
@@ -691,9 +792,9 @@ fn curve_in(
         // One end feasible, the other infeasible, or not solved (the decomposition can stall at an infeasible
         // right-hand side): the boundary lies between them.
         (Some(_), None) | (None, Some(_)) => {
-            let (good, bad_x, reach) = match (ta, tc) {
-                (Some(a), _) => (a, to, rc),
-                (_, Some(c)) => (c, from, ra),
+            let (good, bad_x) = match (ta, tc) {
+                (Some(a), _) => (a, to),
+                (_, Some(c)) => (c, from),
                 _ => unreachable!(),
             };
             let (at, method) = match slot {
@@ -702,38 +803,52 @@ fn curve_in(
                     assign.push((slot, good.x));
                     (b.session.min_cost(i, &assign)?, "min_cost")
                 }
-                Slot::Spec(_) => (reach, "max_probability"),
+                Slot::Spec(j) => (b.session.max_probability(j, &b.fixed)?, "max_probability"),
             };
             let up = slot.feasible_above();
             // The boundary must lie between the infeasible end and the feasible one.
             let inside = |v: f64| if up { v > bad_x && v <= good.x } else { v < bad_x && v >= good.x };
             let mut found = None;
-            if let Some(at) = at.filter(|&v| inside(v)) {
+            let known = at.filter(|&v| inside(v));
+            if let Some(at) = known {
                 let nudge = b.tol_at(at) * if up { 1.0 } else { -1.0 };
                 for (x, role) in [(at, "boundary"), (at + nudge, "boundary")] {
                     if !inside(x) {
                         continue;
                     }
-                    if let (Some(t), _, _) = b.probe(x, role)? {
+                    if let (Some(t), _) = b.probe(x, role)? {
                         found = Some((t, at, method));
                         break;
                     }
                 }
             }
             if found.is_none() {
-                // Bisection between the feasible and the infeasible end.
-                let (mut ok, mut no) = (good, bad_x);
+                // Bisection between the feasible end and the boundary when its solve gave it (that point is
+                // achieved by a policy: a failed solve between is the solver's, not infeasibility), else the
+                // infeasible end.
+                let (mut ok, mut no) = (good, known.unwrap_or(bad_x));
                 for _ in 0..40 {
                     if (ok.x - no).abs() <= 1e-7 * (to - from) {
                         break;
                     }
                     let m = 0.5 * (ok.x + no);
                     match b.probe(m, "bisection")? {
-                        (Some(t), _, _) => ok = t,
-                        (None, _, _) => no = m,
+                        (Some(t), _) => ok = t,
+                        (None, _) => no = m,
                     }
                 }
-                found = Some((ok, ok.x, "bisection"));
+                found = Some(match known {
+                    Some(at) => {
+                        b.warnings.push(format!(
+                            "{}: feasible up to the boundary {at} ({method}), but solved only up to {}: the solves \
+                             between failed (see above)",
+                            b.key(),
+                            ok.x
+                        ));
+                        (ok, at, method)
+                    }
+                    None => (ok, ok.x, "bisection"),
+                });
             }
             let (t, at, method) = found.unwrap_or((good, good.x, "bisection"));
             boundary = Some(Boundary { at, method: method.to_string(), solved_at: Some(t.x) });
@@ -794,6 +909,8 @@ fn curve_in(
             solve_seconds: session.solve_seconds - solve_seconds0,
             setup_seconds: setup,
             setup_seconds_saved: solves.saturating_sub(1) as f64 * setup,
+            warm_starts: session.warm_starts,
+            sweeps: session.sweeps - sweeps0,
         },
         breakpoints,
         points,
@@ -903,7 +1020,7 @@ mod tests {
         let p = Parameter::parse("spec.task.min_probability").unwrap();
         let c = curve(&exp, &p, 0.0, 1.0, &Silent, &mut |_| {}).unwrap();
         let b = c.boundary.as_ref().unwrap();
-        assert!(close(b.at, 0.9), "{c:#?}");
+        assert!(close(b.at, 0.9) && b.method == "max_probability", "{c:#?}");
         assert!(close(c.feasible.unwrap()[1], 0.9));
         assert_eq!(c.breakpoints.len(), 1, "{c:#?}");
         let bp = &c.breakpoints[0];
@@ -932,6 +1049,54 @@ mod tests {
             };
             assert!((fd - slope).abs() < 1e-5 && (dual - slope).abs() < 1e-5, "{slot:?} {x}: fd {fd} dual {dual}");
         }
+    }
+
+    /// The fork with a leak: `long` reaches D (the task) with probability 0.9 and B otherwise. By hand: mixing
+    /// short (risk 1, P 0) and long (risk 3, P 0.9) gives risk 1 + 2p / 0.9 up to p = 0.9, the largest
+    /// probability (the length budget is slack); p = 1 is infeasible as a graph property (no policy meets the
+    /// task surely), found without an LP.
+    #[test]
+    fn probability_curve_ends_at_the_largest_feasible() {
+        let dir = std::env::temp_dir().join(format!("lcmdp-leaky-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let drn = "@type: MDP\n@parameters\n\n@reward_models\nrisk length\n@nr_states\n4\n@nr_choices\n5\n@model\n\
+                   state 0 init A\n\taction short [1, 1]\n\t\t1 : 1\n\taction long [3, 2]\n\t\t3 : 0.9\n\t\t1 : 0.1\n\
+                   state 1 goal B\n\taction stay [0, 0]\n\t\t1 : 1\nstate 2 C\n\taction go [0, 1]\n\t\t3 : 1\n\
+                   state 3 goal D\n\taction stay [0, 0]\n\t\t3 : 1\n";
+        std::fs::write(dir.join("leaky.drn"), drn).unwrap();
+        let toml = "[model]\ndrn = \"leaky.drn\"\n[spec]\nlanguage = \"(A+B+C)*D(D+C)*\"\nmin_probability = 1.0\n\
+                    name = \"task\"\n[objective]\nminimize = \"risk\"\n[[bound]]\ncost = \"length\"\nmax = 140.0\n";
+        let path = dir.join("leaky.toml");
+        let exp = Experiment::from_toml(toml, &path).unwrap();
+        let p = Parameter::parse("spec.task").unwrap();
+        for method in ["lp", "decomposition"] {
+            let mut exp = exp.clone();
+            exp.solver.method = if method == "lp" { crate::Method::Lp } else { crate::Method::Decomposition };
+            let c = curve(&exp, &p, 0.0, 1.0, &Silent, &mut |_| {}).unwrap();
+            let b = c.boundary.as_ref().unwrap();
+            assert!(close(b.at, 0.9) && b.method == "max_probability", "{method}: {c:#?}");
+            assert_eq!(c.infeasible.len(), 1);
+            assert!(close(c.infeasible[0][0], 0.9) && c.infeasible[0][1] == 1.0);
+            let end = c.points.iter().find(|q| q.x == 1.0).unwrap();
+            assert_eq!(end.status, "infeasible");
+            assert!(c.breakpoints.is_empty(), "{method}: {:?}", c.breakpoints);
+            assert!(close(c.value_at(0.45).unwrap(), 2.0) && close(c.value_at(b.at).unwrap(), 3.0), "{method}");
+            assert!(c.warnings.is_empty(), "{method}: {:?}", c.warnings);
+        }
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// The experiment's own `min_probability = 1` restricts only the solves at 1: on the fork, risk 1 + 4p for
+    /// every p (the crate example), not the risk 5 of the sure policy.
+    #[test]
+    fn a_base_at_probability_one_does_not_restrict_the_curve() {
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/fork.toml");
+        let mut exp = Experiment::load(std::path::Path::new(file)).unwrap();
+        exp.specs[0].min_probability = 1.0;
+        let c = curve(&exp, &Parameter::parse("spec.task").unwrap(), 0.0, 1.0, &Silent, &mut |_| {}).unwrap();
+        assert!(close(c.value_at(0.0).unwrap(), 1.0) && close(c.value_at(0.5).unwrap(), 3.0), "{c:#?}");
+        assert!(close(c.value_at(1.0).unwrap(), 5.0) && c.base_value.is_some_and(|v| close(v, 5.0)));
+        assert!(c.boundary.is_none() && c.breakpoints.is_empty());
     }
 
     #[test]

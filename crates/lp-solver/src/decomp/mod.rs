@@ -36,15 +36,112 @@ const MIN_WEIGHT: f64 = 1e-9;
 /// Phase 1 calls a mixture feasible when its total relative violation is at most this.
 const PHASE1_FEASIBLE: f64 = 1e-9;
 
+/// Columns kept in a warm start at most (the most recently used ones; see [`Warm`]).
+const WARM_COLUMNS: usize = 128;
+
+/// Bytes of column policies kept in a warm start at most (a column is 4 bytes per model state: 8 MB at
+/// 1000 x 1000 cells).
+const WARM_BYTES: usize = 256 << 20;
+
 /// A column: a deterministic proper policy and what it achieves.
 struct Column {
     /// The model choice of every model state in the solve (`u32::MAX` elsewhere): independent of the slot
     /// numbering, which changes when the states are renumbered.
     pick: Vec<u32>,
+    /// A hash of `pick`, to find duplicates quickly.
+    hash: u64,
     /// `E[sum C_k]` for every cost.
     costs: Vec<f64>,
     /// Probability of each reach target.
     reach: Vec<f64>,
+    /// The warm start's clock when the column was last created or carried weight in a master solution.
+    used: u64,
+}
+
+/// What a decomposition solve leaves for the next solve on the same model, kept choices and reach targets
+/// (see [`crate::WarmStart`]): the pricer (its SSP already renumbered in value order), the columns, and the
+/// seeds' results.
+pub(crate) struct Warm {
+    /// [`fingerprint`] of the problem's model, kept choices and targets.
+    key: u64,
+    pricer: Pricer,
+    columns: Vec<Column>,
+    seeds: Option<Seeds>,
+    /// Solves so far (for the columns' recency).
+    clock: u64,
+}
+
+impl Warm {
+    /// Columns held.
+    pub(crate) fn num_columns(&self) -> usize {
+        self.columns.len()
+    }
+}
+
+/// The seed solves' results for one objective and set of bounded costs.
+#[derive(Clone)]
+struct Seeds {
+    objective: lcmdp::CostId,
+    bounds: Vec<lcmdp::CostId>,
+    /// The exact minimum of each bounded cost (for the diagnosis).
+    min_costs: Vec<(lcmdp::CostId, f64)>,
+}
+
+/// FNV-1a over 64-bit words.
+struct Fnv(u64);
+
+impl Fnv {
+    fn new() -> Fnv {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+
+    fn word(&mut self, x: u64) {
+        self.0 = (self.0 ^ x).wrapping_mul(0x0000_0100_0000_01b3);
+    }
+}
+
+fn pick_hash(pick: &[u32]) -> u64 {
+    let mut h = Fnv::new();
+    pick.iter().for_each(|&c| h.word(c as u64));
+    h.0
+}
+
+/// A hash of everything a column's numbers depend on: the model's transitions, costs, goals and initial
+/// distribution, the kept choices and the reach targets. One pass over the transitions.
+fn fingerprint(problem: &LpProblem<'_>) -> u64 {
+    let model = problem.model;
+    let mut h = Fnv::new();
+    h.word(model.num_states() as u64);
+    h.word(model.num_choices() as u64);
+    h.word(model.cost_names().len() as u64);
+    for &g in model.row_groups() {
+        h.word(g as u64);
+    }
+    for c in 0..model.num_choices() {
+        let (ts, ps) = model.successors(ChoiceId::new(c));
+        for (&t, &p) in ts.iter().zip(ps) {
+            h.word(t as u64);
+            h.word(p.to_bits());
+        }
+        for k in 0..model.cost_names().len() {
+            h.word(model.cost(ChoiceId::new(c), lcmdp::CostId::new(k)).to_bits());
+        }
+        h.word(problem.keep_choice.is_none_or(|keep| keep[c]) as u64);
+    }
+    for (s, &g) in model.goal_mask().iter().enumerate() {
+        h.word(((s as u64) << 1) | g as u64);
+    }
+    for &(s, p) in model.initial() {
+        h.word(s.as_usize() as u64);
+        h.word(p.to_bits());
+    }
+    for r in &problem.reach {
+        h.word(u64::MAX);
+        for (s, _) in r.target.iter().enumerate().filter(|&(s, &t)| t && model.is_goal(StateId::new(s))) {
+            h.word(s as u64);
+        }
+    }
+    h.0
 }
 
 /// The problem in slot form, with the pricing state (the warm-start values).
@@ -58,6 +155,8 @@ struct Ctx<'a> {
     /// A bounded cost that every choice pays (`(bound index, smallest cost)`): adding a little of it to a
     /// pricing cost that is zero somewhere keeps the pricing problem well posed (see [`Ctx::regularize`]).
     reg: Option<(usize, f64)>,
+    /// The warm start's clock (this solve's number), for the columns' recency.
+    clock: u64,
 }
 
 /// A constrained problem in weight form: minimise `sum_k obj_cost[k] E[C_k] - sum_j obj_reach[j] P_j` under the
@@ -98,7 +197,7 @@ impl<'a> Ctx<'a> {
     /// multiplier change (the bound's multiplier becomes `lambda + eta >= 0`), so the certified lower bound
     /// stays valid: it is the Lagrangian at the shifted multipliers.
     fn regularize(&self, cost_w: &mut [f64], reach_w: &[f64], relative: f64) -> f64 {
-        let Some((b, min_cost)) = self.reg else { return 0.0 };
+        let Some((b, min_cost)) = self.reg.filter(|_| relative > 0.0) else { return 0.0 };
         let cc = self.pricer.ssp.combined_cost(cost_w);
         if Ssp::positive_costs(&cc) {
             return 0.0;
@@ -129,7 +228,13 @@ impl<'a> Ctx<'a> {
             .iter()
             .map(|a| a.iter().zip(&values.goal_mass).filter(|(t, _)| **t).map(|(_, m)| m).sum())
             .collect();
-        Some(Column { pick, costs: values.costs, reach })
+        Some(Column { hash: pick_hash(&pick), pick, costs: values.costs, reach, used: self.clock })
+    }
+
+    /// Whether `columns` already hold the policy `pick`.
+    fn known(columns: &[Column], pick: &[u32]) -> bool {
+        let hash = pick_hash(pick);
+        columns.iter().any(|c| c.hash == hash && c.pick == pick)
     }
 
     /// The master's rows for `goal` with slack costs `penalty` (per unit of relative violation).
@@ -187,8 +292,23 @@ impl<'a> Ctx<'a> {
             let obj: Vec<f64> =
                 columns.iter().map(|c| if phase1 { 0.0 } else { Self::objective_of(goal, c) }).collect();
             let rows = self.rows(columns, goal, penalty);
-            let Some(ms) = solve_master(&obj, &rows)? else { break };
+            let Some(mut ms) = solve_master(&obj, &rows)? else { break };
             let total = ms.objective + rows.iter().zip(&ms.slack).map(|(r, s)| r.slack_cost * s).sum::<f64>();
+            // A price whose whole effect on the Lagrangian is below 1e-10 of the objective is the interior
+            // point's residue on a slack row: as a pricing cost it is positive but tiny, which leaves the
+            // certificate's `kappa` (the smallest pricing cost) tiny and the bound loose. Any prices give a valid
+            // bound; these give the same one without the residue.
+            for (p, r) in ms.price.iter_mut().zip(&rows) {
+                if *p * r.rhs.abs().max(1.0) <= 1e-10 * total.abs().max(1.0) {
+                    *p = 0.0;
+                }
+            }
+            let wmax = ms.w.iter().copied().fold(0.0, f64::max);
+            for (c, &w) in columns.iter_mut().zip(&ms.w) {
+                if w > MIN_WEIGHT * wmax {
+                    c.used = self.clock;
+                }
+            }
             // Pricing weights: the objective plus the master's prices.
             let mut cost_w = if phase1 { vec![0.0; self.nk()] } else { goal.obj_cost.clone() };
             let mut reach_w = if phase1 { vec![0.0; self.nr()] } else { goal.obj_reach.clone() };
@@ -210,7 +330,11 @@ impl<'a> Ctx<'a> {
                 out.lower_bound = 0.0;
                 break;
             }
-            constant -= self.regularize(&mut cost_w, &reach_w, 1e-7);
+            // The regularization shifts a bound's multiplier, which costs the bound `eta (B - E[C])`: more than
+            // the gap tolerance when the bound is slack (a probability maximised under a loose budget). The
+            // final, tightened pricing of phase 2 runs without it (value iteration from below, exact).
+            let relative = if tightened && !phase1 { 0.0 } else { 1e-7 };
+            constant -= self.regularize(&mut cost_w, &reach_w, relative);
             let priced = self.price(&cost_w, &reach_w, vi_tol);
             let lb = priced.certified + constant;
             best_lb = best_lb.max(lb);
@@ -231,7 +355,7 @@ impl<'a> Ctx<'a> {
                 penalty *= 100.0;
                 continue;
             }
-            if columns.iter().any(|c| c.pick == priced.pick) {
+            if Self::known(columns, &priced.pick) {
                 // No new column at this accuracy: solve the pricing problem to the finest tolerance once.
                 if !tightened {
                     tightened = true;
@@ -258,21 +382,85 @@ impl<'a> Ctx<'a> {
 }
 
 /// Solves `problem` (whose LP is `index`) by column generation (see the module doc). Minimisation only.
-pub(crate) fn solve(problem: &LpProblem<'_>, settings: &LpSettings, index: LpIndex) -> Result<LpSolution, Error> {
+///
+/// With `warm`, a [`Warm`] left there by an earlier solve of a problem with the same [`fingerprint`] is
+/// reused (its pricer, columns and seeds; see [`crate::WarmStart`]), and this solve's is left there.
+pub(crate) fn solve(
+    problem: &LpProblem<'_>,
+    settings: &LpSettings,
+    index: LpIndex,
+    warm: Option<&mut Option<Warm>>,
+) -> Result<LpSolution, Error> {
     let start = Instant::now();
     if problem.sense == Sense::Maximize {
         return Err(Error::DecompositionCannotMaximize);
     }
-    let pricer = Pricer::new(problem, &index, settings.max_sweeps);
-    let reg = regularizer(problem, &pricer.ssp);
-    let mut ctx = Ctx { problem, pricer, settings, start, reg };
-    let mut out = generate_columns(&mut ctx)?;
+    let (mut session, warm) = Session::open(problem, settings, &index, start, warm);
+    let mut out = generate_columns(&mut session)?;
     out.solve_seconds = start.elapsed().as_secs_f64();
+    session.close(warm);
     Ok(LpSolution::assemble(problem, &index, out))
 }
 
+/// One solve's context with its columns and seeds (from a warm start or fresh).
+struct Session<'a> {
+    ctx: Ctx<'a>,
+    columns: Vec<Column>,
+    seeds: Option<Seeds>,
+    /// The problem's [`fingerprint`] (0 without a warm start).
+    key: u64,
+}
+
+impl<'a> Session<'a> {
+    /// The context of a solve of `problem`: the warm start's pricer, columns and seeds when its fingerprint is
+    /// the problem's, fresh ones otherwise.
+    fn open<'w>(
+        problem: &'a LpProblem<'a>,
+        settings: &'a LpSettings,
+        index: &LpIndex,
+        start: Instant,
+        mut warm: Option<&'w mut Option<Warm>>,
+    ) -> (Session<'a>, Option<&'w mut Option<Warm>>) {
+        let key = if warm.is_some() { fingerprint(problem) } else { 0 };
+        let reused = warm.as_ref().and_then(|w| w.as_ref()).is_some_and(|w| w.key == key);
+        let taken = if reused { warm.as_mut().and_then(|w| w.take()) } else { None };
+        let (mut pricer, columns, seeds, clock) = match taken {
+            Some(w) => (w.pricer, w.columns, w.seeds, w.clock + 1),
+            None => (Pricer::new(problem, index, settings.max_sweeps), Vec::new(), None, 1),
+        };
+        pricer.sweeps = 0;
+        // Carrying the last solve's pricing values into phase 2 was measured on the paper's length curve (133
+        // solves): 208,238 sweeps against 193,575 from the cold start above the fixed point.
+        pricer.warm = None;
+        pricer.max_sweeps = settings.max_sweeps;
+        let reg = regularizer(problem, &pricer.ssp);
+        let ctx = Ctx { problem, pricer, settings, start, reg, clock };
+        (Session { ctx, columns, seeds, key }, warm)
+    }
+
+    /// Leaves the pricer, the seeds and the most recently used columns in `warm` (at most [`WARM_COLUMNS`] and
+    /// [`WARM_BYTES`]).
+    fn close(self, warm: Option<&mut Option<Warm>>) {
+        let Some(slot) = warm else { return };
+        let Session { ctx, mut columns, seeds, key } = self;
+        let per_column = 4 * ctx.problem.model.num_states().max(1);
+        let cap = WARM_COLUMNS.min(WARM_BYTES / per_column).max(1);
+        if columns.len() > cap {
+            // Stable: among equally recent columns the older ones (the seeds first) stay.
+            let mut order: Vec<usize> = (0..columns.len()).collect();
+            order.sort_by_key(|&i| std::cmp::Reverse(columns[i].used));
+            let mut keep = vec![false; columns.len()];
+            order.iter().take(cap).for_each(|&i| keep[i] = true);
+            let mut k = keep.iter();
+            columns.retain(|_| *k.next().expect("one flag per column"));
+        }
+        *slot = Some(Warm { key, pricer: ctx.pricer, columns, seeds, clock: ctx.clock });
+    }
+}
+
 /// Column generation, phase 1 then phase 2, and the mixture's policy.
-fn generate_columns(ctx: &mut Ctx<'_>) -> Result<Outcome, Error> {
+fn generate_columns(session: &mut Session<'_>) -> Result<Outcome, Error> {
+    let Session { ctx, columns, seeds, .. } = session;
     let (problem, settings, start) = (ctx.problem, ctx.settings, ctx.start);
     let model = problem.model;
     let nk = model.cost_names().len();
@@ -287,60 +475,22 @@ fn generate_columns(ctx: &mut Ctx<'_>) -> Result<Outcome, Error> {
         out.diagnosis = Some(Diagnosis::flow_infeasible(nr, Vec::new()));
         return Ok(out);
     }
-    let unit = |len: usize, i: usize| -> Vec<f64> { (0..len).map(|k| if k == i { 1.0 } else { 0.0 }).collect() };
     let goal = Goal { obj_cost: unit(nk, problem.objective.as_usize()), obj_reach: vec![0.0; nr], with_reach: true };
-
-    // Initial columns: the objective alone, each bounded cost alone (their certified values are the exact
-    // minima that the diagnosis of an infeasible problem needs), and for each spec the objective with a large
-    // reward for meeting it (ten times the objective's unconstrained optimum), a policy that meets the spec
-    // as well as it can while paying the objective for every step (a pure reach reward would leave
-    // zero-cost ties, whose slow policies make value iteration crawl).
-    let mut columns: Vec<Column> = Vec::new();
-    let mut min_costs = Vec::new();
-    let mut reward = 1.0f64;
-    for i in 0..1 + nb + nr {
-        let (mut cw, rw) = if i == 0 {
-            (goal.obj_cost.clone(), goal.obj_reach.clone())
-        } else if i <= nb {
-            (unit(nk, problem.bounds[i - 1].cost.as_usize()), vec![0.0; nr])
-        } else {
-            let rw: Vec<f64> = unit(nr, i - 1 - nb).iter().map(|u| u * reward).collect();
-            (goal.obj_cost.clone(), rw)
-        };
-        if !(1..=nb).contains(&i) {
-            ctx.regularize(&mut cw, &rw, 1e-4);
-        }
-        let priced = ctx.price(&cw, &rw, 1e-10);
-        if i == 0 {
-            reward = 10.0 * priced.certified.abs().max(1.0);
-            // Store the states in the order of the objective's values (how good policies flow): every later
-            // sweep then reads memory in sequence and carries information along whole routes.
-            if !priced.values.is_empty() {
-                let order = ctx.pricer.ssp.value_order(&priced.values);
-                let (ssp, _) = ctx.pricer.ssp.permuted(&order);
-                ctx.pricer.ssp = ssp;
-            }
-        }
-        if (1..=nb).contains(&i) {
-            min_costs.push((problem.bounds[i - 1].cost, priced.certified));
-        }
-        if !columns.iter().any(|c| c.pick == priced.pick) {
-            let Some(c) = ctx.column(priced.pick) else {
-                return Err(Error::NotConverged { policy: "an initial policy", max_sweeps: settings.max_sweeps });
-            };
-            columns.push(c);
-        }
-        // Each seed has its own costs; starting the next solve below its fixed point (as a seed with a large
-        // reward would leave it) makes value iteration climb by only about the smallest cost per sweep.
-        ctx.pricer.warm = None;
+    let bound_costs: Vec<lcmdp::CostId> = problem.bounds.iter().map(|b| b.cost).collect();
+    let columns0 = columns.len();
+    let seeded = seeds.as_ref().is_some_and(|s| s.objective == problem.objective && s.bounds == bound_costs);
+    if !seeded {
+        *seeds = Some(seed(ctx, columns, &goal)?);
     }
+    let min_costs = seeds.as_ref().expect("seeded above").min_costs.clone();
+    let stats = |iterations: u32, columns: &[Column], ctx: &Ctx<'_>| stats(iterations, columns.len() - columns0, ctx);
 
     // Phase 1: find a mixture that meets every bound, or prove that none exists.
-    let p1 = ctx.generate(&mut columns, &goal, true)?;
+    let p1 = ctx.generate(columns, &goal, true)?;
     let mut iterations = p1.iterations;
     if !p1.converged || p1.total > PHASE1_FEASIBLE {
         let (status, diagnosis) = if p1.lower_bound > PHASE1_FEASIBLE || p1.converged {
-            (LpStatus::Infeasible, diagnose(ctx, min_costs)?)
+            (LpStatus::Infeasible, diagnose(ctx, columns, min_costs)?)
         } else {
             let status = if p1.iterations >= settings.max_iter {
                 LpStatus::MaxIterations
@@ -352,7 +502,7 @@ fn generate_columns(ctx: &mut Ctx<'_>) -> Result<Outcome, Error> {
             (status, stalled("phase 1", status, &p1, ctx))
         };
         // The sweeps of the diagnosis's runs count too.
-        let mut out = Outcome::new(status, stats(iterations, columns.len(), ctx));
+        let mut out = Outcome::new(status, stats(iterations, columns, ctx));
         out.diagnosis = Some(diagnosis);
         return Ok(out);
     }
@@ -360,10 +510,10 @@ fn generate_columns(ctx: &mut Ctx<'_>) -> Result<Outcome, Error> {
     // Phase 2: optimise, from a cold start (see the seeds); within the phase the prices change little and
     // each pricing solve starts from the last one's values.
     ctx.pricer.warm = None;
-    let p2 = ctx.generate(&mut columns, &goal, false)?;
+    let p2 = ctx.generate(columns, &goal, false)?;
     iterations += p2.iterations;
     let Some(ms) = p2.master.as_ref() else {
-        let mut out = Outcome::new(LpStatus::NumericalError, stats(iterations, columns.len(), ctx));
+        let mut out = Outcome::new(LpStatus::NumericalError, stats(iterations, columns, ctx));
         out.diagnosis = Some(stalled("phase 2", LpStatus::NumericalError, &p2, ctx));
         return Ok(out);
     };
@@ -397,12 +547,12 @@ fn generate_columns(ctx: &mut Ctx<'_>) -> Result<Outcome, Error> {
     let mut occupation = None;
     let mut plans = Vec::new();
     if status.is_optimal() {
-        let (pi, occ, fallback) = mixture(ctx, &columns, &support)?;
+        let (pi, occ, fallback) = mixture(ctx, columns, &support)?;
         policy = Some((pi, fallback));
         occupation = Some(occ);
-        plans = plans_of(ctx, &columns, &support)?;
+        plans = plans_of(ctx, columns, &support)?;
     }
-    let mut out = Outcome::new(status, stats(iterations, columns.len(), ctx));
+    let mut out = Outcome::new(status, stats(iterations, columns, ctx));
     out.estimate = Some(estimate);
     out.occupation = occupation;
     out.policy = policy;
@@ -410,6 +560,62 @@ fn generate_columns(ctx: &mut Ctx<'_>) -> Result<Outcome, Error> {
     out.lower_bound = p2.lower_bound;
     out.diagnosis = diagnosis;
     Ok(out)
+}
+
+/// The unit vector `e_i` of length `len`.
+fn unit(len: usize, i: usize) -> Vec<f64> {
+    (0..len).map(|k| if k == i { 1.0 } else { 0.0 }).collect()
+}
+
+/// The initial columns: the objective alone, each bounded cost alone (their certified values are the exact
+/// minima that the diagnosis of an infeasible problem needs), and for each spec the objective with a large
+/// reward for meeting it (ten times the objective's unconstrained optimum), a policy that meets the spec as well
+/// as it can while paying the objective for every step (a pure reach reward would leave zero-cost ties, whose
+/// slow policies make value iteration crawl). The first seed of a fresh pricer renumbers its states.
+fn seed(ctx: &mut Ctx<'_>, columns: &mut Vec<Column>, goal: &Goal) -> Result<Seeds, Error> {
+    let problem = ctx.problem;
+    let nk = problem.model.cost_names().len();
+    let (nb, nr) = (problem.bounds.len(), problem.reach.len());
+    let fresh = columns.is_empty();
+    let mut min_costs = Vec::new();
+    let mut reward = 1.0f64;
+    for i in 0..1 + nb + nr {
+        let (mut cw, rw) = if i == 0 {
+            (goal.obj_cost.clone(), goal.obj_reach.clone())
+        } else if i <= nb {
+            (unit(nk, problem.bounds[i - 1].cost.as_usize()), vec![0.0; nr])
+        } else {
+            let rw: Vec<f64> = unit(nr, i - 1 - nb).iter().map(|u| u * reward).collect();
+            (goal.obj_cost.clone(), rw)
+        };
+        if !(1..=nb).contains(&i) {
+            ctx.regularize(&mut cw, &rw, 1e-4);
+        }
+        let priced = ctx.price(&cw, &rw, 1e-10);
+        if i == 0 {
+            reward = 10.0 * priced.certified.abs().max(1.0);
+            // Store the states in the order of the objective's values (how good policies flow): every later
+            // sweep then reads memory in sequence and carries information along whole routes.
+            if fresh && !priced.values.is_empty() {
+                let order = ctx.pricer.ssp.value_order(&priced.values);
+                let (ssp, _) = ctx.pricer.ssp.permuted(&order);
+                ctx.pricer.ssp = ssp;
+            }
+        }
+        if (1..=nb).contains(&i) {
+            min_costs.push((problem.bounds[i - 1].cost, priced.certified));
+        }
+        if !Ctx::known(columns, &priced.pick) {
+            let Some(c) = ctx.column(priced.pick) else {
+                return Err(Error::NotConverged { policy: "an initial policy", max_sweeps: ctx.settings.max_sweeps });
+            };
+            columns.push(c);
+        }
+        // Each seed has its own costs; starting the next solve below its fixed point (as a seed with a large
+        // reward would leave it) makes value iteration climb by only about the smallest cost per sweep.
+        ctx.pricer.warm = None;
+    }
+    Ok(Seeds { objective: problem.objective, bounds: problem.bounds.iter().map(|b| b.cost).collect(), min_costs })
 }
 
 /// The bounded cost with the largest smallest value over the choices of the solve, if that is positive.
@@ -444,51 +650,134 @@ fn stalled(phase: &str, status: LpStatus, out: &CgOutcome, ctx: &Ctx<'_>) -> Dia
 }
 
 /// Explains an infeasible problem: the minimum of each bounded cost (from the initial columns) and the largest
-/// probability of each spec that the cost bounds allow (a column generation each).
-fn diagnose(ctx: &mut Ctx<'_>, min_costs: Vec<(lcmdp::CostId, f64)>) -> Result<Diagnosis, Error> {
-    let problem = ctx.problem;
-    let (nk, nr) = (ctx.nk(), ctx.nr());
+/// probability of each spec that the cost bounds allow (a column generation each, over `columns`, which keep
+/// what it generates).
+fn diagnose(
+    ctx: &mut Ctx<'_>,
+    columns: &mut Vec<Column>,
+    min_costs: Vec<(lcmdp::CostId, f64)>,
+) -> Result<Diagnosis, Error> {
+    let nr = ctx.nr();
     let mut max_reach = vec![None; nr];
     let mut cost_bounds_feasible = Some(nr > 0);
     for j in 0..nr {
-        let goal = Goal {
-            obj_cost: vec![0.0; nk],
-            obj_reach: (0..nr).map(|i| if i == j { 1.0 } else { 0.0 }).collect(),
-            with_reach: false,
-        };
-        // Columns that maximise P_j alone and meet the cost bounds alone seed this run.
-        let mut columns: Vec<Column> = Vec::new();
-        let mut seeds: Vec<(Vec<f64>, Vec<f64>)> = vec![(goal.obj_cost.clone(), goal.obj_reach.clone())];
-        seeds.extend(
-            problem
-                .bounds
-                .iter()
-                .map(|b| ((0..nk).map(|k| if k == b.cost.as_usize() { 1.0 } else { 0.0 }).collect(), vec![0.0; nr])),
-        );
-        for (cw, rw) in &seeds {
-            ctx.pricer.warm = None;
-            let mut cw = cw.clone();
-            ctx.regularize(&mut cw, rw, 1e-4);
-            let priced = ctx.price(&cw, rw, 1e-12);
-            if !columns.iter().any(|c| c.pick == priced.pick)
-                && let Some(c) = ctx.column(priced.pick)
-            {
-                columns.push(c);
-            }
-        }
-        ctx.pricer.warm = None;
-        let p1 = ctx.generate(&mut columns, &goal, true)?;
-        if !(p1.converged && p1.total <= PHASE1_FEASIBLE) {
+        let run = reach_run(ctx, columns, j, false)?;
+        if run.feasible != Some(true) {
             cost_bounds_feasible = Some(false);
             break;
         }
-        ctx.pricer.warm = None;
-        let p2 = ctx.generate(&mut columns, &goal, false)?;
-        // The objective is -P_j: the master's value is the best probability found.
-        let p = -p2.master.as_ref().map_or(f64::NAN, |m| m.objective);
-        max_reach[j] = Some(p.clamp(0.0, 1.0));
+        max_reach[j] = Some(run.probability.clamp(0.0, 1.0));
     }
-    Ok(Diagnosis::infeasible(problem, min_costs, max_reach, cost_bounds_feasible))
+    Ok(Diagnosis::infeasible(ctx.problem, min_costs, max_reach, cost_bounds_feasible))
+}
+
+/// How [`reach_run`] ended.
+struct ReachRun {
+    /// Whether the constraints are feasible (`None`: phase 1 did not decide).
+    feasible: Option<bool>,
+    /// The best probability found, achieved by the master's mixture (NaN unless phase 2 ran).
+    probability: f64,
+    /// A certified upper bound on the largest probability (NaN unless phase 2 ran).
+    upper_bound: f64,
+    /// Whether phase 2 converged (the two within the gap tolerance).
+    converged: bool,
+    /// Master solves, both phases.
+    iterations: u32,
+}
+
+/// Maximises the probability of reach target `j` over mixtures that meet the cost bounds and, with
+/// `with_reach`, the problem's reach bounds (the caller sets bound `j`'s own to 0). Seeds `columns` with the
+/// policies that maximise `P_j` and that minimise each bounded cost.
+fn reach_run(ctx: &mut Ctx<'_>, columns: &mut Vec<Column>, j: usize, with_reach: bool) -> Result<ReachRun, Error> {
+    let problem = ctx.problem;
+    let (nk, nr) = (ctx.nk(), ctx.nr());
+    let goal = Goal { obj_cost: vec![0.0; nk], obj_reach: unit(nr, j), with_reach };
+    let mut seeds: Vec<(Vec<f64>, Vec<f64>)> = vec![(goal.obj_cost.clone(), goal.obj_reach.clone())];
+    seeds.extend(problem.bounds.iter().map(|b| (unit(nk, b.cost.as_usize()), vec![0.0; nr])));
+    for (cw, rw) in &seeds {
+        ctx.pricer.warm = None;
+        let mut cw = cw.clone();
+        ctx.regularize(&mut cw, rw, 1e-4);
+        let priced = ctx.price(&cw, rw, 1e-12);
+        if !Ctx::known(columns, &priced.pick)
+            && let Some(c) = ctx.column(priced.pick)
+        {
+            columns.push(c);
+        }
+    }
+    ctx.pricer.warm = None;
+    let p1 = ctx.generate(columns, &goal, true)?;
+    let mut run = ReachRun {
+        feasible: None,
+        probability: f64::NAN,
+        upper_bound: f64::NAN,
+        converged: false,
+        iterations: p1.iterations,
+    };
+    if !(p1.converged && p1.total <= PHASE1_FEASIBLE) {
+        run.feasible = (p1.lower_bound > PHASE1_FEASIBLE || p1.converged).then_some(false);
+        return Ok(run);
+    }
+    run.feasible = Some(true);
+    ctx.pricer.warm = None;
+    let p2 = ctx.generate(columns, &goal, false)?;
+    run.iterations += p2.iterations;
+    // The objective is -P_j: the master's value is the best probability found, the lower bound on it the
+    // certified upper bound on the probability.
+    run.probability = -p2.master.as_ref().map_or(f64::NAN, |m| m.objective);
+    run.upper_bound = (-p2.lower_bound).min(1.0);
+    run.converged = p2.converged;
+    Ok(run)
+}
+
+/// The largest probability of reach bound `j` (see [`crate::max_reach_probability`]) by column generation.
+pub(crate) fn max_reach(
+    problem: &LpProblem<'_>,
+    settings: &LpSettings,
+    index: LpIndex,
+    j: usize,
+    warm: Option<&mut Option<Warm>>,
+) -> Result<crate::ReachMax, Error> {
+    let start = Instant::now();
+    let (mut session, warm) = Session::open(problem, settings, &index, start, warm);
+    let ctx = &mut session.ctx;
+    let status = |iterations: u32, ctx: &Ctx<'_>| MethodStats::Decomposition {
+        iterations,
+        columns: 0,
+        sweeps: ctx.pricer.sweeps,
+    };
+    let mut out = crate::ReachMax {
+        status: LpStatus::Infeasible,
+        probability: f64::NAN,
+        upper_bound: f64::NAN,
+        stats: status(0, ctx),
+        solve_seconds: 0.0,
+    };
+    if ctx.pricer.ssp.stuck_initial == 0.0 {
+        let columns0 = session.columns.len();
+        let run = reach_run(&mut session.ctx, &mut session.columns, j, true)?;
+        let ctx = &session.ctx;
+        out.status = match run.feasible {
+            Some(false) => LpStatus::Infeasible,
+            None if run.iterations >= settings.max_iter => LpStatus::MaxIterations,
+            None => LpStatus::InsufficientProgress,
+            Some(true) if run.converged => LpStatus::Optimal,
+            Some(true) if start.elapsed().as_secs_f64() > settings.time_limit => LpStatus::MaxTime,
+            Some(true) => LpStatus::InsufficientProgress,
+        };
+        if run.feasible == Some(true) {
+            out.probability = run.probability.clamp(0.0, 1.0);
+            out.upper_bound = run.upper_bound.max(out.probability);
+        }
+        out.stats = MethodStats::Decomposition {
+            iterations: run.iterations,
+            columns: session.columns.len() - columns0,
+            sweeps: ctx.pricer.sweeps,
+        };
+    }
+    out.solve_seconds = start.elapsed().as_secs_f64();
+    session.close(warm);
+    Ok(out)
 }
 
 /// The mixture `support` as deterministic plans with their weights: each column's choice on the states of

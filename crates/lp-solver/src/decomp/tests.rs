@@ -511,3 +511,96 @@ fn a_long_chain_is_solved_by_halves_identically_on_one_and_two_threads() {
     assert_eq!(one.lower_bound.to_bits(), two.lower_bound.to_bits());
     assert_eq!(one.occupation, two.occupation);
 }
+
+/// The largest probability of reaching `target` with expected `c1 <= budget`, by brute force: with one bound the
+/// best mixture of deterministic policies mixes at most two, so try every pair at the best feasible weight.
+fn brute_max_reach(det: &[(Vec<usize>, Vec<f64>, f64)], budget: f64) -> Option<f64> {
+    let mut best: Option<f64> = None;
+    for (_, ca, pa) in det {
+        for (_, cb, pb) in det {
+            let (a, b) = (ca[1], cb[1]);
+            // The largest weight w on `a` with w a + (1 - w) b <= budget.
+            let w = if a <= budget && b <= budget {
+                if pa >= pb { 1.0 } else { 0.0 }
+            } else if a <= budget {
+                (budget - b) / (a - b)
+            } else if b <= budget {
+                0.0
+            } else {
+                continue;
+            };
+            let w = w.clamp(0.0, 1.0);
+            let p = w * pa + (1.0 - w) * pb;
+            best = Some(best.map_or(p, |q: f64| q.max(p)));
+        }
+    }
+    best
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+
+    /// A warm-started sequence of solves (budgets up and down, then a reach bound, then another objective)
+    /// gives the cold solves' status and objective, each certified.
+    #[test]
+    fn warm_solves_match_cold_ones(seed in any::<u64>(), reference in 0usize..64) {
+        let m = random_model(seed);
+        let nt = m.num_states() - 2;
+        let keep = vec![true; m.num_choices()];
+        let target: Vec<bool> = (0..nt + 2).map(|s| s == nt).collect();
+        let det = all_deterministic(&m, &keep, &target);
+        prop_assume!(!det.is_empty());
+        let (_, rc, rr) = &det[reference % det.len()];
+        let settings = settings(Method::Decomposition);
+        let mut warm = crate::WarmStart::new();
+        let steps: [(f64, f64, usize); 6] =
+            [(0.0, 0.0, 0), (0.3, 0.0, 0), (-0.1, 0.0, 0), (0.1, 0.5, 0), (0.2, 0.9, 0), (0.1, 0.5, 1)];
+        for (slack, reach, objective) in steps {
+            let mut p = LpProblem::new(&m, CostId::new(objective));
+            p.bounds.push(CostBound { cost: CostId::new(1 - objective), max: rc[1 - objective] + slack });
+            if reach > 0.0 {
+                p.reach.push(ReachBound { name: "t".into(), target: &target, min_probability: rr * reach });
+            }
+            let cold = cg(&p);
+            let hot = crate::solve_warm(&p, &settings, &mut warm).unwrap();
+            prop_assert_eq!(cold.status, hot.status, "slack {} reach {}", slack, reach);
+            if cold.status == LpStatus::Optimal {
+                prop_assert!(close(cold.objective, hot.objective, 1e-6), "{} vs {}", cold.objective, hot.objective);
+                prop_assert!(hot.lower_bound <= hot.objective + 1e-9 * hot.objective.abs().max(1.0));
+                prop_assert!(close(hot.lower_bound, hot.objective, 1e-6));
+            }
+        }
+        prop_assert!(warm.columns() >= 1);
+    }
+
+    /// [`crate::max_reach_probability`] by both methods against brute force over mixtures of two deterministic
+    /// policies; the decomposition's certified upper bound holds.
+    #[test]
+    fn max_reach_matches_brute_force(seed in any::<u64>(), reference in 0usize..64, slack in -0.2f64..0.3) {
+        let m = random_model(seed);
+        let nt = m.num_states() - 2;
+        let keep = vec![true; m.num_choices()];
+        let target: Vec<bool> = (0..nt + 2).map(|s| s == nt).collect();
+        let det = all_deterministic(&m, &keep, &target);
+        prop_assume!(!det.is_empty());
+        let budget = det[reference % det.len()].1[1] + slack;
+        let mut p = LpProblem::new(&m, CostId::new(0));
+        p.bounds.push(CostBound { cost: CostId::new(1), max: budget });
+        p.reach.push(ReachBound { name: "t".into(), target: &target, min_probability: 0.7 });
+        let brute = brute_max_reach(&det, budget);
+        let mut warm = crate::WarmStart::new();
+        for method in [Method::Lp, Method::Decomposition] {
+            let r = crate::max_reach_probability(&p, 0, &settings(method), &mut warm).unwrap();
+            match brute {
+                None => prop_assert!(r.status.is_infeasible(), "{:?}: {:?}", method, r),
+                Some(b) => {
+                    prop_assert_eq!(r.status, LpStatus::Optimal, "{:?}: {:?}", method, r);
+                    prop_assert!((r.probability - b).abs() < 1e-6, "{:?}: {} vs brute {}", method, r.probability, b);
+                    if method == Method::Decomposition {
+                        prop_assert!(r.upper_bound >= b - 1e-9 && r.upper_bound - b < 1e-6, "{:?}", r);
+                    }
+                }
+            }
+        }
+    }
+}
