@@ -8,13 +8,15 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 /// A phase shown on stderr once it has run for a second.
 pub struct Phase {
     bar: Option<ProgressBar>,
+    /// The label without details (empty until the first detail).
+    label: String,
 }
 
 impl Phase {
     /// Starts a phase; shows nothing unless `enabled`, and nothing during the phase's first second.
     pub fn start(enabled: bool, label: String) -> Phase {
         if !enabled {
-            return Phase { bar: None };
+            return Phase { bar: None, label: String::new() };
         }
         // Hidden for the first second: a phase that ends sooner leaves no trace.
         let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
@@ -30,7 +32,17 @@ impl Phase {
                 shown.enable_steady_tick(Duration::from_millis(120));
             }
         });
-        Phase { bar: Some(bar) }
+        Phase { bar: Some(bar), label: String::new() }
+    }
+
+    /// Adds `detail` to the phase's label (replacing the last detail).
+    fn detail(&mut self, detail: &str) {
+        if let Some(bar) = &self.bar {
+            if self.label.is_empty() {
+                self.label = bar.message();
+            }
+            bar.set_message(format!("{}: {detail}", self.label));
+        }
     }
 }
 
@@ -39,7 +51,7 @@ impl Drop for Phase {
         if let Some(bar) = self.bar.take() {
             let seconds = bar.elapsed().as_secs_f64();
             if seconds >= 1.0 {
-                let msg = bar.message();
+                let msg = if self.label.is_empty() { bar.message() } else { std::mem::take(&mut self.label) };
                 bar.finish_and_clear();
                 eprintln!("{msg}... done in {seconds:.1} s");
             } else {
@@ -74,6 +86,20 @@ impl planner::Observer for Progress {
     fn finished(&self, _stage: planner::Stage, _seconds: f64) {
         if let Ok(mut c) = self.current.lock() {
             c.take();
+        }
+    }
+
+    /// The decomposition's iterations: phase, iteration, the certified gap and the sweep rate. (No estimate of
+    /// the time left: column generation's iteration count is not known in advance.)
+    fn solver_iteration(&self, it: &lp_solver::Iteration) {
+        if let Ok(mut c) = self.current.lock()
+            && let Some(phase) = c.as_mut()
+        {
+            let rate = if it.seconds > 0.0 { it.sweeps as f64 / it.seconds } else { 0.0 };
+            phase.detail(&format!(
+                "phase {}, iteration {}, objective {:.6}, certified gap {:.1e}, {} sweeps ({rate:.0}/s)",
+                it.phase, it.iteration, it.objective, it.gap, it.sweeps
+            ));
         }
     }
 }

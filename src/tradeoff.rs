@@ -397,6 +397,10 @@ fn curve_summary(c: &Curve) -> String {
     for r in &c.infeasible {
         let _ = writeln!(t, "  infeasible: [{}, {}]", short(r[0]), short(r[1]));
     }
+    for r in &c.unsolved {
+        let _ =
+            writeln!(t, "  not solved: ({}, {}) (the solver failed there; see the warnings)", short(r[0]), short(r[1]));
+    }
     for v in c.vertices.first().iter().chain(c.vertices.last().filter(|_| c.vertices.len() > 1).iter()) {
         let _ = writeln!(t, "  end {}: {} {}", short(v[0]), c.objective, short(v[1]));
     }
@@ -483,6 +487,7 @@ fn plot_curve(c: &Curve, stem: &Path) -> Result<Vec<PathBuf>, RunError> {
         breakpoints,
         solves,
         infeasible: c.infeasible.iter().map(|r| (r[0], r[1])).collect(),
+        unsolved: c.unsolved.iter().map(|r| (r[0], r[1])).collect(),
         base,
         note,
     };
@@ -847,6 +852,7 @@ fn collect(dir: &Path, out: Option<PathBuf>, quiet: bool) -> Result<ExitCode, Ru
             line,
             breakpoints: Vec::new(),
             infeasible: shaded,
+            unsolved: Vec::new(),
             base,
             note: "grid of independent runs, joined by straight lines".into(),
         };

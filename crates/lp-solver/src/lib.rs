@@ -100,4 +100,4 @@ pub use problem::{
     Sense,
 };
 pub use solution::{LpSolution, MethodStats};
-pub use solve::{ReachMax, WarmStart, max_reach_probability, solve, solve_warm};
+pub use solve::{Iteration, ReachMax, SolveOptions, WarmStart, max_reach_probability, solve, solve_warm, solve_with};

@@ -29,7 +29,7 @@ use crate::{
 /// with its sparse LDL factorisation of the KKT system. Decomposition: a few dozen to a few thousand
 /// Gauss-Seidel sweeps over the kept transitions (docs/benchmarks.md), memory linear in the transitions.
 pub fn solve(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<LpSolution, Error> {
-    solve_inner(problem, settings, None)
+    solve_with(problem, settings, SolveOptions::default())
 }
 
 /// [`solve`], reusing what earlier solves left in `warm` and leaving this one's there: for a sequence of solves
@@ -70,18 +70,53 @@ pub fn solve(problem: &LpProblem<'_>, settings: &LpSettings) -> Result<LpSolutio
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn solve_warm(problem: &LpProblem<'_>, settings: &LpSettings, warm: &mut WarmStart) -> Result<LpSolution, Error> {
-    solve_inner(problem, settings, Some(warm))
+    solve_with(problem, settings, SolveOptions { warm: Some(warm), ..SolveOptions::default() })
 }
 
-fn solve_inner(
+/// What [`solve_with`] takes besides the problem and the settings.
+#[derive(Default)]
+pub struct SolveOptions<'a> {
+    /// Reuse and leave the work of other solves here (see [`solve_warm`]).
+    pub warm: Option<&'a mut WarmStart>,
+    /// Told after every column-generation iteration of the decomposition (the LP method does not call it).
+    pub progress: Option<&'a dyn Fn(&Iteration)>,
+}
+
+/// One column-generation iteration, as [`SolveOptions::progress`] hears of it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Iteration {
+    /// 1: finding a mixture that meets the bounds; 2: optimising.
+    pub phase: u8,
+    /// Master solves so far in this phase.
+    pub iteration: u32,
+    /// The master's objective (phase 1: the total relative violation).
+    pub objective: f64,
+    /// The best certified lower bound on it so far.
+    pub lower_bound: f64,
+    /// `(objective - lower_bound) / max(1, |objective|)`: the method stops when it is at most
+    /// [`LpSettings::gap_tolerance`].
+    pub gap: f64,
+    /// Gauss-Seidel sweeps of the solve so far.
+    pub sweeps: usize,
+    /// Seconds since the solve started.
+    pub seconds: f64,
+}
+
+/// [`solve`] with [`SolveOptions`]: a warm start and a progress callback.
+///
+/// # Errors
+/// As [`solve`].
+pub fn solve_with(
     problem: &LpProblem<'_>,
     settings: &LpSettings,
-    warm: Option<&mut WarmStart>,
+    options: SolveOptions<'_>,
 ) -> Result<LpSolution, Error> {
     validate(problem, settings)?;
     let index = LpIndex::new(problem.model, problem.keep_choice);
     match method(problem, settings, &index) {
-        Method::Decomposition => crate::decomp::solve(problem, settings, index, warm.map(|w| &mut w.inner)),
+        Method::Decomposition => {
+            crate::decomp::solve(problem, settings, index, options.warm.map(|w| &mut w.inner), options.progress)
+        }
         _ => crate::lp::solve(problem, settings, index),
     }
 }

@@ -56,6 +56,11 @@ pub trait Observer: Sync {
     fn finished(&self, stage: Stage, seconds: f64) {
         let _ = (stage, seconds);
     }
+
+    /// The decomposition finished a column-generation iteration (during [`Stage::Solve`]).
+    fn solver_iteration(&self, iteration: &lp_solver::Iteration) {
+        let _ = iteration;
+    }
 }
 
 /// An observer that does nothing.

@@ -328,10 +328,10 @@ impl<'a> Pipeline<'a> {
     ) -> Result<LpSolution, Error> {
         let what = format!("solving (method {})", settings.method);
         let file = self.exp.file_name();
-        let solve = || match warm {
-            Some(w) => lp_solver::solve_warm(problem, settings, w),
-            None => lp_solver::solve(problem, settings),
-        };
+        let observer = self.observer;
+        let tell = |it: &lp_solver::Iteration| observer.solver_iteration(it);
+        let solve =
+            || lp_solver::solve_with(problem, settings, lp_solver::SolveOptions { warm, progress: Some(&tell) });
         self.stage(Stage::Solve, &what, solve).map_err(|source| match source {
             lp_solver::Error::DecompositionCannotMaximize => {
                 Error::Field { file, field: "solver.method".into(), message: source.to_string() }

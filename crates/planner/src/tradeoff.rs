@@ -258,14 +258,19 @@ pub struct Curve {
     pub base: f64,
     /// `V(base)` when `base` lies in the feasible part of the interval (read off the curve).
     pub base_value: Option<f64>,
-    /// The feasible part of the interval `[lo, hi]`; `null` when none of it is feasible.
+    /// The solved feasible part of the interval `[lo, hi]`; `null` when none of it is feasible. When the solves
+    /// next to the feasibility boundary fail, it ends before [`Boundary::at`] (at [`Boundary::solved_at`]).
     pub feasible: Option<[f64; 2]>,
+    /// Parts of the interval where the solves failed or were not certified (the solver's limits, not
+    /// infeasibility): the curve is not known there, and [`Curve::value_at`] is `None`.
+    pub unsolved: Vec<[f64; 2]>,
     /// The infeasible parts of the interval.
     pub infeasible: Vec<[f64; 2]>,
     /// The feasibility boundary, when one was needed (an end of the interval is infeasible).
     pub boundary: Option<Boundary>,
-    /// The curve: `(x, V)` at the feasible part's ends and at every breakpoint, by increasing `x`; `V` is the
-    /// linear interpolation between them.
+    /// The curve: `(x, V)` at the feasible part's ends, at every breakpoint and at the solved ends of the
+    /// unsolved parts, by increasing `x`; `V` is the linear interpolation between them (outside the unsolved
+    /// parts).
     pub vertices: Vec<[f64; 2]>,
     /// The kinks, by increasing `x`.
     pub breakpoints: Vec<Breakpoint>,
@@ -286,6 +291,9 @@ impl Curve {
         let v = &self.vertices;
         let [lo, hi] = self.feasible?;
         if v.is_empty() || x < lo - 1e-12 * lo.abs().max(1.0) || x > hi + 1e-12 * hi.abs().max(1.0) {
+            return None;
+        }
+        if self.unsolved.iter().any(|&[a, b]| x > a && x < b) {
             return None;
         }
         if v.len() == 1 {
@@ -577,6 +585,8 @@ struct Builder<'s, 'a> {
     tol: f64,
     points: Vec<CurvePoint>,
     breakpoints: Vec<Breakpoint>,
+    /// Intervals between solved points where the probes failed, with the solved ends' values.
+    unsolved: Vec<([f64; 2], [f64; 2])>,
     warnings: Vec<String>,
     progress: &'s mut dyn FnMut(&CurvePoint),
 }
@@ -612,8 +622,13 @@ impl Builder<'_, '_> {
             }
             Err(e) => return Err(e),
         };
-        let optimal = s.status.is_optimal();
+        // A point of the curve must be optimal and, when minimising, certified with a gap that is no more
+        // negative than the tolerance: a lower bound above the policy's exact value means the policy is
+        // (slightly) infeasible, as happens next to a boundary where the slope is huge, and its dual is no slope
+        // of the curve.
         let sense_min = self.sign > 0.0;
+        let certified = s.certificate.as_ref().is_some_and(|c| c.certified && c.gap.is_none_or(|g| g >= -self.tol));
+        let optimal = s.status == LpStatus::Optimal && (!sense_min || certified);
         let slope = optimal.then(|| match self.slot {
             Slot::Bound(i) => {
                 let d = s.solution.bound_duals[i];
@@ -642,7 +657,12 @@ impl Builder<'_, '_> {
         (self.progress)(&point);
         self.points.push(point);
         if !optimal && !s.status.is_infeasible() {
-            self.warnings.push(format!("{} = {x}: the solve ended {}", self.key(), s.status));
+            let why = match (&s.certificate, s.status) {
+                (Some(c), LpStatus::Optimal) => format!("optimal but not certified (gap {:?})", c.gap),
+                (Some(c), status) => format!("{status} (gap {:?})", c.gap),
+                (None, status) => status.to_string(),
+            };
+            self.warnings.push(format!("{} = {x}: the solve ended {why}", self.key()));
         }
         let t = match (value, slope) {
             (Some(v), Some(sl)) => Some(Tangent { x, w: self.sign * v, s: self.sign * sl }),
@@ -679,14 +699,31 @@ impl Builder<'_, '_> {
             // The tangents' intersection: a.w + a.s (m - a.x) = c.w + c.s (m - c.x).
             let denom = c.s - a.s;
             let mut m = if denom > 0.0 { (a.w - c.w + c.s * c.x - a.s * a.x) / denom } else { f64::NAN };
-            let intersection = m.is_finite() && m - a.x > xtol && c.x - m > xtol;
+            let mut intersection = m.is_finite() && m - a.x > xtol && c.x - m > xtol;
             if !intersection {
                 // Inconsistent duals (rounding): split in the middle.
                 m = 0.5 * (a.x + c.x);
             }
             let line = (a.w + a.s * (m - a.x)).max(c.w + c.s * (m - c.x));
-            let (t, _) = self.probe(m, "probe")?;
-            let Some(t) = t else { continue };
+            let (mut t, _) = self.probe(m, "probe")?;
+            let mid = 0.5 * (a.x + c.x);
+            if t.is_none() && intersection && (mid - m).abs() > xtol {
+                // The solver failed at the intersection: the middle may solve, and splits the interval as well.
+                m = mid;
+                t = self.probe(m, "probe")?.0;
+                intersection = false;
+            }
+            let Some(t) = t else {
+                // The curve is not known between a and c: say so rather than draw a line.
+                self.warnings.push(format!(
+                    "{}: the curve is not known on ({}, {}): the solves failed",
+                    self.key(),
+                    a.x,
+                    c.x
+                ));
+                self.unsolved.push(([a.x, self.sign * a.w], [c.x, self.sign * c.w]));
+                continue;
+            };
             if intersection && t.w - line <= self.tol_at(t.w) {
                 let (gap, certified) = self.points.last().map_or((None, false), |p| (p.gap, p.certified == Some(true)));
                 self.breakpoints.push(Breakpoint {
@@ -765,6 +802,7 @@ fn curve_in(
         tol,
         points: Vec::new(),
         breakpoints: Vec::new(),
+        unsolved: Vec::new(),
         warnings: Vec::new(),
         progress,
     };
@@ -869,22 +907,34 @@ fn curve_in(
         feasible = Some([a.x, c.x]);
         b.refine(a, c, xtol)?;
     }
-    let Builder { mut points, mut breakpoints, warnings, session, .. } = b;
+    let Builder { mut points, mut breakpoints, warnings, session, unsolved: gaps, .. } = b;
     points.sort_by(|p, q| p.x.total_cmp(&q.x));
     breakpoints.sort_by(|p, q| p.x.total_cmp(&q.x));
     let mut vertices = Vec::new();
+    let mut unsolved: Vec<[f64; 2]> = gaps.iter().map(|(a, c)| [a[0], c[0]]).collect();
     if let Some([lo, hi]) = feasible {
         let value = |x: f64| points.iter().find(|p| p.x == x).and_then(|p| p.value);
         if let Some(v) = value(lo) {
             vertices.push([lo, v]);
         }
         vertices.extend(breakpoints.iter().map(|bp| [bp.x, bp.value]));
+        vertices.extend(gaps.iter().flat_map(|&(a, c)| [a, c]));
         if let Some(v) = value(hi)
             && hi > lo
         {
             vertices.push([hi, v]);
         }
+        vertices.sort_by(|p, q| p[0].total_cmp(&q[0]));
+        vertices.dedup_by(|p, q| p[0] == q[0]);
     }
+    // Feasible, but not solved, next to the boundary.
+    if let (Some(bd), Some([lo, hi])) = (&boundary, feasible) {
+        let edge = if slot.feasible_above() { lo } else { hi };
+        if (bd.at - edge).abs() > 1.5 * tol * bd.at.abs().max(1.0) {
+            unsolved.push(if bd.at < edge { [bd.at, edge] } else { [edge, bd.at] });
+        }
+    }
+    unsolved.sort_by(|p, q| p[0].total_cmp(&q[0]));
     let base = slot.get(exp);
     let objective = session.objective_name();
     let setup = session.setup_seconds;
@@ -899,6 +949,7 @@ fn curve_in(
         base,
         base_value: None,
         feasible,
+        unsolved,
         infeasible,
         boundary,
         vertices,

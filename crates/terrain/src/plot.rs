@@ -1275,6 +1275,8 @@ pub struct CurvePlot {
     pub solves: Vec<(f64, f64)>,
     /// Infeasible x ranges (shaded).
     pub infeasible: Vec<(f64, f64)>,
+    /// Feasible x ranges where the curve is not known (shaded in another colour; the line is not drawn there).
+    pub unsolved: Vec<(f64, f64)>,
     /// The base experiment's point, with a label.
     pub base: Option<(f64, f64, String)>,
     /// A text line under the title (for example the slopes of the pieces).
@@ -1317,11 +1319,39 @@ impl Figure for CurvePlot {
                     .legend(move |(x, y)| Rectangle::new([(x, y - 7), (x + 20, y + 7)], grey.filled()));
             }
         }
+        let amber = RGBColor(255, 200, 120);
+        for (k, &(a, b)) in self.unsolved.iter().enumerate() {
+            let r = chart.draw_series(std::iter::once(Rectangle::new([(a, y0), (b, y1)], amber.mix(0.6).filled())))?;
+            if k == 0 {
+                r.label("not solved (the solver failed)")
+                    .legend(move |(x, y)| Rectangle::new([(x, y - 7), (x + 20, y + 7)], amber.filled()));
+            }
+        }
         let line = SERIES_COLOURS[1];
-        chart
-            .draw_series(LineSeries::new(self.line.iter().copied(), line.stroke_width(3)))?
-            .label("optimal value (exact)")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line.stroke_width(3)));
+        // One polyline per stretch between unsolved ranges.
+        let inside = |a: f64, b: f64| self.unsolved.iter().any(|&(u, v)| a >= u && b <= v);
+        let mut pieces: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+        for w in self.line.windows(2) {
+            let piece = pieces.last_mut().expect("one piece at least");
+            if inside(w[0].0, w[1].0) {
+                pieces.push(Vec::new());
+                continue;
+            }
+            if piece.is_empty() {
+                piece.push(w[0]);
+            }
+            piece.push(w[1]);
+        }
+        if self.line.len() == 1 {
+            pieces[0].push(self.line[0]);
+        }
+        for (k, piece) in pieces.iter().filter(|p| !p.is_empty()).enumerate() {
+            let r = chart.draw_series(LineSeries::new(piece.iter().copied(), line.stroke_width(3)))?;
+            if k == 0 {
+                r.label("optimal value (exact)")
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line.stroke_width(3)));
+            }
+        }
         chart
             .draw_series(self.solves.iter().map(|&p| Circle::new(p, 4, BLACK.stroke_width(1))))?
             .label("solves")

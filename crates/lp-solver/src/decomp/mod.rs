@@ -157,6 +157,8 @@ struct Ctx<'a> {
     reg: Option<(usize, f64)>,
     /// The warm start's clock (this solve's number), for the columns' recency.
     clock: u64,
+    /// Told after every iteration.
+    progress: Option<&'a dyn Fn(&crate::Iteration)>,
 }
 
 /// A constrained problem in weight form: minimise `sum_k obj_cost[k] E[C_k] - sum_j obj_reach[j] P_j` under the
@@ -340,6 +342,17 @@ impl<'a> Ctx<'a> {
             best_lb = best_lb.max(lb);
             out.lower_bound = best_lb;
             let rel = (total - best_lb) / total.abs().max(1.0);
+            if let Some(tell) = self.progress {
+                tell(&crate::Iteration {
+                    phase: if phase1 { 1 } else { 2 },
+                    iteration: out.iterations,
+                    objective: total,
+                    lower_bound: best_lb,
+                    gap: rel,
+                    sweeps: self.pricer.sweeps,
+                    seconds: self.start.elapsed().as_secs_f64(),
+                });
+            }
             if phase1 && best_lb > PHASE1_FEASIBLE {
                 // Certified: every mixture violates the bounds.
                 break;
@@ -390,12 +403,14 @@ pub(crate) fn solve(
     settings: &LpSettings,
     index: LpIndex,
     warm: Option<&mut Option<Warm>>,
+    progress: Option<&dyn Fn(&crate::Iteration)>,
 ) -> Result<LpSolution, Error> {
     let start = Instant::now();
     if problem.sense == Sense::Maximize {
         return Err(Error::DecompositionCannotMaximize);
     }
     let (mut session, warm) = Session::open(problem, settings, &index, start, warm);
+    session.ctx.progress = progress;
     let mut out = generate_columns(&mut session)?;
     out.solve_seconds = start.elapsed().as_secs_f64();
     session.close(warm);
@@ -434,7 +449,7 @@ impl<'a> Session<'a> {
         pricer.warm = None;
         pricer.max_sweeps = settings.max_sweeps;
         let reg = regularizer(problem, &pricer.ssp);
-        let ctx = Ctx { problem, pricer, settings, start, reg, clock };
+        let ctx = Ctx { problem, pricer, settings, start, reg, clock, progress: None };
         (Session { ctx, columns, seeds, key }, warm)
     }
 

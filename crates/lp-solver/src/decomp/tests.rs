@@ -604,3 +604,22 @@ proptest! {
         }
     }
 }
+
+/// The progress callback hears every iteration, phase 1 before phase 2, and the last one's certified gap is
+/// within the tolerance (the crate example: risk 1 at length budget 3).
+#[test]
+fn progress_hears_every_iteration() {
+    let m = two_way();
+    let p = min_risk_with_length(&m, 3.0);
+    let heard = std::cell::RefCell::new(Vec::new());
+    let tell = |it: &crate::Iteration| heard.borrow_mut().push(*it);
+    let options = crate::SolveOptions { warm: None, progress: Some(&tell) };
+    let sol = crate::solve_with(&p, &settings(Method::Decomposition), options).unwrap();
+    assert_eq!(sol.status, LpStatus::Optimal);
+    let heard = heard.into_inner();
+    assert!(!heard.is_empty());
+    assert!(heard.windows(2).all(|w| w[0].phase <= w[1].phase && w[0].sweeps <= w[1].sweeps), "{heard:?}");
+    let last = heard.last().unwrap();
+    assert_eq!(last.phase, 2);
+    assert!(last.gap <= 1e-7 && (last.objective - 1.0).abs() < 1e-9, "{last:?}");
+}
