@@ -499,38 +499,42 @@ fn pieces(c: &Curve) -> Vec<f64> {
     c.vertices.windows(2).filter(|w| w[1][0] > w[0][0]).map(|w| (w[1][1] - w[0][1]) / (w[1][0] - w[0][0])).collect()
 }
 
-/// Contour lines of rows of piecewise-linear functions: per level, polylines through each row's first
-/// crossing of the level (rows without one break the line).
+/// The contour lines of the rows' exact curves `V_y(x)` at `levels`: where each row crosses a level, and where
+/// the level lies between two neighbouring rows at one of their vertices' `x` (linear in `y` between the rows,
+/// which catches the level lines that run along the rows, where no single row crosses them). The points are
+/// joined in order of `x`: right for the level sets of a value monotone in both parameters (a budget and a
+/// probability, or two budgets), where each level line is a monotone curve.
 fn contours(rows: &[(f64, Vec<[f64; 2]>)], levels: &[f64]) -> Vec<(f64, Vec<terrain::plot::Polyline>)> {
-    let crossing = |v: &[[f64; 2]], level: f64| -> Option<f64> {
-        v.windows(2).find_map(|w| {
-            let ([x0, y0], [x1, y1]) = (w[0], w[1]);
-            if (y0 - level) * (y1 - level) <= 0.0 && y0 != y1 {
-                Some(x0 + (x1 - x0) * (level - y0) / (y1 - y0))
-            } else {
-                None
-            }
-        })
+    let at = |v: &[[f64; 2]], x: f64| -> Option<f64> {
+        let w = v.windows(2).find(|w| w[0][0] <= x && x <= w[1][0])?;
+        let ([x0, y0], [x1, y1]) = (w[0], w[1]);
+        Some(if x1 > x0 { y0 + (y1 - y0) * (x - x0) / (x1 - x0) } else { y0 })
     };
     levels
         .iter()
         .map(|&level| {
-            let mut lines = Vec::new();
-            let mut cur = Vec::new();
+            let mut points: Vec<(f64, f64)> = Vec::new();
             for (y, v) in rows {
-                match crossing(v, level) {
-                    Some(x) => cur.push((x, *y)),
-                    None => {
-                        if cur.len() > 1 {
-                            lines.push(std::mem::take(&mut cur));
-                        }
-                        cur.clear();
+                for w in v.windows(2) {
+                    let ([x0, y0], [x1, y1]) = (w[0], w[1]);
+                    if (y0 - level) * (y1 - level) <= 0.0 && y0 != y1 {
+                        points.push((x0 + (x1 - x0) * (level - y0) / (y1 - y0), *y));
                     }
                 }
             }
-            if cur.len() > 1 {
-                lines.push(cur);
+            for pair in rows.windows(2) {
+                let ((ya, va), (yb, vb)) = (&pair[0], &pair[1]);
+                for x in va.iter().chain(vb.iter()).map(|p| p[0]) {
+                    if let (Some(a), Some(b)) = (at(va, x), at(vb, x))
+                        && (a - level) * (b - level) < 0.0
+                    {
+                        points.push((x, ya + (yb - ya) * (level - a) / (b - a)));
+                    }
+                }
             }
+            points.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.total_cmp(&q.1)));
+            points.dedup();
+            let lines = if points.len() > 1 { vec![points] } else { Vec::new() };
             (level, lines)
         })
         .collect()
@@ -597,7 +601,7 @@ fn plot_surface(
     let objective = s.rows.first().map_or(String::new(), |r| r.curve.objective.clone());
     let base = p1.resolve(exp).ok().map(|slot| (slot.get(exp), s.base));
     heatmap(
-        format!("{objective} over {} x {}: {} exact row curves, {} solves", p1.key(), s.key, s.rows.len(), s.solves),
+        format!("{objective}: {} exact row curves, {} solves", s.rows.len(), s.solves),
         (&p1.key(), &s.key),
         &objective,
         xs.to_vec(),
@@ -926,7 +930,12 @@ mod tests {
         assert_eq!(levels(0.0, 10.0, 4), vec![2.0, 4.0, 6.0, 8.0]);
         let rows = vec![(0.0, vec![[0.0, 0.0], [1.0, 1.0]]), (1.0, vec![[0.0, 0.0], [1.0, 2.0]])];
         let c = contours(&rows, &[0.5]);
-        assert_eq!(c[0].1, vec![vec![(0.5, 0.0), (0.25, 1.0)]]);
+        assert_eq!(c[0].1, vec![vec![(0.25, 1.0), (0.5, 0.0)]]);
+        // A level between two rows that flatten out: no row crosses it right of x = 0.5, the columns do.
+        let rows =
+            vec![(0.0, vec![[0.0, 3.0], [1.0, 1.0], [2.0, 1.0]]), (1.0, vec![[0.0, 5.0], [1.0, 3.0], [2.0, 3.0]])];
+        let c = contours(&rows, &[2.0]);
+        assert_eq!(c[0].1, vec![vec![(0.5, 0.0), (1.0, 0.5), (2.0, 0.5)]]);
         assert_eq!(linspace(0.0, 1.0, 3), vec![0.0, 0.5, 1.0]);
         assert_eq!(base_line(&[(0.0, 0.0), (2.0, 4.0)], 1.0), Some(2.0));
     }

@@ -587,6 +587,8 @@ struct Builder<'s, 'a> {
     breakpoints: Vec<Breakpoint>,
     /// Intervals between solved points where the probes failed, with the solved ends' values.
     unsolved: Vec<([f64; 2], [f64; 2])>,
+    /// The session's solves before this curve (a surface's rows share the session).
+    solves0: u64,
     warnings: Vec<String>,
     progress: &'s mut dyn FnMut(&CurvePoint),
 }
@@ -691,9 +693,10 @@ impl Builder<'_, '_> {
             if (at_c - c.w).abs() <= self.tol_at(c.w) || (at_a - a.w).abs() <= self.tol_at(a.w) {
                 continue;
             }
-            if self.session.solves as usize >= MAX_SOLVES {
+            if (self.session.solves - self.solves0) as usize >= MAX_SOLVES {
                 self.warnings
                     .push(format!("stopped after {MAX_SOLVES} solves: the curve is not exact on [{}, {}]", a.x, c.x));
+                self.unsolved.push(([a.x, self.sign * a.w], [c.x, self.sign * c.w]));
                 continue;
             }
             // The tangents' intersection: a.w + a.s (m - a.x) = c.w + c.s (m - c.x).
@@ -803,6 +806,7 @@ fn curve_in(
         points: Vec::new(),
         breakpoints: Vec::new(),
         unsolved: Vec::new(),
+        solves0,
         warnings: Vec::new(),
         progress,
     };
