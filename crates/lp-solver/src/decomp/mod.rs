@@ -180,6 +180,11 @@ struct CgOutcome {
     total: f64,
     iterations: u32,
     converged: bool,
+    /// The multipliers (one per master row) at which [`CgOutcome::lower_bound`] was certified: the master's
+    /// prices of that iteration, the regularizing bound's shifted by its `eta`. They are the duals to report:
+    /// with the bound within the gap of the value they are subgradients of the optimal value up to that gap
+    /// (the last master's prices need not be, when the best bound came from an earlier iteration).
+    certified_price: Option<Vec<f64>>,
 }
 
 impl<'a> Ctx<'a> {
@@ -283,8 +288,14 @@ impl<'a> Ctx<'a> {
         let mut best_lb = f64::NEG_INFINITY;
         let mut vi_tol = 1e-6;
         let mut tightened = false;
-        let mut out =
-            CgOutcome { master: None, lower_bound: best_lb, total: f64::INFINITY, iterations: 0, converged: false };
+        let mut out = CgOutcome {
+            master: None,
+            lower_bound: best_lb,
+            total: f64::INFINITY,
+            iterations: 0,
+            converged: false,
+            certified_price: None,
+        };
         let limit = self.settings.max_iter.max(1);
         while out.iterations < limit {
             if self.start.elapsed().as_secs_f64() > self.settings.time_limit {
@@ -336,9 +347,17 @@ impl<'a> Ctx<'a> {
             // the gap tolerance when the bound is slack (a probability maximised under a loose budget). The
             // final, tightened pricing of phase 2 runs without it (value iteration from below, exact).
             let relative = if tightened && !phase1 { 0.0 } else { 1e-7 };
+            let mut price = out.master.as_ref().map(|m| m.price.clone()).unwrap_or_default();
+            let before: Vec<f64> = self.problem.bounds.iter().map(|b| cost_w[b.cost.as_usize()]).collect();
             constant -= self.regularize(&mut cost_w, &reach_w, relative);
+            for (b, bound) in self.problem.bounds.iter().enumerate() {
+                price[b] += cost_w[bound.cost.as_usize()] - before[b];
+            }
             let priced = self.price(&cost_w, &reach_w, vi_tol);
             let lb = priced.certified + constant;
+            if lb > best_lb {
+                out.certified_price = Some(price);
+            }
             best_lb = best_lb.max(lb);
             out.lower_bound = best_lb;
             let rel = (total - best_lb) / total.abs().max(1.0);
@@ -411,9 +430,11 @@ pub(crate) fn solve(
     }
     let (mut session, warm) = Session::open(problem, settings, &index, start, warm);
     session.ctx.progress = progress;
-    let mut out = generate_columns(&mut session)?;
-    out.solve_seconds = start.elapsed().as_secs_f64();
+    let out = generate_columns(&mut session);
+    // A failed solve (a pricing policy that did not converge) still leaves its columns for the next one.
     session.close(warm);
+    let mut out = out?;
+    out.solve_seconds = start.elapsed().as_secs_f64();
     Ok(LpSolution::assemble(problem, &index, out))
 }
 
@@ -542,8 +563,8 @@ fn generate_columns(session: &mut Session<'_>) -> Result<Outcome, Error> {
     let estimate = Estimate {
         reach_probabilities: (0..nr).map(|j| support.iter().map(|&(i, w)| w * columns[i].reach[j]).sum()).collect(),
         costs,
-        bound_duals: ms.price[..nb].to_vec(),
-        reach_duals: ms.price[nb..nb + nr].to_vec(),
+        bound_duals: p2.certified_price.as_ref().unwrap_or(&ms.price)[..nb].to_vec(),
+        reach_duals: p2.certified_price.as_ref().unwrap_or(&ms.price)[nb..nb + nr].to_vec(),
     };
     let rel_gap = (objective - p2.lower_bound) / objective.abs().max(1.0);
     let status = if p2.converged {
@@ -770,7 +791,14 @@ pub(crate) fn max_reach(
     };
     if ctx.pricer.ssp.stuck_initial == 0.0 {
         let columns0 = session.columns.len();
-        let run = reach_run(&mut session.ctx, &mut session.columns, j, true)?;
+        let run = reach_run(&mut session.ctx, &mut session.columns, j, true);
+        let run = match run {
+            Ok(run) => run,
+            Err(e) => {
+                session.close(warm);
+                return Err(e);
+            }
+        };
         let ctx = &session.ctx;
         out.status = match run.feasible {
             Some(false) => LpStatus::Infeasible,
