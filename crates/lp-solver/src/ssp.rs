@@ -34,6 +34,12 @@ pub(crate) const PARALLEL_SLOTS: usize = 100_000;
 /// 6,614 sweeps, 32: 20.3 s and 9,615 sweeps for the whole solve.
 const POLICY_SWEEPS: usize = 16;
 
+/// The policy sweeps after a Bellman sweep stop early once one changes no value by more than this fraction of
+/// the Bellman sweep's change. Whole runs at 100 x 100 (callgrind, instructions): 7.04e9 without the stop,
+/// 6.40e9 with 0.1 (6.52e9 with 0.1 and up to 64 policy sweeps); at 300 x 300 the sweeps fell from 5,320 to
+/// 4,044 (wall times within the machine's noise).
+const POLICY_STOP: f64 = 0.1;
+
 /// BiCGSTAB iterations (two sweeps each) of an occupation solve between true Gauss-Seidel sweeps (which decide
 /// convergence). On the 300 x 300 terrain, in one run, the occupation solves of the columns took 82-94 sweeps
 /// with 20 and 84-126 with 1000 (no restart), against 150-182 for Gauss-Seidel alone in the same flow order
@@ -257,8 +263,8 @@ impl Ssp {
     /// pass their end components (`mecs`): each is updated as one state (its best exit), which is what makes the
     /// iteration from below climb to the optimum over proper policies instead of stalling in a cycle.
     ///
-    /// With every cost positive each Bellman sweep is followed by [`POLICY_SWEEPS`] sweeps of its greedy policy
-    /// alone (modified policy iteration); the count returned includes them.
+    /// With every cost positive each Bellman sweep is followed by up to [`POLICY_SWEEPS`] sweeps of its greedy
+    /// policy alone (modified policy iteration; see [`POLICY_STOP`]); the count returned includes them.
     pub(crate) fn value_iteration(
         &self,
         cc: &[f64],
@@ -319,9 +325,12 @@ impl Ssp {
             let k = policy_sweeps.min(max_sweeps - sweeps);
             let mut x = v[..n].to_vec();
             for _ in 0..k {
-                sys.sweep(&mut x);
+                sweeps += 1;
+                // Evaluating the policy much more finely than the Bellman sweep's change is wasted work.
+                if sys.sweep_change(&mut x).0 <= POLICY_STOP * change {
+                    break;
+                }
             }
-            sweeps += k;
             if x.iter().all(|v| v.is_finite()) {
                 v[..n].copy_from_slice(&x);
             }
