@@ -1025,7 +1025,8 @@ impl Ssp {
         let mut y = vec![0.0f64; n];
         let mut sweep = 0;
         while sweep < max_sweeps {
-            let iterations = OCCUPATION_KRYLOV.min((max_sweeps - sweep) / 2);
+            // One sweep for BiCGSTAB's residual, two per iteration, one for the test below.
+            let iterations = OCCUPATION_KRYLOV.min((max_sweeps - sweep).saturating_sub(2) / 2);
             if iterations > 0 {
                 sweep += sys.bicgstab(&mut y, tol, iterations).0;
                 // Gauss-Seidel from a non-negative iterate stays non-negative (occupations are).
