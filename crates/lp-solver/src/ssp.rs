@@ -16,9 +16,6 @@ use lcmdp::{ChoiceId, CostId, Lcmdp, StateId};
 
 use crate::index::{LpIndex, NONE};
 
-mod linear;
-use linear::PolicySystem;
-
 /// Pricing costs at most this fraction of the largest are zero for the choice of method (a master price of
 /// 1e-16 would otherwise pass for a cost and wreck the certificate's `kappa`).
 pub(crate) const ZERO_COST: f64 = 1e-12;
@@ -34,17 +31,27 @@ pub(crate) const PARALLEL_SLOTS: usize = 100_000;
 /// 6,614 sweeps, 32: 20.3 s and 9,615 sweeps for the whole solve.
 const POLICY_SWEEPS: usize = 16;
 
-/// The policy sweeps after a Bellman sweep stop early once one changes no value by more than this fraction of
-/// the Bellman sweep's change. Whole runs at 100 x 100 (callgrind, instructions): 7.04e9 without the stop,
-/// 6.40e9 with 0.1 (6.52e9 with 0.1 and up to 64 policy sweeps); at 300 x 300 the sweeps fell from 5,320 to
-/// 4,044 (wall times within the machine's noise).
-const POLICY_STOP: f64 = 0.1;
+/// A deterministic policy's system `x = rhs + P x` in Gauss-Seidel form (rows in slot order, self-loops solved
+/// out): row `i` reads `x[col[e]]` with weight `val[e]` for `e` in `ptr[i]..ptr[i + 1]`.
+struct PolicySystem {
+    ptr: Vec<u32>,
+    col: Vec<u32>,
+    val: Vec<f64>,
+    rhs: Vec<f64>,
+}
 
-/// BiCGSTAB iterations (two sweeps each) of an occupation solve between true Gauss-Seidel sweeps (which decide
-/// convergence). On the 300 x 300 terrain, in one run, the occupation solves of the columns took 82-94 sweeps
-/// with 20 and 84-126 with 1000 (no restart), against 150-182 for Gauss-Seidel alone in the same flow order
-/// and 139-252 in decreasing slot order.
-const OCCUPATION_KRYLOV: usize = 20;
+impl PolicySystem {
+    /// One Gauss-Seidel sweep in place, in increasing slot order.
+    fn sweep(&self, x: &mut [f64]) {
+        for i in 0..self.rhs.len() {
+            let mut acc = self.rhs[i];
+            for e in self.ptr[i] as usize..self.ptr[i + 1] as usize {
+                acc += self.val[e] * x[self.col[e] as usize];
+            }
+            x[i] = acc;
+        }
+    }
+}
 
 /// Self-loop probabilities at least this close to 1 make a choice a pure self-loop (never proper).
 const PURE_LOOP: f64 = 1.0 - 1e-12;
@@ -263,8 +270,8 @@ impl Ssp {
     /// pass their end components (`mecs`): each is updated as one state (its best exit), which is what makes the
     /// iteration from below climb to the optimum over proper policies instead of stalling in a cycle.
     ///
-    /// With every cost positive each Bellman sweep is followed by up to [`POLICY_SWEEPS`] sweeps of its greedy
-    /// policy alone (modified policy iteration; see [`POLICY_STOP`]); the count returned includes them.
+    /// With every cost positive each Bellman sweep is followed by [`POLICY_SWEEPS`] sweeps of its greedy policy
+    /// alone (modified policy iteration); the count returned includes them.
     pub(crate) fn value_iteration(
         &self,
         cc: &[f64],
@@ -325,12 +332,9 @@ impl Ssp {
             let k = policy_sweeps.min(max_sweeps - sweeps);
             let mut x = v[..n].to_vec();
             for _ in 0..k {
-                sweeps += 1;
-                // Evaluating the policy much more finely than the Bellman sweep's change is wasted work.
-                if sys.sweep_change(&mut x).0 <= POLICY_STOP * change {
-                    break;
-                }
+                sys.sweep(&mut x);
             }
+            sweeps += k;
             if x.iter().all(|v| v.is_finite()) {
                 v[..n].copy_from_slice(&x);
             }
@@ -959,12 +963,10 @@ impl Ssp {
         ok
     }
 
-    /// The expected visits `x` of every transient slot under the deterministic policy `pick`, solving
-    /// `x = beta + P_pi^T x` with the system's rows in the policy's flow order ([`Ssp::flow_order`], sources
-    /// first): BiCGSTAB on the Gauss-Seidel-preconditioned system ([`OCCUPATION_KRYLOV`] iterations at a time),
-    /// each round followed by a true Gauss-Seidel sweep. Stops when such a sweep changes no value by more than
-    /// `tol * max(1, max x)`; `None` if `max_sweeps` (counting two per BiCGSTAB iteration) passed first (an
-    /// improper policy never converges).
+    /// The expected visits `x` of every transient slot under the deterministic policy `pick`, by Gauss-Seidel on
+    /// `x = beta + P_pi^T x`, in decreasing slot order (slots are numbered by increasing value, so this follows
+    /// the flow). Stops when a sweep changes no value by more than
+    /// `tol * max(1, max x)`; `None` if `max_sweeps` passed first (an improper policy never converges).
     pub(crate) fn occupation(&self, pick: &[u32], tol: f64, max_sweeps: usize) -> Option<(Vec<f64>, usize)> {
         let n = self.n;
         // Incoming transitions of P_pi, CSR over transient slots.
@@ -994,123 +996,35 @@ impl Ssp {
                 }
             }
         }
-        // The system in Gauss-Seidel form, row `k` for slot `order[k]`.
-        let mut order = self.flow_order(pick);
-        order.reverse();
-        let mut pos = vec![0u32; n];
-        for (k, &i) in order.iter().enumerate() {
-            pos[i as usize] = k as u32;
-        }
-        let mut sys = PolicySystem {
-            ptr: Vec::with_capacity(n + 1),
-            col: Vec::with_capacity(ptr[n] as usize),
-            val: Vec::with_capacity(ptr[n] as usize),
-            rhs: Vec::with_capacity(n),
-        };
-        sys.ptr.push(0);
-        for &i in &order {
-            let i = i as usize;
-            let sp = self.self_p[pick[i] as usize];
-            if sp >= PURE_LOOP {
-                return None;
-            }
-            let d = 1.0 / (1.0 - sp);
-            for k in ptr[i] as usize..ptr[i + 1] as usize {
-                sys.col.push(pos[from[k] as usize]);
-                sys.val.push(prob[k] * d);
-            }
-            sys.rhs.push(self.beta[i] * d);
-            sys.ptr.push(sys.col.len() as u32);
-        }
-        let mut y = vec![0.0f64; n];
-        let mut sweep = 0;
-        while sweep < max_sweeps {
-            // One sweep for BiCGSTAB's residual, two per iteration, one for the test below.
-            let iterations = OCCUPATION_KRYLOV.min((max_sweeps - sweep).saturating_sub(2) / 2);
-            if iterations > 0 {
-                sweep += sys.bicgstab(&mut y, tol, iterations).0;
-                // Gauss-Seidel from a non-negative iterate stays non-negative (occupations are).
-                y.iter_mut().for_each(|v| *v = v.max(0.0));
-            }
-            sweep += 1;
-            let (change, scale) = sys.sweep_change(&mut y);
-            if !change.is_finite() {
-                return None;
+        let mut x = vec![0.0f64; n];
+        for sweep in 1..=max_sweeps {
+            let (mut change, mut scale) = (0.0f64, 1.0f64);
+            // Decreasing slot order: slots are numbered by increasing value, the flow runs the other way. (A
+            // sweep in the policy's own flow order is robust to ties but reads memory at random: on the 300 x 300
+            // terrain it made the whole solve 3.5x slower. GMRES on this sweep, restarted every 20 or 60
+            // vectors, needed more sweeps than the sweep alone at 300 x 300.)
+            for i in (0..n).rev() {
+                let mut inflow = self.beta[i];
+                for k in ptr[i] as usize..ptr[i + 1] as usize {
+                    inflow += prob[k] * x[from[k] as usize];
+                }
+                let sp = self.self_p[pick[i] as usize];
+                if sp >= PURE_LOOP {
+                    return None;
+                }
+                let xi = inflow / (1.0 - sp);
+                if !xi.is_finite() {
+                    return None;
+                }
+                change = change.max((xi - x[i]).abs());
+                scale = scale.max(xi);
+                x[i] = xi;
             }
             if change <= tol * scale {
-                let mut x = vec![0.0; n];
-                for (k, &i) in order.iter().enumerate() {
-                    x[i as usize] = y[k];
-                }
                 return Some((x, sweep));
             }
         }
         None
-    }
-
-    /// The transient slots of the deterministic policy `pick` in the order of its flow, closest to a terminal
-    /// first: by the number of steps to a terminal along each state's most likely successor (ties by slot).
-    pub(crate) fn flow_order(&self, pick: &[u32]) -> Vec<u32> {
-        let n = self.n;
-        let succ: Vec<u32> = pick
-            .iter()
-            .map(|&c| {
-                let c = c as usize;
-                let mut best = (0.0, NONE);
-                for e in self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize {
-                    if self.tr_p[e] > best.0 {
-                        best = (self.tr_p[e], self.tr_to[e]);
-                    }
-                }
-                best.1
-            })
-            .collect();
-        // Depth along the successor chain; 0 = not yet known. States on a cycle of the chain get depth 1.
-        let mut depth = vec![0u32; n];
-        let mut path: Vec<u32> = Vec::new();
-        let mut on_path = vec![false; n];
-        for start in 0..n {
-            if depth[start] != 0 {
-                continue;
-            }
-            let mut i = start;
-            let base = loop {
-                if depth[i] != 0 {
-                    break depth[i];
-                }
-                if on_path[i] {
-                    break 0;
-                }
-                on_path[i] = true;
-                path.push(i as u32);
-                let t = succ[i] as usize;
-                if t >= n {
-                    break 0;
-                }
-                i = t;
-            };
-            let mut d = base;
-            while let Some(j) = path.pop() {
-                d += 1;
-                depth[j as usize] = d;
-                on_path[j as usize] = false;
-            }
-        }
-        let max = depth.iter().copied().max().unwrap_or(0) as usize;
-        let mut count = vec![0u32; max + 2];
-        for &d in &depth {
-            count[d as usize + 1] += 1;
-        }
-        for d in 0..=max {
-            count[d + 1] += count[d];
-        }
-        let mut order = vec![0u32; n];
-        for i in 0..n {
-            let d = depth[i] as usize;
-            order[count[d] as usize] = i as u32;
-            count[d] += 1;
-        }
-        order
     }
 
     /// Every cost and the absorption probability of every goal slot, from the occupation `x` of `pick`.

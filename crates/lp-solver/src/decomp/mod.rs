@@ -805,6 +805,10 @@ pub(crate) fn max_reach(
             None if run.iterations >= settings.max_iter => LpStatus::MaxIterations,
             None => LpStatus::InsufficientProgress,
             Some(true) if run.converged => LpStatus::Optimal,
+            // As for a solve: within 100 times the gap tolerance is a usable answer.
+            Some(true) if run.upper_bound - run.probability <= 100.0 * settings.gap_tolerance => {
+                LpStatus::AlmostOptimal
+            }
             Some(true) if start.elapsed().as_secs_f64() > settings.time_limit => LpStatus::MaxTime,
             Some(true) => LpStatus::InsufficientProgress,
         };

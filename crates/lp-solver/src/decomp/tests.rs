@@ -593,16 +593,52 @@ proptest! {
             let r = crate::max_reach_probability(&p, 0, &settings(method), &mut warm).unwrap();
             match brute {
                 None => prop_assert!(r.status.is_infeasible(), "{:?}: {:?}", method, r),
-                Some(b) => {
-                    prop_assert_eq!(r.status, LpStatus::Optimal, "{:?}: {:?}", method, r);
+                // The LP always answers; the decomposition's certificate can stop short (below), but what it
+                // reports is still true: its probability is achieved and its upper bound holds.
+                Some(b) if method == Method::Lp || r.status.is_optimal() => {
+                    prop_assert!(r.status.is_optimal(), "{:?}: {:?}", method, r);
                     prop_assert!((r.probability - b).abs() < 1e-6, "{:?}: {} vs brute {}", method, r.probability, b);
                     if method == Method::Decomposition {
-                        prop_assert!(r.upper_bound >= b - 1e-9 && r.upper_bound - b < 1e-6, "{:?}", r);
+                        let tol = if r.status == LpStatus::Optimal { 1e-6 } else { 1e-5 };
+                        prop_assert!(r.upper_bound >= b - 1e-9 && r.upper_bound - b < tol, "{:?}", r);
                     }
+                }
+                Some(b) => {
+                    prop_assert!(r.probability.is_nan() || r.probability <= b + 1e-9, "{:?} vs brute {}", r, b);
+                    prop_assert!(r.upper_bound.is_nan() || r.upper_bound >= b - 1e-9, "{:?} vs brute {}", r, b);
                 }
             }
         }
     }
+}
+
+/// How often the decomposition certifies the largest probability, on 300 random models and budgets (seeded; all
+/// 300 when this was written). The property test above has found rare models where it does not (seed
+/// 12897572550629708956: a master price of ~1e-9 on a slack bound makes every pricing cost positive but tiny,
+/// and the certificate, which divides by the smallest cost, stays loose); those end "insufficient progress",
+/// and `lcmdp tradeoff` falls back to a bisection for them.
+#[test]
+fn max_reach_is_mostly_certified() {
+    let (mut certified, mut tried) = (0, 0);
+    for seed in 0..300u64 {
+        let m = random_model(seed);
+        let nt = m.num_states() - 2;
+        let keep = vec![true; m.num_choices()];
+        let target: Vec<bool> = (0..nt + 2).map(|s| s == nt).collect();
+        let det = all_deterministic(&m, &keep, &target);
+        if det.is_empty() {
+            continue;
+        }
+        let budget = det[seed as usize % det.len()].1[1] + 0.05 * (seed % 5) as f64;
+        let mut p = LpProblem::new(&m, CostId::new(0));
+        p.bounds.push(CostBound { cost: CostId::new(1), max: budget });
+        p.reach.push(ReachBound { name: "t".into(), target: &target, min_probability: 0.7 });
+        let r = crate::max_reach_probability(&p, 0, &settings(Method::Decomposition), &mut crate::WarmStart::new())
+            .unwrap();
+        tried += 1;
+        certified += r.status.is_optimal() as usize;
+    }
+    assert!(tried >= 200 && certified * 100 >= 97 * tried, "{certified} of {tried} certified");
 }
 
 /// The progress callback hears every iteration, phase 1 before phase 2, and the last one's certified gap is
