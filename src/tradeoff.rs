@@ -496,7 +496,16 @@ fn plot_curve(c: &Curve, stem: &Path) -> Result<Vec<PathBuf>, RunError> {
 
 /// The slope of each linear piece between consecutive vertices.
 fn pieces(c: &Curve) -> Vec<f64> {
-    c.vertices.windows(2).filter(|w| w[1][0] > w[0][0]).map(|w| (w[1][1] - w[0][1]) / (w[1][0] - w[0][0])).collect()
+    // The vertices include every certified solve, several on one linear piece: the pieces are what lies between
+    // the breakpoints (and the ends).
+    let secant = |w: &[[f64; 2]]| (w[1][1] - w[0][1]) / (w[1][0] - w[0][0]);
+    match (c.breakpoints.first(), c.vertices.len()) {
+        (_, 0 | 1) => Vec::new(),
+        (None, _) => vec![secant(&[c.vertices[0], c.vertices[c.vertices.len() - 1]])],
+        (Some(first), _) => {
+            std::iter::once(first.left_slope).chain(c.breakpoints.iter().map(|b| b.right_slope)).collect()
+        }
+    }
 }
 
 /// The contour lines of the rows' exact curves `V_y(x)` at `levels`: where each row crosses a level, and where

@@ -727,7 +727,10 @@ impl Builder<'_, '_> {
                 self.unsolved.push(([a.x, self.sign * a.w], [c.x, self.sign * c.w]));
                 continue;
             };
-            if intersection && t.w - line <= self.tol_at(t.w) {
+            // Two-sided: with exact slopes the solved value is never below the tangents (V is convex); a value
+            // below them by more than the tolerance means a slope is off (a dual of the solver's accuracy at a
+            // steep, nearly degenerate point), and accepting it would draw the tangents above the curve.
+            if intersection && (t.w - line).abs() <= self.tol_at(t.w) {
                 let (gap, certified) = self.points.last().map_or((None, false), |p| (p.gap, p.certified == Some(true)));
                 self.breakpoints.push(Breakpoint {
                     x: m,
@@ -923,6 +926,10 @@ fn curve_in(
         }
         vertices.extend(breakpoints.iter().map(|bp| [bp.x, bp.value]));
         vertices.extend(gaps.iter().flat_map(|&(a, c)| [a, c]));
+        // Every certified solve is a point of the curve. The recursion closes an interval as linear when one
+        // end's tangent passes through the other, so two such neighbouring intervals can have different slopes:
+        // their common point is a kink that no tangent intersection found (recorded below).
+        vertices.extend(points.iter().filter(|p| p.x > lo && p.x < hi).filter_map(|p| p.value.map(|v| [p.x, v])));
         if let Some(v) = value(hi)
             && hi > lo
         {
@@ -930,6 +937,26 @@ fn curve_in(
         }
         vertices.sort_by(|p, q| p[0].total_cmp(&q[0]));
         vertices.dedup_by(|p, q| p[0] == q[0]);
+        let known: Vec<f64> = breakpoints.iter().map(|b| b.x).collect();
+        for w in vertices.windows(3) {
+            let ([x0, v0], [x1, v1], [x2, v2]) = (w[0], w[1], w[2]);
+            if known.contains(&x1) || unsolved.iter().any(|u| u[0] == x1 || u[1] == x1) {
+                continue;
+            }
+            let left = (v1 - v0) / (x1 - x0);
+            if (v1 + left * (x2 - x1) - v2).abs() > tol * v2.abs().max(1.0) {
+                let point = points.iter().find(|p| p.x == x1);
+                breakpoints.push(Breakpoint {
+                    x: x1,
+                    value: v1,
+                    left_slope: left,
+                    right_slope: (v2 - v1) / (x2 - x1),
+                    gap: point.and_then(|p| p.gap),
+                    certified: point.is_some_and(|p| p.certified == Some(true)),
+                });
+            }
+        }
+        breakpoints.sort_by(|p, q| p.x.total_cmp(&q.x));
     }
     // Feasible, but not solved, next to the boundary.
     if let (Some(bd), Some([lo, hi])) = (&boundary, feasible) {
