@@ -512,9 +512,23 @@ fn a_long_chain_is_solved_by_halves_identically_on_one_and_two_threads() {
     assert_eq!(one.occupation, two.occupation);
 }
 
+/// Deterministic policies with their costs and reach probability, as `all_deterministic` gives them.
+type Plans = Vec<(Vec<usize>, Vec<f64>, f64)>;
+
+/// Random model `seed` (its last two states the goals), the first goal as the target, and every proper
+/// deterministic policy over all choices.
+fn with_policies(seed: u64) -> (Lcmdp, Vec<bool>, Plans) {
+    let m = random_model(seed);
+    let nt = m.num_states() - 2;
+    let keep = vec![true; m.num_choices()];
+    let target: Vec<bool> = (0..nt + 2).map(|s| s == nt).collect();
+    let det = all_deterministic(&m, &keep, &target);
+    (m, target, det)
+}
+
 /// The largest probability of reaching `target` with expected `c1 <= budget`, by brute force: with one bound the
 /// best mixture of deterministic policies mixes at most two, so try every pair at the best feasible weight.
-fn brute_max_reach(det: &[(Vec<usize>, Vec<f64>, f64)], budget: f64) -> Option<f64> {
+fn brute_max_reach(det: &Plans, budget: f64) -> Option<f64> {
     let mut best: Option<f64> = None;
     for (_, ca, pa) in det {
         for (_, cb, pb) in det {
@@ -544,11 +558,7 @@ proptest! {
     /// gives the cold solves' status and objective, each certified.
     #[test]
     fn warm_solves_match_cold_ones(seed in any::<u64>(), reference in 0usize..64) {
-        let m = random_model(seed);
-        let nt = m.num_states() - 2;
-        let keep = vec![true; m.num_choices()];
-        let target: Vec<bool> = (0..nt + 2).map(|s| s == nt).collect();
-        let det = all_deterministic(&m, &keep, &target);
+        let (m, target, det) = with_policies(seed);
         prop_assume!(!det.is_empty());
         let (_, rc, rr) = &det[reference % det.len()];
         let settings = settings(Method::Decomposition);
@@ -577,11 +587,7 @@ proptest! {
     /// policies; the decomposition's certified upper bound holds.
     #[test]
     fn max_reach_matches_brute_force(seed in any::<u64>(), reference in 0usize..64, slack in -0.2f64..0.3) {
-        let m = random_model(seed);
-        let nt = m.num_states() - 2;
-        let keep = vec![true; m.num_choices()];
-        let target: Vec<bool> = (0..nt + 2).map(|s| s == nt).collect();
-        let det = all_deterministic(&m, &keep, &target);
+        let (m, target, det) = with_policies(seed);
         prop_assume!(!det.is_empty());
         let budget = det[reference % det.len()].1[1] + slack;
         let mut p = LpProblem::new(&m, CostId::new(0));
@@ -621,11 +627,7 @@ proptest! {
 fn max_reach_is_mostly_certified() {
     let (mut certified, mut tried) = (0, 0);
     for seed in 0..300u64 {
-        let m = random_model(seed);
-        let nt = m.num_states() - 2;
-        let keep = vec![true; m.num_choices()];
-        let target: Vec<bool> = (0..nt + 2).map(|s| s == nt).collect();
-        let det = all_deterministic(&m, &keep, &target);
+        let (m, target, det) = with_policies(seed);
         if det.is_empty() {
             continue;
         }
