@@ -777,16 +777,11 @@ pub(crate) fn max_reach(
     let start = Instant::now();
     let (mut session, warm) = Session::open(problem, settings, &index, start, warm);
     let ctx = &mut session.ctx;
-    let status = |iterations: u32, ctx: &Ctx<'_>| MethodStats::Decomposition {
-        iterations,
-        columns: 0,
-        sweeps: ctx.pricer.sweeps,
-    };
     let mut out = crate::ReachMax {
         status: LpStatus::Infeasible,
         probability: f64::NAN,
         upper_bound: f64::NAN,
-        stats: status(0, ctx),
+        stats: MethodStats::Decomposition { iterations: 0, columns: 0, sweeps: ctx.pricer.sweeps },
         solve_seconds: 0.0,
     };
     if ctx.pricer.ssp.stuck_initial == 0.0 {
