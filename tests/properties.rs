@@ -132,3 +132,22 @@ proptest! {
         }
     }
 }
+
+/// Found by `exact_pruning_and_evaluation_agree` (CI): on the unpruned product clarabel diverged to its iteration
+/// limit on an infeasible problem (the spec's bound 0.183519 is above the largest probability, 0.183352, that the
+/// length bound allows), while the pruned LP proved it infeasible. Both must now say infeasible, the unpruned one
+/// through the diagnosis's one-constraint LPs, with the same largest probability.
+#[test]
+fn exact_pruning_regression_diverging_interior_point() {
+    let m = random_model(14350869751341342659);
+    let bound = 1.0 + 2.9109934947043055 * 10.0;
+    let mut best = Vec::new();
+    for mode in [PruneMode::Exact, PruneMode::None] {
+        let r = plan(&m, PAPER, CostId::new(0), &[(CostId::new(1), bound)], 0.18351892975122572, mode);
+        assert_eq!(r.solution.status, LpStatus::Infeasible, "{mode:?}");
+        let d = r.solution.diagnosis.as_ref().unwrap();
+        assert_eq!(d.violations.len(), 1, "{mode:?}: {}", d.message);
+        best.push(d.violations[0].best);
+    }
+    assert!(best[0] < 0.18351892975122572 && close(best[0], best[1], 1e-6), "{best:?}");
+}

@@ -22,11 +22,12 @@ pub(crate) fn solve(problem: &LpProblem<'_>, settings: &LpSettings, index: LpInd
     };
     let mut raw =
         solve_raw(model, &index, Objective::Cost(problem.objective, sign), &problem.bounds, &reach, settings)?;
-    // Near the boundary of feasibility the interior point can fail numerically on an infeasible problem
-    // (seen: a bound 2e-5 below the smallest expected cost). The diagnosis's auxiliary LPs (one constraint at a
-    // time) are well posed; when one of them proves a single bound or spec unmeetable, that is the answer.
+    // Near the boundary of feasibility the interior point can fail on an infeasible problem, numerically (seen: a
+    // bound 2e-5 below the smallest expected cost) or by diverging until the iteration limit (seen: a reach bound
+    // 1.7e-4 above the largest probability, on an unpruned product). The diagnosis's auxiliary LPs (one constraint
+    // at a time) are well posed; when one of them proves a single bound or spec unmeetable, that is the answer.
     let mut proven = None;
-    if matches!(raw.status, LpStatus::NumericalError | LpStatus::InsufficientProgress) {
+    if matches!(raw.status, LpStatus::NumericalError | LpStatus::InsufficientProgress | LpStatus::MaxIterations) {
         let d = diagnose_infeasible(problem, &index, settings)?;
         if !d.violations.is_empty() {
             raw.status = LpStatus::Infeasible;
