@@ -221,13 +221,19 @@ fn diagnose_infeasible(problem: &LpProblem<'_>, index: &LpIndex, settings: &LpSe
     let nr = problem.reach.len();
     let mut min_costs = Vec::new();
     let mut flow_feasible = true;
+    // Only what an auxiliary solve proves goes into the diagnosis: an infeasibility certificate, or an optimum.
+    // A solve that stopped (iteration or time limit, numerical trouble) proves nothing and leaves its entry out.
     if problem.bounds.is_empty() {
-        flow_feasible = solve_raw(model, index, Objective::Zero, &[], &[], settings)?.status.is_optimal();
+        flow_feasible = !solve_raw(model, index, Objective::Zero, &[], &[], settings)?.status.is_infeasible();
     }
     for b in &problem.bounds {
         let raw = solve_raw(model, index, Objective::Cost(b.cost, 1.0), &[], &[], settings)?;
         if raw.status.is_infeasible() {
             flow_feasible = false;
+            break;
+        }
+        if !raw.status.is_optimal() {
+            // `min_costs` is a prefix of the bounds (see `Diagnosis::infeasible`).
             break;
         }
         min_costs.push((b.cost, expected_cost(model, index, &raw.x, b.cost)));
@@ -242,6 +248,10 @@ fn diagnose_infeasible(problem: &LpProblem<'_>, index: &LpIndex, settings: &LpSe
         if raw.status.is_infeasible() {
             cost_bounds_feasible = Some(false);
             break;
+        }
+        if !raw.status.is_optimal() {
+            cost_bounds_feasible = None;
+            continue;
         }
         max_reach[j] = Some(reach_probability(model, index, &raw.x, r.target).clamp(0.0, 1.0));
     }
