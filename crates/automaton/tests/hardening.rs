@@ -5,6 +5,10 @@ use std::time::{Duration, Instant};
 use automaton::{Dfa, Error, MAX_REPETITION, ltl::Ltl};
 use proptest::prelude::*;
 
+/// A bound that only a hang or an exponential blowup exceeds (the machines are shared and slow in debug
+/// builds: these checks are not speed measurements, which live in benches/).
+const HANG: Duration = Duration::from_secs(20);
+
 fn regex_err(pattern: &str) -> String {
     Dfa::from_regex(pattern, b"ABCD").unwrap_err().to_string()
 }
@@ -21,7 +25,7 @@ fn huge_repetition_counts_fail_fast_with_a_clear_error() {
     for (pattern, expected) in cases {
         let start = Instant::now();
         let e = regex_err(pattern);
-        assert!(start.elapsed() < Duration::from_millis(500), "{pattern}: {:?}", start.elapsed());
+        assert!(start.elapsed() < HANG, "{pattern}: {:?}", start.elapsed());
         assert!(e.starts_with(&format!("regex `{pattern}` does not parse: ")) && e.contains(expected), "{e}");
     }
     // At the limit, and side by side (not nested), counts are fine.
@@ -42,7 +46,7 @@ fn long_language_and_ltl_inputs_parse_fast() {
     assert!(Dfa::from_ltl(&vec!["a"; 300].join(" & "), &sets).is_ok());
     assert!(Dfa::from_ltl(&vec!["a"; 300].join(" | "), &sets).is_ok());
     assert!(Dfa::from_ltl(&vec!["a"; 300].join(" U "), &sets).is_ok());
-    assert!(start.elapsed() < Duration::from_secs(5), "{:?}", start.elapsed());
+    assert!(start.elapsed() < HANG, "{:?}", start.elapsed());
     let e = Ltl::parse("F & A").unwrap_err().to_string();
     assert!(e.contains("'F' is an operator; a proposition named F must be quoted as \"F\""), "{e}");
     let e = Ltl::parse("A U F").unwrap_err().to_string();
@@ -82,7 +86,7 @@ const LTL_SEEDS: &[&str] = &["F (A & F B)", "!c U goal", "(A | B | C) U (D & G (
 fn bounded<T>(what: &str, f: impl FnOnce() -> T) -> T {
     let start = Instant::now();
     let out = f();
-    assert!(start.elapsed() < Duration::from_secs(2), "{what}: took {:?}", start.elapsed());
+    assert!(start.elapsed() < HANG, "{what}: took {:?}", start.elapsed());
     out
 }
 

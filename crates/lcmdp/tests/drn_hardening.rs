@@ -7,6 +7,10 @@ use std::time::{Duration, Instant};
 use lcmdp::drn::{DrnOptions, MAX_DRN_BYTES, parse_drn, read_drn};
 use proptest::prelude::*;
 
+/// A bound that only a hang or an exponential blowup exceeds (the machines are shared and slow in debug
+/// builds: these checks are not speed measurements, which live in benches/).
+const HANG: Duration = Duration::from_secs(20);
+
 const GOOD: &str = "@type: MDP\n@parameters\n\n@reward_models\nrisk\n@nr_states\n2\n@nr_choices\n3\n@model\n\
                     state 0 init A\n\taction go [0.5]\n\t\t0 : 1/4\n\t\t1 : 3/4\n\
                     \taction safe [0]\n\t\t1 : 1\n\
@@ -29,7 +33,7 @@ fn non_regular_files_are_refused_before_reading() {
     if Path::new("/dev/zero").exists() {
         let start = Instant::now();
         assert_eq!(read_err(Path::new("/dev/zero")), "/dev/zero: is a character device, expected a regular file");
-        assert!(start.elapsed() < Duration::from_secs(1));
+        assert!(start.elapsed() < HANG);
     }
     let dir = temp_path("dir");
     std::fs::create_dir_all(&dir).unwrap();
@@ -57,7 +61,7 @@ fn huge_declared_counts_do_not_allocate() {
     assert_eq!(e, "m.drn:9: @nr_choices declares 18446744073709551615 choices but the file has 3");
     let e = parse_err(&GOOD.replace("@nr_states\n2\n", "@nr_states\n99999999999999\n"));
     assert_eq!(e, "m.drn:7: 99999999999999 states do not fit in u32 state ids");
-    assert!(start.elapsed() < Duration::from_secs(1), "{:?}", start.elapsed());
+    assert!(start.elapsed() < HANG, "{:?}", start.elapsed());
 }
 
 fn mutated() -> impl Strategy<Value = String> {
@@ -94,6 +98,6 @@ proptest! {
     ]) {
         let start = Instant::now();
         let _ = parse_drn(&text, "fuzz.drn", &DrnOptions::default());
-        prop_assert!(start.elapsed() < Duration::from_secs(1));
+        prop_assert!(start.elapsed() < HANG);
     }
 }

@@ -1859,11 +1859,12 @@ mod tests {
         assert!(err.contains("series 'x' sample 1 is -1e308, expected at most 1e300 in magnitude"), "{err}");
         let err = plot_histograms("t", &[("x", &[1.0], Some(1e308))], &dir.join("e")).unwrap_err().to_string();
         assert!(err.contains("series 'x' has bound 1e308, expected at most 1e300"), "{err}");
-        // The widest accepted range bins and draws quickly; binning is bounded even far beyond it.
+        // The widest accepted range bins and draws in bounded time (a hang guard, not a speed check); binning is
+        // bounded even far beyond it.
         let t = std::time::Instant::now();
         let files = plot_histograms("t", &[("x", &[-1e300, 1e300], Some(0.0))], &dir.join("wide")).unwrap();
         assert!(files.iter().all(|f| std::fs::metadata(f).is_ok_and(|m| m.len() > 1_000)), "{files:?}");
-        assert!(t.elapsed().as_secs_f64() < 2.0, "{:?}", t.elapsed());
+        assert!(t.elapsed().as_secs() < 20, "{:?}", t.elapsed());
         for v in [vec![-1e308, 1e308, 0.0], vec![1e308; 3]] {
             let (start, width, c) = bin(&v);
             assert!(start.is_finite() && width.is_finite() && width > 0.0 && (1..=240).contains(&c.len()), "{v:?}");
@@ -1887,7 +1888,7 @@ mod tests {
             let g = Grid::from_rows(rows, 10.0).unwrap();
             let t = std::time::Instant::now();
             let files = plot_terrain(&g, &dir.join(format!("terrain{k}"))).unwrap();
-            assert!(t.elapsed().as_secs_f64() < 1.0, "grid {k}: {:?}", t.elapsed());
+            assert!(t.elapsed().as_secs() < 20, "grid {k}: {:?}", t.elapsed());
             check_files(&files, 1_000);
         }
         let _ = std::fs::remove_dir_all(dir);

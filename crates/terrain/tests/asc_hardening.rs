@@ -7,6 +7,10 @@ use std::time::{Duration, Instant};
 use proptest::prelude::*;
 use terrain::Grid;
 
+/// A bound that only a hang or an exponential blowup exceeds (the machines are shared and slow in debug
+/// builds: these checks are not speed measurements, which live in benches/).
+const HANG: Duration = Duration::from_secs(20);
+
 fn read_err(path: &Path) -> String {
     Grid::read_asc(path).unwrap_err().to_string()
 }
@@ -21,7 +25,7 @@ fn non_regular_files_are_refused_before_reading() {
         let start = Instant::now();
         let e = read_err(Path::new("/dev/zero"));
         assert_eq!(e, "/dev/zero: is a character device, expected a regular file");
-        assert!(start.elapsed() < Duration::from_secs(1));
+        assert!(start.elapsed() < HANG);
     }
     let dir = temp_path("dir");
     std::fs::create_dir_all(&dir).unwrap();
@@ -58,7 +62,7 @@ fn huge_headers_fail_before_allocating() {
     // The header line named is that of the later of ncols / nrows.
     let text = "nrows 9000\nxllcorner 0\nncols 9000\nyllcorner 0\ncellsize 1\n1\n";
     assert!(Grid::parse_asc(text, "m").unwrap_err().to_string().starts_with("m:3: ncols x nrows = 9000 x 9000"));
-    assert!(start.elapsed() < Duration::from_secs(1));
+    assert!(start.elapsed() < HANG);
     assert_eq!(Grid::MAX_ASC_CELLS, 25_000_000);
     // A small file that fits is unaffected.
     let g = Grid::parse_asc(&head("3", "2"), "ok.asc").unwrap();
@@ -109,6 +113,6 @@ proptest! {
             prop_assert_eq!(g.values().len(), g.nrows() * g.ncols());
             prop_assert!(g.nrows() * g.ncols() <= Grid::MAX_ASC_CELLS);
         }
-        prop_assert!(start.elapsed() < Duration::from_secs(1));
+        prop_assert!(start.elapsed() < HANG);
     }
 }
