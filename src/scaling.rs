@@ -338,6 +338,11 @@ mod tests {
         assert!(load(&p).unwrap_err().contains("scaling.sizes"));
         let p = write("key", "[scaling]\nbase = \"paper.toml\"\nsizes = []\nmethods = []\nrepeat = 3\n");
         assert!(load(&p).unwrap_err().contains("repeat"));
+        for name in ["method", "size", "key"] {
+            let _ = std::fs::remove_file(
+                std::env::temp_dir().join(format!("lcmdp-scaling-{name}-{}.toml", std::process::id())),
+            );
+        }
     }
 
     /// The fork's report, with the numbers the table reads set by hand.

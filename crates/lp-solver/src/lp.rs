@@ -101,7 +101,16 @@ pub(crate) fn max_reach(
         .filter(|&(i, _)| i != j)
         .map(|(_, r)| RawReach { target: r.target, min: r.min_probability })
         .collect();
-    let raw = solve_raw(model, &index, Objective::Reach(target), &problem.bounds, &others, settings)?;
+    let mut raw = solve_raw(model, &index, Objective::Reach(target), &problem.bounds, &others, settings)?;
+    // As in `solve`: an interior point that failed near the boundary of feasibility is settled by the diagnosis's
+    // one-constraint LPs when one of them proves a cost bound or another reach bound unmeetable (seen: a budget
+    // 3.8e-5 below the smallest expected cost).
+    if matches!(raw.status, LpStatus::NumericalError | LpStatus::InsufficientProgress | LpStatus::MaxIterations) {
+        let d = diagnose_infeasible(problem, &index, settings)?;
+        if d.violations.iter().any(|v| v.constraint != crate::Constraint::Reach(j)) {
+            raw.status = LpStatus::Infeasible;
+        }
+    }
     let probability = if raw.status.is_optimal() {
         reach_probability(model, &index, &raw.x, target).clamp(0.0, 1.0)
     } else {

@@ -12,12 +12,30 @@ pub(crate) struct Pricer {
     pub(crate) ssp: Ssp,
     /// Per reach bound, per goal slot: is it a target.
     pub(crate) acc: Vec<Vec<bool>>,
-    /// Values of the last pricing solve (warm start), if its costs were all positive.
-    pub(crate) warm: Option<Vec<f64>>,
+    /// The last pricing solve (warm start), if its costs were all positive.
+    pub(crate) warm: Option<WarmValues>,
     /// Sweeps spent in value iteration (and, by the decomposition, in occupation measures).
     pub(crate) sweeps: usize,
     /// The most sweeps of one value iteration.
     pub(crate) max_sweeps: usize,
+}
+
+/// The values of a pricing solve with every cost positive, and what they were computed for.
+pub(crate) struct WarmValues {
+    /// Every slot's value.
+    pub(crate) v: Vec<f64>,
+    /// The cost weights of that solve.
+    cost_w: Vec<f64>,
+    /// The smallest terminal value of that solve (at most 0).
+    low: f64,
+}
+
+impl WarmValues {
+    /// Follows [`Ssp::permuted`] with `order`: new transient slot `k` takes the value of old slot `order[k]`.
+    pub(crate) fn renumber(&mut self, order: &[u32]) {
+        let moved: Vec<f64> = order.iter().map(|&i| self.v[i as usize]).collect();
+        self.v[..moved.len()].copy_from_slice(&moved);
+    }
 }
 
 /// One pricing solve: the greedy proper policy and the certified value of the Lagrangian's inner minimum.
@@ -39,31 +57,40 @@ impl Pricer {
         Pricer { ssp, acc, warm: None, sweeps: 0, max_sweeps }
     }
 
+    /// Sets the goal slots of `v` to their terminal values at the reach weights: minus the weights of the reach
+    /// targets each goal is in.
+    pub(crate) fn set_terminal(&self, reach_w: &[f64], v: &mut [f64]) {
+        let n = self.ssp.n;
+        for g in 0..self.ssp.goals.len() {
+            v[n + g] = -(0..self.acc.len()).map(|j| if self.acc[j][g] { reach_w[j] } else { 0.0 }).sum::<f64>();
+        }
+    }
+
     /// Solves the unconstrained SSP `min E[sum_k cost_w[k] C_k] - sum_j reach_w[j] P_j`.
     pub(crate) fn price(&mut self, cost_w: &[f64], reach_w: &[f64], tol: f64) -> Priced {
         let n = self.ssp.n;
         let cc = self.ssp.combined_cost(cost_w);
         let mut v = vec![0.0; self.ssp.slots()];
         let warm = self.warm.take();
-        for g in 0..self.ssp.goals.len() {
-            v[n + g] = -(0..self.acc.len()).map(|j| if self.acc[j][g] { reach_w[j] } else { 0.0 }).sum::<f64>();
-        }
+        self.set_terminal(reach_w, &mut v);
         let low = v[n..].iter().copied().fold(0.0f64, f64::min);
         let high = v[n..].iter().copied().fold(0.0f64, f64::max);
-        // With every choice costing something the SSP has one fixed point: start from the last solve's values,
-        // or far above (value iteration from above converges geometrically, while from below it climbs through
-        // cycles by about `kappa` per sweep); the certificate does not need the iterate to be feasible. With
-        // zero-cost choices start below the fixed point, where value iteration climbs monotonically and every
-        // iterate is dual feasible.
+        // With every choice costing something the SSP has one fixed point: start above it, from the last solve's
+        // values raised by what the new costs and terminal values can add (see [`warm_start`]), or far above
+        // (value iteration from above converges geometrically, while from below it climbs through cycles by
+        // about `kappa` per sweep); the certificate does not need the iterate to be feasible. With zero-cost
+        // choices start below the fixed point, where value iteration climbs monotonically and every iterate is
+        // dual feasible.
         let monotone = !Ssp::positive_costs(&cc);
-        match (&warm, monotone) {
-            (Some(w), false) => v[..n].copy_from_slice(&w[..n]),
-            (None, false) => {
-                let max_cost = cc.iter().copied().fold(0.0f64, f64::max);
-                let top = high + max_cost * 10.0 * (n as f64).max(1.0);
-                v[..n].iter_mut().for_each(|x| *x = top);
+        if monotone {
+            v[..n].iter_mut().for_each(|x| *x = low);
+        } else {
+            let max_cost = cc.iter().copied().fold(0.0f64, f64::max);
+            let top = high + max_cost * 10.0 * (n as f64).max(1.0);
+            match &warm {
+                Some(w) => warm_start(&self.ssp, w, &cc, &mut v, top),
+                None => v[..n].iter_mut().for_each(|x| *x = top),
             }
-            _ => v[..n].iter_mut().for_each(|x| *x = low),
         }
         let max_sweeps = self.max_sweeps;
         // Zero-cost end components would stall the iteration from below: collapse them.
@@ -79,8 +106,30 @@ impl Pricer {
             None if monotone => ssp.initial_value(&v),
             None => f64::NEG_INFINITY,
         };
-        self.warm = (!monotone).then_some(v);
-        Priced { pick: ssp.to_model(&pick), certified, values: self.warm.clone().unwrap_or_default() }
+        let values = if monotone { Vec::new() } else { v.clone() };
+        self.warm = (!monotone).then(|| WarmValues { v, cost_w: cost_w.to_vec(), low });
+        Priced { pick: ssp.to_model(&pick), certified, values }
+    }
+}
+
+/// Sets the transient slots of `v` (whose terminal slots hold the new terminal values) to the values `w` of an
+/// earlier solve raised to about an upper bound on the new fixed point, capped at `top`.
+///
+/// For the earlier solve's optimal policy, its new expected cost is at most `r` times its old one, with `r` the
+/// largest ratio of new to old pricing cost over the choices (both positive), and its old expected cost is at
+/// most `w - low_old` (its terminal value is at least the smallest old one). Its new terminal part exceeds the old
+/// one by at most the largest increase `up` of a terminal value (it is absorbed with probability at most 1).
+/// Hence `w + (r - 1)^+ (w - low_old) + up` bounds the new optimum from above where `w` is the old fixed point.
+/// Started from the last values unraised, a solve whose prices fell climbs from below: in the 200 x 200 paper
+/// run one pricing solve took 902 sweeps that way and 426 raised, and the run 4,686 sweeps against 3,847 (with
+/// the seeds and phase 2 warm-started too, which only a start from above allows).
+pub(crate) fn warm_start(ssp: &Ssp, w: &WarmValues, cc: &[f64], v: &mut [f64], top: f64) {
+    let n = ssp.n;
+    let old = ssp.combined_cost(&w.cost_w);
+    let r = cc.iter().zip(&old).map(|(a, b)| a / b).fold(1.0f64, f64::max);
+    let up = (n..n + ssp.goals.len()).map(|g| v[g] - w.v[g]).fold(0.0f64, f64::max);
+    for i in 0..n {
+        v[i] = (w.v[i] + (r - 1.0) * (w.v[i] - w.low) + up).min(top);
     }
 }
 

@@ -8,6 +8,7 @@ use lcmdp::{ChoiceId, CostId, Lcmdp, Policy, StateId};
 use lp_solver::{CostBound, LpProblem, LpSettings, LpSolution, LpStatus, ReachBound, Sense};
 use product::{Product, ProductMode, SpecAutomaton};
 use prune::Pruned;
+use rayon::prelude::*;
 use sim::{Evaluation, SimConfig, SimResult};
 use terrain::{Cell, Grid, LabelRaster, Layout, Rect, Region, Regions, RiskModel, WorldConfig};
 
@@ -179,10 +180,11 @@ impl<'a> Pipeline<'a> {
         let (mut evaluation, mut certificate, mut simulation) = (None, None, None);
         let mut plan_evaluations = Vec::new();
         if let Some(policy) = solution.policy.as_ref().filter(|_| solution.status == LpStatus::Optimal) {
-            let e = self.evaluate(&product, policy)?;
-            for (_, plan) in &solution.plans {
-                plan_evaluations.push(self.evaluate(&product, plan)?);
-            }
+            let mut policies = vec![policy];
+            policies.extend(solution.plans.iter().map(|(_, plan)| plan));
+            let mut all = self.evaluate_all(&product, &policies)?.into_iter();
+            let e = all.next().expect("one evaluation per policy");
+            plan_evaluations.extend(all);
             certificate = Some(Certificate::new(&solution, &e, &model, self.exp));
             evaluation = Some(e);
             if self.exp.simulation.trajectories > 0 {
@@ -346,12 +348,31 @@ impl<'a> Pipeline<'a> {
     /// [`Error::Internal`] when the evaluation fails (an improper policy: a bug, since the solver's policies
     /// reach the goal).
     pub fn evaluate(&mut self, product: &Product, policy: &Policy) -> Result<Evaluation, Error> {
-        self.stage(Stage::Evaluate, "evaluating the policy", || {
+        Ok(self.evaluate_all(product, &[policy])?.remove(0))
+    }
+
+    /// The evaluation stage for several policies at once (the returned policy and the plans of its mixture), in
+    /// order: [`Pipeline::evaluate`] of each, the policies spread over rayon's threads. Each evaluation is
+    /// deterministic, so the results do not depend on the number of threads.
+    ///
+    /// # Errors
+    /// As [`Pipeline::evaluate`], for the first policy (in order) that fails.
+    pub fn evaluate_all(&mut self, product: &Product, policies: &[&Policy]) -> Result<Vec<Evaluation>, Error> {
+        let what = match policies.len() {
+            1 => "evaluating the policy".to_string(),
+            n => format!("evaluating {n} policies (the returned one and its mixture's plans)"),
+        };
+        self.stage(Stage::Evaluate, &what, || {
             let accepting: Vec<&[bool]> = (0..product.num_specs()).map(|j| product.accepting(j)).collect();
-            sim::evaluate(product.model(), policy, &accepting).map_err(|e| Error::Internal {
-                stage: Stage::Evaluate,
-                message: format!("exact evaluation of the policy failed: {e}"),
-            })
+            policies
+                .par_iter()
+                .map(|policy| {
+                    sim::evaluate(product.model(), policy, &accepting).map_err(|e| Error::Internal {
+                        stage: Stage::Evaluate,
+                        message: format!("exact evaluation of the policy failed: {e}"),
+                    })
+                })
+                .collect()
         })
     }
 

@@ -543,9 +543,8 @@ fn generate_columns(session: &mut Session<'_>) -> Result<Outcome, Error> {
         return Ok(out);
     }
 
-    // Phase 2: optimise, from a cold start (see the seeds); within the phase the prices change little and
-    // each pricing solve starts from the last one's values.
-    ctx.pricer.warm = None;
+    // Phase 2: optimise; every pricing solve starts from the last one's values, raised above the new fixed
+    // point (`pricing::warm_start`).
     let p2 = ctx.generate(columns, &goal, false)?;
     iterations += p2.iterations;
     let Some(ms) = p2.master.as_ref() else {
@@ -636,6 +635,10 @@ fn seed(ctx: &mut Ctx<'_>, columns: &mut Vec<Column>, goal: &Goal) -> Result<See
                 let order = ctx.pricer.ssp.value_order(&priced.values);
                 let (ssp, _) = ctx.pricer.ssp.permuted(&order);
                 ctx.pricer.ssp = ssp;
+                // The next seed starts from these values, in the new slot order.
+                if let Some(w) = ctx.pricer.warm.as_mut() {
+                    w.renumber(&order);
+                }
             }
         }
         if (1..=nb).contains(&i) {
@@ -647,9 +650,6 @@ fn seed(ctx: &mut Ctx<'_>, columns: &mut Vec<Column>, goal: &Goal) -> Result<See
             };
             columns.push(c);
         }
-        // Each seed has its own costs; starting the next solve below its fixed point (as a seed with a large
-        // reward would leave it) makes value iteration climb by only about the smallest cost per sweep.
-        ctx.pricer.warm = None;
     }
     Ok(Seeds { objective: problem.objective, bounds: problem.bounds.iter().map(|b| b.cost).collect(), min_costs })
 }

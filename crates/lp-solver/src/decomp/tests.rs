@@ -661,3 +661,39 @@ fn progress_hears_every_iteration() {
     assert_eq!(last.phase, 2);
     assert!(last.gap <= 1e-7 && (last.objective - 1.0).abs() < 1e-9, "{last:?}");
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// `pricing::warm_start` raises the values of one pricing solve above the fixed point of another (random
+    /// positive weights and reach rewards, up or down): its documented bound, checked against the second solve
+    /// run cold to the rounding floor.
+    #[test]
+    fn warm_starts_are_above_the_new_fixed_point(
+        seed in any::<u64>(),
+        w1 in (0.1..5.0f64, 0.0..5.0f64, 0.0..20.0f64),
+        w2 in (0.1..5.0f64, 0.0..5.0f64, 0.0..20.0f64),
+    ) {
+        let m = random_model(seed);
+        let nt = m.num_states() - 2;
+        let target: Vec<bool> = (0..nt + 2).map(|s| s == nt).collect();
+        let mut p = LpProblem::new(&m, CostId::new(0));
+        p.reach.push(ReachBound { name: "t".into(), target: &target, min_probability: 0.0 });
+        let index = crate::index::LpIndex::new(&m, None);
+        let solve = |w: (f64, f64, f64)| {
+            let mut pricer = crate::pricing::Pricer::new(&p, &index, 1_000_000);
+            pricer.price(&[w.0, w.1], &[w.2], 1e-15);
+            pricer
+        };
+        let (first, second) = (solve(w1), solve(w2));
+        let (ssp, old) = (&first.ssp, first.warm.as_ref().expect("positive costs keep the values"));
+        let new = &second.warm.as_ref().unwrap().v;
+        let mut v = vec![0.0; ssp.slots()];
+        first.set_terminal(&[w2.2], &mut v);
+        crate::pricing::warm_start(ssp, old, &ssp.combined_cost(&[w2.0, w2.1]), &mut v, f64::INFINITY);
+        for i in 0..ssp.n {
+            let scale = new[i].abs().max(1.0);
+            prop_assert!(v[i] >= new[i] - 1e-9 * scale, "slot {i}: start {} below the fixed point {} ({w1:?} -> {w2:?})", v[i], new[i]);
+        }
+    }
+}
