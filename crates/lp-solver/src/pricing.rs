@@ -128,8 +128,8 @@ pub(crate) fn warm_start(ssp: &Ssp, w: &WarmValues, cc: &[f64], v: &mut [f64], t
     let old = ssp.combined_cost(&w.cost_w);
     let r = cc.iter().zip(&old).map(|(a, b)| a / b).fold(1.0f64, f64::max);
     let up = (n..n + ssp.goals.len()).map(|g| v[g] - w.v[g]).fold(0.0f64, f64::max);
-    for i in 0..n {
-        v[i] = (w.v[i] + (r - 1.0) * (w.v[i] - w.low) + up).min(top);
+    for (x, &old) in v[..n].iter_mut().zip(&w.v) {
+        *x = (old + (r - 1.0) * (old - w.low) + up).min(top);
     }
 }
 
