@@ -287,6 +287,8 @@ impl<'a> Ctx<'a> {
         };
         let mut best_lb = f64::NEG_INFINITY;
         let mut vi_tol = 1e-6;
+        // Divides the pricing tolerance after every iteration whose certified bound did not improve (below).
+        let mut shrink = 1.0f64;
         let mut tightened = false;
         let mut out = CgOutcome {
             master: None,
@@ -357,6 +359,13 @@ impl<'a> Ctx<'a> {
             let lb = priced.certified + constant;
             if lb > best_lb {
                 out.certified_price = Some(price);
+            } else {
+                // The certificate's looseness is about the pricing tolerance times the expected number of steps
+                // (`Ssp::dual_feasible_value`); with `vi_tol` proportional to the gap alone, on long paths
+                // (2,800 steps at 1000 x 1000 cells) the gap then holds itself up: every pricing policy is new,
+                // none improves the master, and the bound stays where it is. A bound that did not improve asks for
+                // a finer pricing solve.
+                shrink *= 1e-2;
             }
             best_lb = best_lb.max(lb);
             out.lower_bound = best_lb;
@@ -397,7 +406,7 @@ impl<'a> Ctx<'a> {
                 break;
             }
             if !tightened {
-                vi_tol = (rel * 1e-3).clamp(1e-13, 1e-6);
+                vi_tol = (rel * 1e-3 * shrink).clamp(1e-13, 1e-6);
             }
             match self.column(priced.pick) {
                 Some(c) => columns.push(c),
