@@ -151,3 +151,28 @@ fn exact_pruning_regression_diverging_interior_point() {
     }
     assert!(best[0] < 0.18351892975122572 && close(best[0], best[1], 1e-6), "{best:?}");
 }
+
+/// Seed 95339484815574050 of `two_specs_pruned_equals_unpruned` (found in a release run): unpruned, the LP's
+/// interior point left 2.6e-9 of occupation on a sink with no way to a goal (product state 5, a self-loop), and
+/// a residue choice of a reached state led there, so the extracted policy was improper and its evaluation failed.
+/// The policy extraction now drops such choices; both modes give the same optimum, 3.4545657 (the pruned LP's).
+#[test]
+fn two_specs_regression_residue_into_a_sink() {
+    let m = random_model(95339484815574050);
+    assert!(absorbing(&m));
+    let specs = [("paper", SpecForm::Language(PAPER.into()), 0.0), ("b", SpecForm::Regex(".*B.*".into()), 0.0)];
+    let mut objectives = Vec::new();
+    for mode in [PruneMode::Exact, PruneMode::None] {
+        let r = planner::plan(&experiment(&m, &specs, CostId::new(0), &[], mode)).unwrap();
+        assert_eq!(r.solution.status, LpStatus::Optimal, "{mode:?}");
+        let e = r.evaluation.as_ref().expect("an optimal plan is evaluated");
+        assert!(
+            close(e.costs[0], r.solution.objective, 1e-6),
+            "{mode:?}: exact {} vs lp {}",
+            e.costs[0],
+            r.solution.objective
+        );
+        objectives.push(r.solution.objective);
+    }
+    assert!(close(objectives[0], objectives[1], 1e-6) && close(objectives[0], 3.4545657, 1e-6), "{objectives:?}");
+}

@@ -194,7 +194,72 @@ fn extract_policy(
     // The LP's choices are used on every state the LP's policy reaches from the initial states; the states it
     // never reaches (their occupation is interior-point residue, whatever its size) take the fallback, so
     // that a robot pushed off the planned states still heads for the goal.
-    let mut reached = vec![false; n];
+    //
+    // Every state the policy reaches must keep a way to a goal, or the policy is improper. The interior point's
+    // residue can break that in two ways, repaired here in turn until it holds:
+    // - a zero-cost cycle carries any circulation at the same objective: where it dwarfs the flow through,
+    //   the entry threshold drops the exits, so a stuck state takes every choice of positive occupation (whose
+    //   occupation measure is the LP's, circulation included);
+    // - at a state of tiny occupation a residue choice can lead into states with no way to a goal (a sink the
+    //   exact LP gives no flow): such a choice is dropped where the state has another one.
+    // What is still stuck takes the fallback.
+    let mut reached = reached_under(model, &lists);
+    let mut widened = vec![false; n];
+    for _ in 0..n {
+        let good = reaches_goal(model, &lists, &reached);
+        let mut changed = false;
+        for s in 0..n {
+            if !reached[s] || lists[s].is_empty() {
+                continue;
+            }
+            let ok = |c: ChoiceId| {
+                let (ts, ps) = model.successors(c);
+                ts.iter().zip(ps).all(|(&t, &p)| p <= 0.0 || good[t as usize])
+            };
+            if good[s] {
+                if lists[s].iter().any(|&(c, _)| !ok(c)) && lists[s].iter().any(|&(c, _)| ok(c)) {
+                    lists[s].retain(|&(c, _)| ok(c));
+                    changed = true;
+                }
+            } else if !widened[s] {
+                widened[s] = true;
+                let all: Vec<(ChoiceId, f64)> = model
+                    .choice_range(StateId::new(s))
+                    .filter(|&c| index.choice_var[c] != NONE)
+                    .map(|c| (ChoiceId::new(c), x[index.choice_var[c] as usize]))
+                    .filter(|&(_, r)| r > 0.0)
+                    .collect();
+                if all.len() > lists[s].len() {
+                    lists[s] = all;
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+        reached = reached_under(model, &lists);
+    }
+    let good = reaches_goal(model, &lists, &reached);
+    for s in (0..n).filter(|&s| reached[s] && !good[s]) {
+        lists[s].clear();
+    }
+    let mut fallback_mask = vec![false; n];
+    for (s, list) in lists.iter_mut().enumerate() {
+        let sid = StateId::new(s);
+        if model.is_goal(sid) || (reached[s] && !list.is_empty()) {
+            continue;
+        }
+        list.clear();
+        list.extend(fallback.entries(sid));
+        fallback_mask[s] = true;
+    }
+    Ok((Policy::from_lists(model, &lists)?, fallback_mask))
+}
+
+/// The states reached from the initial states through the choices of `lists`.
+fn reached_under(model: &Lcmdp, lists: &[Vec<(ChoiceId, f64)>]) -> Vec<bool> {
+    let mut reached = vec![false; model.num_states()];
     let mut stack: Vec<usize> = model.initial().iter().map(|(s, _)| s.as_usize()).collect();
     for &s in &stack {
         reached[s] = true;
@@ -210,17 +275,47 @@ fn extract_policy(
             }
         }
     }
-    let mut fallback_mask = vec![false; n];
-    for (s, list) in lists.iter_mut().enumerate() {
-        let sid = StateId::new(s);
-        if model.is_goal(sid) || (reached[s] && !list.is_empty()) {
-            continue;
+    reached
+}
+
+/// Which states reach a goal state through the choices of `lists` of `reached` states (goal states do).
+fn reaches_goal(model: &Lcmdp, lists: &[Vec<(ChoiceId, f64)>], reached: &[bool]) -> Vec<bool> {
+    let n = model.num_states();
+    // Predecessors along the policy's edges, CSR by target.
+    let mut ptr = vec![0usize; n + 1];
+    let edges = |f: &mut dyn FnMut(usize, usize)| {
+        for s in (0..n).filter(|&s| reached[s]) {
+            for &(c, _) in &lists[s] {
+                let (ts, ps) = model.successors(c);
+                for (&t, &p) in ts.iter().zip(ps) {
+                    if p > 0.0 {
+                        f(s, t as usize);
+                    }
+                }
+            }
         }
-        list.clear();
-        list.extend(fallback.entries(sid));
-        fallback_mask[s] = true;
+    };
+    edges(&mut |_, t| ptr[t + 1] += 1);
+    for i in 0..n {
+        ptr[i + 1] += ptr[i];
     }
-    Ok((Policy::from_lists(model, &lists)?, fallback_mask))
+    let mut fill = ptr.clone();
+    let mut pred = vec![0usize; ptr[n]];
+    edges(&mut |s, t| {
+        pred[fill[t]] = s;
+        fill[t] += 1;
+    });
+    let mut good: Vec<bool> = (0..n).map(|s| model.is_goal(StateId::new(s))).collect();
+    let mut stack: Vec<usize> = (0..n).filter(|&s| good[s]).collect();
+    while let Some(t) = stack.pop() {
+        for &s in &pred[ptr[t]..ptr[t + 1]] {
+            if !good[s] {
+                good[s] = true;
+                stack.push(s);
+            }
+        }
+    }
+    good
 }
 
 /// Explains an infeasible LP by auxiliary solves: the flow alone, each cost's minimum, each reach probability's
