@@ -62,10 +62,14 @@ proptest! {
             prop_assert!(close(pruned.solution.objective, full.solution.objective, 1e-6),
                 "pruned {} vs unpruned {}\n{}", pruned.solution.objective, full.solution.objective, describe(seed, &m));
             let e = pruned.evaluation.as_ref().unwrap();
-            for k in 0..2 {
-                prop_assert!(close(e.costs[k], pruned.solution.costs[k], 1e-6),
-                    "cost {k}: exact {} vs lp {}\n{}", e.costs[k], pruned.solution.costs[k], describe(seed, &m));
-            }
+            prop_assert!(close(e.costs[0], pruned.solution.costs[0], 1e-6),
+                "objective: exact {} vs lp {}\n{}", e.costs[0], pruned.solution.costs[0], describe(seed, &m));
+            // The length is the LP's unless a cycle of zero risk carries a circulation in the LP's optimum (any
+            // amount costs the objective nothing; seed 15217661074574074939: LP 3.8319, policy 1.2868, bound
+            // 5.1): the policy drops it, so its length is below the LP's and within the bound.
+            let (el, ll) = (e.costs[1], pruned.solution.costs[1]);
+            prop_assert!(close(el, ll, 1e-6) || (el < ll && el <= bound * (1.0 + 1e-6)),
+                "length: exact {el} vs lp {ll} (bound {bound})\n{}", describe(seed, &m));
             prop_assert!(close(e.reach_probabilities[0], pruned.solution.reach_probabilities[0], 1e-6),
                 "spec: exact {} vs lp {}\n{}", e.reach_probabilities[0], pruned.solution.reach_probabilities[0], describe(seed, &m));
         }
