@@ -5,7 +5,7 @@
 
 use crate::index::LpIndex;
 use crate::ssp::Ssp;
-use crate::{LpProblem, LpSettings};
+use crate::{LpProblem, LpSettings, PlanValues};
 
 /// The SSP of a problem with its reach targets, and the state of the pricing solves (warm start, work done).
 pub(crate) struct Pricer {
@@ -18,6 +18,8 @@ pub(crate) struct Pricer {
     pub(crate) sweeps: usize,
     /// The most sweeps of one value iteration.
     pub(crate) max_sweeps: usize,
+    /// The occupation measure of the last column (the next column's starting point).
+    pub(crate) last_occupation: Option<Vec<f64>>,
 }
 
 /// The values of a pricing solve with every cost positive, and what they were computed for.
@@ -54,7 +56,32 @@ impl Pricer {
     pub(crate) fn new(problem: &LpProblem<'_>, index: &LpIndex, max_sweeps: usize) -> Pricer {
         let ssp = Ssp::new(problem.model, index);
         let acc = problem.reach.iter().map(|r| ssp.goals.iter().map(|&g| r.target[g as usize]).collect()).collect();
-        Pricer { ssp, acc, warm: None, sweeps: 0, max_sweeps }
+        Pricer { ssp, acc, warm: None, sweeps: 0, max_sweeps, last_occupation: None }
+    }
+
+    /// Renumbers the transient slots (see [`Ssp::permuted`]: new slot `k` is old slot `order[k]`), with the
+    /// warm-start values and the last occupation measure.
+    pub(crate) fn renumber(&mut self, order: &[u32]) {
+        let (ssp, _) = self.ssp.permuted(order);
+        self.ssp = ssp;
+        if let Some(w) = self.warm.as_mut() {
+            w.renumber(order);
+        }
+        if let Some(x) = self.last_occupation.as_mut() {
+            *x = order.iter().map(|&i| x[i as usize]).collect();
+        }
+    }
+
+    /// The expected costs and reach probabilities of the deterministic policy `pick` (local choices) from its
+    /// occupation measure `x`.
+    pub(crate) fn plan_values(&self, pick: &[u32], x: &[f64]) -> PlanValues {
+        let values = self.ssp.values(pick, x);
+        let reach_probabilities = self
+            .acc
+            .iter()
+            .map(|a| a.iter().zip(&values.goal_mass).filter(|(t, _)| **t).map(|(_, m)| m).sum())
+            .collect();
+        PlanValues { costs: values.costs, reach_probabilities }
     }
 
     /// Sets the goal slots of `v` to their terminal values at the reach weights: minus the weights of the reach
@@ -86,6 +113,7 @@ impl Pricer {
             v[..n].iter_mut().for_each(|x| *x = low);
         } else {
             let max_cost = cc.iter().copied().fold(0.0f64, f64::max);
+
             let top = high + max_cost * 10.0 * (n as f64).max(1.0);
             match &warm {
                 Some(w) => warm_start(&self.ssp, w, &cc, &mut v, top),

@@ -75,6 +75,10 @@ pub struct LpSolution {
     /// centre of the optimal face, not a vertex, so it is not a small mixture of deterministic policies) and
     /// for non-optimal outcomes.
     pub plans: Vec<(f64, Policy)>,
+    /// One per plan of [`LpSolution::plans`], in order: its expected costs and reach probabilities, from its
+    /// occupation measure (Gauss-Seidel until no sweep changes a visit count by more than 1e-13 of the largest;
+    /// an estimate without an error bound, where `sim::evaluate` of the plan gives one).
+    pub plan_values: Vec<PlanValues>,
     /// Transient states whose action came from the fallback ([`Policy::toward_goal`]): unvisited states and
     /// states not in the LP.
     pub fallback_states: usize,
@@ -127,8 +131,18 @@ impl LpSolution {
         let model = problem.model;
         let nk = model.cost_names().len();
         let (nb, nr) = (problem.bounds.len(), problem.reach.len());
-        let Outcome { status, estimate, occupation, policy, plans, lower_bound, diagnosis, stats, solve_seconds } =
-            outcome;
+        let Outcome {
+            status,
+            estimate,
+            occupation,
+            policy,
+            plans,
+            plan_values,
+            lower_bound,
+            diagnosis,
+            stats,
+            solve_seconds,
+        } = outcome;
         let estimate = estimate.unwrap_or_else(|| Estimate {
             costs: vec![f64::NAN; nk],
             reach_probabilities: vec![f64::NAN; nr],
@@ -159,6 +173,7 @@ impl LpSolution {
             occupation: occupation.unwrap_or_else(|| vec![0.0; model.num_choices()]),
             policy,
             plans,
+            plan_values,
             fallback_states,
             fallback,
             num_variables: index.num_vars(),
@@ -169,6 +184,15 @@ impl LpSolution {
             stats,
         }
     }
+}
+
+/// The expected costs and reach probabilities of one deterministic plan of a mixture.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanValues {
+    /// `E[sum C_k]` for every cost of the model.
+    pub costs: Vec<f64>,
+    /// One per [`crate::ReachBound`].
+    pub reach_probabilities: Vec<f64>,
 }
 
 /// A method's numbers for the answer (or for its last iterate).
@@ -194,6 +218,8 @@ pub(crate) struct Outcome {
     pub(crate) policy: Option<(Policy, Vec<bool>)>,
     /// The decomposition's deterministic plans with their weights.
     pub(crate) plans: Vec<(f64, Policy)>,
+    /// Their values.
+    pub(crate) plan_values: Vec<PlanValues>,
     /// The certified lower bound (NaN if none).
     pub(crate) lower_bound: f64,
     pub(crate) diagnosis: Option<Diagnosis>,
@@ -210,6 +236,7 @@ impl Outcome {
             occupation: None,
             policy: None,
             plans: Vec::new(),
+            plan_values: Vec::new(),
             lower_bound: f64::NAN,
             diagnosis: None,
             stats,

@@ -41,15 +41,78 @@ struct PolicySystem {
 }
 
 impl PolicySystem {
-    /// One Gauss-Seidel sweep in place, in increasing slot order.
-    fn sweep(&self, x: &mut [f64]) {
-        for i in 0..self.rhs.len() {
+    /// `k` Gauss-Seidel sweeps in place, in increasing slot order. From [`PARALLEL_SLOTS`] slots on, the two
+    /// halves are swept at once on two threads, each reading the other's values from the start of the sweep
+    /// (as [`Ssp::value_iteration`] does).
+    fn sweeps(&self, x: &mut [f64], k: usize) {
+        let n = self.rhs.len();
+        if n < PARALLEL_SLOTS {
+            for _ in 0..k {
+                self.sweep_block(0..n, x, &[]);
+            }
+            return;
+        }
+        let mid = n / 2;
+        let mut prev = x.to_vec();
+        for _ in 0..k {
+            prev.copy_from_slice(x);
+            let (lo, hi) = x.split_at_mut(mid);
+            let prev = &prev;
+            rayon::join(|| self.sweep_block(0..mid, lo, prev), || self.sweep_block(mid..n, hi, prev));
+        }
+    }
+
+    /// One Gauss-Seidel pass over the rows `range`, updating `own` (the unknowns `range`) in place and reading
+    /// every other unknown from `prev`.
+    fn sweep_block(&self, range: Range<usize>, own: &mut [f64], prev: &[f64]) {
+        let offset = range.start;
+        let len = own.len();
+        for i in range {
             let mut acc = self.rhs[i];
             for e in self.ptr[i] as usize..self.ptr[i + 1] as usize {
-                acc += self.val[e] * x[self.col[e] as usize];
+                let t = self.col[e] as usize;
+                let x = if t.wrapping_sub(offset) < len { own[t - offset] } else { prev[t] };
+                acc += self.val[e] * x;
             }
-            x[i] = acc;
+            own[i - offset] = acc;
         }
+    }
+}
+
+/// A deterministic policy's occupation equations `x_i = stay_i (beta_i + sum_k prob_k x_{from_k})` for `k` in
+/// `ptr[i]..ptr[i + 1]` (incoming transitions, self-loops solved out).
+struct Inflow<'a> {
+    ptr: Vec<u32>,
+    from: Vec<u32>,
+    prob: Vec<f64>,
+    stay: Vec<f64>,
+    beta: &'a [f64],
+}
+
+impl Inflow<'_> {
+    /// One Gauss-Seidel pass over the unknowns `range` in decreasing order, updating `own` (the unknowns
+    /// `range`) in place and reading every other unknown from `prev`. Returns the largest change and the largest
+    /// value (at least 1); a change that is not finite means the policy is not proper.
+    fn sweep_block(&self, range: Range<usize>, own: &mut [f64], prev: &[f64]) -> (f64, f64) {
+        let (mut change, mut scale) = (0.0f64, 1.0f64);
+        let offset = range.start;
+        let len = own.len();
+        for i in range.rev() {
+            let mut inflow = self.beta[i];
+            for k in self.ptr[i] as usize..self.ptr[i + 1] as usize {
+                let t = self.from[k] as usize;
+                let x = if t.wrapping_sub(offset) < len { own[t - offset] } else { prev[t] };
+                inflow += self.prob[k] * x;
+            }
+            let xi = inflow * self.stay[i];
+            if !xi.is_finite() {
+                return (f64::INFINITY, scale);
+            }
+            change = change.max((xi - own[i - offset]).abs());
+            scale = scale.max(xi);
+            own[i - offset] = xi;
+        }
+        (change, scale)
     }
 }
 
@@ -262,7 +325,7 @@ impl Ssp {
     }
 
     /// Gauss-Seidel value iteration for `v = min_c (cc + P v)` on the transient slots (terminal slots of `v` are
-    /// fixed by the caller), closest-to-terminal first. Stops when a sweep changes no value by more than
+    /// fixed by the caller), in slot order and backward in turn. Stops when a sweep changes no value by more than
     /// `tol * max(1, max |v|)`; returns the number of sweeps, or `None` if `max_sweeps` passed first.
     ///
     /// Started below the fixed point (for example at `min terminal` with `cc >= 0`) every sweep stays below it
@@ -271,7 +334,7 @@ impl Ssp {
     /// iteration from below climb to the optimum over proper policies instead of stalling in a cycle.
     ///
     /// With every cost positive each Bellman sweep is followed by [`POLICY_SWEEPS`] sweeps of its greedy policy
-    /// alone (modified policy iteration); the count returned includes them.
+    /// alone (modified policy iteration, always in slot order); the count returned includes them.
     pub(crate) fn value_iteration(
         &self,
         cc: &[f64],
@@ -293,20 +356,26 @@ impl Ssp {
         // Policy sweeps only with every cost positive: started below the fixed point (zero-cost choices, see
         // above) they could overshoot it, and the caller then relies on the iterate being dual feasible.
         let policy_sweeps = if Self::positive_costs(cc) { POLICY_SWEEPS } else { 0 };
+        let mut bellman = 0usize;
         while sweeps < max_sweeps {
             sweeps += 1;
+            // Every other Bellman sweep runs backward: a better route that the slot order does not follow then
+            // spreads along it in one sweep too, not one state per sweep. On the paper terrain in one run:
+            // 300 x 300 5,306 -> 4,355 sweeps, 100 x 100 2,415 -> 1,874 (policy sweeps backward too: 5,501).
+            let backward = bellman % 2 == 1;
+            bellman += 1;
             let (change, scale) = if mid < n {
                 prev.copy_from_slice(v);
                 let (lo, hi) = v.split_at_mut(mid);
                 let (plo, phi) = pick.split_at_mut(mid);
                 let prev = &prev;
                 let (a, b) = rayon::join(
-                    || self.vi_block(cc, 0..mid, lo, plo, 0, prev),
-                    || self.vi_block(cc, mid..n, hi, phi, mid, prev),
+                    || self.vi_block(cc, 0..mid, lo, plo, prev, backward),
+                    || self.vi_block(cc, mid..n, hi, phi, prev, backward),
                 );
                 (a.0.max(b.0), a.1.max(b.1))
             } else {
-                self.vi_block(cc, 0..n, v, &mut pick, 0, &[])
+                self.vi_block(cc, 0..n, v, &mut pick, &[], backward)
             };
             if change <= tol * scale {
                 return Some(sweeps);
@@ -331,9 +400,7 @@ impl Ssp {
             let sys = self.policy_system(cc, v, &pick);
             let k = policy_sweeps.min(max_sweeps - sweeps);
             let mut x = v[..n].to_vec();
-            for _ in 0..k {
-                sys.sweep(&mut x);
-            }
+            sys.sweeps(&mut x, k);
             sweeps += k;
             if x.iter().all(|v| v.is_finite()) {
                 v[..n].copy_from_slice(&x);
@@ -370,21 +437,22 @@ impl Ssp {
         PolicySystem { ptr, col, val, rhs }
     }
 
-    /// One Gauss-Seidel pass of value iteration over the transient slots `range`, updating `own` (the values of
-    /// slots `offset..offset + own.len()`) in place and reading every other slot from `prev` (the values at the
-    /// start of the sweep). Returns the largest change and the largest magnitude (at least 1).
+    /// One Gauss-Seidel pass of value iteration over the transient slots `range` (in decreasing order if
+    /// `backward`), updating `own` (the values of those slots) in place and reading every other slot from `prev`
+    /// (the values at the start of the sweep). Returns the largest change and the largest magnitude (at least 1).
     fn vi_block(
         &self,
         cc: &[f64],
         range: Range<usize>,
         own: &mut [f64],
         pick: &mut [u32],
-        offset: usize,
         prev: &[f64],
+        backward: bool,
     ) -> (f64, f64) {
+        let offset = range.start;
         let (mut change, mut scale) = (0.0f64, 1.0f64);
         let len = own.len();
-        for i in range {
+        let mut row = |i: usize| {
             let mut best = f64::INFINITY;
             let mut bc = NONE;
             for c in self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize {
@@ -409,6 +477,11 @@ impl Ssp {
             change = change.max((best - *slot).abs());
             scale = scale.max(best.abs());
             *slot = best;
+        };
+        if backward {
+            range.rev().for_each(&mut row);
+        } else {
+            range.for_each(&mut row);
         }
         (change, scale)
     }
@@ -483,6 +556,89 @@ impl Ssp {
                 range.clone().find(|&c| self.ch_model[c] == mc).unwrap_or(range.start) as u32
             })
             .collect()
+    }
+
+    /// The transient slots in the order of a Dijkstra-like estimate of the values for the costs `cc` (terminal
+    /// values 0), closest first: a slot is settled at the smallest key over its choices, where a choice's key
+    /// is `(cc + sum p D) / sum p` over its transitions into terminals and settled slots (the unsettled part of
+    /// its row is taken to behave like the settled part). On a grid with slips this follows the optimal routes
+    /// much more closely than the hop distance of [`Ssp::new`]: value iteration in this order spreads an
+    /// improvement along a route in one sweep. Every slot has a choice with a transition to an earlier slot or
+    /// a terminal, as in the hop order. `O(transitions log transitions)`; ties by slot.
+    pub(crate) fn estimate_order(&self, cc: &[f64]) -> Vec<u32> {
+        use std::cmp::Reverse;
+        use std::collections::BinaryHeap;
+        /// A key ordered by `total_cmp`.
+        #[derive(PartialEq)]
+        struct Key(f64);
+        impl Eq for Key {}
+        impl PartialOrd for Key {
+            fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+                Some(self.cmp(o))
+            }
+        }
+        impl Ord for Key {
+            fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+                self.0.total_cmp(&o.0)
+            }
+        }
+        let n = self.n;
+        let nc = self.num_choices();
+        let mut mass = vec![0.0f64; nc];
+        let mut acc = vec![0.0f64; nc];
+        let mut best = vec![f64::INFINITY; n];
+        let mut settled = vec![false; n];
+        let mut stamp = vec![NONE; nc];
+        let mut heap: BinaryHeap<Reverse<(Key, u32)>> = BinaryHeap::new();
+        let key = |c: usize, mass: &[f64], acc: &[f64]| (cc[c] + acc[c]) / mass[c];
+        for c in 0..nc {
+            for e in self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize {
+                if self.tr_to[e] as usize >= n {
+                    mass[c] += self.tr_p[e];
+                }
+            }
+            if mass[c] > 0.0 && self.self_p[c] < PURE_LOOP {
+                let i = self.ch_state[c] as usize;
+                let k = key(c, &mass, &acc);
+                if k < best[i] {
+                    best[i] = k;
+                    heap.push(Reverse((Key(k), i as u32)));
+                }
+            }
+        }
+        let mut order = Vec::with_capacity(n);
+        while let Some(Reverse((Key(d), s))) = heap.pop() {
+            let s = s as usize;
+            if settled[s] || d > best[s] {
+                continue;
+            }
+            settled[s] = true;
+            order.push(s as u32);
+            for &c in &self.rev_choice[self.rev_ptr[s] as usize..self.rev_ptr[s + 1] as usize] {
+                let c = c as usize;
+                let i = self.ch_state[c] as usize;
+                if settled[i] || stamp[c] == s as u32 {
+                    continue;
+                }
+                stamp[c] = s as u32;
+                for e in self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize {
+                    if self.tr_to[e] as usize == s {
+                        mass[c] += self.tr_p[e];
+                        acc[c] += self.tr_p[e] * d;
+                    }
+                }
+                if self.self_p[c] < PURE_LOOP {
+                    let k = key(c, &mass, &acc);
+                    if k < best[i] {
+                        best[i] = k;
+                        heap.push(Reverse((Key(k), i as u32)));
+                    }
+                }
+            }
+        }
+        // Every transient slot reaches a terminal, so every slot is settled; keep any other in slot order.
+        order.extend((0..n as u32).filter(|&i| !settled[i as usize]));
+        order
     }
 
     /// The transient slots sorted by increasing `v` (ties by slot, so the order is deterministic): the direction
@@ -968,6 +1124,17 @@ impl Ssp {
     /// the flow). Stops when a sweep changes no value by more than
     /// `tol * max(1, max x)`; `None` if `max_sweeps` passed first (an improper policy never converges).
     pub(crate) fn occupation(&self, pick: &[u32], tol: f64, max_sweeps: usize) -> Option<(Vec<f64>, usize)> {
+        self.occupation_from(pick, tol, max_sweeps, None)
+    }
+
+    /// [`Ssp::occupation`] started from `start` (the occupation of another policy) instead of 0.
+    pub(crate) fn occupation_from(
+        &self,
+        pick: &[u32],
+        tol: f64,
+        max_sweeps: usize,
+        start: Option<&[f64]>,
+    ) -> Option<(Vec<f64>, usize)> {
         let n = self.n;
         // Incoming transitions of P_pi, CSR over transient slots.
         let mut ptr = vec![0u32; n + 1];
@@ -996,29 +1163,37 @@ impl Ssp {
                 }
             }
         }
-        let mut x = vec![0.0f64; n];
+        // The self-loops solved out: x_i = (beta_i + inflow) * stay_i.
+        let mut stay = Vec::with_capacity(n);
+        for &c in pick {
+            let sp = self.self_p[c as usize];
+            if sp >= PURE_LOOP {
+                return None;
+            }
+            stay.push(1.0 / (1.0 - sp));
+        }
+        let sys = Inflow { ptr, from, prob, stay, beta: &self.beta };
+        let mut x = start.map_or_else(|| vec![0.0f64; n], <[f64]>::to_vec);
+        // Large problems sweep two halves at once (see [`PARALLEL_SLOTS`]), each reading the other's values
+        // from the start of the sweep.
+        let mid = if n >= PARALLEL_SLOTS { n / 2 } else { 0 };
+        let mut prev = if mid > 0 { vec![0.0f64; n] } else { Vec::new() };
         for sweep in 1..=max_sweeps {
-            let (mut change, mut scale) = (0.0f64, 1.0f64);
             // Decreasing slot order: slots are numbered by increasing value, the flow runs the other way. (A
             // sweep in the policy's own flow order is robust to ties but reads memory at random: on the 300 x 300
             // terrain it made the whole solve 3.5x slower. GMRES on this sweep, restarted every 20 or 60
             // vectors, needed more sweeps than the sweep alone at 300 x 300.)
-            for i in (0..n).rev() {
-                let mut inflow = self.beta[i];
-                for k in ptr[i] as usize..ptr[i + 1] as usize {
-                    inflow += prob[k] * x[from[k] as usize];
-                }
-                let sp = self.self_p[pick[i] as usize];
-                if sp >= PURE_LOOP {
-                    return None;
-                }
-                let xi = inflow / (1.0 - sp);
-                if !xi.is_finite() {
-                    return None;
-                }
-                change = change.max((xi - x[i]).abs());
-                scale = scale.max(xi);
-                x[i] = xi;
+            let (change, scale) = if mid > 0 {
+                prev.copy_from_slice(&x);
+                let (lo, hi) = x.split_at_mut(mid);
+                let prev = &prev;
+                let (a, b) = rayon::join(|| sys.sweep_block(0..mid, lo, prev), || sys.sweep_block(mid..n, hi, prev));
+                (a.0.max(b.0), a.1.max(b.1))
+            } else {
+                sys.sweep_block(0..n, &mut x, &[])
+            };
+            if !change.is_finite() {
+                return None;
             }
             if change <= tol * scale {
                 return Some((x, sweep));

@@ -19,13 +19,23 @@ fn the_decomposition_is_a_half_and_half_mixture_of_two_plans() {
     let sol = solve(&problem, &LpSettings { method: Method::Decomposition, ..LpSettings::default() }).unwrap();
     assert_eq!(sol.status, LpStatus::Optimal);
     assert!((sol.objective - 1.0).abs() < 1e-9);
+    assert_eq!(sol.plan_values.len(), sol.plans.len());
     let mut plans: Vec<(f64, String)> = sol
         .plans
         .iter()
-        .map(|(w, p)| {
+        .zip(&sol.plan_values)
+        .map(|((w, p), values)| {
             let (choices, probs) = p.distribution(s(0));
             assert_eq!((choices.len(), probs), (1, &[1.0][..]), "a plan is deterministic");
-            (*w, model.action_name(choices[0]).to_string())
+            let name = model.action_name(choices[0]).to_string();
+            // The solver's values of each plan: (risk, length) = (0, 4) for always-safe and (2, 2) for
+            // always-fast (module doc); both reach the goal surely.
+            let expected = if name == "safe" { [0.0, 4.0] } else { [2.0, 2.0] };
+            for (k, (&got, want)) in values.costs.iter().zip(expected).enumerate() {
+                assert!((got - want).abs() < 1e-9, "{name}: cost {k}: {got}, expected {want}");
+            }
+            assert!(values.reach_probabilities.is_empty());
+            (*w, name)
         })
         .collect();
     plans.sort_by(|a, b| a.1.cmp(&b.1));
@@ -34,5 +44,5 @@ fn the_decomposition_is_a_half_and_half_mixture_of_two_plans() {
     assert!((plans[0].0 - 0.5).abs() < 1e-9 && (plans[1].0 - 0.5).abs() < 1e-9, "{plans:?}");
     // The LP method has no such mixture.
     let lp = solve(&problem, &LpSettings::default()).unwrap();
-    assert!(lp.plans.is_empty());
+    assert!(lp.plans.is_empty() && lp.plan_values.is_empty());
 }

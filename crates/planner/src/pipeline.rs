@@ -96,8 +96,6 @@ pub struct Plan {
     pub evaluation: Option<Evaluation>,
     /// What proves the answer right (with the evaluation).
     pub certificate: Option<Certificate>,
-    /// The exact evaluation of each deterministic plan of `solution.plans` (the decomposition's mixture).
-    pub plan_evaluations: Vec<Evaluation>,
     /// The Monte Carlo simulation on the original model (with a policy and `simulation.trajectories > 0`).
     pub simulation: Option<SimResult>,
     /// Seconds per stage.
@@ -178,13 +176,11 @@ impl<'a> Pipeline<'a> {
         };
         drop(problem);
         let (mut evaluation, mut certificate, mut simulation) = (None, None, None);
-        let mut plan_evaluations = Vec::new();
         if let Some(policy) = solution.policy.as_ref().filter(|_| solution.status == LpStatus::Optimal) {
-            let mut policies = vec![policy];
-            policies.extend(solution.plans.iter().map(|(_, plan)| plan));
-            let mut all = self.evaluate_all(&product, &policies)?.into_iter();
-            let e = all.next().expect("one evaluation per policy");
-            plan_evaluations.extend(all);
+            // The plans of a mixture are not evaluated here: the solver's values of them come from their
+            // occupation measures (`LpSolution::plan_values`), and the report checks their mixture against this
+            // evaluation. At 1000 x 1000 cells evaluating the 6 plans too took 150 s instead of about 25 s.
+            let e = self.evaluate(&product, policy)?;
             certificate = Some(Certificate::new(&solution, &e, &model, self.exp));
             evaluation = Some(e);
             if self.exp.simulation.trajectories > 0 {
@@ -200,7 +196,6 @@ impl<'a> Pipeline<'a> {
             solution,
             evaluation,
             certificate,
-            plan_evaluations,
             simulation,
             timings: self.timings,
         })

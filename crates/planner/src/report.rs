@@ -42,8 +42,8 @@ pub struct Report {
     pub evaluation: Option<EvaluationReport>,
     /// The certificate; `null` when there is no evaluation.
     pub certificate: Option<CertificateReport>,
-    /// The decomposition's answer as a mixture of deterministic plans (plans.json), each evaluated exactly;
-    /// `null` for the LP method (its interior-point answer is not such a mixture) and without an optimal policy.
+    /// The decomposition's answer as a mixture of deterministic plans (plans.json), with the solver's values of
+    /// each plan, checked against the exact evaluation of the policy; `null` for the LP method (its interior-point answer is not such a mixture) and without an optimal policy.
     pub mixture: Option<MixtureReport>,
     /// The Monte Carlo simulation; `null` without an optimal policy or with `simulation.trajectories = 0`.
     pub simulation: Option<SimulationReport>,
@@ -314,7 +314,7 @@ pub struct ErrorBoundsReport {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MixtureReport {
-    /// Each plan: its weight and its exact evaluation.
+    /// Each plan: its weight and the solver's values of it.
     pub plans: Vec<PlanReport>,
     /// The weighted sums of the plans' values: the mixture's costs.
     pub costs: BTreeMap<String, f64>,
@@ -331,9 +331,10 @@ pub struct MixtureReport {
 pub struct PlanReport {
     /// Its probability of being drawn.
     pub weight: f64,
-    /// Per cost name: its expected total, evaluated exactly.
+    /// Per cost name: its expected total, from its occupation measure in the solver (no error bound; `lcmdp
+    /// replay` of `plans.json` evaluates the plans exactly).
     pub costs: BTreeMap<String, f64>,
-    /// Per spec name: its probability, evaluated exactly.
+    /// Per spec name: its probability, from the same occupation measure.
     pub specs: BTreeMap<String, SpecValue>,
 }
 
@@ -537,10 +538,11 @@ impl Plan {
             ModelSource::Given(_) => ("given", None),
         };
         let evaluation = self.evaluation.as_ref().map(|e| EvaluationReport::new(e, costs, &spec_names));
-        let mixture = self.evaluation.as_ref().filter(|_| !self.plan_evaluations.is_empty()).map(|e| {
+        let plan_values = &self.solution.plan_values;
+        let mixture = self.evaluation.as_ref().filter(|_| !plan_values.is_empty()).map(|e| {
             let weights: Vec<f64> = self.solution.plans.iter().map(|(w, _)| *w).collect();
-            let weighted = |f: &dyn Fn(&sim::Evaluation) -> f64| -> f64 {
-                weights.iter().zip(&self.plan_evaluations).map(|(w, p)| w * f(p)).sum()
+            let weighted = |f: &dyn Fn(&lp_solver::PlanValues) -> f64| -> f64 {
+                weights.iter().zip(plan_values).map(|(w, p)| w * f(p)).sum()
             };
             let mix_costs: Vec<f64> = (0..costs.len()).map(|k| weighted(&|p| p.costs[k])).collect();
             let mix_specs: Vec<f64> = (0..spec_names.len()).map(|j| weighted(&|p| p.reach_probabilities[j])).collect();
@@ -553,7 +555,7 @@ impl Plan {
             MixtureReport {
                 plans: weights
                     .iter()
-                    .zip(&self.plan_evaluations)
+                    .zip(plan_values)
                     .map(|(&weight, p)| PlanReport {
                         weight,
                         costs: keyed(costs, &p.costs, |&v| v),

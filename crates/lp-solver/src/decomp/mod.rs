@@ -26,7 +26,7 @@ use crate::index::LpIndex;
 use crate::pricing::{Priced, Pricer};
 use crate::solution::{Estimate, Outcome};
 use crate::ssp::Ssp;
-use crate::{Diagnosis, Error, LpProblem, LpSettings, LpSolution, LpStatus, MethodStats, Sense};
+use crate::{Diagnosis, Error, LpProblem, LpSettings, LpSolution, LpStatus, MethodStats, PlanValues, Sense};
 use master::{MasterSolution, Row, solve_master};
 
 /// Weights above this fraction of the largest are kept in the final mixture; the rest are interior-point
@@ -226,16 +226,20 @@ impl<'a> Ctx<'a> {
     /// faster than the value side).
     fn column(&mut self, pick: Vec<u32>) -> Option<Column> {
         let local = self.pricer.ssp.to_local(&pick);
-        let (x, sweeps) = self.pricer.ssp.occupation(&local, 1e-11, self.settings.max_sweeps)?;
+        // Started from the last column's occupation (the policies share most of their routes): on the 300 x 300
+        // paper terrain 1,256 -> 1,140 sweeps for the columns' occupations in one run.
+        let start = self.pricer.last_occupation.take();
+        let (x, sweeps) = self.pricer.ssp.occupation_from(&local, 1e-11, self.settings.max_sweeps, start.as_deref())?;
         self.pricer.sweeps += sweeps;
-        let values = self.pricer.ssp.values(&local, &x);
-        let reach = self
-            .pricer
-            .acc
-            .iter()
-            .map(|a| a.iter().zip(&values.goal_mass).filter(|(t, _)| **t).map(|(_, m)| m).sum())
-            .collect();
-        Some(Column { hash: pick_hash(&pick), pick, costs: values.costs, reach, used: self.clock })
+        let values = self.pricer.plan_values(&local, &x);
+        self.pricer.last_occupation = Some(x);
+        Some(Column {
+            hash: pick_hash(&pick),
+            pick,
+            costs: values.costs,
+            reach: values.reach_probabilities,
+            used: self.clock,
+        })
     }
 
     /// Whether `columns` already hold the policy `pick`.
@@ -590,17 +594,20 @@ fn generate_columns(session: &mut Session<'_>) -> Result<Outcome, Error> {
     let mut policy = None;
     let mut occupation = None;
     let mut plans = Vec::new();
+    let mut plan_values = Vec::new();
     if status.is_optimal() {
-        let (pi, occ, fallback) = mixture(ctx, columns, &support)?;
-        policy = Some((pi, fallback));
-        occupation = Some(occ);
+        let mix = mixture(ctx, columns, &support)?;
+        policy = Some((mix.policy, mix.fallback));
+        occupation = Some(mix.occupation);
         plans = plans_of(ctx, columns, &support)?;
+        plan_values = mix.plan_values;
     }
     let mut out = Outcome::new(status, stats(iterations, columns, ctx));
     out.estimate = Some(estimate);
     out.occupation = occupation;
     out.policy = policy;
     out.plans = plans;
+    out.plan_values = plan_values;
     out.lower_bound = p2.lower_bound;
     out.diagnosis = diagnosis;
     Ok(out)
@@ -635,19 +642,24 @@ fn seed(ctx: &mut Ctx<'_>, columns: &mut Vec<Column>, goal: &Goal) -> Result<See
         if !(1..=nb).contains(&i) {
             ctx.regularize(&mut cw, &rw, 1e-4);
         }
+        if i == 0 && fresh {
+            // The first seed runs in the order of an estimate of its values, not in the hop distance: on the
+            // 300 x 300 paper terrain in one run 545 -> 307 sweeps.
+            let cc = ctx.pricer.ssp.combined_cost(&cw);
+            if Ssp::positive_costs(&cc) {
+                let order = ctx.pricer.ssp.estimate_order(&cc);
+                ctx.pricer.renumber(&order);
+            }
+        }
         let priced = ctx.price(&cw, &rw, 1e-10);
         if i == 0 {
             reward = 10.0 * priced.certified.abs().max(1.0);
             // Store the states in the order of the objective's values (how good policies flow): every later
             // sweep then reads memory in sequence and carries information along whole routes.
             if fresh && !priced.values.is_empty() {
-                let order = ctx.pricer.ssp.value_order(&priced.values);
-                let (ssp, _) = ctx.pricer.ssp.permuted(&order);
-                ctx.pricer.ssp = ssp;
                 // The next seed starts from these values, in the new slot order.
-                if let Some(w) = ctx.pricer.warm.as_mut() {
-                    w.renumber(&order);
-                }
+                let order = ctx.pricer.ssp.value_order(&priced.values);
+                ctx.pricer.renumber(&order);
             }
         }
         if (1..=nb).contains(&i) {
@@ -854,27 +866,45 @@ fn plans_of(ctx: &Ctx<'_>, columns: &[Column], support: &[(usize, f64)]) -> Resu
         .collect()
 }
 
+/// What [`mixture`] makes of the master's support.
+struct Mixture {
+    /// The stationary randomized policy.
+    policy: Policy,
+    /// `rho` per model choice.
+    occupation: Vec<f64>,
+    /// Per model state: whether it took the fallback.
+    fallback: Vec<bool>,
+    /// The values of each plan of the support, in order.
+    plan_values: Vec<PlanValues>,
+}
+
 /// The stationary randomized policy of the mixture `support` (column, weight) of deterministic columns:
 /// `pi(a|x) = sum_i w_i y_i(x) [pick_i(x) = a] / sum_i w_i y_i(x)` with `y_i` the columns' occupation measures, so
 /// that it has the mixture's occupation measure (Altman 1999, Thm 6.1). Unvisited states take the heaviest
 /// column's choice; states outside the solve take [`Policy::toward_goal`]. Returns the policy, the occupation
-/// per model choice and the number of states that did not get the mixture.
-fn mixture(
-    ctx: &mut Ctx<'_>,
-    columns: &[Column],
-    support: &[(usize, f64)],
-) -> Result<(Policy, Vec<f64>, Vec<bool>), Error> {
+/// per model choice, the states that did not get the mixture and the values of the plans.
+fn mixture(ctx: &mut Ctx<'_>, columns: &[Column], support: &[(usize, f64)]) -> Result<Mixture, Error> {
     let model: &Lcmdp = ctx.problem.model;
-    let ssp = &ctx.pricer.ssp;
     let max_sweeps = ctx.settings.max_sweeps;
-    let occupations: Vec<Option<(Vec<f64>, usize)>> =
-        support.par_iter().map(|&(i, _)| ssp.occupation(&ssp.to_local(&columns[i].pick), 1e-13, max_sweeps)).collect();
+    let pricer = &ctx.pricer;
+    let occupations: Vec<Option<(Vec<f64>, usize, PlanValues)>> = support
+        .par_iter()
+        .map(|&(i, _)| {
+            let local = pricer.ssp.to_local(&columns[i].pick);
+            let (y, sweeps) = pricer.ssp.occupation(&local, 1e-13, max_sweeps)?;
+            let values = pricer.plan_values(&local, &y);
+            Some((y, sweeps, values))
+        })
+        .collect();
     let mut ys = Vec::with_capacity(support.len());
+    let mut plan_values = Vec::with_capacity(support.len());
     for o in occupations {
-        let (y, sweeps) = o.ok_or(Error::NotConverged { policy: "a column of the mixture", max_sweeps })?;
+        let (y, sweeps, values) = o.ok_or(Error::NotConverged { policy: "a column of the mixture", max_sweeps })?;
         ctx.pricer.sweeps += sweeps;
         ys.push(y);
+        plan_values.push(values);
     }
+    let ssp = &ctx.pricer.ssp;
     let heaviest = support.iter().enumerate().max_by(|a, b| a.1.1.total_cmp(&b.1.1)).map(|(k, _)| k).unwrap_or(0);
     let n = ssp.n;
     let mut occupation = vec![0.0; model.num_choices()];
@@ -912,5 +942,5 @@ fn mixture(
         lists[s].extend(fb.entries(sid));
         fallback[s] = true;
     }
-    Ok((Policy::from_lists(model, &lists)?, occupation, fallback))
+    Ok(Mixture { policy: Policy::from_lists(model, &lists)?, occupation, fallback, plan_values })
 }

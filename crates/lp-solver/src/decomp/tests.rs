@@ -697,3 +697,45 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// The estimate order of the first seed is a numbering of the transient slots, and a pricing solve after
+    /// renumbering gives the same certified
+    /// value (up to its tolerance) as one in the hop order; an occupation measure started from another policy's
+    /// converges to the one started from 0.
+    #[test]
+    fn renumbering_and_warm_occupations_change_no_answer(
+        seed in any::<u64>(),
+        w in (0.1..5.0f64, 0.0..5.0f64, 0.0..20.0f64),
+    ) {
+        let m = random_model(seed);
+        let nt = m.num_states() - 2;
+        let target: Vec<bool> = (0..nt + 2).map(|s| s == nt).collect();
+        let mut p = LpProblem::new(&m, CostId::new(0));
+        p.reach.push(ReachBound { name: "t".into(), target: &target, min_probability: 0.0 });
+        let index = crate::index::LpIndex::new(&m, None);
+        let mut hop = crate::pricing::Pricer::new(&p, &index, 1_000_000);
+        let mut est = crate::pricing::Pricer::new(&p, &index, 1_000_000);
+        let ssp = &est.ssp;
+        let cc = ssp.combined_cost(&[w.0, w.1]);
+        let order = ssp.estimate_order(&cc);
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        prop_assert_eq!(sorted, (0..ssp.n as u32).collect::<Vec<_>>());
+        est.renumber(&order);
+        let (a, b) = (hop.price(&[w.0, w.1], &[w.2], 1e-15), est.price(&[w.0, w.1], &[w.2], 1e-15));
+        let scale = a.certified.abs().max(1.0);
+        prop_assert!((a.certified - b.certified).abs() <= 1e-9 * scale, "{} vs {}", a.certified, b.certified);
+        // The hop order's policy and the renumbered one's occupations, each started from the other's.
+        let ssp = &est.ssp;
+        let (pa, pb) = (ssp.to_local(&a.pick), ssp.to_local(&b.pick));
+        let (xa, _) = ssp.occupation(&pa, 1e-14, 1_000_000).expect("a proper policy");
+        let (xb, _) = ssp.occupation(&pb, 1e-14, 1_000_000).expect("a proper policy");
+        let (ya, _) = ssp.occupation_from(&pa, 1e-14, 1_000_000, Some(&xb)).expect("a proper policy");
+        for i in 0..ssp.n {
+            prop_assert!((xa[i] - ya[i]).abs() <= 1e-10 * xa[i].abs().max(1.0), "slot {}: {} vs {}", i, xa[i], ya[i]);
+        }
+    }
+}
