@@ -9,7 +9,10 @@ Usage:
 For each size N: `lcmdp run CONFIG --size N,N --no-figures --no-policy --export-product --out DIR/N` (its
 solve time from report.json), then Storm on DIR/N/product.drn with the query of scripts/storm_oracle.py
     multi(R{"<objective>"}min=? [C], R{"<bound cost>"}<=B [C], ..., P>=P_l [F "accepting_<spec>"])
-timed around `stormpy.model_checking` alone (parsing the DRN file is not counted). Prints a Markdown table
+timed around `stormpy.model_checking` alone (parsing the DRN file is not counted), with Storm's min-max method
+`--minmax` (default VALUE_ITERATION: with Storm 2.0.0's default, TOPOLOGICAL, the check of the 100 x 100 product
+warned "Optimistic Value Iteration did not terminate after 20 refinements" and had not finished after 6 minutes,
+where value iteration took 3.4 s; DEFAULT keeps Storm's own choice). Prints a Markdown table
 (size, product states, both solve times, both values, the ratio, the relative difference). Storm's
 multi-objective engine works to a relative precision of 1e-4 by default, lcmdp certifies 1e-6.
 Not part of CI: stormpy is large and optional.
@@ -39,7 +42,13 @@ def main():
     ap.add_argument("--config", default="configs/paper.toml")
     ap.add_argument("--out", default="/tmp/lcmdp_storm_scaling")
     ap.add_argument("--lcmdp", default="target/release/lcmdp")
+    ap.add_argument("--minmax", default="VALUE_ITERATION",
+                    help="Storm's MinMaxMethod (VALUE_ITERATION, POLICY_ITERATION, TOPOLOGICAL, ...) or DEFAULT")
     args = ap.parse_args()
+    env = stormpy.Environment()
+    if args.minmax != "DEFAULT":
+        minmax = env.solver().min_max()
+        minmax.method = getattr(type(minmax.method), args.minmax)
     rows = []
     for n in [int(s) for s in args.sizes.split(",")]:
         out = os.path.join(args.out, str(n))
@@ -54,7 +63,7 @@ def main():
         product = stormpy.build_model_from_drn(os.path.join(out, "product.drn"))
         prop = stormpy.parse_properties(query_of(report))[0]
         t0 = time.perf_counter()
-        res = stormpy.model_checking(product, prop)
+        res = stormpy.model_checking(product, prop, environment=env)
         storm_s = time.perf_counter() - t0
         storm = res.get_value(product.initial_states[0])
         rel = abs(storm - ours) / max(1.0, abs(ours))

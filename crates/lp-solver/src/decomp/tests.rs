@@ -662,6 +662,21 @@ fn progress_hears_every_iteration() {
     assert!(last.gap <= 1e-7 && (last.objective - 1.0).abs() < 1e-9, "{last:?}");
 }
 
+/// Random model `seed` (its last two states the goals) and the first goal as a target.
+fn with_first_goal(seed: u64) -> (Lcmdp, Vec<bool>) {
+    let m = random_model(seed);
+    let nt = m.num_states() - 2;
+    let target = (0..nt + 2).map(|s| s == nt).collect();
+    (m, target)
+}
+
+/// Minimise risk with a reach bound of 0 on `target` (the bound only gives the pricing its reach weight).
+fn risk_reaching<'a>(m: &'a Lcmdp, target: &'a [bool]) -> LpProblem<'a> {
+    let mut p = LpProblem::new(m, CostId::new(0));
+    p.reach.push(ReachBound { name: "t".into(), target, min_probability: 0.0 });
+    p
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
 
@@ -674,11 +689,8 @@ proptest! {
         w1 in (0.1..5.0f64, 0.0..5.0f64, 0.0..20.0f64),
         w2 in (0.1..5.0f64, 0.0..5.0f64, 0.0..20.0f64),
     ) {
-        let m = random_model(seed);
-        let nt = m.num_states() - 2;
-        let target: Vec<bool> = (0..nt + 2).map(|s| s == nt).collect();
-        let mut p = LpProblem::new(&m, CostId::new(0));
-        p.reach.push(ReachBound { name: "t".into(), target: &target, min_probability: 0.0 });
+        let (m, target) = with_first_goal(seed);
+        let p = risk_reaching(&m, &target);
         let index = crate::index::LpIndex::new(&m, None);
         let solve = |w: (f64, f64, f64)| {
             let mut pricer = crate::pricing::Pricer::new(&p, &index, 1_000_000);
@@ -696,25 +708,17 @@ proptest! {
             prop_assert!(v[i] >= new[i] - 1e-9 * scale, "slot {i}: start {} below the fixed point {} ({w1:?} -> {w2:?})", v[i], new[i]);
         }
     }
-}
-
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
 
     /// The estimate order of the first seed is a numbering of the transient slots, and a pricing solve after
-    /// renumbering gives the same certified
-    /// value (up to its tolerance) as one in the hop order; an occupation measure started from another policy's
-    /// converges to the one started from 0.
+    /// renumbering gives the same certified value (up to its tolerance) as one in the hop order; an occupation
+    /// measure started from another policy's converges to the one started from 0.
     #[test]
     fn renumbering_and_warm_occupations_change_no_answer(
         seed in any::<u64>(),
         w in (0.1..5.0f64, 0.0..5.0f64, 0.0..20.0f64),
     ) {
-        let m = random_model(seed);
-        let nt = m.num_states() - 2;
-        let target: Vec<bool> = (0..nt + 2).map(|s| s == nt).collect();
-        let mut p = LpProblem::new(&m, CostId::new(0));
-        p.reach.push(ReachBound { name: "t".into(), target: &target, min_probability: 0.0 });
+        let (m, target) = with_first_goal(seed);
+        let p = risk_reaching(&m, &target);
         let index = crate::index::LpIndex::new(&m, None);
         let mut hop = crate::pricing::Pricer::new(&p, &index, 1_000_000);
         let mut est = crate::pricing::Pricer::new(&p, &index, 1_000_000);
