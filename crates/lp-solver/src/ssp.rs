@@ -1121,14 +1121,10 @@ impl Ssp {
 
     /// The expected visits `x` of every transient slot under the deterministic policy `pick`, by Gauss-Seidel on
     /// `x = beta + P_pi^T x`, in decreasing slot order (slots are numbered by increasing value, so this follows
-    /// the flow). Stops when a sweep changes no value by more than
-    /// `tol * max(1, max x)`; `None` if `max_sweeps` passed first (an improper policy never converges).
-    pub(crate) fn occupation(&self, pick: &[u32], tol: f64, max_sweeps: usize) -> Option<(Vec<f64>, usize)> {
-        self.occupation_from(pick, tol, max_sweeps, None)
-    }
-
-    /// [`Ssp::occupation`] started from `start` (the occupation of another policy) instead of 0.
-    pub(crate) fn occupation_from(
+    /// the flow), started from `start` (the occupation of another policy) or from 0. Stops when a sweep changes
+    /// no value by more than `tol * max(1, max x)`; `None` if `max_sweeps` passed first (an improper policy never
+    /// converges).
+    pub(crate) fn occupation(
         &self,
         pick: &[u32],
         tol: f64,

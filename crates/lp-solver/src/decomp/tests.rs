@@ -735,9 +735,9 @@ proptest! {
         // The hop order's policy and the renumbered one's occupations, each started from the other's.
         let ssp = &est.ssp;
         let (pa, pb) = (ssp.to_local(&a.pick), ssp.to_local(&b.pick));
-        let (xa, _) = ssp.occupation(&pa, 1e-14, 1_000_000).expect("a proper policy");
-        let (xb, _) = ssp.occupation(&pb, 1e-14, 1_000_000).expect("a proper policy");
-        let (ya, _) = ssp.occupation_from(&pa, 1e-14, 1_000_000, Some(&xb)).expect("a proper policy");
+        let (xa, _) = ssp.occupation(&pa, 1e-14, 1_000_000, None).expect("a proper policy");
+        let (xb, _) = ssp.occupation(&pb, 1e-14, 1_000_000, None).expect("a proper policy");
+        let (ya, _) = ssp.occupation(&pa, 1e-14, 1_000_000, Some(&xb)).expect("a proper policy");
         for i in 0..ssp.n {
             prop_assert!((xa[i] - ya[i]).abs() <= 1e-10 * xa[i].abs().max(1.0), "slot {}: {} vs {}", i, xa[i], ya[i]);
         }
