@@ -281,8 +281,6 @@ fn reached_under(model: &Lcmdp, lists: &[Vec<(ChoiceId, f64)>]) -> Vec<bool> {
 /// Which states reach a goal state through the choices of `lists` of `reached` states (goal states do).
 fn reaches_goal(model: &Lcmdp, lists: &[Vec<(ChoiceId, f64)>], reached: &[bool]) -> Vec<bool> {
     let n = model.num_states();
-    // Predecessors along the policy's edges, CSR by target.
-    let mut ptr = vec![0usize; n + 1];
     let edges = |f: &mut dyn FnMut(usize, usize)| {
         for s in (0..n).filter(|&s| reached[s]) {
             for &(c, _) in &lists[s] {
@@ -295,27 +293,7 @@ fn reaches_goal(model: &Lcmdp, lists: &[Vec<(ChoiceId, f64)>], reached: &[bool])
             }
         }
     };
-    edges(&mut |_, t| ptr[t + 1] += 1);
-    for i in 0..n {
-        ptr[i + 1] += ptr[i];
-    }
-    let mut fill = ptr.clone();
-    let mut pred = vec![0usize; ptr[n]];
-    edges(&mut |s, t| {
-        pred[fill[t]] = s;
-        fill[t] += 1;
-    });
-    let mut good: Vec<bool> = (0..n).map(|s| model.is_goal(StateId::new(s))).collect();
-    let mut stack: Vec<usize> = (0..n).filter(|&s| good[s]).collect();
-    while let Some(t) = stack.pop() {
-        for &s in &pred[ptr[t]..ptr[t + 1]] {
-            if !good[s] {
-                good[s] = true;
-                stack.push(s);
-            }
-        }
-    }
-    good
+    crate::ssp::backward_reach(n, &edges, &|s| model.is_goal(StateId::new(s))).1
 }
 
 /// Explains an infeasible LP by auxiliary solves: the flow alone, each cost's minimum, each reach probability's

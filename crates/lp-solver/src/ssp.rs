@@ -31,6 +31,13 @@ pub(crate) const PARALLEL_SLOTS: usize = 100_000;
 /// 6,614 sweeps, 32: 20.3 s and 9,615 sweeps for the whole solve.
 const POLICY_SWEEPS: usize = 16;
 
+/// Unknown `t` during a pass over one block of unknowns: from `own` (the block's values, the first of them
+/// unknown `offset`) if `t` is in the block, else from `prev` (the values at the start of the sweep).
+#[inline]
+fn block_read(own: &[f64], offset: usize, prev: &[f64], t: usize) -> f64 {
+    if t.wrapping_sub(offset) < own.len() { own[t - offset] } else { prev[t] }
+}
+
 /// A deterministic policy's system `x = rhs + P x` in Gauss-Seidel form (rows in slot order, self-loops solved
 /// out): row `i` reads `x[col[e]]` with weight `val[e]` for `e` in `ptr[i]..ptr[i + 1]`.
 struct PolicySystem {
@@ -66,12 +73,11 @@ impl PolicySystem {
     /// every other unknown from `prev`.
     fn sweep_block(&self, range: Range<usize>, own: &mut [f64], prev: &[f64]) {
         let offset = range.start;
-        let len = own.len();
         for i in range {
             let mut acc = self.rhs[i];
             for e in self.ptr[i] as usize..self.ptr[i + 1] as usize {
                 let t = self.col[e] as usize;
-                let x = if t.wrapping_sub(offset) < len { own[t - offset] } else { prev[t] };
+                let x = block_read(own, offset, prev, t);
                 acc += self.val[e] * x;
             }
             own[i - offset] = acc;
@@ -96,12 +102,11 @@ impl Inflow<'_> {
     fn sweep_block(&self, range: Range<usize>, own: &mut [f64], prev: &[f64]) -> (f64, f64) {
         let (mut change, mut scale) = (0.0f64, 1.0f64);
         let offset = range.start;
-        let len = own.len();
         for i in range.rev() {
             let mut inflow = self.beta[i];
             for k in self.ptr[i] as usize..self.ptr[i + 1] as usize {
                 let t = self.from[k] as usize;
-                let x = if t.wrapping_sub(offset) < len { own[t - offset] } else { prev[t] };
+                let x = block_read(own, offset, prev, t);
                 inflow += self.prob[k] * x;
             }
             let xi = inflow * self.stay[i];
@@ -451,7 +456,6 @@ impl Ssp {
     ) -> (f64, f64) {
         let offset = range.start;
         let (mut change, mut scale) = (0.0f64, 1.0f64);
-        let len = own.len();
         let mut row = |i: usize| {
             let mut best = f64::INFINITY;
             let mut bc = NONE;
@@ -463,7 +467,7 @@ impl Ssp {
                 let mut q = cc[c];
                 for e in self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize {
                     let t = self.tr_to[e] as usize;
-                    let x = if t.wrapping_sub(offset) < len { own[t - offset] } else { prev[t] };
+                    let x = block_read(own, offset, prev, t);
                     q += self.tr_p[e] * x;
                 }
                 let q = q / (1.0 - sp);
@@ -1258,9 +1262,7 @@ impl Ssp {
 /// terminal), and the reached mask.
 fn backward_bfs(model: &Lcmdp, allowed: &[bool], in_lp: &dyn Fn(usize) -> bool) -> (Vec<u32>, Vec<bool>) {
     let ns = model.num_states();
-    // Predecessor states through allowed choices (CSR by target), in-LP sources only.
-    let mut ptr = vec![0u32; ns + 1];
-    let each = |f: &mut dyn FnMut(usize, usize)| {
+    let edges = |f: &mut dyn FnMut(usize, usize)| {
         for s in (0..ns).filter(|&s| in_lp(s)) {
             for c in model.choice_range(StateId::new(s)).filter(|&c| allowed[c]) {
                 let (ts, ps) = model.successors(ChoiceId::new(c));
@@ -1272,22 +1274,33 @@ fn backward_bfs(model: &Lcmdp, allowed: &[bool], in_lp: &dyn Fn(usize) -> bool) 
             }
         }
     };
-    each(&mut |_, t| ptr[t + 1] += 1);
-    for i in 0..ns {
+    let (order, reached) = backward_reach(ns, &edges, &|s| !in_lp(s));
+    let alive = (0..ns).map(|s| in_lp(s) && reached[s]).collect();
+    (order, alive)
+}
+
+/// An enumeration of directed edges `s -> t`: calls its argument once per edge.
+pub(crate) type EdgeList<'a> = dyn Fn(&mut dyn FnMut(usize, usize)) + 'a;
+
+/// Breadth-first search backward over the edges `s -> t` that `edges` enumerates (it is called twice), from the
+/// states where `seed` holds. Returns the other states reached, in order of discovery, and the reached mask
+/// (seeds included).
+pub(crate) fn backward_reach(n: usize, edges: &EdgeList<'_>, seed: &dyn Fn(usize) -> bool) -> (Vec<u32>, Vec<bool>) {
+    // Predecessors, CSR by target.
+    let mut ptr = vec![0u32; n + 1];
+    edges(&mut |_, t| ptr[t + 1] += 1);
+    for i in 0..n {
         ptr[i + 1] += ptr[i];
     }
     let mut fill = ptr.clone();
-    let mut pred = vec![0u32; ptr[ns] as usize];
-    each(&mut |s, t| {
+    let mut pred = vec![0u32; ptr[n] as usize];
+    edges(&mut |s, t| {
         pred[fill[t] as usize] = s as u32;
         fill[t] += 1;
     });
-    let mut reached = vec![false; ns];
-    let mut frontier: Vec<u32> = (0..ns as u32).filter(|&s| !in_lp(s as usize)).collect();
-    for &t in &frontier {
-        reached[t as usize] = true;
-    }
-    let mut order = Vec::new();
+    let mut reached: Vec<bool> = (0..n).map(seed).collect();
+    let mut frontier: Vec<u32> = (0..n as u32).filter(|&s| reached[s as usize]).collect();
+    let seeds = frontier.len();
     let mut head = 0;
     while head < frontier.len() {
         let t = frontier[head] as usize;
@@ -1295,13 +1308,12 @@ fn backward_bfs(model: &Lcmdp, allowed: &[bool], in_lp: &dyn Fn(usize) -> bool) 
         for &s in &pred[ptr[t] as usize..ptr[t + 1] as usize] {
             if !reached[s as usize] {
                 reached[s as usize] = true;
-                order.push(s);
                 frontier.push(s);
             }
         }
     }
-    let alive = (0..ns).map(|s| in_lp(s) && reached[s]).collect();
-    (order, alive)
+    frontier.drain(..seeds);
+    (frontier, reached)
 }
 
 /// Zero-cost end components of an [`Ssp`] (at least two states each), as classes of transient slots.
