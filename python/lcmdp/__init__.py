@@ -439,11 +439,7 @@ def plan(
     if not isinstance(model, Model):
         raise TypeError("plan: the first argument is a model (lcmdp.model_from_arrays or lcmdp.read_drn)")
     table = _config(config, objective, minimize, maximize, specs, bounds, prune, solver, simulation)
-    try:
-        text = json.dumps(table, allow_nan=False)
-    except ValueError as e:
-        raise Error(f"<experiment>: {e}") from None
-    return Plan(_lcmdp.plan(model, text))
+    return Plan(_lcmdp.plan(model, table))
 
 
 def run(path: Union[str, os.PathLike]) -> Plan:

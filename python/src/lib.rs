@@ -408,40 +408,32 @@ fn plan_released(py: Python<'_>, exp: Experiment) -> PyResult<Plan> {
     Ok(Plan { plan, model })
 }
 
-/// The experiment of a TOML-shaped JSON object (`spec`, `objective`, `bound`, `prune`, `solver`,
-/// `simulation`) over `model`, checked by the planner's own reader of experiment files.
-fn experiment_from_json(json: &str, model: Arc<Lcmdp>) -> Result<Experiment, String> {
-    let value: serde_json::Value = serde_json::from_str(json).map_err(|e| format!("<experiment>: {e}"))?;
-    let Some(table) = value.as_object() else {
-        return Err("<experiment>: expected a table (a dict) of settings".into());
-    };
-    for key in ["model", "terrain"] {
-        if table.contains_key(key) {
-            return Err(format!(
-                "<experiment>: {key}: the model is the first argument of plan(); give no `{key}` table"
-            ));
+/// The experiment of a dict shaped like the experiment file without its model (`spec`, `objective`, `bound`,
+/// `prune`, `solver`, `simulation`) over `model`: deserialised straight from the Python objects and checked by
+/// the planner, as a file is.
+fn experiment_from_dict(config: &Bound<'_, PyAny>, model: Arc<Lcmdp>) -> Result<Experiment, String> {
+    if let Ok(table) = config.downcast::<pyo3::types::PyDict>() {
+        for key in ["model", "terrain"] {
+            if table.contains(key).unwrap_or(false) {
+                return Err(format!(
+                    "<experiment>: {key}: the model is the first argument of plan(); give no `{key}` table"
+                ));
+            }
         }
     }
-    let mut table = table.clone();
-    table.insert("model".into(), serde_json::json!({ "drn": "<given>" }));
-    let toml_value =
-        toml::Value::try_from(serde_json::Value::Object(table)).map_err(|e| format!("<experiment>: {e}"))?;
-    let text = toml::to_string(&toml_value).map_err(|e| format!("<experiment>: {e}"))?;
-    let mut exp = Experiment::from_toml(&text, Path::new("<experiment>")).map_err(|e| match e {
-        // The line is one of the generated TOML text: not the caller's.
-        planner::Error::Syntax { file, message, .. } => format!("{file}: {message}"),
-        other => other.to_string(),
+    let mut de = pythonize::Depythonizer::from_object(config);
+    let mut exp = Experiment::deserialize_with_model(&mut de, ModelSource::Given(model)).map_err(|e| {
+        let text = e.to_string();
+        if text.starts_with("<experiment>") { text } else { format!("<experiment>: {text}") }
     })?;
-    exp.model = ModelSource::Given(model);
-    exp.file = None;
     exp.figures.enabled = false;
     Ok(exp)
 }
 
-/// Plans on `model` with the settings of `config_json` (a JSON object shaped like the experiment file).
+/// Plans on `model` with the settings of `config` (a dict shaped like the experiment file).
 #[pyfunction]
-fn plan(py: Python<'_>, model: &Model, config_json: &str) -> PyResult<Plan> {
-    let exp = experiment_from_json(config_json, model.model.clone()).map_err(input_error)?;
+fn plan(py: Python<'_>, model: &Model, config: &Bound<'_, PyAny>) -> PyResult<Plan> {
+    let exp = experiment_from_dict(config, model.model.clone()).map_err(input_error)?;
     plan_released(py, exp)
 }
 

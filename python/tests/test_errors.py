@@ -133,7 +133,7 @@ def test_bad_inputs_of_other_kinds():
     (dict(solver={"method": "simplex"}), "<experiment>: unknown variant `simplex`"),
     (dict(solver={"tolerance": 2.0}), "<experiment>: solver.tolerance: 2 is not in (0, 1)"),
     (dict(specs=[("task", "(A+B+C)*Z", 0.7)]), "<experiment>: spec: "),
-    (dict(specs=[("task", "(A+B+C)*D", float("nan"))]), "<experiment>: Out of range float values"),
+    (dict(specs=[("task", "(A+B+C)*D", float("nan"))]), "<experiment>: spec.min_probability: NaN is not a probability in [0, 1]"),
     (dict(config={"model": {"drn": "x.drn"}}), "<experiment>: model: the model is the first argument of plan()"),
 ])
 def test_bad_settings(settings, message):

@@ -189,6 +189,25 @@ impl LpStatus {
     pub fn is_unbounded(self) -> bool {
         matches!(self, LpStatus::Unbounded | LpStatus::AlmostUnbounded)
     }
+
+    /// Its name in reports and tables: `optimal`, `almost_optimal`, `infeasible`, `almost_infeasible`,
+    /// `unbounded`, `almost_unbounded`, `max_iterations`, `max_time`, `numerical_error`,
+    /// `insufficient_progress`, `interrupted`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LpStatus::Optimal => "optimal",
+            LpStatus::AlmostOptimal => "almost_optimal",
+            LpStatus::Infeasible => "infeasible",
+            LpStatus::AlmostInfeasible => "almost_infeasible",
+            LpStatus::Unbounded => "unbounded",
+            LpStatus::AlmostUnbounded => "almost_unbounded",
+            LpStatus::MaxIterations => "max_iterations",
+            LpStatus::MaxTime => "max_time",
+            LpStatus::NumericalError => "numerical_error",
+            LpStatus::InsufficientProgress => "insufficient_progress",
+            LpStatus::Interrupted => "interrupted",
+        }
+    }
 }
 
 impl std::fmt::Display for LpStatus {

@@ -4,7 +4,7 @@
 use lp_solver::{LpSolution, Sense};
 use sim::Evaluation;
 
-use crate::{Experiment, Model};
+use crate::Task;
 
 /// The certificate of a plan.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,29 +31,29 @@ pub struct Certificate {
 
 impl Certificate {
     /// The certificate of `solution` given the exact evaluation `e` of its policy.
-    pub fn new(solution: &LpSolution, e: &Evaluation, m: &Model, exp: &Experiment) -> Self {
-        let k = m.objective.as_usize();
+    pub fn new(solution: &LpSolution, e: &Evaluation, task: &Task) -> Self {
+        let k = task.objective().as_usize();
         let value = e.costs[k];
         let err = &e.error_bounds;
         let evaluation_error = err.costs[k];
         let lower_bound =
-            (m.sense == Sense::Minimize && solution.lower_bound.is_finite()).then_some(solution.lower_bound);
+            (task.sense() == Sense::Minimize && solution.lower_bound.is_finite()).then_some(solution.lower_bound);
         let gap = lower_bound.map(|lb| (value + evaluation_error - lb) / value.abs().max(1.0));
-        let bound_violations = m
-            .bounds
+        let bound_violations = task
+            .bounds()
             .iter()
             .map(|b| {
-                let k = b.cost.as_usize();
-                (e.costs[k] + err.costs[k] - b.max).max(0.0) / b.max.abs().max(1.0)
+                let (k, max) = (b.bound.cost.as_usize(), b.bound.max);
+                (e.costs[k] + err.costs[k] - max).max(0.0) / max.abs().max(1.0)
             })
             .collect::<Vec<f64>>();
-        let spec_violations = exp
-            .specs
+        let spec_violations = task
+            .specs()
             .iter()
             .zip(e.reach_probabilities.iter().zip(&err.reach_probabilities))
-            .map(|(s, (&p, &ep))| (s.min_probability - (p - ep)).max(0.0))
+            .map(|(s, (&p, &ep))| (s.min_probability() - (p - ep)).max(0.0))
             .collect::<Vec<f64>>();
-        let tolerance = exp.solver.certificate_tolerance;
+        let tolerance = task.solver().certificate_tolerance;
         let certified = gap.is_some_and(|g| g <= tolerance)
             && bound_violations.iter().chain(&spec_violations).all(|&v| v <= tolerance);
         Certificate {

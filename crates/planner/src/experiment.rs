@@ -8,6 +8,8 @@ use lcmdp::Lcmdp;
 use serde::Deserialize;
 
 use crate::Error;
+use crate::parameter::{Names, Parameter, Slot};
+use crate::study::{Study, StudyFlags, TradeoffSettings};
 
 /// The most simulated trajectories of one run (each keeps a few numbers; 10^8 take about 10 GB of totals
 /// and hours).
@@ -146,7 +148,7 @@ pub struct Bound {
 }
 
 /// `[prune] mode`.
-#[derive(Debug, Deserialize, Default, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Deserialize, serde::Serialize, schemars::JsonSchema, Default, Clone, Copy, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum PruneMode {
     /// Exact pruning of the reachable product (the optimum is unchanged).
@@ -170,7 +172,7 @@ impl PruneMode {
 }
 
 /// `solver.method`.
-#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Deserialize, serde::Serialize, schemars::JsonSchema, Clone, Copy, PartialEq, Eq, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
     /// The LP (clarabel), the exact reference.
@@ -183,6 +185,15 @@ pub enum Method {
 }
 
 impl Method {
+    /// Its name: `lp`, `decomposition` or `auto`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Method::Lp => "lp",
+            Method::Decomposition => "decomposition",
+            Method::Auto => "auto",
+        }
+    }
+
     /// `lp`, `decomposition` or `auto`.
     pub fn parse(s: &str) -> Option<Method> {
         match s {
@@ -282,53 +293,6 @@ impl Default for FigureSettings {
     fn default() -> Self {
         FigureSettings { enabled: true, trajectories: 5 }
     }
-}
-
-/// `[tradeoff]`: the trade-off study of the experiment, what `lcmdp tradeoff` computes when no `--vary` is
-/// given (each flag overrides its field). See [`crate::tradeoff`].
-#[derive(Debug, Deserialize, Clone, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct TradeoffSettings {
-    /// The parameter: `bound.<cost>` or `spec.<name>.min_probability`.
-    pub vary: String,
-    /// The interval's start.
-    pub from: f64,
-    /// The interval's end.
-    pub to: f64,
-    /// A second parameter: one exact curve of `vary` per value of it.
-    #[serde(default)]
-    pub vary2: Option<String>,
-    /// The second parameter's start.
-    #[serde(default)]
-    pub from2: Option<f64>,
-    /// The second parameter's end.
-    #[serde(default)]
-    pub to2: Option<f64>,
-    /// Values of the second parameter, evenly spaced (default 11).
-    #[serde(default = "default_steps2")]
-    pub steps2: usize,
-    /// Grid points of `vary` for job files and the heat map's columns (default 41).
-    #[serde(default = "default_steps")]
-    pub steps: usize,
-    /// Also write the policy at each vertex of the curve (default `false`).
-    #[serde(default)]
-    pub policies: bool,
-    /// Start each solve from the earlier solves' work ([`lp_solver::solve_warm`]; default `true`). `false`
-    /// solves every point cold, to measure what the warm starts save.
-    #[serde(default = "default_true")]
-    pub warm_starts: bool,
-}
-
-fn default_steps2() -> usize {
-    11
-}
-
-fn default_steps() -> usize {
-    41
-}
-
-fn default_true() -> bool {
-    true
 }
 
 /// `[terrain]`: a grid world over an ESRI ASCII elevation map (see `terrain::build_world`).
@@ -543,6 +507,85 @@ impl<'de, T: Deserialize<'de>> Deserialize<'de> for OneOrMany<T> {
     }
 }
 
+impl ExperimentFile {
+    /// The experiment of these tables: relative paths resolved against the folder of `path` (the file they
+    /// were read from, `None` for tables from elsewhere), the model from the tables or `given`, checked.
+    fn into_experiment(self, path: Option<&Path>, given: Option<ModelSource>) -> Result<Experiment, Error> {
+        let raw = self;
+        let file = path.map_or_else(|| "<experiment>".to_string(), |p| p.display().to_string());
+        let field =
+            |f: &str, m: &str| Error::Field { file: file.clone(), field: f.to_string(), message: m.to_string() };
+        let base = path.and_then(Path::parent).unwrap_or(Path::new(""));
+        let model = match (raw.model, raw.terrain, given) {
+            (Some(_), _, Some(_)) | (_, Some(_), Some(_)) => {
+                return Err(field("model", "the model is given apart: give no `[model]` or `[terrain]` table"));
+            }
+            (None, None, Some(given)) => given,
+            (Some(_), Some(_), None) => {
+                return Err(field("model", "give either `[model]` (a DRN file) or `[terrain]`, not both"));
+            }
+            (None, None, None) => {
+                return Err(field("model", "expected a `[model]` table (drn = \"FILE\") or a `[terrain]` table"));
+            }
+            (Some(m), None, None) => ModelSource::Drn { path: base.join(m.drn), goal_label: m.goal_label },
+            (None, Some(mut t), None) => {
+                t.map = base.join(&t.map);
+                t.label_raster = t.label_raster.map(|r| base.join(r));
+                ModelSource::Terrain(Box::new(t))
+            }
+        };
+        let many = raw.spec.0.len() > 1;
+        let mut specs = Vec::with_capacity(raw.spec.0.len());
+        for (i, s) in raw.spec.0.into_iter().enumerate() {
+            let at = if many { format!("spec[{i}]") } else { "spec".to_string() };
+            let form = match (s.regex, s.language, s.ltl) {
+                (Some(r), None, None) => SpecForm::Regex(r),
+                (None, Some(l), None) => SpecForm::Language(l),
+                (None, None, Some(l)) => SpecForm::Ltl(l),
+                (None, None, None) => {
+                    return Err(field(&at, "expected `regex = \"...\"`, `language = \"...\"` or `ltl = \"...\"`"));
+                }
+                _ => return Err(field(&at, "give only one of `regex`, `language` and `ltl`")),
+            };
+            let name = s
+                .name
+                .filter(|n| !n.is_empty())
+                .unwrap_or_else(|| if many { format!("spec{}", i + 1) } else { "spec".to_string() });
+            specs.push(Spec { name, form, min_probability: s.min_probability });
+        }
+        let objective = match (raw.objective.minimize, raw.objective.maximize) {
+            (Some(_), Some(_)) => return Err(field("objective", "give either `minimize` or `maximize`, not both")),
+            (None, None) => return Err(field("objective", "expected `minimize = \"COST\"` or `maximize = \"COST\"`")),
+            (Some(c), None) => Objective::Minimize(c),
+            (None, Some(c)) => Objective::Maximize(c),
+        };
+        let exp = Experiment {
+            file: path.map(Path::to_path_buf),
+            model,
+            specs,
+            objective,
+            bounds: raw.bound,
+            prune: raw.prune.mode,
+            solver: raw.solver,
+            simulation: raw.simulation,
+            figures: raw.figures,
+            tradeoff: raw.tradeoff,
+        };
+        exp.check()?;
+        Ok(exp)
+    }
+}
+
+/// An experiment with its model, read from any serde format (TOML, JSON, a Python dict): the tables of the
+/// experiment file, paths taken as written (relative to the working folder), checked as
+/// [`Experiment::load`] checks a file.
+impl<'de> Deserialize<'de> for Experiment {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Experiment, D::Error> {
+        let raw = ExperimentFile::deserialize(d)?;
+        raw.into_experiment(None, None).map_err(serde::de::Error::custom)
+    }
+}
+
 /// Reads a text file of at most `limit` bytes, refusing what is not a regular file (a device, a fifo, a
 /// folder) before reading it.
 ///
@@ -603,68 +646,25 @@ impl Experiment {
     /// # Errors
     /// [`Error::Syntax`] or [`Error::Field`].
     pub fn from_toml(text: &str, path: &Path) -> Result<Experiment, Error> {
-        let file = path.display().to_string();
         let raw: ExperimentFile = toml::from_str(text).map_err(|e| Error::Syntax {
-            file: file.clone(),
+            file: path.display().to_string(),
             line: e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1),
             message: e.message().trim().replace('\n', " "),
         })?;
-        let field =
-            |f: &str, m: &str| Error::Field { file: file.clone(), field: f.to_string(), message: m.to_string() };
-        let base = path.parent().unwrap_or(Path::new("."));
-        let model = match (raw.model, raw.terrain) {
-            (Some(_), Some(_)) => {
-                return Err(field("model", "give either `[model]` (a DRN file) or `[terrain]`, not both"));
-            }
-            (None, None) => {
-                return Err(field("model", "expected a `[model]` table (drn = \"FILE\") or a `[terrain]` table"));
-            }
-            (Some(m), None) => ModelSource::Drn { path: base.join(m.drn), goal_label: m.goal_label },
-            (None, Some(mut t)) => {
-                t.map = base.join(&t.map);
-                t.label_raster = t.label_raster.map(|r| base.join(r));
-                ModelSource::Terrain(Box::new(t))
-            }
-        };
-        let many = raw.spec.0.len() > 1;
-        let mut specs = Vec::with_capacity(raw.spec.0.len());
-        for (i, s) in raw.spec.0.into_iter().enumerate() {
-            let at = if many { format!("spec[{i}]") } else { "spec".to_string() };
-            let form = match (s.regex, s.language, s.ltl) {
-                (Some(r), None, None) => SpecForm::Regex(r),
-                (None, Some(l), None) => SpecForm::Language(l),
-                (None, None, Some(l)) => SpecForm::Ltl(l),
-                (None, None, None) => {
-                    return Err(field(&at, "expected `regex = \"...\"`, `language = \"...\"` or `ltl = \"...\"`"));
-                }
-                _ => return Err(field(&at, "give only one of `regex`, `language` and `ltl`")),
-            };
-            let name = s
-                .name
-                .filter(|n| !n.is_empty())
-                .unwrap_or_else(|| if many { format!("spec{}", i + 1) } else { "spec".to_string() });
-            specs.push(Spec { name, form, min_probability: s.min_probability });
-        }
-        let objective = match (raw.objective.minimize, raw.objective.maximize) {
-            (Some(_), Some(_)) => return Err(field("objective", "give either `minimize` or `maximize`, not both")),
-            (None, None) => return Err(field("objective", "expected `minimize = \"COST\"` or `maximize = \"COST\"`")),
-            (Some(c), None) => Objective::Minimize(c),
-            (None, Some(c)) => Objective::Maximize(c),
-        };
-        let exp = Experiment {
-            file: Some(path.to_path_buf()),
-            model,
-            specs,
-            objective,
-            bounds: raw.bound,
-            prune: raw.prune.mode,
-            solver: raw.solver,
-            simulation: raw.simulation,
-            figures: raw.figures,
-            tradeoff: raw.tradeoff,
-        };
-        exp.check()?;
-        Ok(exp)
+        raw.into_experiment(Some(path), None)
+    }
+
+    /// The tables of an experiment without its model (no `[model]`, no `[terrain]`), read from any serde
+    /// format (a Python dict, JSON, TOML), over `model` given apart. Paths in the tables are taken as written.
+    ///
+    /// # Errors
+    /// The format's error; the planner's checks' messages ([`Experiment::check`]) as its custom errors.
+    pub fn deserialize_with_model<'de, D: serde::Deserializer<'de>>(
+        d: D,
+        model: ModelSource,
+    ) -> Result<Experiment, D::Error> {
+        let raw = ExperimentFile::deserialize(d)?;
+        raw.into_experiment(None, Some(model)).map_err(serde::de::Error::custom)
     }
 
     /// Checks the values an experiment built in code or read from a file must satisfy: at least one spec,
@@ -746,55 +746,34 @@ impl Experiment {
         if self.simulation.max_steps == 0 {
             return field("simulation.max_steps", "expected a number >= 1".into());
         }
-        if let Some(t) = &self.tradeoff {
-            self.check_tradeoff(t)?;
+        if self.tradeoff.is_some() {
+            self.study(&StudyFlags::default())?;
         }
         Ok(())
     }
 
-    /// Checks `[tradeoff]`: known parameters, two different ones, intervals inside their domains, step counts.
-    fn check_tradeoff(&self, t: &TradeoffSettings) -> Result<(), Error> {
-        use crate::tradeoff::Parameter;
-        let field = |f: &str, m: String| Err(Error::Field { file: self.file_name(), field: f.to_string(), message: m });
-        let resolve =
-            |f: &str, v: &str| -> Result<Parameter, Error> {
-                let p = Parameter::parse(v)
-                    .and_then(|p| p.resolve(self).map(|_| p))
-                    .map_err(|message| Error::Field { file: self.file_name(), field: f.to_string(), message })?;
-                Ok(p)
-            };
-        let interval = |f: &str, p: &Parameter, a: f64, b: f64| {
-            let (lo, hi) = p.domain();
-            if !(a.is_finite() && b.is_finite() && a < b && a >= lo && b <= hi) {
-                return field(
-                    f,
-                    format!(
-                        "[{a}, {b}]: expected finite numbers with from < to{}",
-                        if matches!(p, Parameter::Spec(_)) { ", inside [0, 1] (a probability)" } else { "" }
-                    ),
-                );
-            }
-            Ok(())
-        };
-        let first = resolve("tradeoff.vary", &t.vary)?;
-        interval("tradeoff.from", &first, t.from, t.to)?;
-        if t.steps < 2 {
-            return field("tradeoff.steps", format!("{}: expected at least 2", t.steps));
-        }
-        match (&t.vary2, t.from2, t.to2) {
-            (None, None, None) => Ok(()),
-            (Some(v), Some(a), Some(b)) => {
-                let second = resolve("tradeoff.vary2", v)?;
-                if second == first {
-                    return field("tradeoff.vary2", format!("'{v}': must differ from tradeoff.vary"));
-                }
-                interval("tradeoff.from2", &second, a, b)?;
-                if t.steps2 < 2 {
-                    return field("tradeoff.steps2", format!("{}: expected at least 2", t.steps2));
-                }
-                Ok(())
-            }
-            _ => field("tradeoff.vary2", "give vary2, from2 and to2 together".into()),
-        }
+    /// The names a [`Parameter`] of this experiment resolves against (its bounded costs and its specs), given
+    /// to `f`.
+    pub fn with_names<T>(&self, f: impl FnOnce(Names<'_>) -> T) -> T {
+        let bounds: Vec<&str> = self.bounds.iter().map(|b| b.cost.as_str()).collect();
+        let specs: Vec<&str> = self.specs.iter().map(|s| s.name.as_str()).collect();
+        f(Names { bounds: &bounds, specs: &specs })
+    }
+
+    /// Which bound or spec of this experiment `p` is.
+    ///
+    /// # Errors
+    /// A one-line message naming what there is instead.
+    pub fn slot(&self, p: &Parameter) -> Result<Slot, String> {
+        self.with_names(|names| p.resolve(names))
+    }
+
+    /// The trade-off study: the `[tradeoff]` table with `flags` over it, checked ([`Study::new`]).
+    ///
+    /// # Errors
+    /// [`Error::Field`] naming the flag or the table's field.
+    pub fn study(&self, flags: &StudyFlags) -> Result<Study, Error> {
+        let file = self.file_name();
+        self.with_names(|names| Study::new(self.tradeoff.as_ref(), flags, names, &file))
     }
 }

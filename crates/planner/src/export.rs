@@ -151,10 +151,10 @@ impl Plan {
     /// state.
     fn export_labels(&self, states: impl Iterator<Item = u32>) -> Result<Labels, Error> {
         let labels = self.product.model().labels();
-        let num_specs = self.experiment.specs.len();
+        let num_specs = self.task.specs().len();
         let mut props = labels.props().to_vec();
         let first_acc = props.len();
-        props.extend(self.experiment.specs.iter().map(|s| format!("accepting_{}", s.name)));
+        props.extend(self.task.specs().iter().map(|s| format!("accepting_{}", s.name())));
         let accepting: Vec<&[bool]> = (0..num_specs).map(|j| self.product.accepting(j)).collect();
         let mut symbols: Vec<Vec<PropId>> = Vec::new();
         let mut index: HashMap<Vec<u32>, SymbolId> = HashMap::new();

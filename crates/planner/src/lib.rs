@@ -68,19 +68,25 @@ mod error;
 pub mod experiment;
 mod export;
 mod observer;
+pub mod parameter;
 mod pipeline;
 pub mod report;
 mod rescale;
+pub mod study;
 pub mod sweep;
+mod task;
 pub mod tradeoff;
 
 pub use certificate::Certificate;
 pub use error::Error;
-pub use experiment::{Bound, Experiment, Method, ModelSource, Objective, PruneMode, Spec, SpecForm, TradeoffSettings};
+pub use experiment::{Bound, Experiment, Method, ModelSource, Objective, PruneMode, Spec, SpecForm};
 pub use observer::{Observer, Silent, Stage};
-pub use pipeline::{Model, Pipeline, Plan, Timings, plan};
+pub use parameter::{Parameter, Slot};
+pub use pipeline::{Model, Pipeline, Plan, Timings, plan, product_mode};
 pub use report::Report;
 pub use rescale::{rescale, rescale_cell};
+pub use study::{Study, StudyFlags, TradeoffSettings};
+pub use task::{SourceKind, Task, TaskBound, TaskSpec};
 
 #[cfg(test)]
 mod tests;

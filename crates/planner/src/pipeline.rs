@@ -3,17 +3,17 @@
 
 use std::time::Instant;
 
-use automaton::Dfa;
-use lcmdp::{ChoiceId, CostId, Lcmdp, Policy, StateId};
-use lp_solver::{CostBound, LpProblem, LpSettings, LpSolution, LpStatus, ReachBound, Sense};
+use lcmdp::{ChoiceId, Lcmdp, Policy, StateId};
+use lp_solver::{LpProblem, LpSettings, LpSolution, LpStatus, WarmStart};
 use product::{Product, ProductMode, SpecAutomaton};
 use prune::Pruned;
 use rayon::prelude::*;
 use sim::{Evaluation, SimConfig, SimResult};
 use terrain::{Cell, Grid, LabelRaster, Layout, Rect, Region, Regions, RiskModel, WorldConfig};
 
-use crate::experiment::{GoalConfig, ModelSource, PruneMode, SpecForm};
-use crate::{Certificate, Error, Experiment, Observer, Silent, Stage};
+use crate::experiment::{GoalConfig, ModelSource, PruneMode};
+use crate::task::sure_out_of_reach;
+use crate::{Certificate, Error, Experiment, Observer, Silent, Stage, Task};
 
 /// Seconds spent in each stage (0 for stages that did not run); `timings` in report.json.
 #[derive(Debug, Default, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
@@ -59,8 +59,7 @@ impl Timings {
     }
 }
 
-/// The model stage's output: the model, the grid layout of a terrain world, and the experiment's costs
-/// resolved against the model.
+/// The model stage's output: the model and, for a terrain world, its grid layout.
 #[derive(Debug, Clone)]
 pub struct Model {
     /// The model.
@@ -69,23 +68,15 @@ pub struct Model {
     pub layout: Option<Layout>,
     /// Where the model came from, for messages: the DRN file, the map, or `<model>`.
     pub file: String,
-    /// The objective cost.
-    pub objective: CostId,
-    /// Minimise or maximise.
-    pub sense: Sense,
-    /// The cost bounds, in the experiment's order.
-    pub bounds: Vec<CostBound>,
 }
 
 /// Everything a run produced: the typed answer of [`Pipeline::run`] (and [`crate::plan`]).
 #[derive(Debug)]
 pub struct Plan {
-    /// The experiment that was planned.
-    pub experiment: Experiment,
-    /// The model, its layout and the resolved costs.
+    /// The problem that was planned, resolved against the model (with the specs' DFAs).
+    pub task: Task,
+    /// The model and its layout.
     pub model: Model,
-    /// The DFA of every spec, in the experiment's order.
-    pub automata: Vec<Dfa>,
     /// The product of the model with the DFAs.
     pub product: Product,
     /// What pruning kept.
@@ -115,7 +106,7 @@ impl Plan {
 
     /// The LP that was solved (for exporting it as MPS).
     pub fn lp_problem(&self) -> LpProblem<'_> {
-        lp_problem(&self.experiment, &self.model, &self.product, Some(&self.pruned.keep_choice))
+        self.task.problem(&self.product, Some(&self.pruned.keep_choice))
     }
 }
 
@@ -124,26 +115,39 @@ impl Plan {
 /// # Errors
 /// Bad input ([`Error::is_input`]) or an internal failure. An infeasible problem is not an error.
 pub fn plan(exp: &Experiment) -> Result<Plan, Error> {
-    Pipeline::new(exp).run()
+    Pipeline::new().run(exp)
 }
 
-/// The stages of one experiment, with their timings and an observer.
+/// The stages of planning, with their timings and an observer. Each stage takes what it works on: the
+/// experiment only to load the model and resolve the [`Task`], the task and the earlier stages' outputs after
+/// that.
 pub struct Pipeline<'a> {
-    exp: &'a Experiment,
     observer: &'a dyn Observer,
     /// Seconds per stage so far.
     pub timings: Timings,
 }
 
+impl std::fmt::Debug for Pipeline<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Pipeline").field("timings", &self.timings).finish_non_exhaustive()
+    }
+}
+
+impl Default for Pipeline<'_> {
+    fn default() -> Self {
+        Pipeline::new()
+    }
+}
+
 impl<'a> Pipeline<'a> {
-    /// The pipeline of `exp`, silent.
-    pub fn new(exp: &'a Experiment) -> Self {
-        Pipeline { exp, observer: &Silent, timings: Timings::default() }
+    /// A silent pipeline.
+    pub fn new() -> Self {
+        Pipeline { observer: &Silent, timings: Timings::default() }
     }
 
-    /// The pipeline of `exp`, telling `observer` about each stage.
-    pub fn observed(exp: &'a Experiment, observer: &'a dyn Observer) -> Self {
-        Pipeline { exp, observer, timings: Timings::default() }
+    /// A pipeline that tells `observer` about each stage.
+    pub fn observed(observer: &'a dyn Observer) -> Self {
+        Pipeline { observer, timings: Timings::default() }
     }
 
     fn stage<T>(&mut self, stage: Stage, what: &str, f: impl FnOnce() -> T) -> T {
@@ -156,112 +160,69 @@ impl<'a> Pipeline<'a> {
         out
     }
 
-    /// Runs every stage: model, automata, product and pruning (as `prune.mode` says), solve; then, when the
-    /// solve is optimal, the exact evaluation with its certificate, and the simulation.
+    /// Runs every stage on `exp`: model, task (automata), product and pruning (as `prune.mode` says), solve;
+    /// then, when the solve is optimal, the exact evaluation with its certificate, and the simulation.
     ///
     /// # Errors
     /// See [`plan`].
-    pub fn run(mut self) -> Result<Plan, Error> {
-        let model = self.model()?;
-        let automata = self.automata(&model)?;
-        let product = self.product(&model, &automata, self.product_mode())?;
-        let pruned = self.prune(&product, self.exp.prune);
-        let problem = lp_problem(self.exp, &model, &product, Some(&pruned.keep_choice));
-        // A bound `min_probability = 1` that the LP kept (the prune stage could not enforce it on the graph) is out
-        // of reach of every policy.
-        let unreachable = (0..problem.reach.len()).find(|&j| problem.reach[j].min_probability >= 1.0);
-        let solution = match unreachable {
-            Some(j) => LpSolution::proven_infeasible(&problem, lp_solver::Diagnosis::unreachable_surely(&problem, j)),
-            None => self.solve(&problem, &self.exp.solver.lp_settings())?,
-        };
-        drop(problem);
+    pub fn run(mut self, exp: &Experiment) -> Result<Plan, Error> {
+        let model = self.model(exp)?;
+        let task = self.resolve(exp, &model)?;
+        let product = self.product(&model, &task, product_mode(task.prune_mode()))?;
+        let pruned = self.prune(&product, &task, task.prune_mode());
+        let solution = self.solve(&task, &product, &pruned, &task.solver().lp_settings(), None)?;
         let (mut evaluation, mut certificate, mut simulation) = (None, None, None);
         if let Some(policy) = solution.policy.as_ref().filter(|_| solution.status == LpStatus::Optimal) {
             // The plans of a mixture are not evaluated here: the solver's values of them come from their
             // occupation measures (`LpSolution::plan_values`), and the report checks their mixture against this
-            // evaluation. At 1000 x 1000 cells evaluating the 6 plans too took 150 s instead of about 25 s.
+            // evaluation.
             let e = self.evaluate(&product, policy)?;
-            certificate = Some(Certificate::new(&solution, &e, &model, self.exp));
+            certificate = Some(Certificate::new(&solution, &e, &task));
             evaluation = Some(e);
-            if self.exp.simulation.trajectories > 0 {
-                simulation = Some(self.simulate(&model, &product, policy)?);
+            if task.simulation().trajectories > 0 {
+                simulation = Some(self.simulate(&task, &model, &product, policy)?);
             }
         }
-        Ok(Plan {
-            experiment: self.exp.clone(),
-            model,
-            automata,
-            product,
-            pruned,
-            solution,
-            evaluation,
-            certificate,
-            simulation,
-            timings: self.timings,
-        })
+        Ok(Plan { task, model, product, pruned, solution, evaluation, certificate, simulation, timings: self.timings })
     }
 
     /// The model stage: checks the experiment ([`Experiment::check`]), reads the DRN file, builds the terrain
-    /// world, or takes the given model; resolves the objective and the bounds to cost ids.
+    /// world, or takes the given model; refuses a DRN or given model in which no policy reaches a goal surely.
     ///
     /// # Errors
-    /// A value out of range; a malformed model, map or raster; a cost the model does not have.
-    pub fn model(&mut self) -> Result<Model, Error> {
-        let exp = self.exp;
+    /// A value out of range; a malformed model, map or raster; a model that is not absorbing.
+    pub fn model(&mut self, exp: &Experiment) -> Result<Model, Error> {
         exp.check()?;
-        let (model, layout, file) = self.stage(Stage::Model, "reading the model", || {
+        self.stage(Stage::Model, "reading the model", || {
             let (model, layout, file) = load_model(exp)?;
             // A terrain world is a connected grid whose moves all succeed or slip to a neighbour, so every policy
             // reaches the goal almost surely; a DRN file or a model built in code is checked.
             if layout.is_none() {
                 check_absorbing(&model, &file)?;
             }
-            Ok::<_, Error>((model, layout, file))
-        })?;
-        let cost_id = |field: &str, name: &str| -> Result<CostId, Error> {
-            model.cost_id(name).ok_or_else(|| Error::Field {
-                file: exp.file_name(),
-                field: field.to_string(),
-                message: format!(
-                    "no cost named '{name}' in {file} (its reward models: {})",
-                    if model.cost_names().is_empty() { "none".to_string() } else { model.cost_names().join(", ") }
-                ),
-            })
-        };
-        let objective = cost_id("objective", exp.objective.cost())?;
-        let bounds = exp
-            .bounds
-            .iter()
-            .enumerate()
-            .map(|(i, b)| Ok(CostBound { cost: cost_id(&format!("bound[{i}].cost"), &b.cost)?, max: b.max }))
-            .collect::<Result<_, Error>>()?;
-        Ok(Model { model, layout, file, objective, sense: exp.objective.sense(), bounds })
+            Ok(Model { model, layout, file })
+        })
     }
 
-    /// The automata stage: the DFA of every spec over the model's alphabet.
+    /// The automata stage: [`Experiment::resolve`], which builds the DFA of every spec over the model's
+    /// alphabet and resolves the costs.
     ///
     /// # Errors
-    /// A spec that does not parse, or names a letter or proposition no state carries.
-    pub fn automata(&mut self, m: &Model) -> Result<Vec<Dfa>, Error> {
-        let exp = self.exp;
-        self.stage(Stage::Automata, "building the automata", || build_automata(exp, m))
-    }
-
-    /// The product mode `prune.mode` implies: the full product without pruning, the reachable one otherwise.
-    pub fn product_mode(&self) -> ProductMode {
-        if self.exp.prune == PruneMode::None { ProductMode::Full } else { ProductMode::Reachable }
+    /// As [`Experiment::resolve`].
+    pub fn resolve(&mut self, exp: &Experiment, model: &Model) -> Result<Task, Error> {
+        self.stage(Stage::Automata, "building the automata", || exp.resolve(model))
     }
 
     /// The product stage.
     ///
     /// # Errors
     /// [`Error::Product`] when the product exceeds a size limit.
-    pub fn product(&mut self, m: &Model, automata: &[Dfa], mode: ProductMode) -> Result<Product, Error> {
-        let sizes: Vec<String> = automata.iter().map(|d| d.num_states().to_string()).collect();
+    pub fn product(&mut self, m: &Model, task: &Task, mode: ProductMode) -> Result<Product, Error> {
+        let sizes: Vec<String> = task.automata().map(|d| d.num_states().to_string()).collect();
         let what = format!("building the product ({} x {} states)", m.model.num_states(), sizes.join(" x "));
         self.stage(Stage::Product, &what, || {
-            let specs: Vec<SpecAutomaton> = automata
-                .iter()
+            let specs: Vec<SpecAutomaton> = task
+                .automata()
                 .map(|d| SpecAutomaton::new(d, &m.model))
                 .collect::<Result<_, _>>()
                 .map_err(|e| Error::Internal { stage: Stage::Product, message: e.to_string() })?;
@@ -269,62 +230,47 @@ impl<'a> Pipeline<'a> {
         })
     }
 
-    /// The pruning stage, with `mode` (the experiment's is `exp.prune`).
-    pub fn prune(&mut self, product: &Product, mode: PruneMode) -> Pruned {
-        let mode = match mode {
-            PruneMode::Exact => prune::PruneMode::Exact,
-            PruneMode::Paper => prune::PruneMode::Paper,
-            PruneMode::None => prune::PruneMode::None,
-        };
-        let sure: Vec<usize> =
-            (0..self.exp.specs.len()).filter(|&j| self.exp.specs[j].min_probability >= 1.0).collect();
-        self.stage(Stage::Prune, "pruning", || {
-            let pruned = prune_base(product, mode);
-            // A bound `min_probability = 1` is a graph property: keep only what a policy that meets it can use.
-            // The LP then drops the bound ([`Pipeline::problem`]). When no policy meets it the LP keeps the bound
-            // and the solve stage reports it infeasible.
-            if sure.is_empty() { pruned } else { restrict_sure(product, &pruned, &sure).unwrap_or(pruned) }
-        })
+    /// The pruning stage, with `mode` (the task's is [`Task::prune_mode`]), then the task's sure specs: only
+    /// what a policy that meets them surely can use is kept ([`sure_pruning`]).
+    pub fn prune(&mut self, product: &Product, task: &Task, mode: PruneMode) -> Pruned {
+        let sure = task.sure();
+        self.stage(Stage::Prune, "pruning", || sure_pruning(product, prune_base(product, mode), &sure))
     }
 
-    /// The LP of the experiment over `product`, keeping the choices of `keep` (all with `None`). A spec with
-    /// `min_probability = 1` whose accepting states every kept choice is sure to end in (as after
-    /// [`Pipeline::prune`]) gets no LP bound: every occupation measure over `keep` meets it, and a bound that
-    /// every feasible point meets with equality leaves an interior-point method no interior and the
-    /// decomposition's master no slack. Its dual is then reported as 0.
-    pub fn problem<'p>(&self, m: &'p Model, product: &'p Product, keep: Option<&'p [bool]>) -> LpProblem<'p> {
-        lp_problem(self.exp, m, product, keep)
-    }
-
-    /// The solve stage.
+    /// The solve stage: the task's LP over the kept choices of `pruned`, warm started from and leaving its work
+    /// in `warm` when given ([`lp_solver::solve_warm`]). A sure spec whose bound the LP still holds (no policy
+    /// meets it surely: [`Task::problem`]) is proven infeasible without a solve.
     ///
     /// # Errors
     /// [`Error::Solver`] when the solver refuses the problem or the settings.
-    pub fn solve(&mut self, problem: &LpProblem<'_>, settings: &LpSettings) -> Result<LpSolution, Error> {
-        self.solve_with(problem, settings, None)
+    pub fn solve(
+        &mut self,
+        task: &Task,
+        product: &Product,
+        pruned: &Pruned,
+        settings: &LpSettings,
+        warm: Option<&mut WarmStart>,
+    ) -> Result<LpSolution, Error> {
+        let problem = task.problem(product, Some(&pruned.keep_choice));
+        if let Some(j) = sure_out_of_reach(&problem) {
+            return Ok(LpSolution::proven_infeasible(&problem, lp_solver::Diagnosis::unreachable_surely(&problem, j)));
+        }
+        self.solve_problem(task, &problem, settings, warm)
     }
 
-    /// The solve stage, reusing and leaving the work of other solves in `warm` ([`lp_solver::solve_warm`]).
+    /// Solves an LP of the task as it is given (a trade-off's auxiliary LPs), with the task's file in messages.
     ///
     /// # Errors
     /// As [`Pipeline::solve`].
-    pub fn solve_warm(
+    pub fn solve_problem(
         &mut self,
+        task: &Task,
         problem: &LpProblem<'_>,
         settings: &LpSettings,
-        warm: &mut lp_solver::WarmStart,
-    ) -> Result<LpSolution, Error> {
-        self.solve_with(problem, settings, Some(warm))
-    }
-
-    fn solve_with(
-        &mut self,
-        problem: &LpProblem<'_>,
-        settings: &LpSettings,
-        warm: Option<&mut lp_solver::WarmStart>,
+        warm: Option<&mut WarmStart>,
     ) -> Result<LpSolution, Error> {
         let what = format!("solving (method {})", settings.method);
-        let file = self.exp.file_name();
+        let file = task.file_name();
         let observer = self.observer;
         let tell = |it: &lp_solver::Iteration| observer.solver_iteration(it);
         let solve =
@@ -371,17 +317,17 @@ impl<'a> Pipeline<'a> {
         })
     }
 
-    /// The simulation stage: `simulation.trajectories` trajectories on the original model.
+    /// The simulation stage: the task's `simulation.trajectories` trajectories on the original model.
     ///
     /// # Errors
     /// [`Error::Internal`] when the simulation fails.
-    pub fn simulate(&mut self, m: &Model, product: &Product, policy: &Policy) -> Result<SimResult, Error> {
-        let s = &self.exp.simulation;
+    pub fn simulate(&mut self, task: &Task, m: &Model, product: &Product, policy: &Policy) -> Result<SimResult, Error> {
+        let s = task.simulation();
         let config = SimConfig {
             trajectories: s.trajectories,
             seed: s.seed,
             max_steps: s.max_steps,
-            keep_paths: s.keep_paths.max(if m.layout.is_some() { self.exp.figures.trajectories } else { 0 }),
+            keep_paths: s.keep_paths.max(if m.layout.is_some() { task.figures().trajectories } else { 0 }),
         };
         let what = format!("simulating {} trajectories", config.trajectories);
         self.stage(Stage::Simulate, &what, || {
@@ -391,69 +337,39 @@ impl<'a> Pipeline<'a> {
     }
 }
 
-/// The pruning of `product` with `mode` for the specs' acceptance, before any restriction for probability-1
-/// bounds.
-pub(crate) fn prune_base(product: &Product, mode: prune::PruneMode) -> Pruned {
+/// The product mode a pruning mode implies: the full product without pruning, the reachable one otherwise.
+pub fn product_mode(prune: PruneMode) -> ProductMode {
+    if prune == PruneMode::None { ProductMode::Full } else { ProductMode::Reachable }
+}
+
+/// The pruning of `product` with `mode` for the specs' acceptance, before any restriction for sure specs.
+fn prune_base(product: &Product, mode: PruneMode) -> Pruned {
+    let mode = match mode {
+        PruneMode::Exact => prune::PruneMode::Exact,
+        PruneMode::Paper => prune::PruneMode::Paper,
+        PruneMode::None => prune::PruneMode::None,
+    };
     let accepting: Vec<&[bool]> = (0..product.num_specs()).map(|j| product.accepting(j)).collect();
     prune::prune(product.model(), Some(&accepting), mode)
 }
 
 /// `pruned` restricted to what a policy that reaches the accepting states of every spec in `sure` with
-/// probability 1 can use (Prob1E of their intersection); `None` when no policy does, `pruned` itself when `sure`
-/// is empty.
-pub(crate) fn restrict_sure(product: &Product, pruned: &Pruned, sure: &[usize]) -> Option<Pruned> {
-    let mut out = pruned.clone();
+/// probability 1 can use (Prob1E of their intersection); `pruned` itself when `sure` is empty, or when no
+/// policy meets them surely (the LP then keeps their bounds and [`Pipeline::solve`] proves it infeasible).
+/// The one place where a probability bound of 1 changes the pruning.
+pub(crate) fn sure_pruning(product: &Product, pruned: Pruned, sure: &[usize]) -> Pruned {
     if sure.is_empty() {
-        return Some(out);
+        return pruned;
     }
     let pm = product.model();
     let target: Vec<bool> = (0..pm.num_states()).map(|s| sure.iter().all(|&j| product.accepting(j)[s])).collect();
     let almost = prune::almost_sure(pm, &target);
     if !almost.keeps_initial(pm) {
-        return None;
+        return pruned;
     }
+    let mut out = pruned;
     out.intersect(pm, &almost);
-    Some(out)
-}
-
-/// The occupation-measure LP: objective, cost bounds, one probability bound per spec.
-fn lp_problem<'p>(exp: &Experiment, m: &Model, product: &'p Product, keep: Option<&'p [bool]>) -> LpProblem<'p> {
-    LpProblem {
-        model: product.model(),
-        keep_choice: keep,
-        objective: m.objective,
-        sense: m.sense,
-        bounds: m.bounds.clone(),
-        reach: exp
-            .specs
-            .iter()
-            .enumerate()
-            .map(|(j, s)| ReachBound {
-                name: s.name.clone(),
-                target: product.accepting(j),
-                min_probability: match keep {
-                    Some(keep) if s.min_probability >= 1.0 && surely_accepted(product, j, keep) => 0.0,
-                    _ => s.min_probability,
-                },
-            })
-            .collect(),
-    }
-}
-
-/// Whether every occupation measure over the kept choices ends in an accepting state of spec `j`: no kept
-/// choice moves to a goal state that does not accept, and every initial state is either an accepting goal or
-/// has a kept choice.
-fn surely_accepted(product: &Product, j: usize, keep: &[bool]) -> bool {
-    let pm = product.model();
-    let acc = product.accepting(j);
-    let bad = |t: usize| pm.is_goal(StateId::new(t)) && !acc[t];
-    let initial_ok =
-        pm.initial().iter().all(|&(s, _)| (pm.is_goal(s) && acc[s.as_usize()]) || pm.choice_range(s).any(|c| keep[c]));
-    initial_ok
-        && (0..pm.num_choices()).filter(|&c| keep[c]).all(|c| {
-            let (ts, ps) = pm.successors(ChoiceId::new(c));
-            ts.iter().zip(ps).all(|(&t, &p)| p == 0.0 || !bad(t as usize))
-        })
+    out
 }
 
 /// Checks that some policy of `model` reaches a goal state with probability 1 (the LP needs an absorbing
@@ -518,70 +434,6 @@ fn check_absorbing(model: &Lcmdp, file: &str) -> Result<(), Error> {
              states from which no goal state is reachable{example}; make such states goals or give them a way out"
         ),
     })
-}
-
-/// A letter the spec names that a terrain experiment's regions give, but no cell of the resampled grid carries:
-/// says why (a region smaller than a cell at this size, or one a later rectangle covers).
-fn vanished(exp: &Experiment, m: &Model, e: automaton::Error) -> automaton::Error {
-    let (ModelSource::Terrain(t), Some(layout)) = (&exp.model, &m.layout) else { return e };
-    match e {
-        automaton::Error::UnknownLetter { letter, letters, hint }
-            if hint.is_empty() && t.region.iter().any(|r| r.letter == letter) =>
-        {
-            let hint = format!(
-                "; the regions give letter {letter:?}, but no cell of the {} x {} grid has it: at this size its \
-                 rectangles are covered by later ones or are smaller than a cell (use a larger terrain.size or \
-                 --size)",
-                layout.nrows(),
-                layout.ncols()
-            );
-            automaton::Error::UnknownLetter { letter, letters, hint }
-        }
-        e => e,
-    }
-}
-
-/// The DFA of every spec, over the model's symbols.
-fn build_automata(exp: &Experiment, m: &Model) -> Result<Vec<Dfa>, Error> {
-    let model = &m.model;
-    let many = exp.specs.len() > 1;
-    let mut letters: Option<Vec<u8>> = None;
-    let mut dfas = Vec::with_capacity(exp.specs.len());
-    for (i, spec) in exp.specs.iter().enumerate() {
-        let field = if many { format!("spec[{i}]") } else { "spec".into() };
-        let err =
-            |source| Error::Spec { file: exp.file_name(), field: field.clone(), source: vanished(exp, m, source) };
-        let dfa = match &spec.form {
-            SpecForm::Ltl(text) => {
-                let sets: Vec<Vec<String>> = model
-                    .labels()
-                    .symbols()
-                    .iter()
-                    .map(|set| set.iter().map(|p| model.labels().props()[p.as_usize()].clone()).collect())
-                    .collect();
-                Dfa::from_ltl(text, &sets).map_err(err)?
-            }
-            SpecForm::Regex(text) | SpecForm::Language(text) => {
-                if letters.is_none() {
-                    letters = Some(
-                        model
-                            .labels()
-                            .region_letters()
-                            .map_err(|message| Error::Letters { file: m.file.clone(), message })?,
-                    );
-                }
-                let letters = letters.as_deref().unwrap_or_default();
-                if matches!(spec.form, SpecForm::Regex(_)) {
-                    Dfa::from_regex(text, letters)
-                } else {
-                    Dfa::from_language(text, letters)
-                }
-                .map_err(err)?
-            }
-        };
-        dfas.push(dfa);
-    }
-    Ok(dfas)
 }
 
 /// The model of `exp`, the layout of a terrain world, and the name of the file the model came from.

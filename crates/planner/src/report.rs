@@ -7,16 +7,223 @@
 
 use std::collections::BTreeMap;
 
-use lp_solver::{Constraint, DiagnosisKind, LpStatus, MethodStats};
+use lp_solver::{Constraint, LpSolution, LpStatus, MethodStats};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::experiment::{ModelSource, SpecForm};
-use crate::{Plan, Timings};
+use crate::experiment::{Method, PruneMode, SpecForm};
+use crate::task::SourceKind;
+use crate::{Certificate, Model, Plan, Task, Timings};
 
 /// The version of the report's layout written in `schema_version`. It changes when a key is renamed or
 /// removed, or its meaning changes; adding keys keeps it.
 pub const SCHEMA_VERSION: u32 = 1;
+
+/// How a solve ended (report.json's `lp.status`; the names of [`LpStatus::as_str`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Solved to the requested tolerance.
+    Optimal,
+    /// Solved to the solver's reduced tolerance only.
+    AlmostOptimal,
+    /// The constraints cannot all be met.
+    Infeasible,
+    /// Infeasible to the reduced tolerance.
+    AlmostInfeasible,
+    /// The objective is unbounded.
+    Unbounded,
+    /// Unbounded to the reduced tolerance.
+    AlmostUnbounded,
+    /// The iteration limit was reached first.
+    MaxIterations,
+    /// The time limit was reached first.
+    MaxTime,
+    /// The solver failed numerically.
+    NumericalError,
+    /// The solver stopped making progress.
+    InsufficientProgress,
+    /// The solver did not finish.
+    Interrupted,
+}
+
+impl From<LpStatus> for Status {
+    fn from(s: LpStatus) -> Status {
+        match s {
+            LpStatus::Optimal => Status::Optimal,
+            LpStatus::AlmostOptimal => Status::AlmostOptimal,
+            LpStatus::Infeasible => Status::Infeasible,
+            LpStatus::AlmostInfeasible => Status::AlmostInfeasible,
+            LpStatus::Unbounded => Status::Unbounded,
+            LpStatus::AlmostUnbounded => Status::AlmostUnbounded,
+            LpStatus::MaxIterations => Status::MaxIterations,
+            LpStatus::MaxTime => Status::MaxTime,
+            LpStatus::NumericalError => Status::NumericalError,
+            LpStatus::InsufficientProgress => Status::InsufficientProgress,
+            LpStatus::Interrupted => Status::Interrupted,
+        }
+    }
+}
+
+impl From<Status> for LpStatus {
+    fn from(s: Status) -> LpStatus {
+        match s {
+            Status::Optimal => LpStatus::Optimal,
+            Status::AlmostOptimal => LpStatus::AlmostOptimal,
+            Status::Infeasible => LpStatus::Infeasible,
+            Status::AlmostInfeasible => LpStatus::AlmostInfeasible,
+            Status::Unbounded => LpStatus::Unbounded,
+            Status::AlmostUnbounded => LpStatus::AlmostUnbounded,
+            Status::MaxIterations => LpStatus::MaxIterations,
+            Status::MaxTime => LpStatus::MaxTime,
+            Status::NumericalError => LpStatus::NumericalError,
+            Status::InsufficientProgress => LpStatus::InsufficientProgress,
+            Status::Interrupted => LpStatus::Interrupted,
+        }
+    }
+}
+
+impl Status {
+    /// Its name in the report (`optimal`, `max_iterations`, ...).
+    pub fn as_str(self) -> &'static str {
+        LpStatus::from(self).as_str()
+    }
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// Minimise or maximise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Sense {
+    /// Minimise the objective.
+    Minimize,
+    /// Maximise it.
+    Maximize,
+}
+
+impl From<lp_solver::Sense> for Sense {
+    fn from(s: lp_solver::Sense) -> Sense {
+        match s {
+            lp_solver::Sense::Minimize => Sense::Minimize,
+            lp_solver::Sense::Maximize => Sense::Maximize,
+        }
+    }
+}
+
+impl Sense {
+    /// `minimize` or `maximize`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Sense::Minimize => "minimize",
+            Sense::Maximize => "maximize",
+        }
+    }
+}
+
+/// The syntax of a spec.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Syntax {
+    /// Standard regex syntax over region letters.
+    Regex,
+    /// The paper's formal-language syntax over region letters (`+` is union).
+    Language,
+    /// LTL on finite words over label names.
+    Ltl,
+}
+
+impl From<&SpecForm> for Syntax {
+    fn from(f: &SpecForm) -> Syntax {
+        match f {
+            SpecForm::Regex(_) => Syntax::Regex,
+            SpecForm::Language(_) => Syntax::Language,
+            SpecForm::Ltl(_) => Syntax::Ltl,
+        }
+    }
+}
+
+/// Where the model came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Source {
+    /// A DRN file.
+    Drn,
+    /// A terrain map.
+    Terrain,
+    /// A model built in code.
+    Given,
+}
+
+impl From<SourceKind> for Source {
+    fn from(s: SourceKind) -> Source {
+        match s {
+            SourceKind::Drn => Source::Drn,
+            SourceKind::Terrain => Source::Terrain,
+            SourceKind::Given => Source::Given,
+        }
+    }
+}
+
+/// What kind of non-optimal outcome a diagnosis explains.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum DiagnosisKind {
+    /// The constraints cannot all be met.
+    Infeasible,
+    /// The objective is unbounded.
+    Unbounded,
+    /// The solver stopped without an answer, or with one of reduced accuracy only.
+    NotSolved,
+}
+
+impl DiagnosisKind {
+    /// `infeasible`, `unbounded` or `not_solved`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DiagnosisKind::Infeasible => "infeasible",
+            DiagnosisKind::Unbounded => "unbounded",
+            DiagnosisKind::NotSolved => "not_solved",
+        }
+    }
+}
+
+/// Which constraint a violation is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ConstraintKind {
+    /// The flow constraints alone: no goal is reachable.
+    Flow,
+    /// A cost bound.
+    Bound,
+    /// A spec's probability bound.
+    Spec,
+}
+
+impl ConstraintKind {
+    /// `flow`, `bound` or `spec`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ConstraintKind::Flow => "flow",
+            ConstraintKind::Bound => "bound",
+            ConstraintKind::Spec => "spec",
+        }
+    }
+}
+
+/// How the exact evaluation was computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum EvaluationMethod {
+    /// One sparse LU factorisation.
+    Lu,
+    /// Gauss-Seidel sweeps with a rigorous error bound.
+    Iterative,
+}
 
 /// The whole report.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -74,9 +281,9 @@ pub struct ExperimentReport {
     /// The cost bounds, in the experiment's order (at most one per cost).
     pub bounds: Vec<BoundReport>,
     /// `exact`, `paper` or `none`.
-    pub prune_mode: String,
+    pub prune_mode: PruneMode,
     /// The method asked for: `lp`, `decomposition` or `auto` (`lp.method` says which one ran).
-    pub method: String,
+    pub method: Method,
 }
 
 /// The objective.
@@ -86,7 +293,7 @@ pub struct ObjectiveReport {
     /// The cost.
     pub cost: String,
     /// `minimize` or `maximize`.
-    pub sense: String,
+    pub sense: Sense,
 }
 
 /// One spec.
@@ -96,7 +303,7 @@ pub struct SpecReport {
     /// Its name: the key of every per-spec map.
     pub name: String,
     /// `regex`, `language` or `ltl`.
-    pub syntax: String,
+    pub syntax: Syntax,
     /// The formula.
     pub text: String,
     /// The probability it must hold with.
@@ -118,7 +325,7 @@ pub struct BoundReport {
 #[serde(deny_unknown_fields)]
 pub struct ModelReport {
     /// `drn`, `terrain` or `given` (built in code).
-    pub source: String,
+    pub source: Source,
     /// The DRN file or the terrain map; `null` for a model built in code.
     pub file: Option<String>,
     /// States.
@@ -171,7 +378,7 @@ pub struct ProductReport {
 #[serde(deny_unknown_fields)]
 pub struct PruneReport {
     /// `exact`, `paper` or `none`.
-    pub mode: String,
+    pub mode: PruneMode,
     /// LP variables of the full product: DFA state tuples x choices of the model.
     pub variables_unpruned: u64,
     /// LP variables of the reachable product before pruning; `null` with mode `none` (the full product was
@@ -191,11 +398,10 @@ pub struct PruneReport {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SolutionReport {
-    /// `optimal`, `almost_optimal`, `infeasible`, `almost_infeasible`, `unbounded`, `almost_unbounded`,
-    /// `max_iterations`, `max_time`, `numerical_error`, `insufficient_progress` or `interrupted`.
-    pub status: String,
+    /// How the solve ended.
+    pub status: Status,
     /// `lp` or `decomposition`: the method that ran.
-    pub method: String,
+    pub method: Method,
     /// The solver's objective; `null` when it has none (infeasible, unbounded).
     pub objective: Option<f64>,
     /// A certified lower bound on the optimum (minimisation); `null` when none was computed (maximisation,
@@ -292,7 +498,7 @@ impl From<lp_solver::Work> for WorkReport {
 #[serde(deny_unknown_fields)]
 pub struct DiagnosisReport {
     /// `infeasible`, `unbounded` or `not_solved`.
-    pub kind: String,
+    pub kind: DiagnosisKind,
     /// The constraints found impossible to meet, each with the required and the best achievable value.
     pub violations: Vec<ViolationReport>,
     /// Per bounded cost: its smallest expected value with no other constraint (infeasible outcomes).
@@ -308,7 +514,7 @@ pub struct DiagnosisReport {
 #[serde(deny_unknown_fields)]
 pub struct ViolationReport {
     /// `bound`, `spec` or `flow` (no goal is reachable at all).
-    pub constraint: String,
+    pub constraint: ConstraintKind,
     /// The bounded cost or the spec's name; `null` for `flow`.
     pub name: Option<String>,
     /// The bound's `max` or the spec's `min_probability`; `null` for `flow`.
@@ -323,7 +529,7 @@ pub struct ViolationReport {
 #[serde(deny_unknown_fields)]
 pub struct EvaluationReport {
     /// `lu` or `iterative`.
-    pub method: String,
+    pub method: EvaluationMethod,
     /// Per cost name: its expected total.
     pub costs: BTreeMap<String, f64>,
     /// Per spec name: the probability the spec holds.
@@ -457,23 +663,6 @@ pub fn schema() -> serde_json::Value {
     serde_json::to_value(schemars::schema_for!(Report)).unwrap_or_default()
 }
 
-/// The report's status name of a solver status.
-pub fn status_name(s: LpStatus) -> &'static str {
-    match s {
-        LpStatus::Optimal => "optimal",
-        LpStatus::Infeasible => "infeasible",
-        LpStatus::Unbounded => "unbounded",
-        LpStatus::AlmostOptimal => "almost_optimal",
-        LpStatus::MaxIterations => "max_iterations",
-        LpStatus::MaxTime => "max_time",
-        LpStatus::AlmostInfeasible => "almost_infeasible",
-        LpStatus::AlmostUnbounded => "almost_unbounded",
-        LpStatus::InsufficientProgress => "insufficient_progress",
-        LpStatus::Interrupted => "interrupted",
-        LpStatus::NumericalError => "numerical_error",
-    }
-}
-
 /// The peak resident memory of this process so far in MB (`VmHWM` of /proc/self/status; `None` where that
 /// does not exist).
 pub fn peak_rss_mb() -> Option<f64> {
@@ -487,19 +676,22 @@ fn finite(x: f64) -> Option<f64> {
     x.is_finite().then_some(x)
 }
 
-fn keyed<'a, T, U>(
-    names: impl IntoIterator<Item = &'a String>,
+fn keyed<T, U>(
+    names: impl IntoIterator<Item = impl AsRef<str>>,
     values: &[T],
     f: impl Fn(&T) -> U,
 ) -> BTreeMap<String, U> {
-    names.into_iter().zip(values).map(|(n, v)| (n.clone(), f(v))).collect()
+    names.into_iter().zip(values).map(|(n, v)| (n.as_ref().to_string(), f(v))).collect()
 }
 
 impl EvaluationReport {
     /// The report of an evaluation, with the model's cost names and the specs' names.
-    pub fn new(e: &sim::Evaluation, costs: &[String], specs: &[&String]) -> Self {
+    pub fn new(e: &sim::Evaluation, costs: &[String], specs: &[&str]) -> Self {
         EvaluationReport {
-            method: format!("{:?}", e.method).to_lowercase(),
+            method: match e.method {
+                sim::EvalMethod::Lu => EvaluationMethod::Lu,
+                _ => EvaluationMethod::Iterative,
+            },
             costs: keyed(costs, &e.costs, |&v| v),
             specs: keyed(specs.iter().copied(), &e.reach_probabilities, |&p| SpecValue { probability: finite(p) }),
             absorption_probability: e.absorption_probability,
@@ -511,39 +703,117 @@ impl EvaluationReport {
     }
 }
 
-impl Plan {
-    /// The report of this plan (memory is read from the running process).
-    pub fn report(&self) -> Report {
-        let exp = &self.experiment;
-        let model = &self.model.model;
-        let costs = model.cost_names();
-        let spec_names: Vec<&String> = exp.specs.iter().map(|s| &s.name).collect();
-        let bound_names: Vec<&String> = exp.bounds.iter().map(|b| &b.cost).collect();
-        let sol = &self.solution;
-        let full = self.product.full_size();
-        let stats = self.pruned.stats;
-        let diagnosis = sol.diagnosis.as_ref().map(|d| DiagnosisReport {
+impl ExperimentReport {
+    /// What `task` asks.
+    pub fn new(task: &Task) -> Self {
+        ExperimentReport {
+            file: task.file().map(|f| f.display().to_string()),
+            objective: ObjectiveReport { cost: task.objective_name().to_string(), sense: task.sense().into() },
+            specs: task
+                .specs()
+                .iter()
+                .map(|s| SpecReport {
+                    name: s.name().to_string(),
+                    syntax: s.form().into(),
+                    text: s.form().text().into(),
+                    min_probability: s.min_probability(),
+                })
+                .collect(),
+            bounds: task.bounds().iter().map(|b| BoundReport { cost: b.name.clone(), max: b.bound.max }).collect(),
+            prune_mode: task.prune_mode(),
+            method: task.solver().method,
+        }
+    }
+}
+
+impl ModelReport {
+    /// The size of `m`, from `source`.
+    pub fn new(m: &Model, source: SourceKind) -> Self {
+        let model = &m.model;
+        ModelReport {
+            source: source.into(),
+            file: (source != SourceKind::Given).then(|| m.file.clone()),
+            states: model.num_states() as u64,
+            choices: model.num_choices() as u64,
+            transitions: model.num_transitions() as u64,
+            costs: model.cost_names().to_vec(),
+            symbols: model.labels().symbols().len() as u64,
+            grid: m.layout.as_ref().map(|l| [l.nrows() as u64, l.ncols() as u64]),
+        }
+    }
+}
+
+impl AutomatonReport {
+    /// Per spec of `task`: its DFA.
+    pub fn of(task: &Task) -> BTreeMap<String, AutomatonReport> {
+        task.specs()
+            .iter()
+            .map(|s| {
+                let d = s.dfa();
+                let report = AutomatonReport {
+                    states: d.num_states() as u64,
+                    accepting: d.accepting().iter().filter(|&&a| a).count() as u64,
+                    has_dead_state: d.dead().is_some(),
+                    syntactically_cosafe: s.syntactically_cosafe(),
+                };
+                (s.name().to_string(), report)
+            })
+            .collect()
+    }
+}
+
+impl ProductReport {
+    /// The full and the built product's sizes.
+    pub fn new(product: &product::Product) -> Self {
+        let full = product.full_size();
+        ProductReport {
+            states_full: full.states,
+            choices_full: full.choices,
+            states_built: product.model().num_states() as u64,
+            choices_built: product.model().num_choices() as u64,
+            transitions_built: product.model().num_transitions() as u64,
+        }
+    }
+}
+
+impl PruneReport {
+    /// What pruning with `mode` kept of `product`.
+    pub fn new(product: &product::Product, pruned: &prune::Pruned, mode: PruneMode) -> Self {
+        let stats = pruned.stats;
+        PruneReport {
+            mode,
+            variables_unpruned: product.full_size().choices,
+            variables_reachable: (mode != PruneMode::None).then_some(stats.variables_before as u64),
+            variables_pruned: stats.variables_after as u64,
+            states_pruned: stats.states_after as u64,
+            transient_states_pruned: stats.transient_after as u64,
+            rounds: stats.rounds as u64,
+        }
+    }
+}
+
+impl DiagnosisReport {
+    /// The diagnosis `d` of a solve of `task`, with the model's cost names.
+    pub fn new(d: &lp_solver::Diagnosis, task: &Task, costs: &[String]) -> Self {
+        let spec_names = spec_names(task);
+        DiagnosisReport {
             kind: match d.kind {
-                DiagnosisKind::Infeasible => "infeasible",
-                DiagnosisKind::Unbounded => "unbounded",
-                DiagnosisKind::NotSolved => "not_solved",
-            }
-            .into(),
+                lp_solver::DiagnosisKind::Infeasible => DiagnosisKind::Infeasible,
+                lp_solver::DiagnosisKind::Unbounded => DiagnosisKind::Unbounded,
+                lp_solver::DiagnosisKind::NotSolved => DiagnosisKind::NotSolved,
+            },
             violations: d
                 .violations
                 .iter()
                 .map(|v| {
                     let (constraint, name) = match v.constraint {
-                        Constraint::Flow => ("flow", None),
-                        Constraint::Bound(i) => ("bound", exp.bounds.get(i).map(|b| b.cost.clone())),
-                        Constraint::Reach(j) => ("spec", exp.specs.get(j).map(|s| s.name.clone())),
+                        Constraint::Flow => (ConstraintKind::Flow, None),
+                        Constraint::Bound(i) => (ConstraintKind::Bound, task.bounds().get(i).map(|b| b.name.clone())),
+                        Constraint::Reach(j) => {
+                            (ConstraintKind::Spec, task.specs().get(j).map(|s| s.name().to_string()))
+                        }
                     };
-                    ViolationReport {
-                        constraint: constraint.into(),
-                        name,
-                        required: finite(v.required),
-                        best: finite(v.best),
-                    }
+                    ViolationReport { constraint, name, required: finite(v.required), best: finite(v.best) }
                 })
                 .collect(),
             min_costs: d
@@ -554,8 +824,14 @@ impl Plan {
                 .collect(),
             max_spec_probabilities: keyed(spec_names.iter().copied(), &d.max_reach_probability, |p| p.and_then(finite)),
             message: d.message.clone(),
-        });
-        let decomposition = match sol.stats {
+        }
+    }
+}
+
+impl DecompositionReport {
+    /// The decomposition's counters of `stats`; `None` for the LP method.
+    pub fn new(stats: &MethodStats) -> Option<Self> {
+        match *stats {
             MethodStats::Decomposition { columns, sweeps, profile, .. } => Some(DecompositionReport {
                 columns: columns as u64,
                 sweeps: sweeps as u64,
@@ -567,180 +843,152 @@ impl Plan {
                 },
             }),
             MethodStats::Lp { .. } => None,
+        }
+    }
+}
+
+impl SolutionReport {
+    /// The solver's answer `sol` to `task`, with the model's cost names.
+    pub fn new(sol: &LpSolution, task: &Task, costs: &[String]) -> Self {
+        let spec_names = spec_names(task);
+        let bound_names: Vec<&str> = task.bounds().iter().map(|b| b.name.as_str()).collect();
+        SolutionReport {
+            status: sol.status.into(),
+            method: match sol.method() {
+                lp_solver::Method::Decomposition => Method::Decomposition,
+                _ => Method::Lp,
+            },
+            objective: finite(sol.objective),
+            lower_bound: finite(sol.lower_bound),
+            costs: keyed(costs, &sol.costs, |&v| finite(v)),
+            specs: keyed(spec_names.iter().copied(), &sol.reach_probabilities, |&p| SpecValue {
+                probability: finite(p),
+            }),
+            duals: Duals {
+                bounds: keyed(bound_names.iter().copied(), &sol.bound_duals, |&v| finite(v)),
+                specs: keyed(spec_names.iter().copied(), &sol.reach_duals, |&v| finite(v)),
+            },
+            variables: sol.num_variables as u64,
+            constraints: sol.num_constraints as u64,
+            iterations: u64::from(sol.stats.iterations()),
+            decomposition: DecompositionReport::new(&sol.stats),
+            solve_seconds: sol.solve_seconds,
+            randomized_states: sol.policy.as_ref().map(|p| p.num_randomized() as u64),
+            fallback_states: sol.fallback_states as u64,
+            diagnosis: sol.diagnosis.as_ref().map(|d| DiagnosisReport::new(d, task, costs)),
+        }
+    }
+}
+
+impl MixtureReport {
+    /// The decomposition's mixture in `sol`, checked against the exact evaluation `e` of its policy; `None`
+    /// without plans' values (the LP method).
+    pub fn new(sol: &LpSolution, e: &sim::Evaluation, costs: &[String], specs: &[&str]) -> Option<Self> {
+        let plan_values = &sol.plan_values;
+        if plan_values.is_empty() {
+            return None;
+        }
+        let weights: Vec<f64> = sol.plans.iter().map(|(w, _)| *w).collect();
+        let weighted = |f: &dyn Fn(&lp_solver::PlanValues) -> f64| -> f64 {
+            weights.iter().zip(plan_values).map(|(w, p)| w * f(p)).sum()
         };
-        let syntactically_cosafe = |f: &SpecForm| match f {
-            SpecForm::Ltl(t) => automaton::ltl::Ltl::parse(t).ok().map(|l| l.is_syntactically_cosafe()),
-            _ => None,
-        };
-        let grid = self.model.layout.as_ref().map(|l| [l.nrows() as u64, l.ncols() as u64]);
-        let (source, file) = match &exp.model {
-            ModelSource::Drn { path, .. } => ("drn", Some(path.display().to_string())),
-            ModelSource::Terrain(t) => ("terrain", Some(t.map.display().to_string())),
-            ModelSource::Given(_) => ("given", None),
-        };
-        let evaluation = self.evaluation.as_ref().map(|e| EvaluationReport::new(e, costs, &spec_names));
-        let plan_values = &self.solution.plan_values;
-        let mixture = self.evaluation.as_ref().filter(|_| !plan_values.is_empty()).map(|e| {
-            let weights: Vec<f64> = self.solution.plans.iter().map(|(w, _)| *w).collect();
-            let weighted = |f: &dyn Fn(&lp_solver::PlanValues) -> f64| -> f64 {
-                weights.iter().zip(plan_values).map(|(w, p)| w * f(p)).sum()
-            };
-            let mix_costs: Vec<f64> = (0..costs.len()).map(|k| weighted(&|p| p.costs[k])).collect();
-            let mix_specs: Vec<f64> = (0..spec_names.len()).map(|j| weighted(&|p| p.reach_probabilities[j])).collect();
-            let max_difference = mix_costs
+        let mix_costs: Vec<f64> = (0..costs.len()).map(|k| weighted(&|p| p.costs[k])).collect();
+        let mix_specs: Vec<f64> = (0..specs.len()).map(|j| weighted(&|p| p.reach_probabilities[j])).collect();
+        let max_difference = mix_costs
+            .iter()
+            .zip(&e.costs)
+            .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
+            .chain(mix_specs.iter().zip(&e.reach_probabilities).map(|(a, b)| (a - b).abs()))
+            .fold(0.0, f64::max);
+        Some(MixtureReport {
+            plans: weights
                 .iter()
-                .zip(&e.costs)
-                .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
-                .chain(mix_specs.iter().zip(&e.reach_probabilities).map(|(a, b)| (a - b).abs()))
-                .fold(0.0, f64::max);
-            MixtureReport {
-                plans: weights
-                    .iter()
-                    .zip(plan_values)
-                    .map(|(&weight, p)| PlanReport {
-                        weight,
-                        costs: keyed(costs, &p.costs, |&v| v),
-                        specs: keyed(spec_names.iter().copied(), &p.reach_probabilities, |&v| SpecValue {
-                            probability: finite(v),
-                        }),
-                    })
-                    .collect(),
-                costs: keyed(costs, &mix_costs, |&v| v),
-                specs: keyed(spec_names.iter().copied(), &mix_specs, |&v| SpecValue { probability: finite(v) }),
-                max_difference,
-            }
-        });
-        let certificate = self.certificate.as_ref().map(|c| CertificateReport {
+                .zip(plan_values)
+                .map(|(&weight, p)| PlanReport {
+                    weight,
+                    costs: keyed(costs, &p.costs, |&v| v),
+                    specs: keyed(specs.iter().copied(), &p.reach_probabilities, |&v| SpecValue {
+                        probability: finite(v),
+                    }),
+                })
+                .collect(),
+            costs: keyed(costs, &mix_costs, |&v| v),
+            specs: keyed(specs.iter().copied(), &mix_specs, |&v| SpecValue { probability: finite(v) }),
+            max_difference,
+        })
+    }
+}
+
+impl CertificateReport {
+    /// The certificate `c` of a plan of `task`.
+    pub fn new(c: &Certificate, task: &Task) -> Self {
+        let bound_names: Vec<&str> = task.bounds().iter().map(|b| b.name.as_str()).collect();
+        CertificateReport {
             lower_bound: c.lower_bound,
             objective: c.objective,
             evaluation_error: c.evaluation_error,
             gap: c.gap,
             bound_violations: keyed(bound_names.iter().copied(), &c.bound_violations, |&v| v),
-            spec_violations: keyed(spec_names.iter().copied(), &c.spec_violations, |&v| v),
+            spec_violations: keyed(spec_names(task).iter().copied(), &c.spec_violations, |&v| v),
             tolerance: c.tolerance,
             certified: c.certified,
-        });
-        let simulation = self.simulation.as_ref().map(|s| {
-            let two = s.trajectories >= 2;
-            let mean = |m: &sim::Summary| MeanReport {
-                mean: m.mean,
-                std_dev: finite(m.std_dev).filter(|_| two),
-                ci95: (two && m.ci95.iter().all(|v| v.is_finite())).then_some(m.ci95),
-            };
-            SimulationReport {
-                trajectories: s.trajectories as u64,
-                seed: exp.simulation.seed,
-                goal_reached: s.goal_reached as u64,
-                truncated: s.truncated as u64,
-                off_policy: s.off_policy as u64,
-                costs: keyed(costs, &s.costs, mean),
-                specs: spec_names
-                    .iter()
-                    .zip(s.satisfied.iter().zip(&s.satisfaction))
-                    .map(|(n, (&k, p))| {
-                        ((*n).clone(), SatisfactionReport { satisfied: k as u64, probability: p.p, ci95: p.ci95 })
-                    })
-                    .collect(),
-                steps: mean(&s.steps),
-                steps_per_second: s.steps_per_second,
-                paths: s.paths.iter().map(|p| p.iter().map(|x| x.as_usize() as u64).collect()).collect(),
-            }
-        });
+        }
+    }
+}
+
+impl SimulationReport {
+    /// The simulation `s` of a plan of `task` (seed `seed`), with the model's cost names.
+    pub fn new(s: &sim::SimResult, task: &Task, costs: &[String]) -> Self {
+        let two = s.trajectories >= 2;
+        let mean = |m: &sim::Summary| MeanReport {
+            mean: m.mean,
+            std_dev: finite(m.std_dev).filter(|_| two),
+            ci95: (two && m.ci95.iter().all(|v| v.is_finite())).then_some(m.ci95),
+        };
+        SimulationReport {
+            trajectories: s.trajectories as u64,
+            seed: task.simulation().seed,
+            goal_reached: s.goal_reached as u64,
+            truncated: s.truncated as u64,
+            off_policy: s.off_policy as u64,
+            costs: keyed(costs, &s.costs, mean),
+            specs: spec_names(task)
+                .iter()
+                .zip(s.satisfied.iter().zip(&s.satisfaction))
+                .map(|(n, (&k, p))| {
+                    (n.to_string(), SatisfactionReport { satisfied: k as u64, probability: p.p, ci95: p.ci95 })
+                })
+                .collect(),
+            steps: mean(&s.steps),
+            steps_per_second: s.steps_per_second,
+            paths: s.paths.iter().map(|p| p.iter().map(|x| x.as_usize() as u64).collect()).collect(),
+        }
+    }
+}
+
+fn spec_names(task: &Task) -> Vec<&str> {
+    task.specs().iter().map(|s| s.name()).collect()
+}
+
+impl Plan {
+    /// The report of this plan (memory is read from the running process).
+    pub fn report(&self) -> Report {
+        let task = &self.task;
+        let costs = self.model.model.cost_names();
+        let evaluation = self.evaluation.as_ref();
         Report {
             schema_version: SCHEMA_VERSION,
             planner: PlannerInfo { version: env!("CARGO_PKG_VERSION").to_string() },
-            experiment: ExperimentReport {
-                file: exp.file.as_ref().map(|f| f.display().to_string()),
-                objective: ObjectiveReport {
-                    cost: exp.objective.cost().to_string(),
-                    sense: match self.model.sense {
-                        lp_solver::Sense::Minimize => "minimize",
-                        lp_solver::Sense::Maximize => "maximize",
-                    }
-                    .into(),
-                },
-                specs: exp
-                    .specs
-                    .iter()
-                    .map(|s| SpecReport {
-                        name: s.name.clone(),
-                        syntax: s.form.syntax().into(),
-                        text: s.form.text().into(),
-                        min_probability: s.min_probability,
-                    })
-                    .collect(),
-                bounds: exp.bounds.iter().map(|b| BoundReport { cost: b.cost.clone(), max: b.max }).collect(),
-                prune_mode: exp.prune.name().into(),
-                method: format!("{:?}", exp.solver.method).to_lowercase(),
-            },
-            model: ModelReport {
-                source: source.into(),
-                file,
-                states: model.num_states() as u64,
-                choices: model.num_choices() as u64,
-                transitions: model.num_transitions() as u64,
-                costs: costs.to_vec(),
-                symbols: model.labels().symbols().len() as u64,
-                grid,
-            },
-            automata: exp
-                .specs
-                .iter()
-                .zip(&self.automata)
-                .map(|(s, d)| {
-                    (
-                        s.name.clone(),
-                        AutomatonReport {
-                            states: d.num_states() as u64,
-                            accepting: d.accepting().iter().filter(|&&a| a).count() as u64,
-                            has_dead_state: d.dead().is_some(),
-                            syntactically_cosafe: syntactically_cosafe(&s.form),
-                        },
-                    )
-                })
-                .collect(),
-            product: ProductReport {
-                states_full: full.states,
-                choices_full: full.choices,
-                states_built: self.product.model().num_states() as u64,
-                choices_built: self.product.model().num_choices() as u64,
-                transitions_built: self.product.model().num_transitions() as u64,
-            },
-            prune: PruneReport {
-                mode: exp.prune.name().into(),
-                variables_unpruned: full.choices,
-                variables_reachable: (exp.prune != crate::PruneMode::None).then_some(stats.variables_before as u64),
-                variables_pruned: stats.variables_after as u64,
-                states_pruned: stats.states_after as u64,
-                transient_states_pruned: stats.transient_after as u64,
-                rounds: stats.rounds as u64,
-            },
-            lp: SolutionReport {
-                status: status_name(sol.status).into(),
-                method: sol.method().to_string(),
-                objective: finite(sol.objective),
-                lower_bound: finite(sol.lower_bound),
-                costs: keyed(costs, &sol.costs, |&v| finite(v)),
-                specs: keyed(spec_names.iter().copied(), &sol.reach_probabilities, |&p| SpecValue {
-                    probability: finite(p),
-                }),
-                duals: Duals {
-                    bounds: keyed(bound_names.iter().copied(), &sol.bound_duals, |&v| finite(v)),
-                    specs: keyed(spec_names.iter().copied(), &sol.reach_duals, |&v| finite(v)),
-                },
-                variables: sol.num_variables as u64,
-                constraints: sol.num_constraints as u64,
-                iterations: u64::from(sol.stats.iterations()),
-                decomposition,
-                solve_seconds: sol.solve_seconds,
-                randomized_states: sol.policy.as_ref().map(|p| p.num_randomized() as u64),
-                fallback_states: sol.fallback_states as u64,
-                diagnosis,
-            },
-            evaluation,
-            certificate,
-            mixture,
-            simulation,
+            experiment: ExperimentReport::new(task),
+            model: ModelReport::new(&self.model, task.source()),
+            automata: AutomatonReport::of(task),
+            product: ProductReport::new(&self.product),
+            prune: PruneReport::new(&self.product, &self.pruned, task.prune_mode()),
+            lp: SolutionReport::new(&self.solution, task, costs),
+            evaluation: evaluation.map(|e| EvaluationReport::new(e, costs, &spec_names(task))),
+            certificate: self.certificate.as_ref().map(|c| CertificateReport::new(c, task)),
+            mixture: evaluation.and_then(|e| MixtureReport::new(&self.solution, e, costs, &spec_names(task))),
+            simulation: self.simulation.as_ref().map(|s| SimulationReport::new(s, task, costs)),
             memory: MemoryReport { peak_rss_mb: peak_rss_mb() },
             timings: self.timings,
         }

@@ -211,15 +211,17 @@ pub fn run_sweep(path: &Path, cfg: &SweepConfig, mut progress: impl FnMut(&str))
     }
     let mut out = Vec::with_capacity(cfg.sizes.len());
     for (&[rows, cols], exp) in cfg.sizes.iter().zip(scaled) {
-        let mut p = Pipeline::new(&exp);
-        let model = p.model()?;
-        let automata = p.automata(&model)?;
-        let settings =
-            LpSettings { method: lp_solver::Method::Lp, time_limit: cfg.solve_time_limit, ..exp.solver.lp_settings() };
-        let solve = |p: &mut Pipeline<'_>, product: &Product, keep: Option<&[bool]>| -> Result<Solved, Error> {
+        let mut p = Pipeline::new();
+        let model = p.model(&exp)?;
+        let task = p.resolve(&exp, &model)?;
+        let settings = LpSettings {
+            method: lp_solver::Method::Lp,
+            time_limit: cfg.solve_time_limit,
+            ..task.solver().lp_settings()
+        };
+        let solve = |p: &mut Pipeline<'_>, product: &Product, pruned: &prune::Pruned| -> Result<Solved, Error> {
             let t = Instant::now();
-            let problem = p.problem(&model, product, keep);
-            let lp = p.solve(&problem, &settings)?;
+            let lp = p.solve(&task, product, pruned, &settings, None)?;
             Ok(Solved {
                 status: lp.status,
                 objective: lp.objective,
@@ -231,10 +233,10 @@ pub fn run_sweep(path: &Path, cfg: &SweepConfig, mut progress: impl FnMut(&str))
         };
 
         let t = Instant::now();
-        let product = p.product(&model, &automata, ProductMode::Reachable)?;
-        let pruned = p.prune(&product, PruneMode::Exact);
+        let product = p.product(&model, &task, ProductMode::Reachable)?;
+        let pruned = p.prune(&product, &task, PruneMode::Exact);
         let product_prune_seconds = t.elapsed().as_secs_f64();
-        let paper_variables = p.prune(&product, PruneMode::Paper).stats.variables_after;
+        let paper_variables = p.prune(&product, &task, PruneMode::Paper).stats.variables_after;
         let full = product.full_size();
         let wp_variables = pruned.stats.variables_after;
         progress(&format!(
@@ -246,7 +248,7 @@ pub fn run_sweep(path: &Path, cfg: &SweepConfig, mut progress: impl FnMut(&str))
         let wp = if wp_variables as u64 > cfg.pruned_max_variables {
             Solve::Skipped { limit: cfg.pruned_max_variables }
         } else {
-            let s = solve(&mut p, &product, Some(&pruned.keep_choice))?;
+            let s = solve(&mut p, &product, &pruned)?;
             progress(&format!(
                 "{rows} x {cols}: WP LP {} in {:.2} s, objective {:.6}",
                 s.status, s.lp_seconds, s.objective
@@ -261,9 +263,12 @@ pub fn run_sweep(path: &Path, cfg: &SweepConfig, mut progress: impl FnMut(&str))
             (Solve::Skipped { limit: np_limit }, None)
         } else {
             let t = Instant::now();
-            let product = p.product(&model, &automata, ProductMode::Full)?;
+            let product = p.product(&model, &task, ProductMode::Full)?;
+            // No pruning: every choice kept, restricted only for the task's sure specs (as `lcmdp run` does
+            // with `prune.mode = "none"`).
+            let all = p.prune(&product, &task, PruneMode::None);
             let seconds = t.elapsed().as_secs_f64();
-            let s = solve(&mut p, &product, None)?;
+            let s = solve(&mut p, &product, &all)?;
             progress(&format!(
                 "{rows} x {cols}: NP LP {} in {:.2} s, objective {:.6}",
                 s.status, s.lp_seconds, s.objective
@@ -275,7 +280,7 @@ pub fn run_sweep(path: &Path, cfg: &SweepConfig, mut progress: impl FnMut(&str))
             cols,
             states: model.model.num_states(),
             choices: model.model.num_choices(),
-            dfa_states: automata.iter().map(|d| d.num_states()).product(),
+            dfa_states: task.automata().map(|d| d.num_states()).product(),
             np_variables: full.choices,
             reachable_variables,
             wp_variables,
@@ -291,7 +296,7 @@ pub fn run_sweep(path: &Path, cfg: &SweepConfig, mut progress: impl FnMut(&str))
 
 /// The CSV name of a status (as in report.json).
 pub fn status_key(s: LpStatus) -> &'static str {
-    crate::report::status_name(s)
+    s.as_str()
 }
 
 #[cfg(test)]

@@ -82,10 +82,10 @@ fn an_infeasible_plan_has_a_typed_diagnosis() {
     assert!(plan.evaluation.is_none() && plan.certificate.is_none() && plan.simulation.is_none());
     let r = plan.report();
     let v = validate(&r);
-    assert_eq!(r.lp.status, "infeasible");
+    assert_eq!(r.lp.status, crate::report::Status::Infeasible);
     assert!(v["lp"]["objective"].is_null() && v["evaluation"].is_null());
     let d = r.lp.diagnosis.as_ref().unwrap();
-    assert_eq!(d.kind, "infeasible");
+    assert_eq!(d.kind.as_str(), "infeasible");
     assert_eq!(d.violations.len(), 1, "{d:?}");
     assert_eq!((d.violations[0].constraint.as_str(), d.violations[0].name.as_deref()), ("spec", Some("task")));
     assert_eq!(d.violations[0].required, Some(0.7));
@@ -105,7 +105,7 @@ fn maximisation_has_no_gap_and_says_so() {
     let r = plan.report();
     let v = validate(&r);
     assert!((r.lp.objective.unwrap() - 5.0).abs() < 1e-6);
-    assert_eq!(r.experiment.objective.sense, "maximize");
+    assert_eq!(r.experiment.objective.sense.as_str(), "maximize");
     let c = r.certificate.as_ref().unwrap();
     assert!(c.gap.is_none() && c.lower_bound.is_none() && !c.certified);
     assert!(v["certificate"]["gap"].is_null());
@@ -116,16 +116,15 @@ fn maximisation_has_no_gap_and_says_so() {
 fn stages_run_one_by_one_give_the_plan() {
     // The staged API: the same numbers as `plan`, with a product of 4 x 3 states, 3 reachable variables.
     let exp = experiment(Objective::Minimize("risk".into()));
-    let mut p = crate::Pipeline::new(&exp);
-    let m = p.model().unwrap();
-    let automata = p.automata(&m).unwrap();
-    assert_eq!(automata[0].num_states(), 3);
-    let product = p.product(&m, &automata, p.product_mode()).unwrap();
+    let mut p = crate::Pipeline::new();
+    let m = p.model(&exp).unwrap();
+    let task = p.resolve(&exp, &m).unwrap();
+    assert_eq!(task.specs()[0].dfa().num_states(), 3);
+    let product = p.product(&m, &task, crate::product_mode(task.prune_mode())).unwrap();
     assert_eq!(product.full_size().choices, 9);
-    let pruned = p.prune(&product, crate::PruneMode::Exact);
+    let pruned = p.prune(&product, &task, crate::PruneMode::Exact);
     assert_eq!(pruned.stats.variables_after, 3);
-    let problem = p.problem(&m, &product, Some(&pruned.keep_choice));
-    let lp = p.solve(&problem, &exp.solver.lp_settings()).unwrap();
+    let lp = p.solve(&task, &product, &pruned, &task.solver().lp_settings(), None).unwrap();
     assert!((lp.objective - 3.8).abs() < 1e-6);
     let e = p.evaluate(&product, lp.policy.as_ref().unwrap()).unwrap();
     assert!((e.costs[0] - 3.8).abs() < 1e-9);
@@ -269,4 +268,70 @@ fn an_unavoidable_trap_is_refused_naming_the_state() {
         assert!(matches!(e, Error::NotAbsorbing { .. }) && e.is_input(), "{mode:?}: {e}");
         assert!(e.to_string().contains("e.g. state 3"), "{e}");
     }
+}
+
+/// The experiment is a serde DTO: the tables of configs/fork.toml given as JSON (another serde format) read as
+/// the same experiment, and without the model table over a model given apart plan as the file does (risk 3.8,
+/// by hand in the crate docs).
+#[test]
+fn an_experiment_deserialises_from_any_serde_format() {
+    let file = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/fork.toml"));
+    let from_toml = Experiment::load(file).unwrap();
+    let text = std::fs::read_to_string(file).unwrap();
+    let mut value: serde_json::Value = serde_json::to_value(toml::from_str::<toml::Value>(&text).unwrap()).unwrap();
+    // Paths in tables that were not read from a file are taken as written.
+    let drn = file.parent().unwrap().join("models/fork.drn");
+    value["model"]["drn"] = serde_json::Value::String(drn.display().to_string());
+    let from_json: Experiment = serde_json::from_value(value.clone()).unwrap();
+    assert_eq!((from_json.file.as_ref(), from_toml.file.as_deref()), (None, Some(file)));
+    assert_eq!(from_json.specs, from_toml.specs);
+    assert_eq!((&from_json.objective, &from_json.bounds), (&from_toml.objective, &from_toml.bounds));
+    assert_eq!((&from_json.solver, &from_json.simulation), (&from_toml.solver, &from_toml.simulation));
+    assert!((crate::plan(&from_json).unwrap().solution.objective - 3.8).abs() < 1e-6);
+    // The checks hold whatever the format, with the planner's messages.
+    let mut bad = value.clone();
+    bad["spec"]["min_probability"] = serde_json::json!(1.5);
+    let e = serde_json::from_value::<Experiment>(bad).unwrap_err().to_string();
+    assert!(e.starts_with("<experiment>: spec.min_probability: 1.5 is not a probability in [0, 1]"), "{e}");
+    // The model given apart: a table of the model is refused, and the experiment plans on the given one.
+    let given = || ModelSource::Given(Arc::new(fork()));
+    let e = Experiment::deserialize_with_model(&value, given()).unwrap_err().to_string();
+    assert!(e.contains("model: the model is given apart"), "{e}");
+    value.as_object_mut().unwrap().remove("model");
+    let exp = Experiment::deserialize_with_model(&value, given()).unwrap();
+    assert!(matches!(exp.model, ModelSource::Given(_)));
+    assert!((crate::plan(&exp).unwrap().solution.objective - 3.8).abs() < 1e-6);
+}
+
+/// The task: costs resolved to ids, one DFA per spec, and `set` moving one right-hand side within its domain.
+#[test]
+fn a_task_resolves_once_and_moves_its_right_hand_sides() {
+    use crate::{Parameter, Slot};
+    let exp = experiment(Objective::Minimize("risk".into())).with_bound("length", 1.8);
+    let mut p = crate::Pipeline::new();
+    let m = p.model(&exp).unwrap();
+    let mut task = exp.resolve(&m).unwrap();
+    assert_eq!((task.objective().as_usize(), task.bounds()[0].bound.cost.as_usize()), (0, 1));
+    assert_eq!(task.specs()[0].dfa().num_states(), 3);
+    let bound = Parameter::parse("bound.length").unwrap();
+    let spec = Parameter::parse("spec.task.min_probability").unwrap();
+    assert_eq!((task.slot(&bound), task.slot(&spec)), (Ok(Slot::Bound(0)), Ok(Slot::Spec(0))));
+    task.set(&bound, 1.75).unwrap();
+    task.set(&spec, 1.0).unwrap();
+    assert_eq!((task.value(Slot::Bound(0)), task.sure()), (1.75, vec![0]));
+    let e = task.set(&spec, 1.5).unwrap_err().to_string();
+    assert_eq!(e, "<experiment>: spec.task.min_probability: 1.5 is outside [0, 1]");
+    let e = task.set(&Parameter::parse("bound.fuel").unwrap(), 1.0).unwrap_err().to_string();
+    assert_eq!(e, "<experiment>: bound.fuel: no bound on cost 'fuel' (bounded: length)");
+    assert!(task.set(&bound, f64::NAN).is_err());
+    // At probability 1 only `long` meets the task, whose length 2 is over the moved budget: infeasible, found
+    // by the probability-1 rule (the pruning keeps long and go, the LP holds the budget).
+    let product = p.product(&m, &task, crate::product_mode(task.prune_mode())).unwrap();
+    let pruned = p.prune(&product, &task, task.prune_mode());
+    assert_eq!(pruned.stats.variables_after, 2);
+    let lp = p.solve(&task, &product, &pruned, &task.solver().lp_settings(), None).unwrap();
+    assert!(lp.status.is_infeasible(), "{:?}", lp.status);
+    // A cost the model does not have is refused when the task is resolved, naming the field.
+    let e = experiment(Objective::Minimize("fuel".into())).resolve(&m).unwrap_err().to_string();
+    assert!(e.starts_with("<experiment>: objective: no cost named 'fuel' in <model>"), "{e}");
 }

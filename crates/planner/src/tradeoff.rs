@@ -41,123 +41,22 @@
 
 use std::time::Instant;
 
-use lp_solver::{LpProblem, LpSolution, LpStatus, Sense, WarmStart};
+use lp_solver::{LpSolution, LpStatus, Sense, WarmStart};
 use product::Product;
 use prune::Pruned;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::report::status_name;
-use crate::{Certificate, Error, Experiment, Model, Observer, Pipeline, Silent};
+pub use crate::parameter::{Parameter, Slot};
+use crate::pipeline::sure_pruning;
+use crate::study::{Study, StudyFlags};
+use crate::{Certificate, Error, Experiment, Model, Observer, Pipeline, Task};
 
 /// The version of tradeoff.json's layout.
 pub const SCHEMA_VERSION: u32 = 1;
 
 /// The most solves of one curve (a guard against a runaway recursion on inconsistent duals).
 pub const MAX_SOLVES: usize = 400;
-
-/// A right-hand side that a trade-off varies.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields, rename_all = "snake_case", tag = "kind", content = "name")]
-pub enum Parameter {
-    /// `bound.<cost>`: the `max` of the bound on that cost.
-    Bound(String),
-    /// `spec.<name>.min_probability`: the probability bound of that spec.
-    Spec(String),
-}
-
-impl Parameter {
-    /// Reads `bound.<cost>` (or `bound.<cost>.max`) and `spec.<name>.min_probability` (or `spec.<name>`).
-    ///
-    /// # Errors
-    /// A one-line message saying what was expected.
-    pub fn parse(s: &str) -> Result<Parameter, String> {
-        let bad = || format!("'{s}': expected bound.<cost> or spec.<name>.min_probability");
-        if let Some(rest) = s.strip_prefix("bound.") {
-            let cost = rest.strip_suffix(".max").unwrap_or(rest);
-            if cost.is_empty() {
-                return Err(bad());
-            }
-            return Ok(Parameter::Bound(cost.to_string()));
-        }
-        if let Some(rest) = s.strip_prefix("spec.") {
-            let name = rest.strip_suffix(".min_probability").unwrap_or(rest);
-            if name.is_empty() || name.contains('.') {
-                return Err(bad());
-            }
-            return Ok(Parameter::Spec(name.to_string()));
-        }
-        Err(bad())
-    }
-
-    /// Its key: `bound.<cost>` or `spec.<name>.min_probability`.
-    pub fn key(&self) -> String {
-        match self {
-            Parameter::Bound(c) => format!("bound.{c}"),
-            Parameter::Spec(n) => format!("spec.{n}.min_probability"),
-        }
-    }
-
-    /// Which bound or spec of `exp` it is.
-    ///
-    /// # Errors
-    /// A one-line message naming what `exp` has instead, e.g. `no bound on cost 'foo' (bounded: length)`.
-    pub fn resolve(&self, exp: &Experiment) -> Result<Slot, String> {
-        match self {
-            Parameter::Bound(c) => exp.bounds.iter().position(|b| &b.cost == c).map(Slot::Bound).ok_or_else(|| {
-                let names: Vec<&str> = exp.bounds.iter().map(|b| b.cost.as_str()).collect();
-                format!(
-                    "no bound on cost '{c}' (bounded: {})",
-                    if names.is_empty() { "none".to_string() } else { names.join(", ") }
-                )
-            }),
-            Parameter::Spec(n) => exp.specs.iter().position(|s| &s.name == n).map(Slot::Spec).ok_or_else(|| {
-                let names: Vec<&str> = exp.specs.iter().map(|s| s.name.as_str()).collect();
-                format!("no spec named '{n}' (specs: {})", names.join(", "))
-            }),
-        }
-    }
-
-    /// The values it may take: any finite number for a budget, `[0, 1]` for a probability.
-    pub fn domain(&self) -> (f64, f64) {
-        match self {
-            Parameter::Bound(_) => (f64::MIN, f64::MAX),
-            Parameter::Spec(_) => (0.0, 1.0),
-        }
-    }
-}
-
-/// A resolved [`Parameter`]: the index of the bound or the spec in the experiment.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Slot {
-    /// `exp.bounds[i]`.
-    Bound(usize),
-    /// `exp.specs[j]`.
-    Spec(usize),
-}
-
-impl Slot {
-    /// The experiment's value of this right-hand side.
-    pub fn get(self, exp: &Experiment) -> f64 {
-        match self {
-            Slot::Bound(i) => exp.bounds[i].max,
-            Slot::Spec(j) => exp.specs[j].min_probability,
-        }
-    }
-
-    /// Sets it in `exp`.
-    pub fn set(self, exp: &mut Experiment, x: f64) {
-        match self {
-            Slot::Bound(i) => exp.bounds[i].max = x,
-            Slot::Spec(j) => exp.specs[j].min_probability = x,
-        }
-    }
-
-    /// Larger values are feasible for more problems (a budget), or fewer (a probability).
-    fn feasible_above(self) -> bool {
-        matches!(self, Slot::Bound(_))
-    }
-}
 
 /// One solve of a curve.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -370,18 +269,19 @@ pub fn schema() -> serde_json::Value {
     serde_json::to_value(schemars::schema_for!(TradeoffReport)).unwrap_or_default()
 }
 
-/// The product and its pruning, built once; the LP re-solved with changed right-hand sides, each solve warm
-/// started from the earlier ones ([`lp_solver::solve_warm`]) unless [`Session::warm_starts`] is off.
-pub struct Session<'a> {
-    exp: &'a Experiment,
+/// The model, the product and its pruning, built once; the task's LP re-solved with changed right-hand sides,
+/// each solve warm started from the earlier ones ([`lp_solver::solve_warm`]) unless [`Session::warm_starts`] is
+/// off.
+pub struct Session {
+    /// The task as planned: every solve starts from it and moves the right-hand sides it is given.
+    base: Task,
     model: Model,
     product: Product,
-    /// The pruning for the specs' acceptance, before any restriction for probability-1 bounds.
+    /// The pruning for the specs' acceptance, before any restriction for sure specs.
     pruned: Pruned,
-    /// Per set of specs asked at probability 1 (indices, increasing): the pruning restricted to the policies
-    /// that meet them surely ([`crate::pipeline::restrict_sure`]), `None` when no policy does, and its warm
-    /// start. The empty set is the unrestricted pruning.
-    variants: Vec<(Vec<usize>, Option<Pruned>, WarmStart)>,
+    /// Per set of sure specs (indices, increasing): the pruning for them ([`sure_pruning`]) and its warm start.
+    /// The empty set is the unrestricted pruning.
+    variants: Vec<(Vec<usize>, Pruned, WarmStart)>,
     /// Whether solves reuse the earlier solves' work (default `true`; `false` measures cold solves).
     pub warm_starts: bool,
     /// Seconds of the setup stages.
@@ -394,6 +294,15 @@ pub struct Session<'a> {
     pub sweeps: u64,
 }
 
+impl std::fmt::Debug for Session {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Session")
+            .field("solves", &self.solves)
+            .field("warm_starts", &self.warm_starts)
+            .finish_non_exhaustive()
+    }
+}
+
 /// One solve's numbers.
 struct Solved {
     status: LpStatus,
@@ -402,28 +311,46 @@ struct Solved {
     seconds: f64,
 }
 
-impl<'a> Session<'a> {
-    /// Builds the model, the automata, the product and the pruning of `exp`, telling `observer`.
+impl Session {
+    /// Builds the model, the task, the product and the pruning of `exp`, telling `observer`; solves warm
+    /// started when `warm_starts`.
     ///
     /// # Errors
     /// Bad input, as [`crate::plan`].
-    pub fn new(exp: &'a Experiment, observer: &dyn Observer) -> Result<Session<'a>, Error> {
+    pub fn new(exp: &Experiment, warm_starts: bool, observer: &dyn Observer) -> Result<Session, Error> {
         let t = Instant::now();
-        let mut pipe = Pipeline::observed(exp, observer);
-        let model = pipe.model()?;
-        let automata = pipe.automata(&model)?;
-        let product = pipe.product(&model, &automata, pipe.product_mode())?;
-        // The experiment's own probability-1 bounds must not restrict the pruning of points that ask for less.
-        let mut base = exp.clone();
-        base.specs.iter_mut().filter(|s| s.min_probability >= 1.0).for_each(|s| s.min_probability = 0.0);
-        let pruned = Pipeline::observed(&base, observer).prune(&product, exp.prune);
+        let mut pipe = Pipeline::observed(observer);
+        let model = pipe.model(exp)?;
+        let task = pipe.resolve(exp, &model)?;
+        Session::with_task(task, model, warm_starts, observer, t)
+    }
+
+    /// The session of a resolved `task` on its `model`: builds the product and the pruning.
+    ///
+    /// # Errors
+    /// As [`Pipeline::product`].
+    pub fn of_task(task: Task, model: Model, warm_starts: bool, observer: &dyn Observer) -> Result<Session, Error> {
+        Session::with_task(task, model, warm_starts, observer, Instant::now())
+    }
+
+    fn with_task(
+        task: Task,
+        model: Model,
+        warm_starts: bool,
+        observer: &dyn Observer,
+        t: Instant,
+    ) -> Result<Session, Error> {
+        let mut pipe = Pipeline::observed(observer);
+        let product = pipe.product(&model, &task, crate::product_mode(task.prune_mode()))?;
+        // The task's own sure specs must not restrict the pruning of points that ask for less.
+        let pruned = pipe.prune(&product, &task.without_sure(), task.prune_mode());
         Ok(Session {
-            exp,
+            base: task,
             model,
             product,
             pruned,
             variants: Vec::new(),
-            warm_starts: exp.tradeoff.as_ref().is_none_or(|t| t.warm_starts),
+            warm_starts,
             setup_seconds: t.elapsed().as_secs_f64(),
             solves: 0,
             solve_seconds: 0.0,
@@ -431,93 +358,72 @@ impl<'a> Session<'a> {
         })
     }
 
-    /// The experiment with `assign` applied.
-    fn experiment(&self, assign: &[(Slot, f64)]) -> Experiment {
-        let mut exp = self.exp.clone();
-        for &(slot, x) in assign {
-            slot.set(&mut exp, x);
-        }
-        exp
+    /// The task the session started from.
+    pub fn task(&self) -> &Task {
+        &self.base
     }
 
-    /// The index in [`Session::variants`] for `exp`'s probability-1 specs, built on first use.
-    fn variant(&mut self, exp: &Experiment) -> usize {
-        let sure: Vec<usize> = (0..exp.specs.len()).filter(|&j| exp.specs[j].min_probability >= 1.0).collect();
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The base task with `assign` applied.
+    fn assigned(&self, assign: &[(Slot, f64)]) -> Task {
+        let mut task = self.base.clone();
+        for &(slot, x) in assign {
+            task.set_slot(slot, x);
+        }
+        task
+    }
+
+    /// The index in [`Session::variants`] for `task`'s sure specs, built on first use.
+    fn variant(&mut self, task: &Task) -> usize {
+        let sure = task.sure();
         match self.variants.iter().position(|(s, _, _)| *s == sure) {
             Some(k) => k,
             None => {
-                let pruned = crate::pipeline::restrict_sure(&self.product, &self.pruned, &sure);
+                let pruned = sure_pruning(&self.product, self.pruned.clone(), &sure);
                 self.variants.push((sure, pruned, WarmStart::new()));
                 self.variants.len() - 1
             }
         }
     }
 
-    /// The experiment with `assign` applied, with the model's bounds set from it.
-    fn assigned(&mut self, assign: &[(Slot, f64)]) -> Experiment {
-        let exp = self.experiment(assign);
-        for (b, e) in self.model.bounds.iter_mut().zip(&exp.bounds) {
-            b.max = e.max;
-        }
-        exp
-    }
-
-    /// Solves the LP of `exp` on variant `k`, changed by `edit` (warm started unless [`Session::warm_starts`] is
-    /// off), counting the solve. `None` when the variant has no policy (a probability-1 bound no policy meets).
+    /// Runs `run` on the pruning and warm start of `task`'s variant (cleared first unless
+    /// [`Session::warm_starts`]), counting the solve.
     fn run_lp<T>(
         &mut self,
-        exp: &Experiment,
-        k: usize,
-        run: impl FnOnce(&mut Pipeline<'_>, LpProblem<'_>, &mut WarmStart) -> Result<T, Error>,
-    ) -> Result<Option<T>, Error> {
-        let Session { model, product, variants, warm_starts, .. } = self;
+        task: &Task,
+        run: impl FnOnce(&mut Pipeline<'_>, &Product, &Pruned, &mut WarmStart) -> Result<T, Error>,
+    ) -> Result<T, Error> {
+        let k = self.variant(task);
+        let Session { product, variants, warm_starts, .. } = self;
         let (_, pruned, warm) = &mut variants[k];
-        let Some(pruned) = pruned.as_ref() else { return Ok(None) };
         if !*warm_starts {
             warm.clear();
         }
-        let mut pipe = Pipeline::observed(exp, &Silent);
-        let problem = pipe.problem(model, product, Some(&pruned.keep_choice));
+        let mut pipe = Pipeline::new();
         let t = Instant::now();
-        let out = run(&mut pipe, problem, warm);
+        let out = run(&mut pipe, product, pruned, warm);
         self.solves += 1;
         self.solve_seconds += t.elapsed().as_secs_f64();
-        out.map(Some)
+        out
     }
 
-    /// Solves the LP with the right-hand sides of `assign`, evaluates and certifies an optimal policy. A spec at
-    /// probability 1 is solved on the pruning restricted to the policies that meet it surely, or proven
-    /// infeasible when there are none (as [`Pipeline::run`] does).
+    /// Solves the task with the right-hand sides of `assign` ([`Pipeline::solve`]: sure specs on the
+    /// almost-sure part of the product, or proven infeasible), evaluates and certifies an optimal policy.
     fn solve(&mut self, assign: &[(Slot, f64)]) -> Result<Solved, Error> {
         let t = Instant::now();
-        let exp = self.assigned(assign);
-        let k = self.variant(&exp);
-        let settings = exp.solver.lp_settings();
-        let solved = self.run_lp(&exp, k, |pipe, problem, warm| {
-            // A probability-1 bound the LP kept: the restriction could not make it hold surely.
-            match (0..problem.reach.len()).find(|&j| problem.reach[j].min_probability >= 1.0) {
-                Some(j) => {
-                    Ok(LpSolution::proven_infeasible(&problem, lp_solver::Diagnosis::unreachable_surely(&problem, j)))
-                }
-                None => pipe.solve_warm(&problem, &settings, warm),
-            }
-        })?;
-        self.sweeps += solved.as_ref().map_or(0, |s| sweeps_of(&s.stats));
-        let solution = match solved {
-            Some(s) => s,
-            None => {
-                // No policy meets the probability-1 bounds: the answer needs no LP.
-                self.solves += 1;
-                let pipe = Pipeline::observed(&exp, &Silent);
-                let problem = pipe.problem(&self.model, &self.product, Some(&self.pruned.keep_choice));
-                let j = (0..problem.reach.len()).find(|&j| problem.reach[j].min_probability >= 1.0).unwrap_or(0);
-                LpSolution::proven_infeasible(&problem, lp_solver::Diagnosis::unreachable_surely(&problem, j))
-            }
-        };
+        let task = self.assigned(assign);
+        let settings = task.solver().lp_settings();
+        let solution = self
+            .run_lp(&task, |pipe, product, pruned, warm| pipe.solve(&task, product, pruned, &settings, Some(warm)))?;
+        self.sweeps += sweeps_of(&solution.stats);
         let mut certificate = None;
         if let Some(policy) = solution.policy.as_ref().filter(|_| solution.status.is_optimal()) {
-            let e = Pipeline::observed(&exp, &Silent).evaluate(&self.product, policy)?;
-            certificate = Some(Certificate::new(&solution, &e, &self.model, &exp));
+            let e = Pipeline::new().evaluate(&self.product, policy)?;
+            certificate = Some(Certificate::new(&solution, &e, &task));
         }
         Ok(Solved { status: solution.status, solution, certificate, seconds: t.elapsed().as_secs_f64() })
     }
@@ -525,38 +431,38 @@ impl<'a> Session<'a> {
     /// The smallest expected value of bound `i`'s cost under the other constraints (of `assign`): an LP of its
     /// own. `None` when those constraints are infeasible or the solve fails.
     fn min_cost(&mut self, i: usize, assign: &[(Slot, f64)]) -> Result<Option<f64>, Error> {
-        let exp = self.assigned(assign);
-        let k = self.variant(&exp);
-        let settings = exp.solver.lp_settings();
-        let solution = self.run_lp(&exp, k, |pipe, mut problem, warm| {
+        let task = self.assigned(assign);
+        let settings = task.solver().lp_settings();
+        let solution = self.run_lp(&task, |pipe, product, pruned, warm| {
+            let mut problem = task.problem(product, Some(&pruned.keep_choice));
             problem.objective = problem.bounds[i].cost;
             problem.sense = Sense::Minimize;
             problem.bounds.remove(i);
-            pipe.solve_warm(&problem, &settings, warm)
+            pipe.solve_problem(&task, &problem, &settings, Some(warm))
         })?;
-        self.sweeps += solution.as_ref().map_or(0, |s| sweeps_of(&s.stats));
-        Ok(solution.filter(|s| s.status.is_optimal()).map(|s| s.objective))
+        self.sweeps += sweeps_of(&solution.stats);
+        Ok(Some(solution).filter(|s| s.status.is_optimal()).map(|s| s.objective))
     }
 
     /// The largest probability of spec `j` under the other constraints (of `assign`): an LP of its own
     /// ([`lp_solver::max_reach_probability`]). `None` when those constraints are infeasible or the solve fails.
     fn max_probability(&mut self, j: usize, assign: &[(Slot, f64)]) -> Result<Option<f64>, Error> {
-        let mut exp = self.assigned(assign);
-        exp.specs[j].min_probability = 0.0;
-        let k = self.variant(&exp);
-        let settings = exp.solver.lp_settings();
-        let file = exp.file_name();
-        let best = self.run_lp(&exp, k, |_, problem, warm| {
+        let mut task = self.assigned(assign);
+        task.set_slot(Slot::Spec(j), 0.0);
+        let settings = task.solver().lp_settings();
+        let file = task.file_name();
+        let best = self.run_lp(&task, |_, product, pruned, warm| {
+            let problem = task.problem(product, Some(&pruned.keep_choice));
             lp_solver::max_reach_probability(&problem, j, &settings, warm)
                 .map_err(|source| Error::Solver { file, source })
         })?;
-        self.sweeps += best.as_ref().map_or(0, |b| sweeps_of(&b.stats));
-        Ok(best.filter(|b| b.status == LpStatus::Optimal).map(|b| b.probability))
+        self.sweeps += sweeps_of(&best.stats);
+        Ok(Some(best).filter(|b| b.status == LpStatus::Optimal).map(|b| b.probability))
     }
 
     /// The objective's cost name.
     fn objective_name(&self) -> String {
-        self.model.model.cost_names()[self.model.objective.as_usize()].clone()
+        self.base.objective_name().to_string()
     }
 }
 
@@ -577,8 +483,8 @@ struct Tangent {
 }
 
 /// The state of one curve's computation.
-struct Builder<'s, 'a> {
-    session: &'s mut Session<'a>,
+struct Builder<'s> {
+    session: &'s mut Session,
     slot: Slot,
     fixed: Vec<(Slot, f64)>,
     sign: f64,
@@ -593,7 +499,7 @@ struct Builder<'s, 'a> {
     progress: &'s mut dyn FnMut(&CurvePoint),
 }
 
-impl Builder<'_, '_> {
+impl Builder<'_> {
     fn tol_at(&self, w: f64) -> f64 {
         self.tol * w.abs().max(1.0)
     }
@@ -649,7 +555,7 @@ impl Builder<'_, '_> {
         let point = CurvePoint {
             x,
             role: role.to_string(),
-            status: status_name(s.status).to_string(),
+            status: s.status.as_str().to_string(),
             value,
             slope,
             gap: s.certificate.as_ref().and_then(|c| c.gap),
@@ -675,8 +581,8 @@ impl Builder<'_, '_> {
 
     fn key(&self) -> String {
         match self.slot {
-            Slot::Bound(i) => format!("bound.{}", self.session.exp.bounds[i].cost),
-            Slot::Spec(j) => format!("spec.{}.min_probability", self.session.exp.specs[j].name),
+            Slot::Bound(i) => format!("bound.{}", self.session.base.bounds()[i].name),
+            Slot::Spec(j) => format!("spec.{}.min_probability", self.session.base.specs()[j].name()),
         }
     }
 
@@ -749,8 +655,9 @@ impl Builder<'_, '_> {
     }
 }
 
-/// The exact curve of `parameter` on `[from, to]` for `exp`, with the other right-hand sides as in `exp`.
-/// `observer` hears the setup stages; `progress` is told of each solve.
+/// The exact curve of `parameter` on `[from, to]` for `exp`, with the other right-hand sides as in `exp`
+/// (warm started unless the experiment's `[tradeoff]` table turns `warm_starts` off). `observer` hears the
+/// setup stages; `progress` is told of each solve.
 ///
 /// # Errors
 /// Bad input: an unknown parameter, an interval outside the parameter's domain or empty; as [`crate::plan`].
@@ -762,29 +669,58 @@ pub fn curve(
     observer: &dyn Observer,
     progress: &mut dyn FnMut(&CurvePoint),
 ) -> Result<Curve, Error> {
-    let slot = check(exp, parameter, from, to, "--vary")?;
-    let mut session = Session::new(exp, observer)?;
-    curve_in(&mut session, parameter, slot, &[], from, to, progress)
+    let flags = StudyFlags { vary: Some(parameter.clone()), from: Some(from), to: Some(to), ..StudyFlags::default() };
+    let study = exp.study(&flags)?;
+    let mut session = Session::new(exp, study.warm_starts, observer)?;
+    let first = &study.first;
+    curve_in(&mut session, &first.parameter, first.slot, &[], first.from, first.to, progress)
 }
 
-/// Checks the parameter and the interval.
-fn check(exp: &Experiment, parameter: &Parameter, from: f64, to: f64, flag: &str) -> Result<Slot, Error> {
-    let field = |message: String| Error::Field { file: exp.file_name(), field: flag.to_string(), message };
-    let slot = parameter.resolve(exp).map_err(|m| field(format!("{}: {m}", parameter.key())))?;
-    let (lo, hi) = parameter.domain();
-    if !(from.is_finite() && to.is_finite() && from < to && from >= lo && to <= hi) {
-        return Err(field(format!(
-            "{}: the interval [{from}, {to}] must be finite with from < to{}",
-            parameter.key(),
-            if matches!(parameter, Parameter::Spec(_)) { ", inside [0, 1]" } else { "" }
-        )));
+/// What a study computes: its curve, or its surface (one curve per value of the second parameter).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Computed {
+    /// One parameter.
+    Curve(Curve),
+    /// Two parameters.
+    Surface(Surface),
+}
+
+/// Computes `study` on `exp` (the product is built once).
+///
+/// # Errors
+/// As [`curve`].
+pub fn study(
+    exp: &Experiment,
+    study: &Study,
+    observer: &dyn Observer,
+    progress: &mut dyn FnMut(&CurvePoint),
+) -> Result<Computed, Error> {
+    let t0 = Instant::now();
+    let mut session = Session::new(exp, study.warm_starts, observer)?;
+    let first = &study.first;
+    let Some((second, _)) = &study.second else {
+        return curve_in(&mut session, &first.parameter, first.slot, &[], first.from, first.to, progress)
+            .map(Computed::Curve);
+    };
+    let mut rows = Vec::new();
+    for y in study.second_values() {
+        let c =
+            curve_in(&mut session, &first.parameter, first.slot, &[(second.slot, y)], first.from, first.to, progress)?;
+        rows.push(SurfaceRow { y, curve: c });
     }
-    Ok(slot)
+    Ok(Computed::Surface(Surface {
+        parameter: second.parameter.clone(),
+        key: second.parameter.key(),
+        base: session.base.value(second.slot),
+        rows,
+        solves: session.solves,
+        seconds: t0.elapsed().as_secs_f64(),
+    }))
 }
 
 /// The curve on a built session, with `fixed` right-hand sides set first.
 fn curve_in(
-    session: &mut Session<'_>,
+    session: &mut Session,
     parameter: &Parameter,
     slot: Slot,
     fixed: &[(Slot, f64)],
@@ -796,9 +732,8 @@ fn curve_in(
     let solves0 = session.solves;
     let sweeps0 = session.sweeps;
     let solve_seconds0 = session.solve_seconds;
-    let exp = session.exp;
-    let sign = if exp.objective.sense() == Sense::Minimize { 1.0 } else { -1.0 };
-    let tol = exp.solver.certificate_tolerance;
+    let sign = if session.base.sense() == Sense::Minimize { 1.0 } else { -1.0 };
+    let tol = session.base.solver().certificate_tolerance;
     let xtol = 1e-9 * (to - from);
     let mut b = Builder {
         session,
@@ -966,13 +901,13 @@ fn curve_in(
         }
     }
     unsolved.sort_by(|p, q| p[0].total_cmp(&q[0]));
-    let base = slot.get(exp);
+    let base = session.base.value(slot);
     let objective = session.objective_name();
     let setup = session.setup_seconds;
     let solves = session.solves - solves0;
     let mut curve = Curve {
-        parameter: parameter.clone(),
         key: parameter.key(),
+        parameter: parameter.clone(),
         objective,
         sense: if sign > 0.0 { "minimize" } else { "maximize" }.to_string(),
         from,
@@ -1019,26 +954,28 @@ pub fn surface(
     progress: &mut dyn FnMut(&CurvePoint),
 ) -> Result<Surface, Error> {
     let t0 = Instant::now();
-    let slot = check(exp, first, from, to, "--vary")?;
+    let flags = StudyFlags { vary: Some(first.clone()), from: Some(from), to: Some(to), ..StudyFlags::default() };
+    let study = exp.study(&flags)?;
     let field = |message: String| Error::Field { file: exp.file_name(), field: "--vary2".into(), message };
-    let slot2 = second.resolve(exp).map_err(|m| field(format!("{}: {m}", second.key())))?;
-    if slot2 == slot {
+    let slot2 = exp.slot(second).map_err(|m| field(format!("{}: {m}", second.key())))?;
+    let first = &study.first;
+    if slot2 == first.slot {
         return Err(field(format!("{}: the second parameter must differ from the first", second.key())));
     }
     let (lo, hi) = second.domain();
     if let Some(y) = ys.iter().find(|y| !(y.is_finite() && **y >= lo && **y <= hi)) {
         return Err(field(format!("{}: the value {y} is outside [{lo}, {hi}]", second.key())));
     }
-    let mut session = Session::new(exp, observer)?;
+    let mut session = Session::new(exp, study.warm_starts, observer)?;
     let mut rows = Vec::with_capacity(ys.len());
     for &y in ys {
-        let c = curve_in(&mut session, first, slot, &[(slot2, y)], from, to, progress)?;
+        let c = curve_in(&mut session, &first.parameter, first.slot, &[(slot2, y)], first.from, first.to, progress)?;
         rows.push(SurfaceRow { y, curve: c });
     }
     Ok(Surface {
-        parameter: second.clone(),
+        parameter: session.base.with_names(|n| Parameter::of(slot2, n)),
         key: second.key(),
-        base: slot2.get(exp),
+        base: session.base.value(slot2),
         rows,
         solves: session.solves,
         seconds: t0.elapsed().as_secs_f64(),
@@ -1048,6 +985,7 @@ pub fn surface(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Silent;
 
     fn detour() -> Experiment {
         let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/detour.toml");
@@ -1119,10 +1057,10 @@ mod tests {
     #[test]
     fn duals_are_slopes() {
         let exp = detour();
-        let mut session = Session::new(&exp, &Silent).unwrap();
+        let mut session = Session::new(&exp, true, &Silent).unwrap();
         for (slot, x, slope) in [(Slot::Bound(0), 2.5, -1.75), (Slot::Bound(0), 4.0, 0.0), (Slot::Spec(0), 0.6, 5.75)] {
             let h = 1e-3;
-            let v = |s: &mut Session<'_>, x: f64| s.solve(&[(slot, x)]).unwrap().solution.objective;
+            let v = |s: &mut Session, x: f64| s.solve(&[(slot, x)]).unwrap().solution.objective;
             let fd = (v(&mut session, x + h) - v(&mut session, x - h)) / (2.0 * h);
             let sol = session.solve(&[(slot, x)]).unwrap().solution;
             let dual = match slot {
@@ -1185,20 +1123,9 @@ mod tests {
     fn bad_parameters_name_what_exists() {
         let exp = detour();
         let e = curve(&exp, &Parameter::parse("bound.foo").unwrap(), 1.0, 2.0, &Silent, &mut |_| {}).unwrap_err();
-        assert!(e.to_string().ends_with("--vary: bound.foo: no bound on cost 'foo' (bounded: length)"), "{e}");
+        assert!(e.to_string().ends_with("--vary bound.foo: no bound on cost 'foo' (bounded: length)"), "{e}");
         let p = Parameter::parse("spec.task").unwrap();
         let e = curve(&exp, &p, 0.5, 1.5, &Silent, &mut |_| {}).unwrap_err();
-        assert!(e.to_string().contains("inside [0, 1]"), "{e}");
-    }
-
-    #[test]
-    fn parameters_parse() {
-        assert_eq!(Parameter::parse("bound.length"), Ok(Parameter::Bound("length".into())));
-        assert_eq!(Parameter::parse("bound.length.max"), Ok(Parameter::Bound("length".into())));
-        assert_eq!(Parameter::parse("spec.task.min_probability"), Ok(Parameter::Spec("task".into())));
-        assert_eq!(Parameter::parse("spec.task"), Ok(Parameter::Spec("task".into())));
-        assert!(Parameter::parse("length").unwrap_err().contains("expected bound.<cost>"));
-        assert!(Parameter::parse("bound.").is_err());
-        assert_eq!(Parameter::Spec("t".into()).key(), "spec.t.min_probability");
+        assert!(e.to_string().contains("expected values in [0, 1]"), "{e}");
     }
 }

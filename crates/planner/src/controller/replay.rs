@@ -1,0 +1,233 @@
+//! Replay: a policy or plans file evaluated exactly on the experiment's product and run step by step, with no solve.
+
+use std::path::Path;
+
+use lcmdp::{Lcmdp, StateId};
+use rand::Rng;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use super::file::{SpecMachine, Written, in_file, read_file};
+use super::run::{Controller, MixtureController};
+use crate::Error;
+
+/// What a replay measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ReplayReport {
+    /// The policy file's model hash.
+    pub model_hash: String,
+    /// Rules in the file (of all plans, for a plans file).
+    pub rules: u64,
+    /// The controller evaluated exactly on the product of the experiment's model with the file's DFAs.
+    pub evaluation: crate::report::EvaluationReport,
+    /// The controller run step by step on the model (its own seeded loop, not `sim`); `null` with no
+    /// trajectories.
+    pub simulation: Option<ReplaySimulation>,
+}
+
+/// The controller's own simulation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ReplaySimulation {
+    /// Trajectories run.
+    pub trajectories: u64,
+    /// The seed.
+    pub seed: u64,
+    /// Trajectories stopped at the step cap.
+    pub truncated: u64,
+    /// Trajectories that reached a state with no rule before a goal.
+    pub off_policy: u64,
+    /// Per cost name: mean total with its 95% interval.
+    pub costs: std::collections::BTreeMap<String, crate::report::MeanReport>,
+    /// Per spec name: how often it held.
+    pub specs: std::collections::BTreeMap<String, crate::report::SatisfactionReport>,
+}
+
+/// Runs `trajectories` trajectories of `controller` on `model`, each with its own generator
+/// ([`sim::trajectory_rng`] of `seed` and its index; one thread, so the result is the same everywhere).
+pub fn simulate(
+    model: &Lcmdp,
+    controller: &Controller,
+    trajectories: usize,
+    seed: u64,
+    max_steps: usize,
+) -> ReplaySimulation {
+    simulate_with(model, &controller.file.specs, &|_| controller, trajectories, seed, max_steps)
+}
+
+/// Like [`simulate`], with a mixture of plans: each trajectory first draws its plan.
+pub fn simulate_mixture(
+    model: &Lcmdp,
+    mixture: &MixtureController,
+    trajectories: usize,
+    seed: u64,
+    max_steps: usize,
+) -> ReplaySimulation {
+    let specs = &mixture.plans[0].file.specs; // every plan has the file's specs; `new` refuses an empty mixture
+    simulate_with(model, specs, &|rng| mixture.draw(rng), trajectories, seed, max_steps)
+}
+
+type Pick<'c> = dyn Fn(&mut rand_pcg::Pcg64Mcg) -> &'c Controller + 'c;
+
+fn simulate_with<'c>(
+    model: &Lcmdp,
+    specs: &[SpecMachine],
+    pick: &Pick<'c>,
+    trajectories: usize,
+    seed: u64,
+    max_steps: usize,
+) -> ReplaySimulation {
+    let nk = model.cost_names().len();
+    let nspec = specs.len();
+    let mut totals: Vec<Vec<f64>> = vec![Vec::with_capacity(trajectories.min(1 << 20)); nk];
+    let mut satisfied = vec![0usize; nspec];
+    let (mut truncated, mut off_policy) = (0u64, 0u64);
+    for t in 0..trajectories {
+        let mut rng = sim::trajectory_rng(seed, t as u64);
+        let controller = pick(&mut rng);
+        let draw = |rng: &mut rand_pcg::Pcg64Mcg, items: &mut dyn Iterator<Item = (usize, f64)>| -> usize {
+            let u: f64 = rng.random();
+            let mut acc = 0.0;
+            let mut last = 0;
+            for (i, p) in items {
+                acc += p;
+                last = i;
+                if u < acc {
+                    return i;
+                }
+            }
+            last
+        };
+        let init = model.initial();
+        let mut state = init[draw(&mut rng, &mut init.iter().map(|&(_, p)| p).enumerate())].0;
+        let mut memory = controller.start(state);
+        let mut cost = vec![0.0; nk];
+        let mut steps = 0;
+        loop {
+            if model.is_goal(state) {
+                for (j, k) in satisfied.iter_mut().enumerate() {
+                    *k += usize::from(controller.accepting(&memory, j));
+                }
+                break;
+            }
+            if steps >= max_steps {
+                truncated += 1;
+                break;
+            }
+            let Some(action) = controller.act(state, &memory, &mut rng) else {
+                off_policy += 1;
+                break;
+            };
+            for (k, c) in cost.iter_mut().enumerate() {
+                *c += model.cost(action.choice, lcmdp::CostId::new(k));
+            }
+            let (ts, ps) = model.successors(action.choice);
+            let k = draw(&mut rng, &mut ps.iter().copied().enumerate());
+            state = StateId::new(ts[k] as usize);
+            controller.observe(state, &mut memory);
+            steps += 1;
+        }
+        for (v, c) in totals.iter_mut().zip(cost) {
+            v.push(c);
+        }
+    }
+    let n = trajectories.max(1);
+    let two = trajectories >= 2;
+    let costs = model
+        .cost_names()
+        .iter()
+        .zip(&totals)
+        .map(|(name, v)| {
+            let s = sim::Summary::from_samples(v);
+            let mean = crate::report::MeanReport {
+                mean: s.mean,
+                std_dev: two.then_some(s.std_dev),
+                ci95: two.then_some(s.ci95),
+            };
+            (name.clone(), mean)
+        })
+        .collect();
+    let specs = specs
+        .iter()
+        .zip(&satisfied)
+        .map(|(s, &k)| {
+            let p = sim::Proportion::wilson(k, n);
+            (s.name.clone(), crate::report::SatisfactionReport { satisfied: k as u64, probability: p.p, ci95: p.ci95 })
+        })
+        .collect();
+    ReplaySimulation { trajectories: trajectories as u64, seed, truncated, off_policy, costs, specs }
+}
+
+/// Replays the policy file `policy` on the experiment's model without solving anything: builds the model,
+/// loads and checks the controller against it, builds the DFAs and the reachable product (checking that the
+/// DFAs are the file's), evaluates the controller exactly, and runs `trajectories` trajectories of it step by
+/// step (`exp.simulation.seed`, `max_steps`).
+///
+/// # Errors
+/// Bad input of the experiment, a policy file that is malformed or does not fit it, or a failed evaluation.
+pub fn replay(exp: &crate::Experiment, policy: &Path, trajectories: usize) -> Result<ReplayReport, Error> {
+    if trajectories > crate::experiment::MAX_TRAJECTORIES {
+        return Err(Error::Field {
+            file: exp.file_name(),
+            field: "trajectories".into(),
+            message: format!("{trajectories} is more than the limit of {}", crate::experiment::MAX_TRAJECTORIES),
+        });
+    }
+    let mut p = crate::Pipeline::new();
+    let m = p.model(exp)?;
+    let written = read_file(policy)?;
+    let task = p.resolve(exp, &m)?;
+    let product = p.product(&m, &task, product::ProductMode::Reachable)?;
+    let names: Vec<&str> = task.specs().iter().map(|s| s.name()).collect();
+    let (evaluation, simulation, hash, rules) = match written {
+        Written::Policy(file) => {
+            let controller = Controller::new(file, &m.model).map_err(in_file(policy))?;
+            let e = p.evaluate(&product, &controller.product_policy(&product, &task)?)?;
+            let sim = (trajectories > 0)
+                .then(|| simulate(&m.model, &controller, trajectories, exp.simulation.seed, exp.simulation.max_steps));
+            let rules = controller.file.rules.len() as u64;
+            (e, sim, controller.file.model.hash.clone(), rules)
+        }
+        Written::Plans(file) => {
+            let mixture = MixtureController::new(&file, &m.model).map_err(in_file(policy))?;
+            // The mixture's exact values: the weighted sum of each plan's.
+            let mut total: Option<sim::Evaluation> = None;
+            for (w, c) in mixture.plans() {
+                let e = p.evaluate(&product, &c.product_policy(&product, &task)?)?;
+                match &mut total {
+                    None => {
+                        let mut first = e;
+                        first.costs.iter_mut().for_each(|v| *v *= w);
+                        first.reach_probabilities.iter_mut().for_each(|v| *v *= w);
+                        first.absorption_probability *= w;
+                        total = Some(first);
+                    }
+                    Some(t) => {
+                        t.costs.iter_mut().zip(&e.costs).for_each(|(a, b)| *a += w * b);
+                        t.reach_probabilities.iter_mut().zip(&e.reach_probabilities).for_each(|(a, b)| *a += w * b);
+                        t.absorption_probability += w * e.absorption_probability;
+                        let bounds = t.error_bounds.costs.iter_mut().zip(&e.error_bounds.costs);
+                        bounds.for_each(|(a, b)| *a = a.max(*b));
+                    }
+                }
+            }
+            let e = total.ok_or_else(|| Error::Field {
+                file: policy.display().to_string(),
+                field: "plans".into(),
+                message: "no plan".into(),
+            })?;
+            let sim = (trajectories > 0).then(|| {
+                simulate_mixture(&m.model, &mixture, trajectories, exp.simulation.seed, exp.simulation.max_steps)
+            });
+            let rules = file.plans.iter().map(|p| p.rules.len() as u64).sum();
+            (e, sim, file.model.hash.clone(), rules)
+        }
+    };
+    Ok(ReplayReport {
+        model_hash: hash,
+        rules,
+        evaluation: crate::report::EvaluationReport::new(&evaluation, m.model.cost_names(), &names),
+        simulation,
+    })
+}

@@ -1,0 +1,424 @@
+//! The planning problem resolved against its model: the one value that every stage, the certificate, the
+//! trade-off session, the sweep and the Python bindings take.
+//!
+//! An [`Experiment`] is the input as written: names, strings, settings. [`Experiment::resolve`] checks it
+//! against the loaded [`Model`] once and gives a [`Task`]: the objective and the bounds as the model's
+//! [`CostId`]s, every spec with its DFA over the model's alphabet, the settings. A rule about the problem
+//! lives here once: what a probability bound of 1 means ([`TaskSpec::is_sure`], [`Task::problem`]) and how a
+//! right-hand side moves ([`Task::set`]).
+
+use std::path::PathBuf;
+
+use automaton::Dfa;
+use lcmdp::{ChoiceId, CostId, StateId};
+use lp_solver::{CostBound, LpProblem, ReachBound, Sense};
+use product::Product;
+
+use crate::experiment::{
+    FigureSettings, ModelSource, Objective, PruneMode, SimulationSettings, SolverSettings, SpecForm,
+};
+use crate::parameter::{Names, Parameter, Slot};
+use crate::{Error, Experiment, Model};
+
+/// Where the model came from, as report.json's `model.source` says.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SourceKind {
+    /// A DRN file.
+    Drn,
+    /// A terrain map.
+    Terrain,
+    /// A model built in code.
+    Given,
+}
+
+/// A cost bound of a task: `E[cost] <= max`, with the cost's name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskBound {
+    /// The cost's name (the key of every per-bound map of the report).
+    pub name: String,
+    /// The cost and its bound.
+    pub bound: CostBound,
+}
+
+/// A spec of a task: its formula, its DFA over the model's alphabet and its probability bound.
+#[derive(Debug, Clone)]
+pub struct TaskSpec {
+    name: String,
+    form: SpecForm,
+    dfa: Dfa,
+    min_probability: f64,
+    cosafe: Option<bool>,
+}
+
+impl TaskSpec {
+    /// Its name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The formula as written.
+    pub fn form(&self) -> &SpecForm {
+        &self.form
+    }
+
+    /// Its complete minimal DFA over the model's alphabet (DFA letter `y` is model symbol `y`).
+    pub fn dfa(&self) -> &Dfa {
+        &self.dfa
+    }
+
+    /// It must hold with at least this probability.
+    pub fn min_probability(&self) -> f64 {
+        self.min_probability
+    }
+
+    /// For an LTL spec, whether the formula is syntactically co-safe; `None` for regex and language specs.
+    pub fn syntactically_cosafe(&self) -> Option<bool> {
+        self.cosafe
+    }
+
+    /// Whether the spec must hold surely (`min_probability = 1`): a property of the product's graph, met
+    /// exactly by the policies that use only the choices of the almost-sure part of the product (`Prob1E` of
+    /// its accepting states), not a bound the LP can hold (it would leave an interior point no interior).
+    pub fn is_sure(&self) -> bool {
+        self.min_probability >= 1.0
+    }
+}
+
+/// The problem of an experiment resolved against its model (see the module docs).
+#[derive(Debug, Clone)]
+pub struct Task {
+    file: Option<PathBuf>,
+    source: SourceKind,
+    objective: CostId,
+    objective_name: String,
+    sense: Sense,
+    bounds: Vec<TaskBound>,
+    specs: Vec<TaskSpec>,
+    prune: PruneMode,
+    solver: SolverSettings,
+    simulation: SimulationSettings,
+    figures: FigureSettings,
+}
+
+impl Experiment {
+    /// Resolves this experiment against `model`: checks it ([`Experiment::check`]), finds the objective's and
+    /// the bounds' costs, builds each spec's DFA over the model's alphabet.
+    ///
+    /// # Errors
+    /// [`Error::Field`] for a cost the model does not have; [`Error::Spec`] for a spec that does not parse or
+    /// names a letter or proposition no state carries; [`Error::Letters`] when a regex or language spec meets a
+    /// model whose states do not carry one region letter each.
+    pub fn resolve(&self, model: &Model) -> Result<Task, Error> {
+        self.check()?;
+        let m = &model.model;
+        let cost_id = |field: &str, name: &str| -> Result<CostId, Error> {
+            m.cost_id(name).ok_or_else(|| Error::Field {
+                file: self.file_name(),
+                field: field.to_string(),
+                message: format!(
+                    "no cost named '{name}' in {} (its reward models: {})",
+                    model.file,
+                    if m.cost_names().is_empty() { "none".to_string() } else { m.cost_names().join(", ") }
+                ),
+            })
+        };
+        let objective = cost_id("objective", self.objective.cost())?;
+        let bounds = self
+            .bounds
+            .iter()
+            .enumerate()
+            .map(|(i, b)| {
+                let cost = cost_id(&format!("bound[{i}].cost"), &b.cost)?;
+                Ok(TaskBound { name: b.cost.clone(), bound: CostBound { cost, max: b.max } })
+            })
+            .collect::<Result<_, Error>>()?;
+        let dfas = build_automata(self, model)?;
+        let specs = self
+            .specs
+            .iter()
+            .zip(dfas)
+            .map(|(s, dfa)| TaskSpec {
+                name: s.name.clone(),
+                form: s.form.clone(),
+                dfa,
+                min_probability: s.min_probability,
+                cosafe: match &s.form {
+                    SpecForm::Ltl(t) => automaton::ltl::Ltl::parse(t).ok().map(|l| l.is_syntactically_cosafe()),
+                    _ => None,
+                },
+            })
+            .collect();
+        Ok(Task {
+            file: self.file.clone(),
+            source: match &self.model {
+                ModelSource::Drn { .. } => SourceKind::Drn,
+                ModelSource::Terrain(_) => SourceKind::Terrain,
+                ModelSource::Given(_) => SourceKind::Given,
+            },
+            objective,
+            objective_name: self.objective.cost().to_string(),
+            sense: self.objective.sense(),
+            bounds,
+            specs,
+            prune: self.prune,
+            solver: self.solver.clone(),
+            simulation: self.simulation.clone(),
+            figures: self.figures.clone(),
+        })
+    }
+}
+
+impl Task {
+    /// The experiment file (`None` for an experiment built in code).
+    pub fn file(&self) -> Option<&std::path::Path> {
+        self.file.as_deref()
+    }
+
+    /// The file name for messages: the experiment file, or `<experiment>`.
+    pub fn file_name(&self) -> String {
+        self.file.as_ref().map_or_else(|| "<experiment>".to_string(), |f| f.display().to_string())
+    }
+
+    /// Where the model came from.
+    pub fn source(&self) -> SourceKind {
+        self.source
+    }
+
+    /// The objective's cost.
+    pub fn objective(&self) -> CostId {
+        self.objective
+    }
+
+    /// The objective's cost name.
+    pub fn objective_name(&self) -> &str {
+        &self.objective_name
+    }
+
+    /// Minimise or maximise.
+    pub fn sense(&self) -> Sense {
+        self.sense
+    }
+
+    /// The objective as the experiment writes it.
+    pub fn objective_spec(&self) -> Objective {
+        match self.sense {
+            Sense::Minimize => Objective::Minimize(self.objective_name.clone()),
+            Sense::Maximize => Objective::Maximize(self.objective_name.clone()),
+        }
+    }
+
+    /// The cost bounds, in the experiment's order (at most one per cost).
+    pub fn bounds(&self) -> &[TaskBound] {
+        &self.bounds
+    }
+
+    /// The specs, in the experiment's order.
+    pub fn specs(&self) -> &[TaskSpec] {
+        &self.specs
+    }
+
+    /// The specs' DFAs, in order.
+    pub fn automata(&self) -> impl Iterator<Item = &Dfa> {
+        self.specs.iter().map(|s| &s.dfa)
+    }
+
+    /// The indices of the specs that must hold surely ([`TaskSpec::is_sure`]), increasing.
+    pub fn sure(&self) -> Vec<usize> {
+        (0..self.specs.len()).filter(|&j| self.specs[j].is_sure()).collect()
+    }
+
+    /// `[prune] mode`.
+    pub fn prune_mode(&self) -> PruneMode {
+        self.prune
+    }
+
+    /// `[solver]`.
+    pub fn solver(&self) -> &SolverSettings {
+        &self.solver
+    }
+
+    /// `[simulation]`.
+    pub fn simulation(&self) -> &SimulationSettings {
+        &self.simulation
+    }
+
+    /// `[figures]`.
+    pub fn figures(&self) -> &FigureSettings {
+        &self.figures
+    }
+
+    /// Runs `f` with the names a [`Parameter`] of this task resolves against.
+    pub fn with_names<T>(&self, f: impl FnOnce(Names<'_>) -> T) -> T {
+        let bounds: Vec<&str> = self.bounds.iter().map(|b| b.name.as_str()).collect();
+        let specs: Vec<&str> = self.specs.iter().map(|s| s.name.as_str()).collect();
+        f(Names { bounds: &bounds, specs: &specs })
+    }
+
+    /// Which bound or spec `p` is.
+    ///
+    /// # Errors
+    /// A one-line message naming what there is instead.
+    pub fn slot(&self, p: &Parameter) -> Result<Slot, String> {
+        self.with_names(|names| p.resolve(names))
+    }
+
+    /// The value of a right-hand side.
+    ///
+    /// # Panics
+    /// If `slot` is not one of this task's (slots come from [`Task::slot`]).
+    pub fn value(&self, slot: Slot) -> f64 {
+        match slot {
+            Slot::Bound(i) => self.bounds[i].bound.max,
+            Slot::Spec(j) => self.specs[j].min_probability,
+        }
+    }
+
+    /// Moves the right-hand side `p` to `x`: a budget to any finite number, a probability bound within
+    /// `[0, 1]`.
+    ///
+    /// # Errors
+    /// [`Error::Field`] naming the parameter: it is not one of the task's, or `x` is outside its domain.
+    pub fn set(&mut self, p: &Parameter, x: f64) -> Result<(), Error> {
+        let field = |message: String| Error::Field { file: self.file_name(), field: p.key(), message };
+        let slot = self.slot(p).map_err(field)?;
+        let (lo, hi) = p.domain();
+        if !(x.is_finite() && x >= lo && x <= hi) {
+            return Err(field(format!("{x} is outside [{lo}, {hi}]")));
+        }
+        self.set_slot(slot, x);
+        Ok(())
+    }
+
+    /// Moves the right-hand side `slot` to `x`, unchecked (the trade-off session's inner loop; `x` is in the
+    /// slot's domain there).
+    pub(crate) fn set_slot(&mut self, slot: Slot, x: f64) {
+        match slot {
+            Slot::Bound(i) => self.bounds[i].bound.max = x,
+            Slot::Spec(j) => self.specs[j].min_probability = x,
+        }
+    }
+
+    /// The task with every sure spec asked at probability 0 (what the trade-off session prunes for before it
+    /// restricts each set of sure specs on its own).
+    pub(crate) fn without_sure(&self) -> Task {
+        let mut t = self.clone();
+        t.specs.iter_mut().filter(|s| s.is_sure()).for_each(|s| s.min_probability = 0.0);
+        t
+    }
+
+    /// The occupation-measure LP of this task over `product`, keeping the choices of `keep` (all with `None`):
+    /// objective, cost bounds, one probability bound per spec. A sure spec whose accepting states every kept
+    /// choice ends in (as after [`crate::Pipeline::prune`], which restricts the product to the almost-sure part)
+    /// gets no LP bound: every occupation measure over `keep` meets it, and a bound that every feasible point
+    /// meets with equality leaves an interior-point method no interior and the decomposition's master no slack.
+    /// Its dual is then 0. A sure spec that keeps its bound here is out of reach of every policy
+    /// ([`crate::Pipeline::solve`] says so without a solve).
+    pub fn problem<'p>(&self, product: &'p Product, keep: Option<&'p [bool]>) -> LpProblem<'p> {
+        LpProblem {
+            model: product.model(),
+            keep_choice: keep,
+            objective: self.objective,
+            sense: self.sense,
+            bounds: self.bounds.iter().map(|b| b.bound).collect(),
+            reach: self
+                .specs
+                .iter()
+                .enumerate()
+                .map(|(j, s)| ReachBound {
+                    name: s.name.clone(),
+                    target: product.accepting(j),
+                    min_probability: match keep {
+                        Some(keep) if s.is_sure() && surely_accepted(product, j, keep) => 0.0,
+                        _ => s.min_probability,
+                    },
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The first spec of `problem` asked surely that its LP still bounds: its accepting states are out of reach
+/// of every policy with probability 1 (see [`Task::problem`]).
+pub(crate) fn sure_out_of_reach(problem: &LpProblem<'_>) -> Option<usize> {
+    problem.reach.iter().position(|r| r.min_probability >= 1.0)
+}
+
+/// Whether every occupation measure over the kept choices ends in an accepting state of spec `j`: no kept
+/// choice moves to a goal state that does not accept, and every initial state is either an accepting goal or
+/// has a kept choice.
+fn surely_accepted(product: &Product, j: usize, keep: &[bool]) -> bool {
+    let pm = product.model();
+    let acc = product.accepting(j);
+    let bad = |t: usize| pm.is_goal(StateId::new(t)) && !acc[t];
+    let initial_ok =
+        pm.initial().iter().all(|&(s, _)| (pm.is_goal(s) && acc[s.as_usize()]) || pm.choice_range(s).any(|c| keep[c]));
+    initial_ok
+        && (0..pm.num_choices()).filter(|&c| keep[c]).all(|c| {
+            let (ts, ps) = pm.successors(ChoiceId::new(c));
+            ts.iter().zip(ps).all(|(&t, &p)| p == 0.0 || !bad(t as usize))
+        })
+}
+
+/// A letter the spec names that a terrain experiment's regions give, but no cell of the resampled grid carries:
+/// says why (a region smaller than a cell at this size, or one a later rectangle covers).
+fn vanished(exp: &Experiment, m: &Model, e: automaton::Error) -> automaton::Error {
+    let (ModelSource::Terrain(t), Some(layout)) = (&exp.model, &m.layout) else { return e };
+    match e {
+        automaton::Error::UnknownLetter { letter, letters, hint }
+            if hint.is_empty() && t.region.iter().any(|r| r.letter == letter) =>
+        {
+            let hint = format!(
+                "; the regions give letter {letter:?}, but no cell of the {} x {} grid has it: at this size its \
+                 rectangles are covered by later ones or are smaller than a cell (use a larger terrain.size or \
+                 --size)",
+                layout.nrows(),
+                layout.ncols()
+            );
+            automaton::Error::UnknownLetter { letter, letters, hint }
+        }
+        e => e,
+    }
+}
+
+/// The DFA of every spec, over the model's symbols.
+fn build_automata(exp: &Experiment, m: &Model) -> Result<Vec<Dfa>, Error> {
+    let model = &m.model;
+    let many = exp.specs.len() > 1;
+    let mut letters: Option<Vec<u8>> = None;
+    let mut dfas = Vec::with_capacity(exp.specs.len());
+    for (i, spec) in exp.specs.iter().enumerate() {
+        let field = if many { format!("spec[{i}]") } else { "spec".into() };
+        let err =
+            |source| Error::Spec { file: exp.file_name(), field: field.clone(), source: vanished(exp, m, source) };
+        let dfa = match &spec.form {
+            SpecForm::Ltl(text) => {
+                let sets: Vec<Vec<String>> = model
+                    .labels()
+                    .symbols()
+                    .iter()
+                    .map(|set| set.iter().map(|p| model.labels().props()[p.as_usize()].clone()).collect())
+                    .collect();
+                Dfa::from_ltl(text, &sets).map_err(err)?
+            }
+            SpecForm::Regex(text) | SpecForm::Language(text) => {
+                if letters.is_none() {
+                    letters = Some(
+                        model
+                            .labels()
+                            .region_letters()
+                            .map_err(|message| Error::Letters { file: m.file.clone(), message })?,
+                    );
+                }
+                let letters = letters.as_deref().unwrap_or_default();
+                if matches!(spec.form, SpecForm::Regex(_)) {
+                    Dfa::from_regex(text, letters)
+                } else {
+                    Dfa::from_language(text, letters)
+                }
+                .map_err(err)?
+            }
+        };
+        dfas.push(dfa);
+    }
+    Ok(dfas)
+}
