@@ -30,7 +30,10 @@ impl Plan {
     /// kept transient state `x` has exactly one choice (action `policy`) with the transition probabilities
     /// `sum_c pi(c|x) P(y|c)` and, for every cost `k` of the model, the cost `sum_c pi(c|x) C_k(c)`; goal
     /// states stay goal states. Labels are the product's plus `accepting_<spec name>` on each spec's accepting
-    /// states (as in [`Plan::product_for_export`]); the initial distribution is the product's.
+    /// states (as in [`Plan::product_for_export`]); the initial distribution is the product's. When the policy
+    /// reaches no accepting state of some spec, one more goal state, unreachable, carries that spec's
+    /// `accepting_<name>` label, so that every spec's label exists in the chain (Storm refuses a formula over a
+    /// label no state has).
     ///
     /// # Errors
     /// [`Error::Internal`] when the plan has no optimal policy, or the chain fails the model's invariants (a
@@ -129,6 +132,19 @@ impl Plan {
             row_groups.push(row as u32);
         }
         let initial = pm.initial().iter().map(|&(s, p)| (StateId::from_u32(new_id[s.as_usize()]), p)).collect();
+        // A spec whose accepting states the policy never reaches would have no `accepting_<name>` label in the
+        // chain, and Storm refuses a formula over an unknown label: one more goal state, unreachable, carries the
+        // labels of those specs (it changes no value).
+        let unreached: Vec<usize> = (0..self.product.num_specs())
+            .filter(|&j| !order.iter().any(|&x| self.product.accepting(j)[x as usize]))
+            .collect();
+        let mut goal = goal;
+        let mut labels = self.export_labels(order.iter().copied())?;
+        if !unreached.is_empty() {
+            goal.push(true);
+            row_groups.push(row as u32);
+            labels = self.declare_accepting(labels, order.len(), &unreached)?;
+        }
         let parts = LcmdpParts {
             row_groups,
             row_ptr,
@@ -138,11 +154,22 @@ impl Plan {
             action_names: vec!["policy".to_string()],
             costs,
             cost_names: pm.cost_names().to_vec(),
-            labels: Some(self.export_labels(order.iter().copied())?),
+            labels: Some(labels),
             initial,
             goal,
         };
         Lcmdp::from_parts(parts).map_err(internal(stage))
+    }
+
+    /// `labels` of `states` states with one more state (the last), which carries `accepting_<name>` for the specs `unreached`.
+    fn declare_accepting(&self, labels: Labels, states: usize, unreached: &[usize]) -> Result<Labels, Error> {
+        let props = labels.props().to_vec();
+        let first_acc = props.len() - self.task.specs().len();
+        let mut symbols = labels.symbols().to_vec();
+        let mut state_symbol: Vec<SymbolId> = (0..states).map(|s| labels.symbol(StateId::new(s))).collect();
+        symbols.push(unreached.iter().map(|&j| PropId::new(first_acc + j)).collect());
+        state_symbol.push(SymbolId::new(symbols.len() - 1));
+        Labels::from_parts(props, symbols, state_symbol).map_err(internal(Stage::Product))
     }
 
     /// The labels of the product states `states` (in that order, as states 0, 1, ... of an exported model):
@@ -227,6 +254,34 @@ mod tests {
         let back = lcmdp::drn::parse_drn(&text, "induced.drn", &lcmdp::drn::DrnOptions::default()).unwrap();
         assert_eq!(back.num_choices(), chain.num_choices());
         assert!(back.labels().prop("accepting_task").is_some());
+    }
+
+    /// At probability 0 the optimal policy takes `short` (risk 1) and never reaches D: no reachable state of the
+    /// chain accepts, and one more unreachable goal state declares `accepting_task`, so that Storm can still be
+    /// asked `P=? [F "accepting_task"]` (answer 0).
+    #[test]
+    fn induced_chain_declares_an_accepting_label_no_state_reaches() {
+        let exp =
+            Experiment::new(ModelSource::Given(Arc::new(crate::tests::fork())), Objective::Minimize("risk".into()))
+                .with_spec(Spec::new("task", SpecForm::Language("(A+B+C)*D(D+C)*".into()), 0.0));
+        let plan = crate::plan(&exp).unwrap();
+        let chain = plan.induced_chain().unwrap();
+        // Reached: 0 and goal 1; then the declaring state.
+        assert_eq!(chain.num_states(), 3);
+        let last = StateId::new(2);
+        assert!(chain.is_goal(last) && chain.initial().iter().all(|&(s, _)| s != last));
+        let acc = chain.labels().prop("accepting_task").unwrap();
+        assert!((0..2).all(|x| !chain.labels().has_prop(StateId::new(x), acc)) && chain.labels().has_prop(last, acc));
+        let mut out = Vec::new();
+        lcmdp::drn::write_drn_dtmc(&chain, &mut out).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        assert!(text.contains("accepting_task"), "{text}");
+        let back = lcmdp::drn::parse_drn(&text, "induced.drn", &lcmdp::drn::DrnOptions::default()).unwrap();
+        let acc = back.labels().prop("accepting_task").unwrap();
+        let mask: Vec<bool> = (0..back.num_states()).map(|x| back.labels().has_prop(StateId::new(x), acc)).collect();
+        let e = sim::evaluate(&back, &Policy::toward_goal(&back, None), &[&mask]).unwrap();
+        assert_eq!(e.reach_probabilities[0], 0.0);
+        assert!((e.costs[0] - 1.0).abs() < 1e-12);
     }
 
     #[test]

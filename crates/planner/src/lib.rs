@@ -62,6 +62,7 @@
 //! ```
 #![deny(missing_docs)]
 
+mod attempts;
 mod certificate;
 pub mod controller;
 mod error;
@@ -77,6 +78,7 @@ pub mod sweep;
 mod task;
 pub mod tradeoff;
 
+pub use attempts::{Attempt, Certified, LP_RETRY_MAX_VARIABLES, MIN_LP_TOLERANCE, Outcome};
 pub use certificate::Certificate;
 pub use error::Error;
 pub use experiment::{Bound, Experiment, Method, ModelSource, Objective, PruneMode, Spec, SpecForm};

@@ -12,6 +12,7 @@ use sim::{Evaluation, SimConfig, SimResult};
 use terrain::{Cell, Grid, LabelRaster, Layout, Rect, Region, Regions, RiskModel, WorldConfig};
 
 use crate::experiment::{GoalConfig, ModelSource, PruneMode};
+use crate::attempts::{Attempt, Certified, Outcome};
 use crate::task::sure_out_of_reach;
 use crate::{Certificate, Error, Experiment, Observer, Silent, Stage, Task};
 
@@ -87,6 +88,9 @@ pub struct Plan {
     pub evaluation: Option<Evaluation>,
     /// What proves the answer right (with the evaluation).
     pub certificate: Option<Certificate>,
+    /// Every solve tried, in order ([`Pipeline::solve_certified`]); the answer above is the first certified one,
+    /// or the best.
+    pub attempts: Vec<Attempt>,
     /// The Monte Carlo simulation on the original model (with a policy and `simulation.trajectories > 0`).
     pub simulation: Option<SimResult>,
     /// Seconds per stage.
@@ -99,9 +103,14 @@ impl Plan {
         self.solution.policy.as_ref().filter(|_| self.solution.status == LpStatus::Optimal)
     }
 
-    /// Whether the solver proved optimality.
+    /// Whether the solver proved optimality (see [`Plan::outcome`] for whether the answer is certified).
     pub fn is_optimal(&self) -> bool {
         self.solution.status == LpStatus::Optimal
+    }
+
+    /// How the plan ended: certified, uncertified, infeasible, unbounded or not solved.
+    pub fn outcome(&self) -> Outcome {
+        Outcome::of(&self.solution, self.certificate.as_ref())
     }
 
     /// The LP that was solved (for exporting it as MPS).
@@ -170,20 +179,28 @@ impl<'a> Pipeline<'a> {
         let task = self.resolve(exp, &model)?;
         let product = self.product(&model, &task, product_mode(task.prune_mode()))?;
         let pruned = self.prune(&product, &task, task.prune_mode());
-        let solution = self.solve(&task, &product, &pruned, &task.solver().lp_settings(), None)?;
-        let (mut evaluation, mut certificate, mut simulation) = (None, None, None);
-        if let Some(policy) = solution.policy.as_ref().filter(|_| solution.status == LpStatus::Optimal) {
-            // The plans of a mixture are not evaluated here: the solver's values of them come from their
-            // occupation measures (`LpSolution::plan_values`), and the report checks their mixture against this
-            // evaluation.
-            let e = self.evaluate(&product, policy)?;
-            certificate = Some(Certificate::new(&solution, &e, &task));
-            evaluation = Some(e);
-            if task.simulation().trajectories > 0 {
-                simulation = Some(self.simulate(&task, &model, &product, policy)?);
-            }
+        // The plans of a mixture are not evaluated here: the solver's values of them come from their occupation
+        // measures (`LpSolution::plan_values`), and the report checks their mixture against this evaluation.
+        let Certified { solution, evaluation, certificate, attempts, .. } =
+            self.solve_certified(&task, &product, &pruned, None)?;
+        let mut simulation = None;
+        if let Some(policy) = solution.policy.as_ref().filter(|_| solution.status == LpStatus::Optimal)
+            && task.simulation().trajectories > 0
+        {
+            simulation = Some(self.simulate(&task, &model, &product, policy)?);
         }
-        Ok(Plan { task, model, product, pruned, solution, evaluation, certificate, simulation, timings: self.timings })
+        Ok(Plan {
+            task,
+            model,
+            product,
+            pruned,
+            solution,
+            evaluation,
+            certificate,
+            attempts,
+            simulation,
+            timings: self.timings,
+        })
     }
 
     /// The model stage: checks the experiment ([`Experiment::check`]), reads the DRN file, builds the terrain
@@ -253,7 +270,25 @@ impl<'a> Pipeline<'a> {
     ) -> Result<LpSolution, Error> {
         let problem = task.problem(product, Some(&pruned.keep_choice));
         if let Some(j) = sure_out_of_reach(&problem) {
-            return Ok(LpSolution::proven_infeasible(&problem, lp_solver::Diagnosis::unreachable_surely(&problem, j)));
+            let mut d = lp_solver::Diagnosis::unreachable_surely(&problem, j);
+            // The best achievable, as for a bound below 1: the largest probability the cost bounds allow.
+            let mut only_costs = problem.clone();
+            only_costs.reach.iter_mut().for_each(|r| r.min_probability = 0.0);
+            let best = self.stage(Stage::Solve, "the largest probability of the sure spec", || {
+                lp_solver::max_reach_probability(&only_costs, j, settings, &mut WarmStart::new())
+            });
+            if let Some(best) = best.ok().filter(|b| b.status == LpStatus::Optimal) {
+                let p = best.probability.min(1.0);
+                d.violations[0].best = p;
+                d.max_reach_probability[j] = Some(p);
+                let shown = if p > 0.999_999 {
+                    format!("{p:.12} (below 1 by less than the solver's tolerance, but not 1)")
+                } else {
+                    format!("{p:.6}")
+                };
+                d.message.push_str(&format!("; the largest probability that the cost bounds allow is {shown}"));
+            }
+            return Ok(LpSolution::proven_infeasible(&problem, d));
         }
         self.solve_problem(task, &problem, settings, warm)
     }

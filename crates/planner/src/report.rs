@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::experiment::{Method, PruneMode, SpecForm};
 use crate::task::SourceKind;
-use crate::{Certificate, Model, Plan, Task, Timings};
+use crate::{Attempt, Certificate, Model, Outcome, Plan, Task, Timings};
 
 /// The version of the report's layout written in `schema_version`. It changes when a key is renamed or
 /// removed, or its meaning changes; adding keys keeps it.
@@ -233,6 +233,9 @@ pub struct Report {
     pub schema_version: u32,
     /// The planner that wrote it.
     pub planner: PlannerInfo,
+    /// How the run ended: `certified` (exit 0), `uncertified` (a policy whose certificate fails: exit 5),
+    /// `infeasible`, `unbounded` or `not_solved` (exit 1, with `lp.diagnosis`).
+    pub outcome: Outcome,
     /// What was solved.
     pub experiment: ExperimentReport,
     /// The model's size.
@@ -429,6 +432,50 @@ pub struct SolutionReport {
     pub fallback_states: u64,
     /// Why the outcome is not optimal; `null` when it is.
     pub diagnosis: Option<DiagnosisReport>,
+    /// Every solve tried, in order: one, or with `solver.method = "auto"` the retries after an answer that was
+    /// not certified (a tighter tolerance, the other method). The numbers above are those of the kept one.
+    pub attempts: Vec<AttemptReport>,
+}
+
+/// One solve the planner tried.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AttemptReport {
+    /// The method that ran.
+    pub method: Method,
+    /// Its tolerance: clarabel's for `lp`, the relative gap for `decomposition`.
+    pub tolerance: f64,
+    /// How the solve ended.
+    pub status: Status,
+    /// How the attempt ended, with its certificate.
+    pub outcome: Outcome,
+    /// The certificate's relative gap; `null` without a certificate (not optimal) or a bound.
+    pub gap: Option<f64>,
+    /// The certificate's largest bound or spec violation; `null` without a certificate.
+    pub worst_violation: Option<f64>,
+    /// Seconds of the solve, its evaluation and its certificate.
+    pub seconds: f64,
+    /// Whether this is the answer the report gives.
+    pub kept: bool,
+}
+
+impl AttemptReport {
+    /// The report of attempt `a`.
+    pub fn new(a: &Attempt) -> Self {
+        AttemptReport {
+            method: match a.method {
+                lp_solver::Method::Decomposition => Method::Decomposition,
+                _ => Method::Lp,
+            },
+            tolerance: a.tolerance,
+            status: a.status.into(),
+            outcome: a.outcome,
+            gap: a.gap.and_then(finite),
+            worst_violation: a.worst_violation.and_then(finite),
+            seconds: a.seconds,
+            kept: a.kept,
+        }
+    }
 }
 
 /// A probability of a spec.
@@ -848,8 +895,9 @@ impl DecompositionReport {
 }
 
 impl SolutionReport {
-    /// The solver's answer `sol` to `task`, with the model's cost names.
-    pub fn new(sol: &LpSolution, task: &Task, costs: &[String]) -> Self {
+    /// The solver's answer `sol` to `task` after `attempts` (the kept one marked), with the model's cost
+    /// names.
+    pub fn new(sol: &LpSolution, task: &Task, costs: &[String], attempts: &[Attempt]) -> Self {
         let spec_names = spec_names(task);
         let bound_names: Vec<&str> = task.bounds().iter().map(|b| b.name.as_str()).collect();
         SolutionReport {
@@ -876,6 +924,7 @@ impl SolutionReport {
             randomized_states: sol.policy.as_ref().map(|p| p.num_randomized() as u64),
             fallback_states: sol.fallback_states as u64,
             diagnosis: sol.diagnosis.as_ref().map(|d| DiagnosisReport::new(d, task, costs)),
+            attempts: attempts.iter().map(AttemptReport::new).collect(),
         }
     }
 }
@@ -979,12 +1028,13 @@ impl Plan {
         Report {
             schema_version: SCHEMA_VERSION,
             planner: PlannerInfo { version: env!("CARGO_PKG_VERSION").to_string() },
+            outcome: self.outcome(),
             experiment: ExperimentReport::new(task),
             model: ModelReport::new(&self.model, task.source()),
             automata: AutomatonReport::of(task),
             product: ProductReport::new(&self.product),
             prune: PruneReport::new(&self.product, &self.pruned, task.prune_mode()),
-            lp: SolutionReport::new(&self.solution, task, costs),
+            lp: SolutionReport::new(&self.solution, task, costs, &self.attempts),
             evaluation: evaluation.map(|e| EvaluationReport::new(e, costs, &spec_names(task))),
             certificate: self.certificate.as_ref().map(|c| CertificateReport::new(c, task)),
             mixture: evaluation.and_then(|e| MixtureReport::new(&self.solution, e, costs, &spec_names(task))),

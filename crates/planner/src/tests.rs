@@ -243,6 +243,28 @@ fn probability_one_out_of_reach_by_a_hair_is_infeasible() {
     let d = r.lp.diagnosis.as_ref().unwrap();
     assert_eq!((d.kind.as_str(), d.violations[0].name.as_deref()), ("infeasible", Some("task")));
     assert!(d.message.contains("probability 1"), "{}", d.message);
+    // The best achievable is reported as for a bound below 1: the largest probability, 1 - 1e-12 by hand (to
+    // the solver's tolerance).
+    let best = d.violations[0].best.unwrap();
+    assert!((best - 1.0).abs() < 1e-6, "{best}");
+    assert_eq!(d.max_spec_probabilities["task"], Some(best));
+    assert!(d.message.contains("the largest probability that the cost bounds allow is"), "{}", d.message);
+    // A sure spec that no policy meets by far: the fork with `long` slipping to B with probability 0.4 gives
+    // the largest probability 0.6 (always long).
+    let mut b = LcmdpBuilder::new(4, &["risk", "length"]);
+    b.add_choice(s(0), "short", &[(s(1), 1.0)], &[1.0, 1.0]);
+    b.add_choice(s(0), "long", &[(s(2), 0.6), (s(1), 0.4)], &[2.0, 1.0]);
+    b.add_choice(s(2), "go", &[(s(3), 1.0)], &[3.0, 1.0]);
+    b.set_goal(s(1)).set_goal(s(3)).set_initial(&[(s(0), 1.0)]);
+    for (x, l) in [(0, "A"), (1, "B"), (2, "C"), (3, "D")] {
+        b.add_label(s(x), l);
+    }
+    let exp = Experiment::new(ModelSource::Given(Arc::new(b.build().unwrap())), Objective::Minimize("risk".into()))
+        .with_spec(Spec::new("task", SpecForm::Language("(A+B+C)*D(D+C)*".into()), 1.0));
+    let r = crate::plan(&exp).unwrap().report();
+    let d = r.lp.diagnosis.as_ref().unwrap();
+    assert!((d.violations[0].best.unwrap() - 0.6).abs() < 1e-6, "{d:?}");
+    assert!(d.message.ends_with("the largest probability that the cost bounds allow is 0.600000"), "{}", d.message);
 }
 
 /// A model in which every policy reaches, with probability 0.1, a non-goal state that only loops: the LP has

@@ -50,7 +50,7 @@ use serde::{Deserialize, Serialize};
 pub use crate::parameter::{Parameter, Slot};
 use crate::pipeline::sure_pruning;
 use crate::study::{Study, StudyFlags};
-use crate::{Certificate, Error, Experiment, Model, Observer, Pipeline, Task};
+use crate::{Certificate, Certified, Error, Experiment, Model, Observer, Pipeline, Task};
 
 /// The version of tradeoff.json's layout.
 pub const SCHEMA_VERSION: u32 = 1;
@@ -416,15 +416,11 @@ impl Session {
     fn solve(&mut self, assign: &[(Slot, f64)]) -> Result<Solved, Error> {
         let t = Instant::now();
         let task = self.assigned(assign);
-        let settings = task.solver().lp_settings();
-        let solution = self
-            .run_lp(&task, |pipe, product, pruned, warm| pipe.solve(&task, product, pruned, &settings, Some(warm)))?;
-        self.sweeps += sweeps_of(&solution.stats);
-        let mut certificate = None;
-        if let Some(policy) = solution.policy.as_ref().filter(|_| solution.status.is_optimal()) {
-            let e = Pipeline::new().evaluate(&self.product, policy)?;
-            certificate = Some(Certificate::new(&solution, &e, &task));
-        }
+        let certified = self.run_lp(&task, |pipe, product, pruned, warm| {
+            pipe.solve_certified(&task, product, pruned, Some(warm))
+        })?;
+        self.sweeps += sweeps_of(&certified.solution.stats);
+        let Certified { solution, certificate, .. } = certified;
         Ok(Solved { status: solution.status, solution, certificate, seconds: t.elapsed().as_secs_f64() })
     }
 
