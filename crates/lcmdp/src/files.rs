@@ -31,13 +31,12 @@ fn file_kind(ft: std::fs::FileType) -> &'static str {
     "a special file"
 }
 
-/// The bytes of the regular file at `path`, at most `limit` of them: anything else (a directory, a device, a
-/// fifo, a file larger than `limit`) is refused before reading (the size is checked again while reading, for
-/// files that grow).
-pub fn read_bounded(path: &Path, limit: u64) -> io::Result<Vec<u8>> {
+/// The regular file at `path`, opened for reading at most `limit` bytes: anything else (a directory, a device,
+/// a fifo, a file larger than `limit`) is refused before reading. The reader yields one byte past `limit` for a
+/// file that grew since the check, so that a caller that reads to the end can tell ([`read_bounded`] does).
+pub fn open_bounded(path: &Path, limit: u64) -> io::Result<io::Take<std::fs::File>> {
     use io::Read as _;
     let invalid = |msg: String| io::Error::new(io::ErrorKind::InvalidInput, msg);
-    let too_big = || invalid(format!("the file is larger than the limit of {limit} bytes"));
     let meta = std::fs::metadata(path)?;
     if !meta.is_file() {
         return Err(invalid(format!("is {}, expected a regular file", file_kind(meta.file_type()))));
@@ -51,10 +50,23 @@ pub fn read_bounded(path: &Path, limit: u64) -> io::Result<Vec<u8>> {
     if !meta.is_file() {
         return Err(invalid(format!("is {}, expected a regular file", file_kind(meta.file_type()))));
     }
-    let mut bytes = Vec::with_capacity(usize::try_from(meta.len().min(limit)).unwrap_or(0));
-    f.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
+    Ok(f.take(limit.saturating_add(1)))
+}
+
+/// The bytes of the regular file at `path`, at most `limit` of them: anything else (a directory, a device, a
+/// fifo, a file larger than `limit`) is refused before reading (the size is checked again while reading, for
+/// files that grow).
+pub fn read_bounded(path: &Path, limit: u64) -> io::Result<Vec<u8>> {
+    use io::Read as _;
+    let mut f = open_bounded(path, limit)?;
+    let len = f.get_ref().metadata()?.len();
+    let mut bytes = Vec::with_capacity(usize::try_from(len.min(limit)).unwrap_or(0));
+    f.read_to_end(&mut bytes)?;
     if bytes.len() as u64 > limit {
-        return Err(too_big());
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!("the file is larger than the limit of {limit} bytes"),
+        ));
     }
     Ok(bytes)
 }

@@ -152,14 +152,15 @@ impl Pipeline<'_> {
         while let Some(settings) = queue.pop() {
             let t = Instant::now();
             let solution = self.solve(task, product, pruned, &settings, warm.as_deref_mut())?;
-            let (evaluation, certificate) = match solution.policy.as_ref().filter(|_| solution.status == LpStatus::Optimal) {
-                Some(policy) => {
-                    let e = self.evaluate(product, policy)?;
-                    let c = Certificate::new(&solution, &e, task);
-                    (Some(e), Some(c))
-                }
-                None => (None, None),
-            };
+            let (evaluation, certificate) =
+                match solution.policy.as_ref().filter(|_| solution.status == LpStatus::Optimal) {
+                    Some(policy) => {
+                        let e = self.evaluate(product, policy)?;
+                        let c = Certificate::new(&solution, &e, task);
+                        (Some(e), Some(c))
+                    }
+                    None => (None, None),
+                };
             let outcome = Outcome::of(&solution, certificate.as_ref());
             let ran = solution.method();
             attempts.push(Attempt {
@@ -186,10 +187,8 @@ impl Pipeline<'_> {
                 queue.reverse();
             }
         }
-        let (solution, evaluation, certificate, kept) = best.ok_or_else(|| Error::Internal {
-            stage: crate::Stage::Solve,
-            message: "no solve was attempted".into(),
-        })?;
+        let (solution, evaluation, certificate, kept) = best
+            .ok_or_else(|| Error::Internal { stage: crate::Stage::Solve, message: "no solve was attempted".into() })?;
         attempts[kept].kept = true;
         Ok(Certified { solution, evaluation, certificate, attempts })
     }

@@ -11,8 +11,8 @@ use rayon::prelude::*;
 use sim::{Evaluation, SimConfig, SimResult};
 use terrain::{Cell, Grid, LabelRaster, Layout, Rect, Region, Regions, RiskModel, WorldConfig};
 
-use crate::experiment::{GoalConfig, ModelSource, PruneMode};
 use crate::attempts::{Attempt, Certified, Outcome};
+use crate::experiment::{GoalConfig, ModelSource, PruneMode};
 use crate::task::sure_out_of_reach;
 use crate::{Certificate, Error, Experiment, Observer, Silent, Stage, Task};
 

@@ -163,7 +163,7 @@ fn the_controller_is_the_plan_on_the_model() {
     let plan = crate::plan(&exp).unwrap();
     let model = fork();
     let file = plan.policy_file().unwrap();
-    assert_eq!((file.format.as_str(), file.version), ("lcmdp-policy", 1));
+    assert_eq!((file.format.as_str(), file.version), ("lcmdp-policy", 2));
     assert_eq!(file.rules.len(), 2, "{:?}", file.rules);
     assert_eq!(file.model.hash, crate::controller::model_hash(&model));
     let c = crate::controller::Controller::new(file.clone(), &model).unwrap();

@@ -416,9 +416,8 @@ impl Session {
     fn solve(&mut self, assign: &[(Slot, f64)]) -> Result<Solved, Error> {
         let t = Instant::now();
         let task = self.assigned(assign);
-        let certified = self.run_lp(&task, |pipe, product, pruned, warm| {
-            pipe.solve_certified(&task, product, pruned, Some(warm))
-        })?;
+        let certified =
+            self.run_lp(&task, |pipe, product, pruned, warm| pipe.solve_certified(&task, product, pruned, Some(warm)))?;
         self.sweeps += sweeps_of(&certified.solution.stats);
         let Certified { solution, certificate, .. } = certified;
         Ok(Solved { status: solution.status, solution, certificate, seconds: t.elapsed().as_secs_f64() })

@@ -11,8 +11,13 @@ use crate::{Error, Plan, Stage};
 
 /// The `format` of a policy file.
 pub const POLICY_FORMAT: &str = "lcmdp-policy";
-/// The `version` of the policy file's layout.
-pub const POLICY_VERSION: u32 = 1;
+/// The `version` of the policy file's layout that this planner writes. Version 2 numbers each action's choice
+/// within its state ([`ActionProbability::choice`]): a DRN model may give two choices of one state the same
+/// name. Version 1 files (names only) are still read where the names are unambiguous.
+pub const POLICY_VERSION: u32 = 2;
+
+/// The versions of the policy file's layout this planner reads.
+pub const READ_VERSIONS: [u32; 2] = [1, 2];
 /// The largest policy file read (bytes): about 10 million rules.
 pub const MAX_POLICY_BYTES: u64 = 4 << 30;
 
@@ -88,6 +93,10 @@ pub struct Rule {
 pub struct ActionProbability {
     /// The action's name in the model.
     pub action: String,
+    /// The choice it is: its index among the state's choices, from 0, in the model's order (version 2; absent
+    /// in version 1 files, which name actions only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub choice: Option<u32>,
     /// Its probability.
     pub probability: f64,
 }
@@ -221,6 +230,7 @@ impl Plan {
     /// One rule per non-goal product state that has an action under `policy`.
     fn rules(&self, policy: &Policy) -> Vec<Rule> {
         let pm = self.product.model();
+        let model = &self.model.model;
         let fallback = &self.solution.fallback;
         let mut rules = Vec::new();
         for x in 0..pm.num_states() {
@@ -238,7 +248,16 @@ impl Plan {
                 actions: choices
                     .iter()
                     .zip(probs)
-                    .map(|(&c, &p)| ActionProbability { action: pm.action_name(c).to_string(), probability: p })
+                    .map(|(&c, &p)| {
+                        let origin = self.product.origin(xid);
+                        let mc = self.product.model_choice(xid, c).as_usize();
+                        let local = mc - model.choice_range(origin).start;
+                        ActionProbability {
+                            action: pm.action_name(c).to_string(),
+                            choice: Some(local as u32),
+                            probability: p,
+                        }
+                    })
                     .collect(),
                 fallback: fallback.get(x).copied().unwrap_or(false),
             });
@@ -307,18 +326,40 @@ impl PlansFile {
 }
 
 impl PolicyFile {
-    /// The flat table: `state,memory,action,probability,fallback`, one line per action of a rule; the memory is
-    /// the DFA states joined by `;`.
+    /// The flat table: `state,memory,action,choice,probability,fallback`, one line per action of a rule; the
+    /// memory is the DFA states joined by `;`, `choice` the action's index among the state's choices (empty for a
+    /// version 1 file). Fields that hold a comma, a quote or a line break are quoted (RFC 4180).
     pub fn to_csv(&self) -> String {
-        use std::fmt::Write;
-        let mut out = String::from("state,memory,action,probability,fallback\n");
+        let mut out = Vec::new();
+        // Writing to a Vec cannot fail, and the fields are UTF-8.
+        let _ = self.write_csv(&mut out);
+        String::from_utf8(out).unwrap_or_default()
+    }
+
+    /// Writes [`PolicyFile::to_csv`]'s table to `w`, one record at a time.
+    ///
+    /// # Errors
+    /// The errors of `w`.
+    pub fn write_csv(&self, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+        let mut csv = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(w);
+        csv.write_record(["state", "memory", "action", "choice", "probability", "fallback"])?;
+        let mut memory = String::new();
         for r in &self.rules {
-            let memory: Vec<String> = r.memory.iter().map(|q| q.to_string()).collect();
+            memory.clear();
+            for (i, q) in r.memory.iter().enumerate() {
+                if i > 0 {
+                    memory.push(';');
+                }
+                memory.push_str(&q.to_string());
+            }
+            let (state, fallback) = (r.state.to_string(), r.fallback.to_string());
             for a in &r.actions {
-                let _ = writeln!(out, "{},{},{},{},{}", r.state, memory.join(";"), a.action, a.probability, r.fallback);
+                let choice = a.choice.map_or_else(String::new, |c| c.to_string());
+                let probability = a.probability.to_string();
+                csv.write_record([&state, &memory, &a.action, &choice, &probability, &fallback])?;
             }
         }
-        out
+        csv.flush()
     }
 
     /// Reads a policy file.
@@ -353,14 +394,21 @@ pub enum Written {
 /// a missing or malformed key.
 pub fn read_file(path: &Path) -> Result<Written, Error> {
     let file = path.display().to_string();
-    let text = crate::experiment::read_text(path, MAX_POLICY_BYTES)?;
+    let read_err = |source: std::io::Error| Error::Read { file: file.clone(), source };
     let syntax = |line: Option<usize>, message: String| Error::Syntax { file: file.clone(), line, message };
+    let json_err = |e: serde_json::Error| {
+        if e.is_io() { read_err(std::io::Error::other(e.to_string())) } else { syntax(Some(e.line()), e.to_string()) }
+    };
+    // Two streaming passes over the file, no copy of its text in memory: the header (every other key skipped),
+    // then the whole file as the format and version it says.
+    let open =
+        || lcmdp::files::open_bounded(path, MAX_POLICY_BYTES).map(|f| std::io::BufReader::with_capacity(1 << 16, f));
     #[derive(Deserialize)]
     struct Header {
         format: Option<String>,
         version: Option<u32>,
     }
-    let header: Header = serde_json::from_str(&text).map_err(|e| syntax(Some(e.line()), e.to_string()))?;
+    let header: Header = serde_json::from_reader(open().map_err(read_err)?).map_err(json_err)?;
     let kind = match header.format.as_deref() {
         Some(POLICY_FORMAT) => "policy",
         Some(PLANS_FORMAT) => "plans",
@@ -371,21 +419,43 @@ pub fn read_file(path: &Path) -> Result<Written, Error> {
             ));
         }
     };
-    if header.version != Some(POLICY_VERSION) {
-        return Err(syntax(
-            None,
-            format!(
-                "{kind} file version {} is not supported; this planner reads version {POLICY_VERSION}",
-                header.version.map_or("(none)".into(), |v| v.to_string())
-            ),
-        ));
-    }
-    let parsed = if kind == "policy" {
-        serde_json::from_str(&text).map(Written::Policy)
-    } else {
-        serde_json::from_str(&text).map(Written::Plans)
+    let version = match header.version {
+        Some(v) if READ_VERSIONS.contains(&v) => v,
+        v => {
+            return Err(syntax(
+                None,
+                format!(
+                    "{kind} file version {} is not supported; this planner reads versions 1 and {POLICY_VERSION}",
+                    v.map_or("(none)".into(), |v| v.to_string())
+                ),
+            ));
+        }
     };
-    parsed.map_err(|e| syntax(Some(e.line()), e.to_string()))
+    let reader = open().map_err(read_err)?;
+    let parsed = if kind == "policy" {
+        serde_json::from_reader(reader).map(Written::Policy)
+    } else {
+        serde_json::from_reader(reader).map(Written::Plans)
+    };
+    let written = parsed.map_err(json_err)?;
+    // Version 2 numbers every action's choice; version 1 names them only.
+    let rules: Vec<(String, &[Rule])> = match &written {
+        Written::Policy(p) => vec![(String::new(), &p.rules[..])],
+        Written::Plans(p) => p.plans.iter().enumerate().map(|(i, w)| (format!("plans[{i}]."), &w.rules[..])).collect(),
+    };
+    for (prefix, rules) in rules {
+        for (i, r) in rules.iter().enumerate() {
+            if let Some(k) = r.actions.iter().position(|a| a.choice.is_some() != (version >= 2)) {
+                let message = if version >= 2 {
+                    "missing `choice` (version 2 numbers every action's choice)".to_string()
+                } else {
+                    "`choice` in a version 1 file (it has names only; version 2 numbers choices)".to_string()
+                };
+                return Err(Error::Field { file, field: format!("{prefix}rules[{i}].actions[{k}]"), message });
+            }
+        }
+    }
+    Ok(written)
 }
 
 /// Errors of checking a file against a model name the file.

@@ -188,10 +188,46 @@ impl Controller {
             let sid = StateId::new(r.state as usize);
             let mut list = Vec::with_capacity(r.actions.len());
             let mut total = 0.0;
+            let range = model.choice_range(sid);
             for a in &r.actions {
-                let Some(c) = model.choice_range(sid).map(ChoiceId::new).find(|&c| model.action_name(c) == a.action)
-                else {
-                    return bad(at, format!("state {} has no action '{}'", r.state, a.action));
+                let c = match a.choice {
+                    Some(k) => {
+                        let Some(c) = range.clone().nth(k as usize).map(ChoiceId::new) else {
+                            return bad(at, format!("state {} has no choice {k} ({} choices)", r.state, range.len()));
+                        };
+                        if model.action_name(c) != a.action {
+                            return bad(
+                                at,
+                                format!(
+                                    "choice {k} of state {} is action '{}', not '{}'",
+                                    r.state,
+                                    model.action_name(c),
+                                    a.action
+                                ),
+                            );
+                        }
+                        c
+                    }
+                    None => {
+                        let mut named = range.clone().map(ChoiceId::new).filter(|&c| model.action_name(c) == a.action);
+                        let Some(c) = named.next() else {
+                            return bad(at, format!("state {} has no action '{}'", r.state, a.action));
+                        };
+                        if named.next().is_some() {
+                            return bad(
+                                at,
+                                format!(
+                                    "state {} has several choices named '{}', and the rule does not say which (a \
+                                     version 1 file names actions only: plan again to write version {}, which \
+                                     numbers them)",
+                                    r.state,
+                                    a.action,
+                                    super::POLICY_VERSION
+                                ),
+                            );
+                        }
+                        c
+                    }
                 };
                 if !(a.probability.is_finite() && a.probability >= 0.0) {
                     return bad(at, format!("{} is not a probability", a.probability));
