@@ -194,10 +194,19 @@ fn the_controller_is_the_plan_on_the_model() {
     let err = crate::controller::Controller::new(file.clone(), &other).unwrap_err().to_string();
     assert!(err.contains("model.hash") && err.contains("another model"), "{err}");
     // A rule naming an action the state does not have.
-    let mut bad = file;
+    let mut bad = file.clone();
     bad.rules[0].actions[0].action = "fly".into();
+    let err = crate::controller::Controller::new(bad.clone(), &model).unwrap_err().to_string();
+    assert!(err.contains("rules[0]") && err.contains("is action 'short', not 'fly'"), "{err}");
+    // Named only (as version 1 files are), the name is looked up.
+    bad.rules[0].actions.iter_mut().for_each(|a| a.choice = None);
     let err = crate::controller::Controller::new(bad, &model).unwrap_err().to_string();
     assert!(err.contains("rules[0]") && err.contains("no action 'fly'"), "{err}");
+    // A choice number the state does not have.
+    let mut bad = file;
+    bad.rules[0].actions[0].choice = Some(7);
+    let err = crate::controller::Controller::new(bad, &model).unwrap_err().to_string();
+    assert!(err.contains("rules[0]") && err.contains("no choice 7 (2 choices)"), "{err}");
 }
 
 /// `min_probability = 1`: only `long` meets the task surely, so by hand risk 5, length 2, Pr 1; the bound is
@@ -356,4 +365,57 @@ fn a_task_resolves_once_and_moves_its_right_hand_sides() {
     // A cost the model does not have is refused when the task is resolved, naming the field.
     let e = experiment(Objective::Minimize("fuel".into())).resolve(&m).unwrap_err().to_string();
     assert!(e.starts_with("<experiment>: objective: no cost named 'fuel' in <model>"), "{e}");
+}
+
+/// Two choices of one state with the same name, as Storm's DRN writes unlabelled choices: the fork with both
+/// of state 0's choices named `go`. The policy file numbers them, so the controller takes `long` (choice 1)
+/// with probability 0.7 as planned; named only (a version 1 file), the rule is refused as ambiguous.
+#[test]
+fn choices_that_share_a_name_are_told_apart() {
+    let s = StateId::new;
+    let mut b = LcmdpBuilder::new(4, &["risk", "length"]);
+    b.add_choice(s(0), "go", &[(s(1), 1.0)], &[1.0, 1.0]);
+    b.add_choice(s(0), "go", &[(s(2), 1.0)], &[2.0, 1.0]);
+    b.add_choice(s(2), "go", &[(s(3), 1.0)], &[3.0, 1.0]);
+    b.set_goal(s(1)).set_goal(s(3)).set_initial(&[(s(0), 1.0)]);
+    for (x, l) in [(0, "A"), (1, "B"), (2, "C"), (3, "D")] {
+        b.add_label(s(x), l);
+    }
+    let model = b.build().unwrap();
+    let exp = Experiment::new(ModelSource::Given(Arc::new(model.clone())), Objective::Minimize("risk".into()))
+        .with_spec(Spec::new("task", SpecForm::Language("(A+B+C)*D(D+C)*".into()), 0.7));
+    let plan = crate::plan(&exp).unwrap();
+    let file = plan.policy_file().unwrap();
+    let rule = file.rules.iter().find(|r| r.state == 0).unwrap();
+    let mut by_choice: Vec<(Option<u32>, f64)> = rule.actions.iter().map(|a| (a.choice, a.probability)).collect();
+    by_choice.sort_by(|a, b| a.0.cmp(&b.0));
+    assert_eq!(by_choice.len(), 2);
+    assert!(by_choice[0].0 == Some(0) && (by_choice[0].1 - 0.3).abs() < 1e-6, "{by_choice:?}");
+    assert!(by_choice[1].0 == Some(1) && (by_choice[1].1 - 0.7).abs() < 1e-6, "{by_choice:?}");
+    let c = crate::controller::Controller::new(file.clone(), &model).unwrap();
+    let mut rng = <rand_pcg::Pcg64Mcg as rand::SeedableRng>::seed_from_u64(3);
+    let m = c.start(s(0));
+    let second = (0..4000).filter(|_| c.act(s(0), &m, &mut rng).unwrap().choice.as_usize() == 1).count();
+    assert!((second as f64 - 2800.0).abs() < 4.5 * 29.0, "{second}");
+    // The CSV says which choice each line is.
+    assert!(file.to_csv().lines().any(|l| l.starts_with("0,") && l.contains(",go,1,")), "{}", file.to_csv());
+    let mut v1 = file;
+    v1.rules.iter_mut().flat_map(|r| r.actions.iter_mut()).for_each(|a| a.choice = None);
+    let err = crate::controller::Controller::new(v1, &model).unwrap_err().to_string();
+    assert!(err.contains("several choices named 'go'"), "{err}");
+}
+
+/// policy.csv quotes what needs quoting: an action named `a,"b"` is one field.
+#[test]
+fn policy_csv_quotes_names_with_commas_and_quotes() {
+    let s = StateId::new;
+    let mut b = LcmdpBuilder::new(2, &["risk"]);
+    b.add_choice(s(0), "a,\"b\"", &[(s(1), 1.0)], &[1.0]);
+    b.set_goal(s(1)).set_initial(&[(s(0), 1.0)]);
+    b.add_label(s(0), "A").add_label(s(1), "B");
+    let model = b.build().unwrap();
+    let exp = Experiment::new(ModelSource::Given(Arc::new(model)), Objective::Minimize("risk".into()))
+        .with_spec(Spec::new("task", SpecForm::Regex("AB".into()), 1.0));
+    let csv = crate::plan(&exp).unwrap().policy_file().unwrap().to_csv();
+    assert_eq!(csv, "state,memory,action,choice,probability,fallback\n0,1,\"a,\"\"b\"\"\",0,1,false\n", "{csv}");
 }
