@@ -21,7 +21,7 @@ const MAX_MEMORIES: usize = 3;
 ///
 /// # Errors
 /// A figure that cannot be drawn or written.
-pub fn policy_figures(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, terrain::Error> {
+pub fn policy_figures(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, figures::Error> {
     let Some(layout) = &plan.model.layout else { return Ok(Vec::new()) };
     if !plan.experiment.figures.enabled {
         return Ok(Vec::new());
@@ -49,7 +49,7 @@ fn policy_maps(
     policy: &Policy,
     eval: &Evaluation,
     dir: &Path,
-) -> Result<Vec<PathBuf>, terrain::Error> {
+) -> Result<Vec<PathBuf>, figures::Error> {
     let product = &plan.product;
     let pm = product.model();
     let k = product.num_specs();
@@ -136,13 +136,13 @@ fn policy_maps(
             .collect();
         let share = if total > 0.0 { 100.0 * mem.visits / total } else { 0.0 };
         let title = format!("Policy, {}: {share:.0}% of the visits", names.join(", "));
-        files.extend(terrain::plot::plot_policy(layout, &title, &cells, &dir.join(format!("policy_{rank}")))?);
+        files.extend(figures::plot_policy(layout, &title, &cells, &dir.join(format!("policy_{rank}")))?);
     }
     Ok(files)
 }
 
 /// One histogram per cost of the model over the simulated trajectories, with the experiment's bound on it.
-fn histograms(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, terrain::Error> {
+fn histograms(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, figures::Error> {
     let Some(sim) = &plan.simulation else { return Ok(Vec::new()) };
     let mut files = Vec::new();
     for (k, name) in plan.model.model.cost_names().iter().enumerate() {
@@ -161,7 +161,7 @@ fn histograms(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, terrain::Error> {
             title.push_str(&format!(" ({} stopped early)", sim.truncated + sim.off_policy));
         }
         let stem: String = name.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
-        files.extend(terrain::plot::plot_histograms(
+        files.extend(figures::plot_histograms(
             &title,
             &[(name.as_str(), samples.as_slice(), bound)],
             &dir.join(format!("{stem}s")),

@@ -211,14 +211,14 @@ pub fn figures(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, RunError> {
     if !plan.experiment.figures.enabled {
         return Ok(Vec::new());
     }
-    let err = |e: terrain::Error| RunError::Write { file: dir.display().to_string(), message: format!("figures: {e}") };
-    let mut files = terrain::plot::plot_terrain(layout.elevation(), &dir.join("terrain")).map_err(err)?;
-    files.extend(terrain::plot::plot_risk(layout, &dir.join("risk")).map_err(err)?);
-    files.extend(terrain::plot::plot_regions(layout, &dir.join("regions")).map_err(err)?);
+    let err = |e: figures::Error| RunError::Write { file: dir.display().to_string(), message: format!("figures: {e}") };
+    let mut files = figures::plot_terrain(layout.elevation(), &dir.join("terrain")).map_err(err)?;
+    files.extend(figures::plot_risk(layout, &dir.join("risk")).map_err(err)?);
+    files.extend(figures::plot_regions(layout, &dir.join("regions")).map_err(err)?);
     if let Some(s) = &plan.simulation {
         let paths: Vec<Vec<Cell>> =
             s.paths.iter().take(plan.experiment.figures.trajectories).map(|p| layout.path_cells(p)).collect();
-        files.extend(terrain::plot::plot_trajectories(layout, &paths, &dir.join("trajectories")).map_err(err)?);
+        files.extend(figures::plot_trajectories(layout, &paths, &dir.join("trajectories")).map_err(err)?);
     }
     files.extend(crate::policy_figures::policy_figures(plan, dir).map_err(err)?);
     Ok(files)

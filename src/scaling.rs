@@ -307,7 +307,7 @@ fn write_outputs(rows: &[Row], cfg: &ScalingConfig, dir: &Path) -> Result<(), cr
         }
     }
     if !series.is_empty() {
-        terrain::plot::plot_loglog(
+        figures::plot_loglog(
             "Solve time against LP size",
             "LP variables (pruned product choices)",
             "solve time (s)",

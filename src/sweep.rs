@@ -22,7 +22,7 @@ pub enum Error {
     },
     /// Drawing a plot failed.
     #[error(transparent)]
-    Plot(#[from] terrain::Error),
+    Plot(#[from] figures::Error),
 }
 
 /// The CSV header of [`csv`].
@@ -206,7 +206,7 @@ pub fn write_outputs(rows: &[SizeResult], cfg: &SweepConfig, dir: &Path, stem: &
         ("paper, no pruning (other machine)", paper_np),
         ("paper, with pruning (other machine)", paper_wp),
     ];
-    files.extend(terrain::plot::plot_loglog(
+    files.extend(figures::plot_loglog(
         "LP solve time against LP size",
         "LP variables",
         "LP time (s)",
@@ -218,7 +218,7 @@ pub fn write_outputs(rows: &[SizeResult], cfg: &SweepConfig, dir: &Path, stem: &
     by_cells.sort_by_key(|r| r.rows * r.cols);
     let np_vars = by_cells.iter().map(|r| ((r.rows * r.cols) as f64, r.np_variables as f64)).collect();
     let wp_vars = by_cells.iter().map(|r| ((r.rows * r.cols) as f64, r.wp_variables as f64)).collect();
-    files.extend(terrain::plot::plot_loglog(
+    files.extend(figures::plot_loglog(
         "LP variables against grid size",
         "grid cells",
         "LP variables",

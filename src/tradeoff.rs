@@ -7,10 +7,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use figures::{CurvePlot, HeatmapPlot};
 use planner::Experiment;
 use planner::report::Report;
 use planner::tradeoff::{self, Curve, Parameter, Slot, Surface, TradeoffReport};
-use terrain::plot::{CurvePlot, HeatmapPlot};
 
 use crate::output::Output;
 use crate::progress::Progress;
@@ -440,7 +440,7 @@ fn surface_summary(s: &Surface) -> String {
     t
 }
 
-fn plot_error(e: terrain::Error) -> RunError {
+fn plot_error(e: figures::Error) -> RunError {
     RunError::Write { file: "tradeoff.png".into(), message: e.to_string() }
 }
 
@@ -491,7 +491,7 @@ fn plot_curve(c: &Curve, stem: &Path) -> Result<Vec<PathBuf>, RunError> {
         base,
         note,
     };
-    terrain::plot::plot_curve(&fig, stem).map_err(plot_error)
+    figures::plot_curve(&fig, stem).map_err(plot_error)
 }
 
 /// The slope of each linear piece between consecutive vertices.
@@ -513,7 +513,7 @@ fn pieces(c: &Curve) -> Vec<f64> {
 /// which catches the level lines that run along the rows, where no single row crosses them). The points are
 /// joined in order of `x`: right for the level sets of a value monotone in both parameters (a budget and a
 /// probability, or two budgets), where each level line is a monotone curve.
-fn contours(rows: &[(f64, Vec<[f64; 2]>)], levels: &[f64]) -> Vec<(f64, Vec<terrain::plot::Polyline>)> {
+fn contours(rows: &[(f64, Vec<[f64; 2]>)], levels: &[f64]) -> Vec<(f64, Vec<figures::Polyline>)> {
     let at = |v: &[[f64; 2]], x: f64| -> Option<f64> {
         let w = v.windows(2).find(|w| w[0][0] <= x && x <= w[1][0])?;
         let ([x0, y0], [x1, y1]) = (w[0], w[1]);
@@ -594,7 +594,7 @@ fn heatmap(
         values,
         base,
     };
-    terrain::plot::plot_heatmap(&fig, stem).map_err(plot_error)
+    figures::plot_heatmap(&fig, stem).map_err(plot_error)
 }
 
 fn plot_surface(
@@ -869,7 +869,7 @@ fn collect(dir: &Path, out: Option<PathBuf>, quiet: bool) -> Result<ExitCode, Ru
             base,
             note: "grid of independent runs, joined by straight lines".into(),
         };
-        terrain::plot::plot_curve(&fig, &stem).map_err(plot_error)?;
+        figures::plot_curve(&fig, &stem).map_err(plot_error)?;
     } else {
         let mut xs: Vec<f64> = points.iter().map(|p| p.values[0]).collect();
         let mut ys: Vec<f64> = points.iter().map(|p| p.values[1]).collect();

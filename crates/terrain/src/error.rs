@@ -4,7 +4,7 @@ use std::fmt;
 
 use crate::{Cell, Rect};
 
-/// What can go wrong when reading a grid, building a world or drawing a figure.
+/// What can go wrong when reading a grid or building a world.
 ///
 /// Messages are lowercase, name the place (file and line, cell, config field) and say what was expected.
 #[derive(Debug, thiserror::Error)]
@@ -37,14 +37,6 @@ pub enum Error {
     /// The model built from the world failed validation (for example no goal reachable from the start).
     #[error("world model: {0}")]
     Model(#[from] lcmdp::Error),
-    /// Drawing or writing a figure failed.
-    #[error("figure {file}: {msg}")]
-    Plot {
-        /// The figure file.
-        file: String,
-        /// What went wrong.
-        msg: String,
-    },
 }
 
 /// Impossible arguments to a grid constructor or operation ([`Error::Grid`]).

@@ -1,13 +1,11 @@
-//! World builder for the paper's experiment: ESRI ASCII elevation grids to risk-aware grid LCMDPs, and the
-//! figures that show them.
+//! World builder for the paper's experiment: ESRI ASCII elevation grids to risk-aware grid LCMDPs.
 //!
 //! The pipeline is: read a terrain ([`Grid::read_asc`]), cut a [`Grid::window`] and/or [`Grid::resample`] it
 //! to the size wanted (the same terrain from a few hundred cells to millions), describe the task in a
 //! [`WorldConfig`] (the [`RiskModel`], the [`Regions`] that label cells A, B, C, D, the start [`Cell`] and the
 //! goal [`Rect`]), and [`build_world`]: the [`World`] holds the [`lcmdp::Lcmdp`] (four moves `up`, `down`,
 //! `left`, `right`; costs `risk` and `length`; labels the region letters plus `init` and `goal`) and the maps
-//! between cells and states. The [`plot`] module draws the terrain, the risk map, the regions and simulated
-//! trajectories as PNG and SVG.
+//! between cells and states (the [`Layout`], which is also what the `figures` crate draws its maps from).
 //!
 //! A move fails with a probability that grows with the grade to the target cell (see [`RiskModel`]); on
 //! failure the robot lands on a uniformly chosen 4-neighbour. This is DESIGN.md section 8 and the
@@ -44,7 +42,6 @@
 
 mod error;
 mod grid;
-pub mod plot;
 mod regions;
 mod risk;
 mod world;

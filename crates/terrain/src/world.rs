@@ -83,7 +83,7 @@ impl World {
 }
 
 /// The layout of a [`World`]: the grid, the maps between its cells and the model's states, and what the
-/// figures of [`crate::plot`] draw (risk map, region letters, start, goal, terrain).
+/// figures (crate `figures`) draw: risk map, region letters, start, goal, terrain.
 #[derive(Clone, Debug)]
 pub struct Layout {
     /// Rows of the grid.
@@ -143,7 +143,7 @@ impl Layout {
         if c.row < self.nrows && c.col < self.ncols { self.state_of_cell[c.row * self.ncols + c.col] } else { None }
     }
 
-    /// The cells of a sequence of states (a simulated trajectory), for [`crate::plot::plot_trajectories`].
+    /// The cells of a sequence of states (a simulated trajectory), for example to draw it as a path.
     ///
     /// # Panics
     /// If a state is not a state of the world.
@@ -195,12 +195,12 @@ impl Layout {
     }
 
     /// The state of each cell (row-major), `None` for obstacles and isolated cells.
-    pub(crate) fn state_of_cell(&self) -> &[Option<StateId>] {
+    pub fn state_of_cell(&self) -> &[Option<StateId>] {
         &self.state_of_cell
     }
 
     /// The cell (row-major index) of each state.
-    pub(crate) fn cell_of_state(&self) -> &[u32] {
+    pub fn cell_of_state(&self) -> &[u32] {
         &self.cell_of_state
     }
 }
