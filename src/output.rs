@@ -1,3 +1,6 @@
+//! Everything the commands write: the all-or-nothing output folder, single files written atomically, and
+//! stdout.
+//!
 //! All-or-nothing output of a run: every file is written into a staging folder inside the output folder,
 //! moved into place (one rename per file) only when the whole run succeeded, and `COMPLETE` is written last.
 //!
@@ -9,11 +12,14 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::run::RunError;
+use crate::error::Error;
 
 /// The marker written last: the list of files of the finished run, one per line.
 pub const COMPLETE: &str = "COMPLETE";
 const LOCK: &str = ".lcmdp.lock";
+/// The lock file holds a process id: anything longer is not ours (it is read through the bounded reader, so a
+/// fifo or a device put in its place cannot block or exhaust the run).
+const MAX_LOCK_BYTES: u64 = 64;
 
 /// An output folder being written.
 pub struct Output {
@@ -22,12 +28,18 @@ pub struct Output {
     committed: bool,
 }
 
-fn input(dir: &Path, e: &dyn std::fmt::Display) -> RunError {
-    RunError::Input(format!("{}: --out: cannot write the results here: {e}", dir.display()))
+fn input(dir: &Path, e: &dyn std::fmt::Display) -> Error {
+    Error::Input(format!("{}: --out: cannot write the results here: {e}", dir.display()))
 }
 
-fn write_error(file: &Path, e: &dyn std::fmt::Display) -> RunError {
-    RunError::Write { file: file.display().to_string(), message: e.to_string() }
+fn write_error(file: &Path, e: &dyn std::fmt::Display) -> Error {
+    Error::write(file, e)
+}
+
+/// The process id in a lock file, if it holds one.
+fn holder(lock: &Path) -> Option<u32> {
+    let bytes = lcmdp::files::read_bounded(lock, MAX_LOCK_BYTES).ok()?;
+    std::str::from_utf8(&bytes).ok()?.trim().parse().ok()
 }
 
 fn alive(pid: u32) -> bool {
@@ -40,8 +52,8 @@ impl Output {
     /// `COMPLETE` marker and stale staging folders, and opens a staging folder.
     ///
     /// # Errors
-    /// [`RunError::Input`] naming the folder: it is a file, cannot be written, or another run holds its lock.
-    pub fn begin(dir: &Path) -> Result<Output, RunError> {
+    /// [`Error::Input`] naming the folder: it is a file, cannot be written, or another run holds its lock.
+    pub fn begin(dir: &Path) -> Result<Output, Error> {
         if dir.exists() && !dir.is_dir() {
             return Err(input(dir, &"it is a file, not a folder"));
         }
@@ -55,15 +67,12 @@ impl Output {
                     f.write_all(me.to_string().as_bytes()).map_err(|e| input(dir, &e))?;
                     break;
                 }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let holder = std::fs::read_to_string(&lock).ok().and_then(|t| t.trim().parse::<u32>().ok());
-                    match holder {
-                        Some(pid) if pid != me && alive(pid) => {
-                            return Err(input(dir, &format!("another lcmdp run (process {pid}) is writing into it")));
-                        }
-                        _ => std::fs::remove_file(&lock).map_err(|e| input(dir, &e))?,
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => match holder(&lock) {
+                    Some(pid) if pid != me && alive(pid) => {
+                        return Err(input(dir, &format!("another lcmdp run (process {pid}) is writing into it")));
                     }
-                }
+                    _ => std::fs::remove_file(&lock).map_err(|e| input(dir, &e))?,
+                },
                 Err(e) => return Err(input(dir, &e)),
             }
         }
@@ -93,20 +102,20 @@ impl Output {
     /// Writes `bytes` as `name` in the staging folder.
     ///
     /// # Errors
-    /// [`RunError::Write`] naming the final file.
-    pub fn write(&self, name: &str, bytes: &[u8]) -> Result<(), RunError> {
+    /// [`Error::Write`] naming the final file.
+    pub fn write(&self, name: &str, bytes: &[u8]) -> Result<(), Error> {
         std::fs::write(self.stage.join(name), bytes).map_err(|e| write_error(&self.dir.join(name), &e))
     }
 
     /// Streams `name` into the staging folder through `f`.
     ///
     /// # Errors
-    /// [`RunError::Write`] naming the final file.
+    /// [`Error::Write`] naming the final file.
     pub fn write_with(
         &self,
         name: &str,
         f: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
-    ) -> Result<(), RunError> {
+    ) -> Result<(), Error> {
         use std::io::Write;
         let file = std::fs::File::create(self.stage.join(name)).map_err(|e| write_error(&self.dir.join(name), &e))?;
         let mut w = std::io::BufWriter::new(file);
@@ -116,8 +125,8 @@ impl Output {
     /// Moves every staged file into place and writes `COMPLETE` last. Returns the final paths.
     ///
     /// # Errors
-    /// [`RunError::Write`] when a move or the marker fails (the marker is then not written).
-    pub fn commit(mut self) -> Result<Vec<PathBuf>, RunError> {
+    /// [`Error::Write`] when a move or the marker fails (the marker is then not written).
+    pub fn commit(mut self) -> Result<Vec<PathBuf>, Error> {
         let mut names: Vec<String> = std::fs::read_dir(&self.stage)
             .map_err(|e| write_error(&self.stage, &e))?
             .flatten()
@@ -142,7 +151,7 @@ impl Drop for Output {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.stage);
         let lock = self.dir.join(LOCK);
-        if std::fs::read_to_string(&lock).ok().and_then(|t| t.trim().parse::<u32>().ok()) == Some(std::process::id()) {
+        if holder(&lock) == Some(std::process::id()) {
             let _ = std::fs::remove_file(lock);
         }
         let _ = self.committed;
@@ -153,8 +162,8 @@ impl Drop for Output {
 /// when complete; the temporary file is removed on failure.
 ///
 /// # Errors
-/// [`RunError::Write`] naming `file`.
-pub fn write_atomic(file: &Path, bytes: &[u8]) -> Result<(), RunError> {
+/// [`Error::Write`] naming `file`.
+pub fn write_atomic(file: &Path, bytes: &[u8]) -> Result<(), Error> {
     use std::io::Write;
     let name = file.file_name().map_or_else(|| "output".into(), |n| n.to_string_lossy().into_owned());
     let tmp = file.with_file_name(format!(".{name}.partial-{}", std::process::id()));
@@ -165,4 +174,12 @@ pub fn write_atomic(file: &Path, bytes: &[u8]) -> Result<(), RunError> {
         let _ = std::fs::remove_file(&tmp);
         write_error(file, &e)
     })
+}
+
+/// Prints `text` on stdout; a closed or full stdout ends the output quietly instead of panicking (the results
+/// are written before anything is printed). Every command prints through here.
+pub fn print_stdout(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes()).and_then(|_| out.flush());
 }

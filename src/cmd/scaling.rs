@@ -14,10 +14,27 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, ExitCode, Stdio};
+use std::process::{Command, Stdio};
 
 use planner::Report;
 use serde::Deserialize;
+
+use super::{MAX_REPORT_BYTES, default_out_dir, read_text};
+use crate::error::{Error, Outcome};
+use crate::output::{Output, print_stdout};
+
+/// The flags of `lcmdp scaling`.
+#[derive(Debug, clap::Args)]
+pub struct ScalingArgs {
+    /// The scaling file (TOML, a `[scaling]` table).
+    config: PathBuf,
+    /// Output folder (default: beside the scaling file, named after it).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print nothing but errors.
+    #[arg(long)]
+    quiet: bool,
+}
 
 /// The scaling file: one `[scaling]` table.
 #[derive(Debug, Deserialize)]
@@ -29,7 +46,7 @@ struct ScalingFile {
 /// `[scaling]`.
 #[derive(Debug, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
-pub struct ScalingConfig {
+struct ScalingConfig {
     /// The terrain experiment to rescale, relative to the scaling file.
     pub base: PathBuf,
     /// Grid sizes `[rows, cols]`, run in this order.
@@ -48,7 +65,7 @@ fn default_lp_max() -> u64 {
 
 /// One run of the table.
 #[derive(Debug, Clone)]
-pub struct Row {
+struct Row {
     /// Grid rows and columns.
     pub size: (usize, usize),
     /// The method.
@@ -59,10 +76,11 @@ pub struct Row {
     pub note: String,
 }
 
-/// Reads the scaling file; errors name the file and the key.
-pub fn load(path: &Path) -> Result<ScalingConfig, String> {
+/// Reads the scaling file (through the planner's bounded reader); errors name the file and the key.
+fn load(path: &Path) -> Result<ScalingConfig, String> {
     let file = path.display();
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+    let text =
+        planner::experiment::read_text(path, planner::experiment::MAX_EXPERIMENT_BYTES).map_err(|e| e.to_string())?;
     let cfg: ScalingFile = toml::from_str(&text).map_err(|e| format!("{file}: {}", e.message().trim()))?;
     let cfg = cfg.scaling;
     if cfg.sizes.iter().any(|s| s[0] == 0 || s[1] == 0) {
@@ -75,7 +93,7 @@ pub fn load(path: &Path) -> Result<ScalingConfig, String> {
 }
 
 /// Runs every size and method as a child process of this executable, writing each run into `dir/RxC_METHOD`.
-pub fn run_all(config: &Path, cfg: &ScalingConfig, dir: &Path, mut progress: impl FnMut(&str)) -> Vec<Row> {
+fn run_all(config: &Path, cfg: &ScalingConfig, dir: &Path, mut progress: impl FnMut(&str)) -> Vec<Row> {
     let base = config.parent().unwrap_or(Path::new(".")).join(&cfg.base);
     let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("lcmdp"));
     let mut rows = Vec::new();
@@ -102,7 +120,7 @@ pub fn run_all(config: &Path, cfg: &ScalingConfig, dir: &Path, mut progress: imp
                 .stdout(Stdio::null())
                 .stderr(Stdio::piped())
                 .output();
-            let report = std::fs::read_to_string(out.join("report.json"))
+            let report = read_text(&out.join("report.json"), MAX_REPORT_BYTES)
                 .ok()
                 .and_then(|t| serde_json::from_str::<Report>(&t).ok());
             let exit = |s: &std::process::ExitStatus| match s.code() {
@@ -150,7 +168,7 @@ fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
 }
 
 /// The CSV of the runs (one line per run; empty cells for skipped runs).
-pub fn csv(rows: &[Row]) -> String {
+fn csv(rows: &[Row]) -> String {
     let mut out = String::from(
         "rows,cols,method,product_states,lp_variables,model_s,product_s,prune_s,solve_s,evaluation_s,simulation_s,\
          total_s,peak_rss_mb,objective,lower_bound,gap,certified,iterations,columns,sim_steps_per_s,note\n",
@@ -195,7 +213,7 @@ pub fn csv(rows: &[Row]) -> String {
 }
 
 /// The Markdown table.
-pub fn markdown(rows: &[Row]) -> String {
+fn markdown(rows: &[Row]) -> String {
     let mut out = String::from(
         "| grid | method | LP variables | product s | prune s | solve s | evaluation s | simulation s | total s | \
          peak MB | objective | certified gap |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
@@ -229,49 +247,38 @@ pub fn markdown(rows: &[Row]) -> String {
     out
 }
 
-/// The `lcmdp scaling CONFIG [--out DIR] [--quiet]` command: runs everything, writes `DIR/scaling.{md,csv}`
-/// and the log-log plot `DIR/scaling.{png,svg}` (solve time against LP variables, per method).
-pub fn cli(config: PathBuf, out: Option<PathBuf>, quiet: bool) -> ExitCode {
-    let cfg = match load(&config).and_then(|cfg| check_base(&config, &cfg).map(|()| cfg)) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
+/// `lcmdp scaling CONFIG [--out DIR] [--quiet]`: runs everything, writes `DIR/scaling.{md,csv}` and the
+/// log-log plot `DIR/scaling.{png,svg}` (solve time against LP variables, per method).
+///
+/// # Errors
+/// A bad scaling file or output folder, outputs that cannot be written, or [`Error::Internal`] after the
+/// outputs when some run failed without a report (a bug of that run).
+pub fn run(args: ScalingArgs) -> Result<Outcome, Error> {
+    let cfg = load(&args.config).and_then(|cfg| check_base(&args.config, &cfg).map(|()| cfg)).map_err(Error::Input)?;
     // The output folder is made, checked and locked before the runs; the tables and plots are staged and moved
     // into place at the end, `COMPLETE` last. Each run writes its own subfolder, all-or-nothing as well.
-    let dir = out.unwrap_or_else(|| crate::run::default_out_dir(&config));
-    let output = match crate::output::Output::begin(&dir) {
-        Ok(o) => o,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(e.exit_code());
-        }
-    };
-    let rows = run_all(&config, &cfg, &dir, |line| {
-        if !quiet {
+    let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&args.config));
+    let output = Output::begin(&dir)?;
+    let rows = run_all(&args.config, &cfg, &dir, |line| {
+        if !args.quiet {
             eprintln!("scaling: {line}");
         }
     });
-    let written = write_outputs(&rows, &cfg, output.stage()).and_then(|()| output.commit());
-    if let Err(e) = written {
-        eprintln!("error: {e}");
-        return ExitCode::from(e.exit_code());
-    }
-    if !quiet {
-        crate::print_stdout(&format!(
+    write_outputs(&rows, &cfg, &output)?;
+    output.commit()?;
+    if !args.quiet {
+        print_stdout(&format!(
             "{}written: scaling.md, scaling.csv, scaling.png, scaling.svg in {}\n",
             markdown(&rows),
             dir.display()
         ));
     }
     if rows.iter().any(|r| r.report.is_none() && !r.note.starts_with("skipped")) {
-        eprintln!("error: some runs failed without a report (see their lines above); each is a bug to report");
-        ExitCode::from(3)
-    } else {
-        ExitCode::SUCCESS
+        return Err(Error::Internal(
+            "some runs failed without a report (see their lines above); each is a bug to report".into(),
+        ));
     }
+    Ok(Outcome::Success)
 }
 
 /// Checks the base experiment before any run: it loads, is a terrain experiment, and rescales to every size.
@@ -285,14 +292,10 @@ fn check_base(config: &Path, cfg: &ScalingConfig) -> Result<(), String> {
     Ok(())
 }
 
-/// Writes `scaling.md`, `scaling.csv` and the log-log plot `scaling.{png,svg}` into `dir`.
-fn write_outputs(rows: &[Row], cfg: &ScalingConfig, dir: &Path) -> Result<(), crate::run::RunError> {
-    let write = |name: &str, text: String| {
-        std::fs::write(dir.join(name), text)
-            .map_err(|e| crate::run::RunError::Write { file: name.to_string(), message: e.to_string() })
-    };
-    write("scaling.md", markdown(rows))?;
-    write("scaling.csv", csv(rows))?;
+/// Writes `scaling.md`, `scaling.csv` and the log-log plot `scaling.{png,svg}` into the staging folder.
+fn write_outputs(rows: &[Row], cfg: &ScalingConfig, output: &Output) -> Result<(), Error> {
+    output.write("scaling.md", markdown(rows).as_bytes())?;
+    output.write("scaling.csv", csv(rows).as_bytes())?;
     let mut series: Vec<(&str, Vec<(f64, f64)>)> = Vec::new();
     for m in &cfg.methods {
         let points: Vec<(f64, f64)> = rows
@@ -312,9 +315,9 @@ fn write_outputs(rows: &[Row], cfg: &ScalingConfig, dir: &Path) -> Result<(), cr
             "LP variables (pruned product choices)",
             "solve time (s)",
             &series,
-            &dir.join("scaling"),
+            &output.stage().join("scaling"),
         )
-        .map_err(|e| crate::run::RunError::Write { file: "scaling.png".into(), message: e.to_string() })?;
+        .map_err(|e| Error::write(&output.dir().join("scaling.png"), &e))?;
     }
     Ok(())
 }

@@ -1,4 +1,7 @@
-//! The policy's pictures for terrain worlds: written by `lcmdp run` beside the other figures.
+//! The figures of a terrain run, drawn from its [`Plan`] by the `figures` crate: the terrain, the risk map, the
+//! regions, example trajectories, and the policy's pictures. This is glue: it reduces the plan (the product's
+//! memory values, the exact occupation, the simulated totals) to the per-cell numbers and samples the
+//! `figures` crate draws, which knows nothing of plans.
 //!
 //! - `policy_0`, `policy_1`, `policy_2` (PNG and SVG): the optimal policy of the memory values (tuples of DFA
 //!   states) that carry the most expected visits, in decreasing order: per cell the most likely move as an
@@ -12,26 +15,37 @@ use std::path::{Path, PathBuf};
 use lcmdp::{Policy, StateId};
 use planner::Plan;
 use sim::Evaluation;
-use terrain::Layout;
+use terrain::{Cell, Layout};
+
+use crate::error::Error;
 
 /// Policy figures drawn at most: one per memory value, by decreasing occupation.
 const MAX_MEMORIES: usize = 3;
 
-/// Draws the policy figures of a terrain plan into `dir` (nothing for other models). Returns the files.
+/// Draws the figures of a terrain run into `dir` (nothing for other models, or with figures off): terrain,
+/// risk map, regions, example trajectories, the policy maps and the histograms. Returns the files written.
 ///
 /// # Errors
-/// A figure that cannot be drawn or written.
-pub fn policy_figures(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, figures::Error> {
+/// [`Error::Write`] naming `dir` when a figure cannot be drawn or written.
+pub fn run_figures(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, Error> {
     let Some(layout) = &plan.model.layout else { return Ok(Vec::new()) };
     if !plan.experiment.figures.enabled {
         return Ok(Vec::new());
     }
-    let mut files = Vec::new();
+    let err = |e: figures::Error| Error::Write { file: dir.display().to_string(), message: format!("figures: {e}") };
+    let mut files = figures::plot_terrain(layout.elevation(), &dir.join("terrain")).map_err(err)?;
+    files.extend(figures::plot_risk(layout, &dir.join("risk")).map_err(err)?);
+    files.extend(figures::plot_regions(layout, &dir.join("regions")).map_err(err)?);
+    if let Some(s) = &plan.simulation {
+        let paths: Vec<Vec<Cell>> =
+            s.paths.iter().take(plan.experiment.figures.trajectories).map(|p| layout.path_cells(p)).collect();
+        files.extend(figures::plot_trajectories(layout, &paths, &dir.join("trajectories")).map_err(err)?);
+    }
     if let (Some(policy), Some(eval)) = (plan.policy(), &plan.evaluation) {
-        files.extend(policy_maps(plan, layout, policy, eval, dir)?);
+        files.extend(policy_maps(plan, layout, policy, eval, dir).map_err(err)?);
     }
     if plan.policy().is_some() {
-        files.extend(histograms(plan, dir)?);
+        files.extend(histograms(plan, dir).map_err(err)?);
     }
     Ok(files)
 }

@@ -2,37 +2,36 @@
 //! the table (Markdown, CSV) and the log-log plots of LP solve time against LP variables.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-use std::process::ExitCode;
+use std::path::PathBuf;
 
 use lp_solver::LpStatus;
-pub use planner::sweep::{OBJECTIVE_TOLERANCE, SizeResult, Solve, Solved, SweepConfig, load, run_sweep, status_key};
+use planner::sweep::{OBJECTIVE_TOLERANCE, SizeResult, Solve, Solved, SweepConfig, load, run_sweep, status_key};
 
-/// What can go wrong writing the sweep's outputs.
-#[derive(Debug, thiserror::Error)]
-pub enum Error {
-    /// Writing an output file failed.
-    #[error("{file}: cannot write: {source}")]
-    Io {
-        /// The file.
-        file: String,
-        /// The I/O error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// Drawing a plot failed.
-    #[error(transparent)]
-    Plot(#[from] figures::Error),
+use super::default_out_dir;
+use crate::error::{Error, Outcome};
+use crate::output::{Output, print_stdout};
+
+/// The flags of `lcmdp sweep`.
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    /// The sweep file (TOML, a `[sweep]` table).
+    config: PathBuf,
+    /// Output folder (default: beside the sweep file, named after it).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print nothing but errors.
+    #[arg(long)]
+    quiet: bool,
 }
 
 /// The CSV header of [`csv`].
-pub const CSV_HEADER: &str = "rows,cols,model_states,model_choices,dfa_states,variables_np,variables_reachable,\
+const CSV_HEADER: &str = "rows,cols,model_states,model_choices,dfa_states,variables_np,variables_reachable,\
 variables_wp,variables_paper_rule,status_np,status_wp,lp_seconds_np,lp_seconds_wp,solve_seconds_np,solve_seconds_wp,iterations_np,\
 iterations_wp,objective_np,objective_wp,objectives_agree,product_prune_seconds_wp,full_product_seconds_np";
 
 /// The table as CSV: [`CSV_HEADER`], then one line per size. A skipped LP has status `skipped` and empty
 /// numbers; `objectives_agree` is `true`, `false` or empty (not both solved).
-pub fn csv(rows: &[SizeResult]) -> String {
+fn csv(rows: &[SizeResult]) -> String {
     let mut out = String::from(CSV_HEADER);
     out.push('\n');
     let status = |s: &Solve| match s {
@@ -108,7 +107,7 @@ fn objective_cell(s: &Solve) -> String {
 }
 
 /// The table as Markdown: one row per size, then notes on what was skipped and how the columns are measured.
-pub fn markdown(rows: &[SizeResult], cfg: &SweepConfig) -> String {
+fn markdown(rows: &[SizeResult], cfg: &SweepConfig) -> String {
     let mut out = String::new();
     out.push_str(
         "| grid | model states | LP variables NP | LP variables WP | WP / NP variables | paper's rule | LP time NP (s) \
@@ -165,25 +164,18 @@ pub fn markdown(rows: &[SizeResult], cfg: &SweepConfig) -> String {
 
 /// The paper's table (Feyzabadi & Carpin): LP variables without and with pruning, solve seconds without and
 /// with pruning.
-pub const PAPER_TABLE: [(u64, u64, f64, f64); 4] =
+const PAPER_TABLE: [(u64, u64, f64, f64); 4] =
     [(1527, 887, 54.16, 10.9), (2035, 1322, 87.43, 21.18), (2960, 2015, 178.74, 41.73), (4182, 2935, 372.57, 83.21)];
 
 /// Writes `STEM.md`, `STEM.csv`, `STEM.png`/`.svg` (LP time against LP variables, ours and the paper's) and
-/// `STEM_variables.png`/`.svg` (LP variables against grid cells) into `dir`, creating it. Returns the files.
+/// `STEM_variables.png`/`.svg` (LP variables against grid cells) into the output folder's staging folder.
 ///
 /// # Errors
-/// [`Error::Io`] or [`Error::Plot`] if a file cannot be written.
-pub fn write_outputs(rows: &[SizeResult], cfg: &SweepConfig, dir: &Path, stem: &str) -> Result<Vec<PathBuf>, Error> {
-    let io = |file: &Path| {
-        let file = file.display().to_string();
-        move |source| Error::Io { file, source }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let md = dir.join(format!("{stem}.md"));
-    std::fs::write(&md, markdown(rows, cfg)).map_err(io(&md))?;
-    let csv_file = dir.join(format!("{stem}.csv"));
-    std::fs::write(&csv_file, csv(rows)).map_err(io(&csv_file))?;
-    let mut files = vec![md, csv_file];
+/// [`Error::Write`] naming the file that cannot be written or drawn.
+fn write_outputs(rows: &[SizeResult], cfg: &SweepConfig, output: &Output, stem: &str) -> Result<(), Error> {
+    output.write(&format!("{stem}.md"), markdown(rows, cfg).as_bytes())?;
+    output.write(&format!("{stem}.csv"), csv(rows).as_bytes())?;
+    let plot_error = |name: String| move |e: figures::Error| Error::write(&output.dir().join(name), &e);
 
     let solved = |f: fn(&SizeResult) -> (&Solve, f64)| -> Vec<(f64, f64)> {
         let mut v: Vec<(f64, f64)> = rows
@@ -206,82 +198,60 @@ pub fn write_outputs(rows: &[SizeResult], cfg: &SweepConfig, dir: &Path, stem: &
         ("paper, no pruning (other machine)", paper_np),
         ("paper, with pruning (other machine)", paper_wp),
     ];
-    files.extend(figures::plot_loglog(
+    figures::plot_loglog(
         "LP solve time against LP size",
         "LP variables",
         "LP time (s)",
         &series,
-        &dir.join(stem),
-    )?);
+        &output.stage().join(stem),
+    )
+    .map_err(plot_error(format!("{stem}.png")))?;
 
     let mut by_cells: Vec<&SizeResult> = rows.iter().collect();
     by_cells.sort_by_key(|r| r.rows * r.cols);
     let np_vars = by_cells.iter().map(|r| ((r.rows * r.cols) as f64, r.np_variables as f64)).collect();
     let wp_vars = by_cells.iter().map(|r| ((r.rows * r.cols) as f64, r.wp_variables as f64)).collect();
-    files.extend(figures::plot_loglog(
+    figures::plot_loglog(
         "LP variables against grid size",
         "grid cells",
         "LP variables",
         &[("no pruning (NP)", np_vars), ("exact pruning (WP)", wp_vars)],
-        &dir.join(format!("{stem}_variables")),
-    )?);
-    Ok(files)
+        &output.stage().join(format!("{stem}_variables")),
+    )
+    .map_err(plot_error(format!("{stem}_variables.png")))?;
+    Ok(())
 }
 
-/// The `lcmdp sweep CONFIG [--out DIR] [--quiet]` command: runs the sweep, writes the outputs into `DIR`
-/// (default: beside the config file, named after it) and prints a line per step to stderr unless `quiet`.
-/// Exit code 0 on success, 1 if some NP and WP objectives disagree, 2 for a bad config or output folder, 3 for
-/// a failure while running (a bug), 4 when the outputs cannot be written.
-pub fn cli(config: PathBuf, out: Option<PathBuf>, quiet: bool) -> ExitCode {
-    let cfg = match load(&config) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
+/// `lcmdp sweep CONFIG [--out DIR] [--quiet]`: runs the sweep, writes the outputs into `DIR` (default: beside
+/// the config file, named after it) and prints a line per step to stderr unless `--quiet`.
+/// [`Outcome::NotOptimal`] if some NP and WP objectives disagree.
+///
+/// # Errors
+/// A bad config or output folder, a failure while running (a bug), or outputs that cannot be written.
+pub fn run(args: SweepArgs) -> Result<Outcome, Error> {
+    let cfg = load(&args.config)?;
     // The output folder is made, checked and locked before the work starts; the files are staged and moved
     // into place at the end, `COMPLETE` last (as for `lcmdp run`).
-    let dir = out.unwrap_or_else(|| crate::run::default_out_dir(&config));
-    let output = match crate::output::Output::begin(&dir) {
-        Ok(o) => o,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(e.exit_code());
-        }
-    };
-    let rows = match run_sweep(&config, &cfg, |line| {
-        if !quiet {
+    let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&args.config));
+    let output = Output::begin(&dir)?;
+    let rows = run_sweep(&args.config, &cfg, |line| {
+        if !args.quiet {
             eprintln!("sweep: {line}");
         }
-    }) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(if e.is_input() { 2 } else { 3 });
-        }
-    };
-    let stem = config.file_stem().map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
-    let files = match write_outputs(&rows, &cfg, output.stage(), &stem)
-        .map_err(|e| crate::run::RunError::Write { file: dir.display().to_string(), message: e.to_string() })
-        .and_then(|_| output.commit())
-    {
-        Ok(f) => f,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(e.exit_code());
-        }
-    };
-    if !quiet {
+    })?;
+    let stem = args.config.file_stem().map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
+    write_outputs(&rows, &cfg, &output, &stem)?;
+    let files = output.commit()?;
+    if !args.quiet {
         let names: Vec<String> =
             files.iter().filter_map(|f| f.file_name().map(|n| n.to_string_lossy().into_owned())).collect();
-        crate::print_stdout(&format!("{}written: {} in {}\n", markdown(&rows, &cfg), names.join(", "), dir.display()));
+        print_stdout(&format!("{}written: {} in {}\n", markdown(&rows, &cfg), names.join(", "), dir.display()));
     }
     if rows.iter().any(|r| r.objectives_agree() == Some(false)) {
         eprintln!("warning: the NP and WP objectives differ by more than {OBJECTIVE_TOLERANCE:e} at some size");
-        return ExitCode::from(1);
+        return Ok(Outcome::NotOptimal);
     }
-    ExitCode::SUCCESS
+    Ok(Outcome::Success)
 }
 
 #[cfg(test)]

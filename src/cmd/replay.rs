@@ -1,0 +1,79 @@
+//! `lcmdp replay EXP.toml POLICY.json`: a policy written by `lcmdp run`, checked against the experiment's model,
+//! evaluated exactly and simulated step by step as a controller, without solving.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use super::{Overrides, load};
+use crate::error::{Error, Outcome};
+use crate::output::{print_stdout, write_atomic};
+
+/// The flags of `lcmdp replay`.
+#[derive(Debug, clap::Args)]
+pub struct ReplayArgs {
+    /// The experiment file (TOML) whose model and specs the policy was planned on.
+    experiment: PathBuf,
+    /// The policy file.
+    policy: PathBuf,
+    /// Trajectories to simulate (default: the experiment's `simulation.trajectories`).
+    #[arg(long)]
+    trajectories: Option<usize>,
+    /// Also write the numbers as JSON to this file.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print nothing but errors.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// `lcmdp replay`: loads the policy (through the planner's bounded reader), checks it against the experiment's
+/// model, evaluates it exactly and runs the trajectories of the controller; prints the numbers and, with
+/// `--out`, writes them as JSON.
+///
+/// # Errors
+/// Bad input (a policy of another model, a truncated or foreign file, too many trajectories), a planner failure,
+/// or an output that cannot be written.
+pub fn run(args: ReplayArgs) -> Result<Outcome, Error> {
+    let exp = load(&args.experiment, Overrides::default())?;
+    let n = args.trajectories.unwrap_or(exp.simulation.trajectories);
+    if n > planner::experiment::MAX_TRAJECTORIES {
+        return Err(Error::Input(format!(
+            "--trajectories: {n} is more than the limit of {}",
+            planner::experiment::MAX_TRAJECTORIES
+        )));
+    }
+    let r = planner::controller::replay(&exp, &args.policy, n)?;
+    if let Some(file) = &args.out {
+        let text = serde_json::to_string_pretty(&r).map_err(|e| Error::write(file, &e))?;
+        write_atomic(file, text.as_bytes())?;
+    }
+    if !args.quiet {
+        let mut text = format!("policy: {} rules, model {}\n", r.rules, r.model_hash);
+        for (name, v) in &r.evaluation.costs {
+            let _ = write!(text, "  {name:>10}: exact {v:.6}");
+            if let Some(m) = r.simulation.as_ref().and_then(|s| s.costs.get(name)) {
+                let _ = write!(text, ", simulated {:.4}", m.mean);
+                if let Some(ci) = m.ci95 {
+                    let _ = write!(text, " [{:.4}, {:.4}]", ci[0], ci[1]);
+                }
+            }
+            text.push('\n');
+        }
+        for (name, v) in &r.evaluation.specs {
+            let _ = write!(text, "  {name:>10}: exact {:.6}", v.probability.unwrap_or(f64::NAN));
+            if let Some(p) = r.simulation.as_ref().and_then(|s| s.specs.get(name)) {
+                let _ = write!(text, ", simulated {:.4} [{:.4}, {:.4}]", p.probability, p.ci95[0], p.ci95[1]);
+            }
+            text.push('\n');
+        }
+        if let Some(s) = &r.simulation {
+            let _ = writeln!(
+                text,
+                "{} trajectories (seed {}): {} truncated, {} off the policy",
+                s.trajectories, s.seed, s.truncated, s.off_policy
+            );
+        }
+        print_stdout(&text);
+    }
+    Ok(Outcome::Success)
+}

@@ -1,0 +1,456 @@
+//! `lcmdp tradeoff`: trade-off curves and surfaces. The computation is `planner::tradeoff`; this module reads
+//! the flags, writes tradeoff.csv, tradeoff.json and the figure through the all-or-nothing output folder, or
+//! (`--emit-jobs`, in [`jobs`]) writes job files for GNU parallel or a Slurm job array, whose reports
+//! `lcmdp collect` merges back into the same table and figure.
+
+mod jobs;
+pub mod plot;
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use planner::Experiment;
+use planner::tradeoff::{self, Curve, Parameter, Slot, Surface, TradeoffReport};
+
+pub use jobs::Manifest;
+
+use super::{Method, Overrides, load};
+use crate::error::{Error, Outcome};
+use crate::output::{Output, print_stdout};
+use crate::progress::Progress;
+
+/// The flags of `lcmdp tradeoff`. The study's fields left out come from the experiment's `[tradeoff]` table.
+#[derive(Debug, clap::Args)]
+pub struct TradeoffArgs {
+    /// The experiment file (TOML).
+    experiment: PathBuf,
+    /// The parameter: bound.<cost> or spec.<name>.min_probability (default: the file's [tradeoff] table).
+    #[arg(long, value_parser = Parameter::parse)]
+    vary: Option<Parameter>,
+    /// The interval's start.
+    #[arg(long, allow_negative_numbers = true)]
+    from: Option<f64>,
+    /// The interval's end.
+    #[arg(long, allow_negative_numbers = true)]
+    to: Option<f64>,
+    /// A second parameter: one exact curve of --vary per value of it.
+    #[arg(long, value_parser = Parameter::parse)]
+    vary2: Option<Parameter>,
+    /// The second parameter's start.
+    #[arg(long, allow_negative_numbers = true)]
+    from2: Option<f64>,
+    /// The second parameter's end.
+    #[arg(long, allow_negative_numbers = true)]
+    to2: Option<f64>,
+    /// Values of the second parameter, evenly spaced [default: 11].
+    #[arg(long)]
+    steps2: Option<usize>,
+    /// Grid points of --vary for --emit-jobs and for the heat map's columns [default: 41].
+    #[arg(long)]
+    steps: Option<usize>,
+    /// Output folder (default: beside the experiment file, `<name>_tradeoff`).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print nothing but errors.
+    #[arg(long)]
+    quiet: bool,
+    /// Override `solver.method`.
+    #[arg(long, value_enum)]
+    method: Option<Method>,
+    /// Also write the optimal policy at each vertex of the curve (policy-<k>.json, as policy.json).
+    #[arg(long)]
+    policies: bool,
+    /// Solve every point from scratch instead of from the earlier solves' work (to measure the warm starts).
+    #[arg(long)]
+    cold: bool,
+    /// Do not solve: write one experiment file per grid point, jobs.txt, slurm.sh and jobs.json into DIR.
+    #[arg(long, value_name = "DIR")]
+    emit_jobs: Option<PathBuf>,
+}
+
+/// The study: the flags with the experiment's `[tradeoff]` table filling in what they leave out.
+#[derive(Debug, Clone)]
+struct Study {
+    experiment: PathBuf,
+    vary: Parameter,
+    from: f64,
+    to: f64,
+    vary2: Option<Parameter>,
+    from2: Option<f64>,
+    to2: Option<f64>,
+    steps2: usize,
+    steps: usize,
+    out: Option<PathBuf>,
+    quiet: bool,
+    method: Option<Method>,
+    policies: bool,
+    emit_jobs: Option<PathBuf>,
+}
+
+impl Study {
+    /// The flags over `exp.tradeoff`; `--vary` (or the table) is required, and `--from`/`--to` with it.
+    fn new(args: &TradeoffArgs, exp: &Experiment) -> Result<Study, Error> {
+        let table = exp.tradeoff.as_ref();
+        let file = args.experiment.display();
+        // The table's keys are checked when the experiment is loaded.
+        let parse =
+            |field: &str, s: &str| Parameter::parse(s).map_err(|m| input(format!("{file}: tradeoff.{field}: {m}")));
+        let table_vary = table.map(|t| parse("vary", &t.vary)).transpose()?;
+        let table_vary2 = table.and_then(|t| t.vary2.as_deref()).map(|v| parse("vary2", v)).transpose()?;
+        let Some(vary) = args.vary.clone().or_else(|| table_vary.clone()) else {
+            return Err(input(format!(
+                "--vary: not given, and {file} has no [tradeoff] table (expected --vary bound.<cost> or \
+                 --vary spec.<name>.min_probability with --from and --to)"
+            )));
+        };
+        // The table's interval goes with the table's parameter.
+        let same = table_vary.as_ref() == Some(&vary);
+        let pick = |flag: Option<f64>, t: Option<f64>, name: &str| {
+            flag.or(t.filter(|_| same))
+                .ok_or_else(|| input(format!("{name}: expected a number with --vary {}", vary.key())))
+        };
+        let from = pick(args.from, table.map(|t| t.from), "--from")?;
+        let to = pick(args.to, table.map(|t| t.to), "--to")?;
+        let vary2 = args.vary2.clone().or_else(|| table_vary2.clone().filter(|_| args.vary.is_none()));
+        let same2 = table.is_some() && table_vary2 == vary2;
+        Ok(Study {
+            experiment: args.experiment.clone(),
+            vary,
+            from,
+            to,
+            from2: args.from2.or(table.and_then(|t| t.from2).filter(|_| same2)),
+            to2: args.to2.or(table.and_then(|t| t.to2).filter(|_| same2)),
+            vary2,
+            steps2: args.steps2.or(table.map(|t| t.steps2)).unwrap_or(11),
+            steps: args.steps.or(table.map(|t| t.steps)).unwrap_or(41),
+            out: args.out.clone(),
+            quiet: args.quiet,
+            method: args.method,
+            policies: args.policies || table.is_some_and(|t| t.policies),
+            emit_jobs: args.emit_jobs.clone(),
+        })
+    }
+}
+
+fn input(msg: String) -> Error {
+    Error::Input(msg)
+}
+
+/// `n` evenly spaced values from `a` to `b` (`a` alone for `n = 1`).
+pub(crate) fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
+    if n <= 1 {
+        return vec![a];
+    }
+    (0..n).map(|k| if k + 1 == n { b } else { a + (b - a) * k as f64 / (n - 1) as f64 }).collect()
+}
+
+/// Which bound or spec of `exp` the parameter of `flag` is.
+fn resolve(flag: &str, p: &Parameter, exp: &Experiment) -> Result<Slot, Error> {
+    p.resolve(exp).map_err(|m| input(format!("{flag} {}: {m}", p.key())))
+}
+
+fn check_interval(flags: (&str, &str), p: &Parameter, from: f64, to: f64) -> Result<(), Error> {
+    let (lo, hi) = p.domain();
+    if !(from.is_finite() && to.is_finite() && from < to) {
+        return Err(input(format!(
+            "{} {from} {} {to}: expected finite numbers with {} < {}",
+            flags.0, flags.1, flags.0, flags.1
+        )));
+    }
+    if from < lo || to > hi {
+        return Err(input(format!(
+            "{} {from} {} {to}: {} is a probability, expected values in [0, 1]",
+            flags.0,
+            flags.1,
+            p.key()
+        )));
+    }
+    Ok(())
+}
+
+/// `lcmdp tradeoff`: the curve (or the surface with `--vary2`), or the job files with `--emit-jobs`.
+/// [`Outcome::NotOptimal`] when some solve ended neither optimal nor infeasible (see the warnings).
+///
+/// # Errors
+/// Bad input (a parameter the experiment does not have, an empty interval), a planner failure, or an output
+/// that cannot be written.
+pub fn run(args: TradeoffArgs) -> Result<Outcome, Error> {
+    let overrides = Overrides { size: None, method: args.method, no_figures: true };
+    let mut exp = load(&args.experiment, overrides)?;
+    let study = Study::new(&args, &exp)?;
+    if args.cold {
+        let t = exp.tradeoff.get_or_insert_with(|| planner::TradeoffSettings {
+            vary: study.vary.key(),
+            from: study.from,
+            to: study.to,
+            vary2: None,
+            from2: None,
+            to2: None,
+            steps2: study.steps2,
+            steps: study.steps,
+            policies: false,
+            warm_starts: true,
+        });
+        t.warm_starts = false;
+    }
+    let args = &study;
+    let p1 = args.vary.clone();
+    resolve("--vary", &p1, &exp)?;
+    check_interval(("--from", "--to"), &p1, args.from, args.to)?;
+    let second = match &args.vary2 {
+        None => None,
+        Some(p2) => {
+            resolve("--vary2", p2, &exp)?;
+            if *p2 == p1 {
+                return Err(input(format!("--vary2 {}: must differ from --vary", p2.key())));
+            }
+            let (Some(a), Some(b)) = (args.from2, args.to2) else {
+                return Err(input("--vary2: needs --from2 and --to2".into()));
+            };
+            check_interval(("--from2", "--to2"), p2, a, b)?;
+            if args.steps2 < 2 {
+                return Err(input(format!("--steps2 {}: expected at least 2", args.steps2)));
+            }
+            Some((p2.clone(), linspace(a, b, args.steps2)))
+        }
+    };
+    if args.steps < 2 {
+        return Err(input(format!("--steps {}: expected at least 2", args.steps)));
+    }
+    if let Some(dir) = &args.emit_jobs {
+        return jobs::emit(args, &exp, &p1, second.as_ref(), dir);
+    }
+    let dir = args.out.clone().unwrap_or_else(|| default_dir(&args.experiment));
+    let output = Output::begin(&dir)?;
+    let lines = !args.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let quiet = args.quiet;
+    let mut progress_line = |p: &tradeoff::CurvePoint| {
+        if lines {
+            let v = p.value.map_or(p.status.clone(), |v| format!("{v:.6}, slope {:.6}", p.slope.unwrap_or(f64::NAN)));
+            eprintln!("tradeoff: {} {} -> {v} ({:.3} s)", p.role, short(p.x), p.seconds);
+        }
+    };
+    let progress = Progress::new(!quiet);
+    let (report, text, warnings) = match &second {
+        None => {
+            let c = tradeoff::curve(&exp, &p1, args.from, args.to, &progress, &mut progress_line)?;
+            drop(progress);
+            output.write("tradeoff.csv", curve_csv(&c).as_bytes())?;
+            plot::plot_curve(&c, &output.stage().join("tradeoff"))?;
+            let mut text = curve_summary(&c);
+            if args.policies {
+                text.push_str(&write_policies(&exp, &c, &output)?);
+            }
+            let warnings = c.warnings.clone();
+            (TradeoffReport::new(&exp, Some(c), None), text, warnings)
+        }
+        Some((p2, ys)) => {
+            let s = tradeoff::surface(&exp, &p1, args.from, args.to, p2, ys, &progress, &mut progress_line)?;
+            drop(progress);
+            let xs = linspace(args.from, args.to, args.steps);
+            output.write("tradeoff.csv", surface_csv(&s, &xs).as_bytes())?;
+            plot::plot_surface(&s, &xs, &exp, &p1, &output.stage().join("tradeoff"))?;
+            let text = surface_summary(&s);
+            let warnings = s.rows.iter().flat_map(|r| r.curve.warnings.clone()).collect();
+            (TradeoffReport::new(&exp, None, Some(s)), text, warnings)
+        }
+    };
+    let json = serde_json::to_vec_pretty(&report).map_err(|e| Error::write(&dir.join("tradeoff.json"), &e))?;
+    output.write("tradeoff.json", &json)?;
+    output.commit()?;
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    if !quiet {
+        print_stdout(&format!(
+            "{text}written: tradeoff.csv, tradeoff.json, tradeoff.png, tradeoff.svg in {}\n",
+            dir.display()
+        ));
+    }
+    Ok(Outcome::from_ok(warnings.is_empty()))
+}
+
+/// The default output folder: beside the experiment file, `<stem>_tradeoff`.
+fn default_dir(path: &Path) -> PathBuf {
+    let stem = path.file_stem().map_or("experiment".into(), |s| s.to_string_lossy().into_owned());
+    path.with_file_name(format!("{stem}_tradeoff"))
+}
+
+/// Compact numbers for messages and labels.
+pub(crate) fn short(v: f64) -> String {
+    if v.abs() < 1e-9 {
+        return "0".into();
+    }
+    // Just below 1 (a probability near its largest) show three digits of `1 - v`.
+    let near_one = 1.0 - v.abs();
+    let decimals = if near_one > 0.0 && near_one < 1e-4 { (-near_one.log10()).ceil() as usize + 2 } else { 6 };
+    let s = if v.abs() >= 1e5 || v.abs() < 1e-3 { format!("{v:.4e}") } else { format!("{v:.decimals$}") };
+    if s.contains('.') && !s.contains('e') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+}
+
+/// A number, or nothing (an empty CSV cell).
+pub(crate) fn opt(v: Option<f64>) -> String {
+    v.map(|v| format!("{v}")).unwrap_or_default()
+}
+
+/// The CSV columns after the parameters.
+pub(crate) const COLUMNS: &str = "kind,status,value,left_slope,right_slope,gap,certified";
+
+/// tradeoff.csv of a curve: every solve (`kind` = its role) and every breakpoint, by increasing x.
+fn curve_csv(c: &Curve) -> String {
+    let mut out = format!("{},{COLUMNS}\n", c.key);
+    curve_rows(c, "", &mut out);
+    out
+}
+
+fn curve_rows(c: &Curve, prefix: &str, out: &mut String) {
+    let mut rows: Vec<(f64, String)> = c
+        .points
+        .iter()
+        .map(|p| {
+            let s = opt(p.slope);
+            let cert = p.certified.map(|b| b.to_string()).unwrap_or_default();
+            (p.x, format!("{prefix}{},{},{},{},{s},{s},{},{cert}", p.x, p.role, p.status, opt(p.value), opt(p.gap)))
+        })
+        .collect();
+    rows.extend(c.breakpoints.iter().map(|b| {
+        (
+            b.x,
+            format!(
+                "{prefix}{},breakpoint,optimal,{},{},{},{},{}",
+                b.x,
+                b.value,
+                b.left_slope,
+                b.right_slope,
+                opt(b.gap),
+                b.certified
+            ),
+        )
+    }));
+    rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (_, r) in rows {
+        out.push_str(&r);
+        out.push('\n');
+    }
+}
+
+/// tradeoff.csv of a surface: per row its solves and breakpoints, and the curve read at `xs` (`kind` =
+/// `grid`).
+fn surface_csv(s: &Surface, xs: &[f64]) -> String {
+    let key1 = s.rows.first().map_or(String::new(), |r| r.curve.key.clone());
+    let mut out = format!("{},{key1},{COLUMNS}\n", s.key);
+    for row in &s.rows {
+        let prefix = format!("{},", row.y);
+        curve_rows(&row.curve, &prefix, &mut out);
+        for &x in xs {
+            match row.curve.value_at(x) {
+                Some(v) => {
+                    let _ = writeln!(out, "{prefix}{x},grid,optimal,{v},,,,");
+                }
+                None => {
+                    let _ = writeln!(out, "{prefix}{x},grid,infeasible,,,,,");
+                }
+            }
+        }
+    }
+    out
+}
+
+fn curve_summary(c: &Curve) -> String {
+    let mut t = format!(
+        "tradeoff of {} ({}) over {} in [{}, {}]: {} solves ({}), {} breakpoints, {:.3} s (setup {:.3} s, once; \
+         the solver alone {:.3} s, {} sweeps)\n",
+        c.objective,
+        c.sense,
+        c.key,
+        short(c.from),
+        short(c.to),
+        c.stats.solves,
+        if c.stats.warm_starts { "warm started" } else { "cold" },
+        c.stats.breakpoints,
+        c.stats.seconds,
+        c.stats.setup_seconds,
+        c.stats.solve_seconds,
+        c.stats.sweeps
+    );
+    if let Some(b) = &c.boundary {
+        let _ = writeln!(t, "  feasibility boundary: {} = {} ({})", c.key, short(b.at), b.method);
+    }
+    for r in &c.infeasible {
+        let _ = writeln!(t, "  infeasible: [{}, {}]", short(r[0]), short(r[1]));
+    }
+    for r in &c.unsolved {
+        let _ =
+            writeln!(t, "  not solved: ({}, {}) (the solver failed there; see the warnings)", short(r[0]), short(r[1]));
+    }
+    for v in c.vertices.first().iter().chain(c.vertices.last().filter(|_| c.vertices.len() > 1).iter()) {
+        let _ = writeln!(t, "  end {}: {} {}", short(v[0]), c.objective, short(v[1]));
+    }
+    for b in &c.breakpoints {
+        let _ = writeln!(
+            t,
+            "  breakpoint {}: {} {}, slope {} left, {} right{}",
+            short(b.x),
+            c.objective,
+            short(b.value),
+            short(b.left_slope),
+            short(b.right_slope),
+            b.gap.map(|g| format!(", gap {g:.1e}")).unwrap_or_default()
+        );
+    }
+    if let Some(v) = c.base_value {
+        let _ = writeln!(t, "  base {} = {}: {} {}", c.key, short(c.base), c.objective, short(v));
+    }
+    t
+}
+
+fn surface_summary(s: &Surface) -> String {
+    let mut t =
+        format!("tradeoff surface: {} rows of {}, {} solves, {:.3} s\n", s.rows.len(), s.key, s.solves, s.seconds);
+    for r in &s.rows {
+        let c = &r.curve;
+        let _ = writeln!(
+            t,
+            "  {} = {}: {} solves, {} breakpoints{}",
+            s.key,
+            short(r.y),
+            c.stats.solves,
+            c.stats.breakpoints,
+            c.boundary.as_ref().map(|b| format!(", boundary {} = {}", c.key, short(b.at))).unwrap_or_default()
+        );
+    }
+    t
+}
+
+/// `--policies`: a full plan at each end of the feasible part and each breakpoint, its policy written as
+/// `policy-<k>.json` (the format of `lcmdp run`'s policy.json). Returns the summary lines.
+fn write_policies(exp: &Experiment, c: &Curve, output: &Output) -> Result<String, Error> {
+    let slot = c.parameter.resolve(exp).map_err(input)?;
+    let mut text = String::new();
+    for (k, v) in c.vertices.iter().enumerate() {
+        let mut e = exp.clone();
+        slot.set(&mut e, v[0]);
+        e.simulation.trajectories = 0;
+        let plan = planner::plan(&e)?;
+        if !plan.is_optimal() {
+            continue;
+        }
+        let policy = plan.policy_file()?;
+        let name = format!("policy-{k}.json");
+        let bytes =
+            serde_json::to_vec(&policy).map_err(|e| Error::Write { file: name.clone(), message: e.to_string() })?;
+        output.write(&name, &bytes)?;
+        let _ = writeln!(text, "  {name}: the policy at {} = {}", c.key, short(v[0]));
+    }
+    Ok(text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linspace_ends_on_both_ends() {
+        assert_eq!(linspace(0.0, 1.0, 3), vec![0.0, 0.5, 1.0]);
+    }
+}
