@@ -29,7 +29,7 @@ const MAX_MEMORIES: usize = 3;
 /// [`Error::Write`] naming `dir` when a figure cannot be drawn or written.
 pub fn run_figures(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, Error> {
     let Some(layout) = &plan.model.layout else { return Ok(Vec::new()) };
-    if !plan.experiment.figures.enabled {
+    if !plan.task.figures().enabled {
         return Ok(Vec::new());
     }
     let err = |e: figures::Error| Error::Write { file: dir.display().to_string(), message: format!("figures: {e}") };
@@ -38,7 +38,7 @@ pub fn run_figures(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, Error> {
     files.extend(figures::plot_regions(layout, &dir.join("regions")).map_err(err)?);
     if let Some(s) = &plan.simulation {
         let paths: Vec<Vec<Cell>> =
-            s.paths.iter().take(plan.experiment.figures.trajectories).map(|p| layout.path_cells(p)).collect();
+            s.paths.iter().take(plan.task.figures().trajectories).map(|p| layout.path_cells(p)).collect();
         files.extend(figures::plot_trajectories(layout, &paths, &dir.join("trajectories")).map_err(err)?);
     }
     if let (Some(policy), Some(eval)) = (plan.policy(), &plan.evaluation) {
@@ -137,9 +137,10 @@ fn policy_maps(
             .iter()
             .enumerate()
             .map(|(j, &q)| {
-                let name = plan.experiment.specs.get(j).map_or("spec", |s| s.name.as_str());
+                let spec = plan.task.specs().get(j);
+                let name = spec.map_or("spec", |s| s.name());
                 let q_id = automaton::DfaState::from_u32(q);
-                let what = match plan.automata.get(j) {
+                let what = match spec.map(|s| s.dfa()) {
                     Some(d) if d.is_dead(q_id) => " (failed)",
                     Some(d) if d.is_accepting(q_id) => " (accepting)",
                     Some(d) if d.initial() == q_id => " (initial)",
@@ -161,14 +162,14 @@ fn histograms(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, figures::Error> {
     let mut files = Vec::new();
     for (k, name) in plan.model.model.cost_names().iter().enumerate() {
         let Some(samples) = sim.totals.get(k).filter(|t| !t.is_empty()) else { continue };
-        let bound = plan.experiment.bounds.iter().find(|b| &b.cost == name).map(|b| b.max);
+        let bound = plan.task.bounds().iter().find(|b| &b.name == name).map(|b| b.bound.max);
         let of = if samples.len() < sim.trajectories {
             format!("the first {} of {} simulated trajectories", samples.len(), sim.trajectories)
         } else {
             format!("{} simulated trajectories", sim.trajectories)
         };
         let mut title = format!("Total {name} over {of}");
-        if k == plan.model.objective.as_usize() {
+        if k == plan.task.objective().as_usize() {
             title.push_str(" (the objective)");
         }
         if sim.truncated + sim.off_policy > 0 {

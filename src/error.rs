@@ -1,6 +1,7 @@
-//! The one error type of every command, and the exit status it maps to (README, "Exit status"): 0 optimal, 1
-//! not optimal or infeasible (the results are still written), 2 bad input, 3 an internal failure (a bug), 4 an
-//! output that cannot be written. Every error is printed as one line `error: ...` by `main`.
+//! The one error type of every command, and the exit status it maps to (README, "Exit status"): 0 certified
+//! optimal, 1 infeasible, unbounded or not solved (the results are still written), 2 bad input, 3 an internal
+//! failure (a bug), 4 an output that cannot be written, 5 an answer whose certificate fails (the results are
+//! written, and say so). Every error is printed as one line `error: ...` by `main`.
 
 use std::process::ExitCode;
 
@@ -54,9 +55,31 @@ pub enum Outcome {
     /// unbounded or not solved (its report has the diagnosis), trade-off solves that failed, sweep objectives that
     /// disagree, collected points without a report. The warnings are on stderr.
     NotOptimal,
+    /// Exit 5: the solver returned a policy, but its certificate fails (the report says `"outcome":
+    /// "uncertified"` and why): not an answer to rely on.
+    Uncertified,
 }
 
 impl Outcome {
+    /// The outcome of a plan's [`planner::Outcome`].
+    pub fn of(o: planner::Outcome) -> Outcome {
+        match o {
+            planner::Outcome::Certified => Outcome::Success,
+            planner::Outcome::Uncertified => Outcome::Uncertified,
+            _ => Outcome::NotOptimal,
+        }
+    }
+
+    /// The worse of two outcomes (uncertified is worse than not optimal: it is an answer that looks like one).
+    pub fn worst(self, other: Outcome) -> Outcome {
+        let rank = |o: Outcome| match o {
+            Outcome::Success => 0,
+            Outcome::NotOptimal => 1,
+            Outcome::Uncertified => 2,
+        };
+        if rank(other) > rank(self) { other } else { self }
+    }
+
     /// [`Outcome::Success`] if `ok`, else [`Outcome::NotOptimal`].
     pub fn from_ok(ok: bool) -> Outcome {
         if ok { Outcome::Success } else { Outcome::NotOptimal }
@@ -68,6 +91,7 @@ impl From<Outcome> for ExitCode {
         match o {
             Outcome::Success => ExitCode::SUCCESS,
             Outcome::NotOptimal => ExitCode::from(1),
+            Outcome::Uncertified => ExitCode::from(5),
         }
     }
 }

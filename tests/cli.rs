@@ -513,7 +513,7 @@ fn the_policy_file_replays_to_the_reported_evaluation() {
             .unwrap();
         assert_eq!(o.status.code(), Some(0), "{name}: {}", String::from_utf8_lossy(&o.stderr));
         let csv = std::fs::read_to_string(out.join("policy.csv")).unwrap();
-        assert!(csv.starts_with("state,memory,action,probability,fallback\n"), "{name}");
+        assert!(csv.starts_with("state,memory,action,choice,probability,fallback\n"), "{name}");
         let replay = out.join("replay.json");
         let o = Command::new(env!("CARGO_BIN_EXE_lcmdp"))
             .arg("replay")
@@ -596,9 +596,9 @@ fn bad_policy_files_are_one_line_errors() {
         ("truncated", good[..good.len() / 2].to_string(), &fork, &["truncated.json:1:", "EOF"]),
         (
             "version",
-            good.replace("\"version\":1", "\"version\":2"),
+            good.replace("\"version\":2", "\"version\":3"),
             &fork,
-            &["version 2 is not supported", "version 1"],
+            &["version 3 is not supported", "versions 1 and 2"],
         ),
         ("format", good.replace("lcmdp-policy", "prism-strategy"), &fork, &["format.json", "not a policy file"]),
         (

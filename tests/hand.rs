@@ -30,7 +30,7 @@ fn chain() -> Lcmdp {
 fn chain_by_hand() {
     let m = chain();
     let r = plan(&m, PAPER, RISK, &[(LENGTH, 140.0)], 0.7, PruneMode::Exact);
-    assert_eq!(r.automata[0].num_states(), 3);
+    assert_eq!(r.task.specs()[0].dfa().num_states(), 3);
     assert_eq!(r.solution.status, LpStatus::Optimal);
     assert!(close(r.solution.objective, 3.5, 1e-7), "{}", r.solution.objective);
     assert!(close(r.solution.costs[1], 3.0, 1e-7));

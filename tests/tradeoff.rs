@@ -18,11 +18,11 @@ fn against_grid(exp: &Experiment, key: &str, from: f64, to: f64, what: &str) -> 
     let p = Parameter::parse(key).unwrap();
     let c = tradeoff::curve(exp, &p, from, to, &Silent, &mut |_| {}).unwrap();
     assert!(c.warnings.is_empty(), "{what}: {:?}", c.warnings);
-    let slot = p.resolve(exp).unwrap();
+    let slot = exp.slot(&p).unwrap();
     for k in 0..=40 {
         let x = from + (to - from) * k as f64 / 40.0;
         let mut e = exp.clone();
-        slot.set(&mut e, x);
+        e.set_value(slot, x);
         let plan = planner::plan(&e).unwrap();
         let near_boundary = c.boundary.as_ref().is_some_and(|b| (b.at - x).abs() <= 1e-6);
         match (plan.is_optimal(), c.value_at(x)) {

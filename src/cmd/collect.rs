@@ -95,7 +95,7 @@ pub fn run(args: CollectArgs) -> Result<Outcome, Error> {
                     "{},grid,{},{},{s},{s},{},{}",
                     keys.join(","),
                     r.lp.status,
-                    opt(r.lp.objective.filter(|_| r.lp.status == "optimal")),
+                    opt(r.lp.objective.filter(|_| r.lp.status == planner::report::Status::Optimal)),
                     opt(cert.and_then(|c| c.gap)),
                     cert.map(|c| c.certified.to_string()).unwrap_or_default()
                 )
@@ -103,8 +103,10 @@ pub fn run(args: CollectArgs) -> Result<Outcome, Error> {
         };
     }
     output.write("tradeoff.csv", csv.as_bytes())?;
-    let value = |p: &Collected| p.report.as_ref().and_then(|r| r.lp.objective.filter(|_| r.lp.status == "optimal"));
-    let infeasible = |p: &Collected| p.report.as_ref().is_some_and(|r| r.lp.status.contains("infeasible"));
+    let value = |p: &Collected| {
+        p.report.as_ref().and_then(|r| r.lp.objective.filter(|_| r.lp.status == planner::report::Status::Optimal))
+    };
+    let infeasible = |p: &Collected| p.report.as_ref().is_some_and(|r| r.lp.status.as_str().contains("infeasible"));
     let stem = output.stage().join("tradeoff");
     if params.len() == 1 {
         let xs: Vec<f64> = points.iter().map(|p| p.values[0]).collect();

@@ -64,7 +64,8 @@ fn parse_size(s: &str) -> Result<(usize, usize), String> {
 }
 
 /// `lcmdp run`: plans, writes `DIR/report.json` (and the policy, the exports and the figures), prints the
-/// summary unless `--quiet`. [`Outcome::NotOptimal`] when the solve is not optimal (the report is written).
+/// summary unless `--quiet`. [`Outcome::NotOptimal`] when the solve is not optimal (the report is written),
+/// [`Outcome::Uncertified`] when the answer's certificate fails (the report and the policy are written and say so).
 ///
 /// # Errors
 /// Bad input, a planner failure, or an output that cannot be written.
@@ -75,7 +76,7 @@ pub fn run(args: RunArgs) -> Result<Outcome, Error> {
     // The output folder is made, found writable and locked before the work starts, not after a long solve.
     let output = Output::begin(&dir)?;
     let progress = Progress::new(!args.quiet);
-    let plan = planner::Pipeline::observed(&exp, &progress).run()?;
+    let plan = planner::Pipeline::observed(&progress).run(&exp)?;
     drop(progress);
     let json =
         |name: &str, value: &dyn erased::Json| -> Result<(), Error> { output.write_with(name, |w| value.write(w)) };
@@ -121,7 +122,7 @@ pub fn run(args: RunArgs) -> Result<Outcome, Error> {
         text.push_str(&format!("report: {}\n", dir.join("report.json").display()));
         print_stdout(&text);
     }
-    Ok(Outcome::from_ok(plan.is_optimal()))
+    Ok(Outcome::of(plan.outcome()))
 }
 
 /// Serialising any of the output types through one closure.
@@ -157,12 +158,12 @@ fn summary(plan: &Plan) -> String {
     let mut out = String::new();
     let model = &plan.model.model;
     let names = model.cost_names();
-    let exp = &plan.experiment;
-    let specs = &exp.specs;
+    let task = &plan.task;
+    let specs = task.specs();
     let lp = &plan.solution;
     let stats = plan.pruned.stats;
     let full = plan.product.full_size();
-    let dfa_sizes: Vec<String> = plan.automata.iter().map(|d| d.num_states().to_string()).collect();
+    let dfa_sizes: Vec<String> = task.automata().map(|d| d.num_states().to_string()).collect();
     let _ = writeln!(
         out,
         "model: {} states, {} choices; dfa: {} states; product: {} states built ({} in the full product)",
@@ -177,7 +178,7 @@ fn summary(plan: &Plan) -> String {
         "lp variables: {} unpruned -> {} after {} pruning",
         full.choices,
         stats.variables_after,
-        exp.prune.name()
+        task.prune_mode().name()
     );
     let part = |w: lp_solver::Work| format!("{} sweeps {:.3} s", w.sweeps, w.time.as_secs_f64());
     let (how, profile) = match lp.stats {
@@ -193,15 +194,23 @@ fn summary(plan: &Plan) -> String {
         ),
         lp_solver::MethodStats::Lp { iterations, .. } => (format!("lp, {iterations} iterations"), None),
     };
-    let _ = writeln!(
-        out,
-        "solver: {} (objective {:.6}; {how}, {:.3} s)",
-        planner::report::status_name(lp.status),
-        lp.objective,
-        lp.solve_seconds
-    );
+    // An infeasible or unsolved answer has no objective to print.
+    let objective = if lp.objective.is_finite() { format!("objective {:.6}; ", lp.objective) } else { String::new() };
+    let _ = writeln!(out, "solver: {} ({objective}{how}, {:.3} s)", lp.status.as_str(), lp.solve_seconds);
     if let Some(profile) = profile {
         let _ = writeln!(out, "{profile}");
+    }
+    if plan.attempts.len() > 1 {
+        let tried: Vec<String> = plan
+            .attempts
+            .iter()
+            .map(|a| {
+                let gap = a.gap.map(|g| format!(", gap {g:.1e}")).unwrap_or_default();
+                let kept = if a.kept { ", kept" } else { "" };
+                format!("{} at tolerance {:.0e}: {}{gap}{kept}", a.method, a.tolerance, a.outcome.as_str())
+            })
+            .collect();
+        let _ = writeln!(out, "attempts: {}", tried.join("; "));
     }
     if let Some(d) = &lp.diagnosis {
         let _ = writeln!(out, "diagnosis: {}", d.message);
@@ -223,7 +232,7 @@ fn summary(plan: &Plan) -> String {
         let _ = writeln!(out);
     }
     for (j, spec) in specs.iter().enumerate() {
-        let _ = write!(out, "  {:>10}: lp {:.4}", spec.name, lp.reach_probabilities[j]);
+        let _ = write!(out, "  {:>10}: lp {:.4}", spec.name(), lp.reach_probabilities[j]);
         if let Some(e) = eval {
             let _ = write!(out, ", exact {:.4}", e.reach_probabilities[j]);
         }
@@ -231,7 +240,7 @@ fn summary(plan: &Plan) -> String {
             let p = &s.satisfaction[j];
             let _ = write!(out, ", simulated {:.4} [{:.4}, {:.4}]", p.p, p.ci95[0], p.ci95[1]);
         }
-        let _ = writeln!(out, " (required >= {})", spec.min_probability);
+        let _ = writeln!(out, " (required >= {})", spec.min_probability());
     }
     if let Some(e) = eval {
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * a.abs().max(b.abs()).max(1.0);
@@ -241,7 +250,7 @@ fn summary(plan: &Plan) -> String {
             let _ = writeln!(
                 out,
                 "  warning: the exact evaluation of the policy differs from the LP's prediction{}",
-                if exp.prune == planner::PruneMode::Paper {
+                if task.prune_mode() == planner::PruneMode::Paper {
                     " (the paper's pruning rule ignores mass sent to pruned states: use mode = \"exact\")"
                 } else {
                     ""
@@ -257,7 +266,7 @@ fn summary(plan: &Plan) -> String {
                     "  certificate: lower bound {lb:.6}, gap {gap:.2e}, worst bound violation {:.2e} (tolerance {:.0e}){}",
                     c.worst_violation(),
                     c.tolerance,
-                    if c.certified { "" } else { ": NOT CERTIFIED" }
+                    if c.certified { "" } else { ": NOT CERTIFIED (exit 5)" }
                 );
             }
             _ => {
@@ -274,20 +283,17 @@ fn summary(plan: &Plan) -> String {
         let weights: Vec<String> = lp.plans.iter().map(|(w, _)| format!("{w:.4}")).collect();
         let _ = writeln!(out, "  mixture: {} deterministic plans, weights {}", lp.plans.len(), weights.join(", "));
     }
-    for (b, d) in exp.bounds.iter().zip(&lp.bound_duals) {
-        let _ = writeln!(out, "  dual of {} <= {}: {:.6}", b.cost, b.max, d);
+    for (b, d) in task.bounds().iter().zip(&lp.bound_duals) {
+        let _ = writeln!(out, "  dual of {} <= {}: {:.6}", b.name, b.bound.max, d);
     }
     for (spec, d) in specs.iter().zip(&lp.reach_duals) {
-        let note = if spec.min_probability >= 1.0 {
-            " (a bound of 1 is enforced on the product's graph, not in the LP)"
-        } else {
-            ""
-        };
-        let _ = writeln!(out, "  dual of {} >= {}: {:.6}{note}", spec.name, spec.min_probability, d);
+        let note =
+            if spec.is_sure() { " (a bound of 1 is enforced on the product's graph, not in the LP)" } else { "" };
+        let _ = writeln!(out, "  dual of {} >= {}: {:.6}{note}", spec.name(), spec.min_probability(), d);
     }
     if let Some(s) = sim {
         let parts: Vec<String> = names.iter().zip(&s.costs).map(|(n, c)| format!("mean {n} {:.1}", c.mean)).collect();
-        let sat: Vec<String> = specs.iter().zip(&s.satisfied).map(|(sp, k)| format!("{} {k}", sp.name)).collect();
+        let sat: Vec<String> = specs.iter().zip(&s.satisfied).map(|(sp, k)| format!("{} {k}", sp.name())).collect();
         let _ = writeln!(
             out,
             "{} trajectories: {}, spec satisfied {} times{}{}",

@@ -9,8 +9,9 @@ pub mod plot;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use planner::Experiment;
-use planner::tradeoff::{self, Curve, Parameter, Slot, Surface, TradeoffReport};
+use planner::study::linspace;
+use planner::tradeoff::{self, Computed, Curve, Parameter, Surface, TradeoffReport};
+use planner::{Experiment, StudyFlags};
 
 pub use jobs::Manifest;
 
@@ -68,104 +69,26 @@ pub struct TradeoffArgs {
     emit_jobs: Option<PathBuf>,
 }
 
-/// The study: the flags with the experiment's `[tradeoff]` table filling in what they leave out.
-#[derive(Debug, Clone)]
-struct Study {
-    experiment: PathBuf,
-    vary: Parameter,
-    from: f64,
-    to: f64,
-    vary2: Option<Parameter>,
-    from2: Option<f64>,
-    to2: Option<f64>,
-    steps2: usize,
-    steps: usize,
-    out: Option<PathBuf>,
-    quiet: bool,
-    method: Option<Method>,
-    policies: bool,
-    emit_jobs: Option<PathBuf>,
-}
-
-impl Study {
-    /// The flags over `exp.tradeoff`; `--vary` (or the table) is required, and `--from`/`--to` with it.
-    fn new(args: &TradeoffArgs, exp: &Experiment) -> Result<Study, Error> {
-        let table = exp.tradeoff.as_ref();
-        let file = args.experiment.display();
-        // The table's keys are checked when the experiment is loaded.
-        let parse =
-            |field: &str, s: &str| Parameter::parse(s).map_err(|m| input(format!("{file}: tradeoff.{field}: {m}")));
-        let table_vary = table.map(|t| parse("vary", &t.vary)).transpose()?;
-        let table_vary2 = table.and_then(|t| t.vary2.as_deref()).map(|v| parse("vary2", v)).transpose()?;
-        let Some(vary) = args.vary.clone().or_else(|| table_vary.clone()) else {
-            return Err(input(format!(
-                "--vary: not given, and {file} has no [tradeoff] table (expected --vary bound.<cost> or \
-                 --vary spec.<name>.min_probability with --from and --to)"
-            )));
-        };
-        // The table's interval goes with the table's parameter.
-        let same = table_vary.as_ref() == Some(&vary);
-        let pick = |flag: Option<f64>, t: Option<f64>, name: &str| {
-            flag.or(t.filter(|_| same))
-                .ok_or_else(|| input(format!("{name}: expected a number with --vary {}", vary.key())))
-        };
-        let from = pick(args.from, table.map(|t| t.from), "--from")?;
-        let to = pick(args.to, table.map(|t| t.to), "--to")?;
-        let vary2 = args.vary2.clone().or_else(|| table_vary2.clone().filter(|_| args.vary.is_none()));
-        let same2 = table.is_some() && table_vary2 == vary2;
-        Ok(Study {
-            experiment: args.experiment.clone(),
-            vary,
-            from,
-            to,
-            from2: args.from2.or(table.and_then(|t| t.from2).filter(|_| same2)),
-            to2: args.to2.or(table.and_then(|t| t.to2).filter(|_| same2)),
-            vary2,
-            steps2: args.steps2.or(table.map(|t| t.steps2)).unwrap_or(11),
-            steps: args.steps.or(table.map(|t| t.steps)).unwrap_or(41),
-            out: args.out.clone(),
-            quiet: args.quiet,
-            method: args.method,
-            policies: args.policies || table.is_some_and(|t| t.policies),
-            emit_jobs: args.emit_jobs.clone(),
-        })
+impl TradeoffArgs {
+    /// The flags of the study (the planner merges them over the `[tradeoff]` table and checks them).
+    fn study_flags(&self) -> StudyFlags {
+        StudyFlags {
+            vary: self.vary.clone(),
+            from: self.from,
+            to: self.to,
+            vary2: self.vary2.clone(),
+            from2: self.from2,
+            to2: self.to2,
+            steps2: self.steps2,
+            steps: self.steps,
+            policies: self.policies,
+            cold: self.cold,
+        }
     }
 }
 
 fn input(msg: String) -> Error {
     Error::Input(msg)
-}
-
-/// `n` evenly spaced values from `a` to `b` (`a` alone for `n = 1`).
-pub(crate) fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
-    if n <= 1 {
-        return vec![a];
-    }
-    (0..n).map(|k| if k + 1 == n { b } else { a + (b - a) * k as f64 / (n - 1) as f64 }).collect()
-}
-
-/// Which bound or spec of `exp` the parameter of `flag` is.
-fn resolve(flag: &str, p: &Parameter, exp: &Experiment) -> Result<Slot, Error> {
-    p.resolve(exp).map_err(|m| input(format!("{flag} {}: {m}", p.key())))
-}
-
-fn check_interval(flags: (&str, &str), p: &Parameter, from: f64, to: f64) -> Result<(), Error> {
-    let (lo, hi) = p.domain();
-    if !(from.is_finite() && to.is_finite() && from < to) {
-        return Err(input(format!(
-            "{} {from} {} {to}: expected finite numbers with {} < {}",
-            flags.0, flags.1, flags.0, flags.1
-        )));
-    }
-    if from < lo || to > hi {
-        return Err(input(format!(
-            "{} {from} {} {to}: {} is a probability, expected values in [0, 1]",
-            flags.0,
-            flags.1,
-            p.key()
-        )));
-    }
-    Ok(())
 }
 
 /// `lcmdp tradeoff`: the curve (or the surface with `--vary2`), or the job files with `--emit-jobs`.
@@ -176,49 +99,10 @@ fn check_interval(flags: (&str, &str), p: &Parameter, from: f64, to: f64) -> Res
 /// that cannot be written.
 pub fn run(args: TradeoffArgs) -> Result<Outcome, Error> {
     let overrides = Overrides { size: None, method: args.method, no_figures: true };
-    let mut exp = load(&args.experiment, overrides)?;
-    let study = Study::new(&args, &exp)?;
-    if args.cold {
-        let t = exp.tradeoff.get_or_insert_with(|| planner::TradeoffSettings {
-            vary: study.vary.key(),
-            from: study.from,
-            to: study.to,
-            vary2: None,
-            from2: None,
-            to2: None,
-            steps2: study.steps2,
-            steps: study.steps,
-            policies: false,
-            warm_starts: true,
-        });
-        t.warm_starts = false;
-    }
-    let args = &study;
-    let p1 = args.vary.clone();
-    resolve("--vary", &p1, &exp)?;
-    check_interval(("--from", "--to"), &p1, args.from, args.to)?;
-    let second = match &args.vary2 {
-        None => None,
-        Some(p2) => {
-            resolve("--vary2", p2, &exp)?;
-            if *p2 == p1 {
-                return Err(input(format!("--vary2 {}: must differ from --vary", p2.key())));
-            }
-            let (Some(a), Some(b)) = (args.from2, args.to2) else {
-                return Err(input("--vary2: needs --from2 and --to2".into()));
-            };
-            check_interval(("--from2", "--to2"), p2, a, b)?;
-            if args.steps2 < 2 {
-                return Err(input(format!("--steps2 {}: expected at least 2", args.steps2)));
-            }
-            Some((p2.clone(), linspace(a, b, args.steps2)))
-        }
-    };
-    if args.steps < 2 {
-        return Err(input(format!("--steps {}: expected at least 2", args.steps)));
-    }
+    let exp = load(&args.experiment, overrides)?;
+    let study = exp.study(&args.study_flags())?;
     if let Some(dir) = &args.emit_jobs {
-        return jobs::emit(args, &exp, &p1, second.as_ref(), dir);
+        return jobs::emit(&args, &exp, &study, dir);
     }
     let dir = args.out.clone().unwrap_or_else(|| default_dir(&args.experiment));
     let output = Output::begin(&dir)?;
@@ -231,25 +115,23 @@ pub fn run(args: TradeoffArgs) -> Result<Outcome, Error> {
         }
     };
     let progress = Progress::new(!quiet);
-    let (report, text, warnings) = match &second {
-        None => {
-            let c = tradeoff::curve(&exp, &p1, args.from, args.to, &progress, &mut progress_line)?;
-            drop(progress);
+    let computed = tradeoff::study(&exp, &study, &progress, &mut progress_line)?;
+    drop(progress);
+    let (report, text, warnings) = match computed {
+        Computed::Curve(c) => {
             output.write("tradeoff.csv", curve_csv(&c).as_bytes())?;
             plot::plot_curve(&c, &output.stage().join("tradeoff"))?;
             let mut text = curve_summary(&c);
-            if args.policies {
+            if study.policies {
                 text.push_str(&write_policies(&exp, &c, &output)?);
             }
             let warnings = c.warnings.clone();
             (TradeoffReport::new(&exp, Some(c), None), text, warnings)
         }
-        Some((p2, ys)) => {
-            let s = tradeoff::surface(&exp, &p1, args.from, args.to, p2, ys, &progress, &mut progress_line)?;
-            drop(progress);
-            let xs = linspace(args.from, args.to, args.steps);
+        Computed::Surface(s) => {
+            let xs = linspace(study.first.from, study.first.to, study.steps);
             output.write("tradeoff.csv", surface_csv(&s, &xs).as_bytes())?;
-            plot::plot_surface(&s, &xs, &exp, &p1, &output.stage().join("tradeoff"))?;
+            plot::plot_surface(&s, &xs, &exp, &study.first.parameter, &output.stage().join("tradeoff"))?;
             let text = surface_summary(&s);
             let warnings = s.rows.iter().flat_map(|r| r.curve.warnings.clone()).collect();
             (TradeoffReport::new(&exp, None, Some(s)), text, warnings)
@@ -425,11 +307,11 @@ fn surface_summary(s: &Surface) -> String {
 /// `--policies`: a full plan at each end of the feasible part and each breakpoint, its policy written as
 /// `policy-<k>.json` (the format of `lcmdp run`'s policy.json). Returns the summary lines.
 fn write_policies(exp: &Experiment, c: &Curve, output: &Output) -> Result<String, Error> {
-    let slot = c.parameter.resolve(exp).map_err(input)?;
+    let slot = exp.slot(&c.parameter).map_err(input)?;
     let mut text = String::new();
     for (k, v) in c.vertices.iter().enumerate() {
         let mut e = exp.clone();
-        slot.set(&mut e, v[0]);
+        e.set_value(slot, v[0]);
         e.simulation.trajectories = 0;
         let plan = planner::plan(&e)?;
         if !plan.is_optimal() {
@@ -443,14 +325,4 @@ fn write_policies(exp: &Experiment, c: &Curve, output: &Output) -> Result<String
         let _ = writeln!(text, "  {name}: the policy at {} = {}", c.key, short(v[0]));
     }
     Ok(text)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn linspace_ends_on_both_ends() {
-        assert_eq!(linspace(0.0, 1.0, 3), vec![0.0, 0.5, 1.0]);
-    }
 }

@@ -768,6 +768,29 @@ impl Experiment {
         self.with_names(|names| p.resolve(names))
     }
 
+    /// The experiment's value of a right-hand side (`slot` from [`Experiment::slot`]).
+    ///
+    /// # Panics
+    /// If `slot` is not one of this experiment's.
+    pub fn value(&self, slot: Slot) -> f64 {
+        match slot {
+            Slot::Bound(i) => self.bounds[i].max,
+            Slot::Spec(j) => self.specs[j].min_probability,
+        }
+    }
+
+    /// Moves a right-hand side of the experiment as written (`slot` from [`Experiment::slot`]); a
+    /// [`crate::Task`] moves its own with [`crate::Task::set`].
+    ///
+    /// # Panics
+    /// If `slot` is not one of this experiment's.
+    pub fn set_value(&mut self, slot: Slot, x: f64) {
+        match slot {
+            Slot::Bound(i) => self.bounds[i].max = x,
+            Slot::Spec(j) => self.specs[j].min_probability = x,
+        }
+    }
+
     /// The trade-off study: the `[tradeoff]` table with `flags` over it, checked ([`Study::new`]).
     ///
     /// # Errors

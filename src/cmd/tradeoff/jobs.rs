@@ -4,10 +4,10 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use planner::Experiment;
-use planner::tradeoff::{Parameter, Slot};
+use planner::study::linspace;
+use planner::{Experiment, Slot, Study};
 
-use super::{Study, input, linspace};
+use super::{TradeoffArgs, input};
 use crate::error::{Error, Outcome};
 use crate::output::{Output, print_stdout};
 
@@ -45,26 +45,22 @@ pub struct Job {
 
 /// `--emit-jobs DIR`: one experiment file per grid point, `jobs.txt` (one `lcmdp run` per line), `slurm.sh`
 /// (a job array over those lines) and `jobs.json` (what `lcmdp collect` reads).
-pub(super) fn emit(
-    args: &Study,
-    exp: &Experiment,
-    p1: &Parameter,
-    second: Option<&(Parameter, Vec<f64>)>,
-    dir: &Path,
-) -> Result<Outcome, Error> {
+pub(super) fn emit(args: &TradeoffArgs, exp: &Experiment, study: &Study, dir: &Path) -> Result<Outcome, Error> {
     let path = &args.experiment;
     let text = planner::experiment::read_text(path, planner::experiment::MAX_EXPERIMENT_BYTES)?;
     let base: toml::Table = text.parse().map_err(|e| input(format!("{}: {e}", path.display())))?;
-    let xs = linspace(args.from, args.to, args.steps);
-    let grid: Vec<Vec<f64>> = match second {
+    let xs = linspace(study.first.from, study.first.to, study.steps);
+    let grid: Vec<Vec<f64>> = match &study.second {
         None => xs.iter().map(|&x| vec![x]).collect(),
-        Some((_, ys)) => ys.iter().flat_map(|&y| xs.iter().map(move |&x| vec![x, y])).collect(),
+        Some(_) => study.second_values().iter().flat_map(|&y| xs.iter().map(move |&x| vec![x, y])).collect(),
     };
-    let mut params = vec![p1.clone()];
-    if let Some((p2, _)) = second {
-        params.push(p2.clone());
+    let mut params = vec![study.first.parameter.clone()];
+    let mut slots: Vec<Slot> = vec![study.first.slot];
+    if let Some((a, _)) = &study.second {
+        params.push(a.parameter.clone());
+        slots.push(a.slot);
     }
-    let slots: Vec<Slot> = params.iter().map(|p| p.resolve(exp)).collect::<Result<_, _>>().map_err(input)?;
+    let value = |slot: &Slot| exp.value(*slot);
     let output = Output::begin(dir)?;
     let mut jobs = Vec::new();
     let mut lines = String::new();
@@ -109,7 +105,7 @@ pub(super) fn emit(
         objective: exp.objective.cost().to_string(),
         sense: if exp.objective.sense() == lp_solver::Sense::Minimize { "minimize" } else { "maximize" }.into(),
         parameters: params.iter().map(|p| p.key()).collect(),
-        base: slots.iter().map(|s| s.get(exp)).collect(),
+        base: slots.iter().map(value).collect(),
         points: jobs,
     };
     let json = serde_json::to_vec_pretty(&manifest).map_err(|e| Error::write(&dir.join("jobs.json"), &e))?;

@@ -183,7 +183,7 @@ pub(super) fn plot_surface(
         s.rows.iter().map(|r| xs.iter().map(|&x| r.curve.value_at(x).unwrap_or(f64::NAN)).collect()).collect();
     let rows = s.rows.iter().map(|r| (r.y, r.curve.vertices.clone())).collect();
     let objective = s.rows.first().map_or(String::new(), |r| r.curve.objective.clone());
-    let base = p1.resolve(exp).ok().map(|slot| (slot.get(exp), s.base));
+    let base = exp.slot(p1).ok().map(|slot| (exp.value(slot), s.base));
     heatmap(
         format!("{objective}: {} exact row curves, {} solves", s.rows.len(), s.solves),
         (&p1.key(), &s.key),
