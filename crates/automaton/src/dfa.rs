@@ -375,11 +375,10 @@ impl fmt::Display for Dfa {
         for (name, &w) in names.iter().zip(&width) {
             write!(f, " {name:>w$}")?;
         }
-        for q in 0..self.num_states() {
-            let s = DfaState::new(q);
+        for s in DfaState::range(self.num_states()) {
             let mark = if s == self.initial() { "->" } else { "  " };
             let acc = if self.is_accepting(s) { "*" } else { " " };
-            write!(f, "\n{mark}{acc}{q:<2}")?;
+            write!(f, "\n{mark}{acc}{:<2}", s.as_u32())?;
             for (a, &w) in width.iter().enumerate() {
                 write!(f, " {:>w$}", self.next(s, Letter::new(a)).as_u32())?;
             }

@@ -28,6 +28,8 @@
 //! let model = b.build()?;
 //! assert_eq!(model.num_choices(), 2);
 //! assert_eq!(model.choice_range(StateId::new(0)), 0..2);
+//! assert_eq!(model.choices(StateId::new(0)).map(usize::from).collect::<Vec<_>>(), [0, 1]);
+//! assert_eq!(model.states().filter(|&s| model.is_goal(s)).collect::<Vec<_>>(), [StateId::new(1)]);
 //! assert_eq!(model.successors(lcmdp::ChoiceId::new(1)), (&[0u32, 1][..], &[0.5, 0.5][..]));
 //! assert_eq!(model.labels().region_letters()?, vec![b'A', b'B']);
 //!
@@ -48,6 +50,8 @@ mod ids;
 mod model;
 mod policy;
 
+/// The iterator of consecutive ids that [`StateId::range`], [`Lcmdp::states`] and [`Lcmdp::choices`] return.
+pub use ::ids::IdRange;
 pub use error::{Error, InitialError, ShapeError};
 pub use ids::{ActionId, ChoiceId, CostId, PropId, StateId, SymbolId};
 pub use model::{Labels, Lcmdp, LcmdpBuilder, LcmdpParts, ROW_SUM_TOLERANCE};

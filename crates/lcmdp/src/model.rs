@@ -2,6 +2,7 @@
 
 use std::ops::Range;
 
+use ::ids::IdRange;
 use faer::sparse::{SparseRowMat, SparseRowMatRef, SymbolicSparseRowMat};
 use faer::{Mat, MatRef};
 
@@ -397,12 +398,12 @@ impl Lcmdp {
         }
         let mut fill = ptr.clone();
         let mut src = vec![0u32; ptr[n] as usize];
-        for s in 0..n {
-            for c in self.choice_range(StateId::new(s)) {
-                let (ts, ps) = self.successors(ChoiceId::new(c));
+        for s in self.states() {
+            for c in self.choices(s) {
+                let (ts, ps) = self.successors(c);
                 for (&t, &p) in ts.iter().zip(ps) {
                     if p > 0.0 {
-                        src[fill[t as usize] as usize] = s as u32;
+                        src[fill[t as usize] as usize] = s.as_u32();
                         fill[t as usize] += 1;
                     }
                 }
@@ -433,6 +434,18 @@ impl Lcmdp {
     #[inline]
     pub fn choice_range(&self, s: StateId) -> Range<usize> {
         self.row_groups[s.as_usize()] as usize..self.row_groups[s.as_usize() + 1] as usize
+    }
+
+    /// Every state, in increasing order.
+    #[inline]
+    pub fn states(&self) -> IdRange<StateId> {
+        StateId::range(self.num_states())
+    }
+
+    /// The choices of state `s`, as ids (the ids of [`Lcmdp::choice_range`]).
+    #[inline]
+    pub fn choices(&self, s: StateId) -> IdRange<ChoiceId> {
+        ::ids::range(self.choice_range(s))
     }
 
     /// The row-group offsets: choices of state `s` are `row_groups()[s]..row_groups()[s + 1]`.

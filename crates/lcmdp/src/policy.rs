@@ -134,11 +134,9 @@ pub fn hop_distance_to_goal(model: &Lcmdp) -> Vec<u32> {
     let (ptr, src) = model.reverse_state_graph();
     let mut dist = vec![u32::MAX; n];
     let mut queue = std::collections::VecDeque::new();
-    for (s, d) in dist.iter_mut().enumerate() {
-        if model.is_goal(StateId::new(s)) {
-            *d = 0;
-            queue.push_back(s as u32);
-        }
+    for s in model.states().filter(|&s| model.is_goal(s)) {
+        dist[s] = 0;
+        queue.push_back(s.as_u32());
     }
     while let Some(t) = queue.pop_front() {
         let d = dist[t as usize] + 1;
