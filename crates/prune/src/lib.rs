@@ -16,12 +16,18 @@
 //!   measurable.
 //! - [`PruneMode::None`] keeps everything.
 //!
+//! The crate also holds the workspace's graph functions over a model's CSR arrays (or any arrays of that
+//! shape, [`Csr`]), each through a choice filter: [`forward_reach`], [`backward_reach`] and [`backward_order`]
+//! (on the transposed graph, [`Reverse`], built once), and [`scc`] (strongly connected components); and the
+//! planner's check that a model is absorbing, [`check_absorbing`], with its witness ([`Error`]).
+//!
 //! The searches run in parallel with rayon on the model's own CSR arrays and one transposed copy of its
 //! transition graph (built once per call, in parallel): forward and backward reachability by rounds of
 //! budgeted breadth-first tasks over a shared atomic visited set, and the choice-mask updates as a parallel
-//! sweep over choices. Only reachable *sets* are computed, so the masks and stats are identical whatever the
-//! number of threads (run inside a `rayon::ThreadPool::install` to choose it). [`ForwardView`] and
-//! [`ReverseView`] expose the same graphs to petgraph's visitor traits (e.g. [`petgraph::visit::Bfs`]).
+//! sweep over choices. Only reachable *sets* are computed in parallel ([`backward_order`], which returns a
+//! breadth-first order, is sequential), so the masks and stats are identical whatever the number of threads
+//! (run inside a `rayon::ThreadPool::install` to choose it). [`ForwardView`] and [`ReverseView`] expose the
+//! same graphs to petgraph's visitor traits (e.g. [`petgraph::visit::Bfs`]).
 //!
 //! # Example
 //! ```
@@ -45,14 +51,14 @@
 //! ```
 #![deny(missing_docs)]
 
-use lcmdp::{ChoiceId, Lcmdp, StateId};
-use std::collections::VecDeque;
-use std::ops::Range;
-use std::sync::atomic::Ordering::Relaxed;
-use std::sync::atomic::{AtomicBool, AtomicU32};
+mod error;
+mod graph;
 
-use petgraph::visit::{GraphBase, IntoNeighbors, VisitMap, Visitable};
+use lcmdp::{ChoiceId, Lcmdp, StateId};
 use rayon::prelude::*;
+
+pub use error::Error;
+pub use graph::{Csr, ForwardView, Marks, Reverse, ReverseView, backward_order, backward_reach, forward_reach, scc};
 
 /// Which pruning rule to apply.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -93,313 +99,6 @@ pub struct Pruned {
     pub stats: PruneStats,
 }
 
-/// A visit map over `u32` node ids backed by a `Vec<bool>` (petgraph's default needs `fixedbitset`).
-#[derive(Clone, Debug)]
-pub struct Marks(pub Vec<bool>);
-
-impl VisitMap<u32> for Marks {
-    fn visit(&mut self, a: u32) -> bool {
-        !std::mem::replace(&mut self.0[a as usize], true)
-    }
-    fn is_visited(&self, a: &u32) -> bool {
-        self.0[*a as usize]
-    }
-    fn unvisit(&mut self, a: u32) -> bool {
-        std::mem::replace(&mut self.0[a as usize], false)
-    }
-}
-
-/// The state graph of a model restricted to kept choices, as a petgraph view of the model's CSR arrays:
-/// `s -> t` iff some kept choice of `s` moves to `t` with positive probability.
-#[derive(Clone, Copy, Debug)]
-pub struct ForwardView<'a> {
-    model: &'a Lcmdp,
-    keep_choice: &'a [bool],
-}
-
-impl<'a> ForwardView<'a> {
-    /// A view of `model` through the choice mask `keep_choice`.
-    pub fn new(model: &'a Lcmdp, keep_choice: &'a [bool]) -> Self {
-        ForwardView { model, keep_choice }
-    }
-}
-
-impl GraphBase for ForwardView<'_> {
-    type NodeId = u32;
-    type EdgeId = (u32, u32);
-}
-
-impl<'a> IntoNeighbors for &ForwardView<'a> {
-    type Neighbors = Box<dyn Iterator<Item = u32> + 'a>;
-    fn neighbors(self, s: u32) -> Self::Neighbors {
-        let model = self.model;
-        let keep = self.keep_choice;
-        Box::new(model.choice_range(StateId::from_u32(s)).filter(move |&c| keep[c]).flat_map(move |c| {
-            let (ts, ps) = model.successors(ChoiceId::new(c));
-            ts.iter().zip(ps).filter(|&(_, &p)| p > 0.0).map(|(&t, _)| t)
-        }))
-    }
-}
-
-impl Visitable for ForwardView<'_> {
-    type Map = Marks;
-    fn visit_map(&self) -> Marks {
-        Marks(vec![false; self.model.num_states()])
-    }
-    fn reset_map(&self, map: &mut Marks) {
-        map.0.clear();
-        map.0.resize(self.model.num_states(), false);
-    }
-}
-
-/// A reversed state graph in CSR form (`ptr`, `src`): the neighbours of `t` are its predecessors.
-#[derive(Clone, Debug)]
-pub struct ReverseView {
-    ptr: Vec<u32>,
-    src: Vec<u32>,
-}
-
-impl ReverseView {
-    /// The predecessor graph of `model` through the choice mask: `t`'s neighbours are the states with a kept
-    /// choice that moves to `t` with positive probability, in increasing order (one entry per such
-    /// transition). O(states + transitions), built in parallel; the result does not depend on the number of
-    /// threads.
-    pub fn new(model: &Lcmdp, keep_choice: &[bool]) -> Self {
-        let (ptr, src) = transpose(model, |c| keep_choice[c], |s, _| s);
-        ReverseView { ptr, src: src.into_par_iter().map(AtomicU32::into_inner).collect() }
-    }
-}
-
-impl GraphBase for ReverseView {
-    type NodeId = u32;
-    type EdgeId = (u32, u32);
-}
-
-impl<'a> IntoNeighbors for &'a ReverseView {
-    type Neighbors = std::iter::Copied<std::slice::Iter<'a, u32>>;
-    fn neighbors(self, t: u32) -> Self::Neighbors {
-        self.src[self.ptr[t as usize] as usize..self.ptr[t as usize + 1] as usize].iter().copied()
-    }
-}
-
-impl Visitable for ReverseView {
-    type Map = Marks;
-    fn visit_map(&self) -> Marks {
-        Marks(vec![false; self.ptr.len() - 1])
-    }
-    fn reset_map(&self, map: &mut Marks) {
-        map.0.clear();
-        map.0.resize(self.ptr.len() - 1, false);
-    }
-}
-
-/// The transposed transition graph of `model`: for every state `t`, one entry `entry(s, c)` per transition of
-/// a choice `c` of state `s` with `keep(c)` that moves to `t` with positive probability, ordered by `c`.
-/// Returns the `n + 1` offsets and the entries.
-///
-/// The states are cut into one block per thread; each block counts its transitions per target in a private
-/// histogram, the histograms are turned into per-block write offsets (block order within each target), and
-/// each block writes its entries at its own offsets. The entries of a target thus appear in choice order
-/// whatever the number of threads. The entries are atomics only so that blocks can write disjoint, interleaved
-/// positions in safe code (relaxed stores and loads are plain moves).
-fn transpose(
-    model: &Lcmdp,
-    keep: impl Fn(usize) -> bool + Sync,
-    entry: impl Fn(u32, u32) -> u32 + Sync,
-) -> (Vec<u32>, Vec<AtomicU32>) {
-    let n = model.num_states();
-    let blocks = rayon::current_num_threads().clamp(1, n.max(1));
-    let block = n.div_ceil(blocks).max(1);
-    // Per block, per target: the number of entries, later the block's next write position.
-    let mut cursor: Vec<Vec<u32>> = (0..blocks)
-        .into_par_iter()
-        .map(|b| {
-            let mut count = vec![0u32; n];
-            for_each_edge(model, b * block..((b + 1) * block).min(n), &keep, |_, _, t| count[t as usize] += 1);
-            count
-        })
-        .collect();
-    let mut ptr = vec![0u32; n + 1];
-    for t in 0..n {
-        ptr[t + 1] = ptr[t] + cursor.iter().map(|c| c[t]).sum::<u32>();
-    }
-    let mut next = ptr[..n].to_vec();
-    for c in &mut cursor {
-        c.par_iter_mut().zip(next.par_iter_mut()).for_each(|(c, next)| {
-            let count = *c;
-            *c = *next;
-            *next += count;
-        });
-    }
-    let entries: Vec<AtomicU32> = (0..ptr[n]).into_par_iter().map(|_| AtomicU32::new(0)).collect();
-    cursor.par_iter_mut().enumerate().for_each(|(b, cur)| {
-        for_each_edge(model, b * block..((b + 1) * block).min(n), &keep, |s, c, t| {
-            entries[cur[t as usize] as usize].store(entry(s, c), Relaxed);
-            cur[t as usize] += 1;
-        })
-    });
-    (ptr, entries)
-}
-
-/// Calls `f(s, c, t)` for every transition `s -c-> t` with positive probability of a state in `states` and a
-/// choice with `keep(c)`.
-#[inline]
-fn for_each_edge(model: &Lcmdp, states: Range<usize>, keep: impl Fn(usize) -> bool, mut f: impl FnMut(u32, u32, u32)) {
-    for s in states {
-        for c in model.choice_range(StateId::new(s)) {
-            if keep(c) {
-                let (ts, ps) = model.successors(ChoiceId::new(c));
-                for (&t, &p) in ts.iter().zip(ps) {
-                    if p > 0.0 {
-                        f(s as u32, c as u32, t);
-                    }
-                }
-            }
-        }
-    }
-}
-
-/// A directed graph over `u32` nodes for [`reach`]: calls `f` on every successor of `s`.
-trait Successors: Sync {
-    fn for_each(&self, s: u32, f: impl FnMut(u32));
-}
-
-/// The state graph through kept choices, forwards.
-struct Forward<'a> {
-    model: &'a Lcmdp,
-    keep_choice: &'a [bool],
-}
-
-impl Successors for Forward<'_> {
-    #[inline]
-    fn for_each(&self, s: u32, mut f: impl FnMut(u32)) {
-        for c in self.model.choice_range(StateId::from_u32(s)) {
-            if self.keep_choice[c] {
-                let (ts, ps) = self.model.successors(ChoiceId::new(c));
-                for (&t, &p) in ts.iter().zip(ps) {
-                    if p > 0.0 {
-                        f(t);
-                    }
-                }
-            }
-        }
-    }
-}
-
-/// The state graph through kept choices, backwards: the predecessors of `t` are the states of the kept
-/// choices among `t`'s incoming choices (`rev`, from [`transpose`] with `entry = c`).
-struct Backward<'a> {
-    ptr: &'a [u32],
-    rev: &'a [AtomicU32],
-    choice_state: &'a [u32],
-    keep_choice: &'a [bool],
-}
-
-impl Successors for Backward<'_> {
-    #[inline]
-    fn for_each(&self, t: u32, mut f: impl FnMut(u32)) {
-        for e in &self.rev[self.ptr[t as usize] as usize..self.ptr[t as usize + 1] as usize] {
-            let c = e.load(Relaxed) as usize;
-            if self.keep_choice[c] {
-                f(self.choice_state[c]);
-            }
-        }
-    }
-}
-
-/// Node expansions of one task of [`reach`] per round (small in tests, to exercise many rounds).
-const BUDGET: usize = if cfg!(test) { 8 } else { 1 << 16 };
-
-/// The nodes of `graph` (with `n` nodes) reachable from `starts`, in parallel.
-///
-/// Rounds of parallel tasks: each task takes a slice of the pending nodes and runs a depth-first search from
-/// them, marking nodes with an atomic swap (so each node is expanded once), for at most `BUDGET` expansions;
-/// what is left on its stack becomes pending for the next round. The reachable set does not depend on the
-/// order of the search, hence not on the number of threads. With one thread this is a plain depth-first
-/// search.
-fn reach(graph: &impl Successors, n: usize, starts: impl IntoIterator<Item = u32>) -> Vec<bool> {
-    let marks: Vec<AtomicBool> = (0..n).into_par_iter().map(|_| AtomicBool::new(false)).collect();
-    let mut pending: Vec<u32> = starts.into_iter().filter(|&s| !marks[s as usize].swap(true, Relaxed)).collect();
-    let threads = rayon::current_num_threads();
-    let budget = if threads == 1 { usize::MAX } else { BUDGET };
-    while !pending.is_empty() {
-        let piece = pending.len().div_ceil(threads).max(1);
-        let rest: Vec<Vec<u32>> = pending
-            .par_chunks(piece)
-            .map(|part| {
-                let mut queue: VecDeque<u32> = part.iter().copied().collect();
-                let mut left = budget;
-                while left > 0 {
-                    let Some(s) = queue.pop_front() else { break };
-                    left -= 1;
-                    graph.for_each(s, |t| {
-                        let m = &marks[t as usize];
-                        if !m.load(Relaxed) && !m.swap(true, Relaxed) {
-                            queue.push_back(t);
-                        }
-                    });
-                }
-                Vec::from(queue)
-            })
-            .collect();
-        pending = rest.concat();
-    }
-    marks.into_par_iter().map(AtomicBool::into_inner).collect()
-}
-
-/// The graphs pruning searches: the model and its transposed transition graph over all positive-probability
-/// transitions (built once; a search filters it by the current choice mask).
-struct Graphs<'a> {
-    model: &'a Lcmdp,
-    ptr: Vec<u32>,
-    rev: Vec<AtomicU32>,
-    choice_state: Vec<u32>,
-}
-
-impl<'a> Graphs<'a> {
-    fn new(model: &'a Lcmdp) -> Self {
-        let (ptr, rev) = transpose(model, |_| true, |_, c| c);
-        Graphs { model, ptr, rev, choice_state: choice_states(model) }
-    }
-
-    /// States reachable from the initial support through kept choices.
-    fn forward(&self, keep_choice: &[bool]) -> Vec<bool> {
-        let g = Forward { model: self.model, keep_choice };
-        reach(&g, self.model.num_states(), self.model.initial().iter().map(|(s, _)| s.as_u32()))
-    }
-
-    /// States from which a state of `targets` is reachable through kept choices.
-    fn backward(&self, keep_choice: &[bool], targets: impl Fn(usize) -> bool + Sync) -> Vec<bool> {
-        let g = Backward { ptr: &self.ptr, rev: &self.rev, choice_state: &self.choice_state, keep_choice };
-        let n = self.model.num_states();
-        let starts: Vec<u32> = (0..n as u32).into_par_iter().filter(|&s| targets(s as usize)).collect();
-        reach(&g, n, starts)
-    }
-}
-
-/// The state of every choice.
-fn choice_states(model: &Lcmdp) -> Vec<u32> {
-    const BLOCK: usize = 1 << 14;
-    let n = model.num_states();
-    let groups = model.row_groups();
-    let mut out = vec![0u32; model.num_choices()];
-    let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
-    let mut rest = out.as_mut_slice();
-    for b in 0..n.div_ceil(BLOCK) {
-        let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
-        let (piece, tail) = std::mem::take(&mut rest).split_at_mut((groups[hi] - groups[lo]) as usize);
-        pieces.push((lo..hi, piece));
-        rest = tail;
-    }
-    pieces.into_par_iter().for_each(|(states, piece)| {
-        let base = groups[states.start] as usize;
-        for s in states {
-            piece[groups[s] as usize - base..groups[s + 1] as usize - base].fill(s as u32);
-        }
-    });
-    out
-}
-
 /// Prunes `model` with the given rule. `accepting` (one mask per specification, over the model's states) is
 /// used only by [`PruneMode::Paper`]; `None` means no specification (every goal state counts as accepting).
 ///
@@ -414,21 +113,25 @@ pub fn prune(model: &Lcmdp, accepting: Option<&[&[bool]]>, mode: PruneMode) -> P
     let keep_state = match mode {
         PruneMode::None => vec![true; n],
         PruneMode::Exact => {
-            let (keep, r) = exact(model, &Graphs::new(model), &mut keep_choice, |s| model.is_goal(StateId::new(s)));
+            let reverse = Reverse::new(Csr::of(model));
+            let (keep, r) = exact(model, &reverse, &mut keep_choice, |s| model.is_goal(StateId::new(s)));
             rounds = r;
             keep
         }
         PruneMode::Paper => {
-            let graphs = Graphs::new(model);
-            let reach = graphs.forward(&keep_choice);
-            let live = graphs.backward(&keep_choice, |s| model.is_goal(StateId::new(s)));
-            let to_acc = graphs.backward(&keep_choice, |s| {
-                model.is_goal(StateId::new(s)) && accepting.is_none_or(|acc| acc.iter().any(|a| a[s]))
-            });
+            // Every choice is kept while the states are decided.
+            let reverse = Reverse::new(Csr::of(model));
+            let reach = forward_reach(Csr::of(model), initial_states(model), |_| true);
+            let live = backward_reach(&reverse, |s| model.is_goal(StateId::new(s)), |_| true);
+            let to_acc = backward_reach(
+                &reverse,
+                |s| model.is_goal(StateId::new(s)) && accepting.is_none_or(|acc| acc.iter().any(|a| a[s])),
+                |_| true,
+            );
             // Accepting states absorb, so "reached from an accepting state" holds only for themselves, and they
             // already "reach" themselves: the third condition is `to_acc`.
             let keep: Vec<bool> = (0..n).into_par_iter().map(|s| reach[s] && live[s] && to_acc[s]).collect();
-            let choice_state = &graphs.choice_state;
+            let choice_state = reverse.choice_nodes();
             keep_choice.par_iter_mut().enumerate().for_each(|(c, kc)| *kc = keep[choice_state[c] as usize]);
             keep
         }
@@ -465,9 +168,53 @@ pub fn prune(model: &Lcmdp, accepting: Option<&[&[bool]]>, mode: PruneMode) -> P
 /// ```
 pub fn almost_sure(model: &Lcmdp, target: &[bool]) -> Pruned {
     let mut keep_choice = vec![true; model.num_choices()];
+    let reverse = Reverse::new(Csr::of(model));
     let (keep_state, rounds) =
-        exact(model, &Graphs::new(model), &mut keep_choice, |s| target[s] && model.is_goal(StateId::new(s)));
+        exact(model, &reverse, &mut keep_choice, |s| target[s] && model.is_goal(StateId::new(s)));
     Pruned { stats: stats(model, &keep_state, &keep_choice, rounds), keep_state, keep_choice }
+}
+
+/// Checks that some policy reaches a goal state with probability 1 from every initial state (the absorbing
+/// models of DESIGN.md: [`almost_sure`] of the goal states keeps every initial state).
+///
+/// # Errors
+/// [`Error::NotAbsorbing`] otherwise, with the witness: the states reachable from an initial state (through any
+/// choice) from which no goal state is reachable (through any choice), in increasing order, and the labels of
+/// the first. Some such state exists whenever the check fails: otherwise the policy that picks uniformly at
+/// random would reach a goal almost surely.
+///
+/// # Example
+/// ```
+/// use lcmdp::{LcmdpBuilder, StateId};
+///
+/// // From 0, `go` reaches goal 1; `trap` reaches 2, which only loops. A policy that never takes `trap` is fine.
+/// let s = StateId::new;
+/// let mut b = LcmdpBuilder::new(3, &["risk"]);
+/// b.add_choice(s(0), "go", &[(s(1), 1.0)], &[1.0]).add_choice(s(0), "trap", &[(s(2), 1.0)], &[0.0]);
+/// b.add_choice(s(2), "loop", &[(s(2), 1.0)], &[0.0]);
+/// b.set_goal(s(1)).set_initial(&[(s(0), 1.0)]);
+/// assert!(prune::check_absorbing(&b.build()?).is_ok());
+///
+/// // With `go` reaching the goal only half of the time (else state 2), every policy can get stuck.
+/// let mut b = LcmdpBuilder::new(3, &["risk"]);
+/// b.add_choice(s(0), "go", &[(s(1), 0.5), (s(2), 0.5)], &[1.0]);
+/// b.add_choice(s(2), "loop", &[(s(2), 1.0)], &[0.0]);
+/// b.set_goal(s(1)).set_initial(&[(s(0), 1.0)]).add_label(s(2), "pit");
+/// let err = prune::check_absorbing(&b.build()?).unwrap_err();
+/// assert!(matches!(&err, prune::Error::NotAbsorbing { stuck, .. } if stuck == &[s(2)]));
+/// assert!(err.to_string().contains("no goal state is reachable (e.g. state 2, labels pit); make such states goals"));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn check_absorbing(model: &Lcmdp) -> Result<(), Error> {
+    if almost_sure(model, model.goal_mask()).keeps_initial(model) {
+        return Ok(());
+    }
+    let graph = Csr::of(model);
+    let reached = forward_reach(graph, initial_states(model), |_| true);
+    let live = backward_reach(&Reverse::new(graph), |s| model.is_goal(StateId::new(s)), |_| true);
+    let stuck: Vec<StateId> = model.states().filter(|&s| reached[s] && !live[s]).collect();
+    let labels = stuck.first().map_or_else(Vec::new, |&s| model.labels().state_props(s).map(String::from).collect());
+    Err(Error::NotAbsorbing { stuck, labels })
 }
 
 impl Pruned {
@@ -493,16 +240,16 @@ impl Pruned {
 /// the kept states and the number of rounds; `keep_choice` is updated in place.
 fn exact(
     model: &Lcmdp,
-    graphs: &Graphs<'_>,
+    reverse: &Reverse,
     keep_choice: &mut [bool],
     is_target: impl Fn(usize) -> bool + Sync,
 ) -> (Vec<bool>, usize) {
-    let choice_state = &graphs.choice_state;
+    let choice_state = reverse.choice_nodes();
     let mut rounds = 0;
     loop {
         rounds += 1;
-        let reach = graphs.forward(keep_choice);
-        let live = graphs.backward(keep_choice, &is_target);
+        let reach = forward_reach(Csr::of(model), initial_states(model), |c| keep_choice[c]);
+        let live = backward_reach(reverse, &is_target, |c| keep_choice[c]);
         let keep: Vec<bool> = reach.par_iter().zip(&live).map(|(&r, &l)| r && l).collect();
         let changed = keep_choice
             .par_iter_mut()
@@ -524,6 +271,11 @@ fn exact(
     }
 }
 
+/// The support of the initial distribution.
+fn initial_states(model: &Lcmdp) -> impl Iterator<Item = u32> + '_ {
+    model.initial().iter().map(|(s, _)| s.as_u32())
+}
+
 /// The sizes of a pruning result.
 fn stats(model: &Lcmdp, keep_state: &[bool], keep_choice: &[bool], rounds: usize) -> PruneStats {
     let n = model.num_states();
@@ -538,238 +290,4 @@ fn stats(model: &Lcmdp, keep_state: &[bool], keep_choice: &[bool], rounds: usize
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use lcmdp::LcmdpBuilder;
-
-    /// 0 --a--> {1: 0.5, 2: 0.5}, 0 --b--> 3 (goal); 1 -> 3; 2 -> 2 (trap loop). State 4 unreachable -> 3.
-    /// By hand: 2 cannot reach the goal, so choice `a` (which reaches 2) is dropped; then 1 is unreachable.
-    /// Exact pruning keeps {0, 3} and the single choice `b`. Rounds: 1 drops `a`, `loop` and 4's `go`; 2 finds
-    /// state 1 unreachable and drops its `go`; 3 changes nothing.
-    #[test]
-    fn exact_fixpoint_by_hand() {
-        let mut b = LcmdpBuilder::new(5, &["c"]);
-        b.add_choice(StateId::new(0), "a", &[(StateId::new(1), 0.5), (StateId::new(2), 0.5)], &[1.0]);
-        b.add_choice(StateId::new(0), "b", &[(StateId::new(3), 1.0)], &[5.0]);
-        b.add_choice(StateId::new(1), "go", &[(StateId::new(3), 1.0)], &[1.0]);
-        b.add_choice(StateId::new(2), "loop", &[(StateId::new(2), 1.0)], &[0.0]);
-        b.add_choice(StateId::new(4), "go", &[(StateId::new(3), 1.0)], &[0.0]);
-        b.set_goal(StateId::new(3)).set_initial(&[(StateId::new(0), 1.0)]);
-        let m = b.build().unwrap();
-        let p = prune(&m, None, PruneMode::Exact);
-        assert_eq!(p.keep_state, vec![true, false, false, true, false]);
-        assert_eq!(p.keep_choice, vec![false, true, false, false, false]);
-        assert_eq!(p.stats.rounds, 3);
-        assert_eq!(p.stats.transient_after, 1);
-        // The paper's rule keeps state 1 (reachable, reaches the goal, which accepts) and all of 0's choices.
-        let paper = prune(&m, None, PruneMode::Paper);
-        assert_eq!(paper.keep_state, vec![true, true, false, true, false]);
-        assert_eq!(paper.keep_choice, vec![true, true, true, false, false]);
-        let none = prune(&m, None, PruneMode::None);
-        assert_eq!(none.stats.variables_after, 5);
-    }
-
-    /// The paper's rule also drops states that cannot reach an accepting goal state.
-    #[test]
-    fn paper_rule_uses_acceptance() {
-        let mut b = LcmdpBuilder::new(3, &["c"]);
-        b.add_choice(StateId::new(0), "good", &[(StateId::new(1), 1.0)], &[1.0]);
-        b.add_choice(StateId::new(0), "bad", &[(StateId::new(2), 1.0)], &[1.0]);
-        b.set_goal(StateId::new(1)).set_goal(StateId::new(2)).set_initial(&[(StateId::new(0), 1.0)]);
-        let m = b.build().unwrap();
-        let acc = vec![false, true, false];
-        let p = prune(&m, Some(&[&acc]), PruneMode::Paper);
-        assert_eq!(p.keep_state, vec![true, true, false]);
-        // Exact keeps both choices: the non-accepting goal is still a legal place to end.
-        let e = prune(&m, Some(&[&acc]), PruneMode::Exact);
-        assert_eq!(e.keep_choice, vec![true, true]);
-    }
-
-    /// A random model of `n` states from the shared generator: 1-3 choices per transient state, 1-3 successors
-    /// each (mostly among the next 30 states), one probability in eight zero, ~3% goals, and ~2.5% trap states
-    /// that only loop, so that exact pruning needs several rounds (a choice that can fall into a trap goes, then
-    /// states left without choices, then the choices into those, ...).
-    fn random_model(seed: u64, n: usize) -> Lcmdp {
-        let options = testkit::ModelOptions {
-            states: n..=n,
-            goals: testkit::Goals::Random(0.03),
-            traps: 0.025,
-            choices: 1..=3,
-            successors: 1..=3,
-            weights: 1.0..=1.0,
-            zero_probability: 0.125,
-            local_window: 30,
-            local_share: 0.8,
-            goal_share: 0.05..=0.3,
-            costs: vec![testkit::CostSpec::new("c", 1.0..=1.0)],
-            labels: testkit::LabelMode::None,
-            actions: vec!["go".into()],
-            initial: testkit::Initial { states: 2..=2, on_goals: false, uniform: true },
-        };
-        testkit::random_model(seed, &options)
-    }
-
-    /// The exact rule written out plainly (queue-based forward search, backward fixpoint by repeated sweeps
-    /// over all choices), as an independent reference.
-    fn exact_reference(m: &Lcmdp) -> (Vec<bool>, Vec<bool>, usize) {
-        let n = m.num_states();
-        let mut keep_choice = vec![true; m.num_choices()];
-        let mut rounds = 0;
-        loop {
-            rounds += 1;
-            let mut reach = vec![false; n];
-            let mut queue: VecDeque<usize> = VecDeque::new();
-            for &(s, _) in m.initial() {
-                if !std::mem::replace(&mut reach[s.as_usize()], true) {
-                    queue.push_back(s.as_usize());
-                }
-            }
-            while let Some(s) = queue.pop_front() {
-                for c in m.choice_range(StateId::new(s)).filter(|&c| keep_choice[c]) {
-                    let (ts, ps) = m.successors(ChoiceId::new(c));
-                    for (&t, &p) in ts.iter().zip(ps) {
-                        if p > 0.0 && !std::mem::replace(&mut reach[t as usize], true) {
-                            queue.push_back(t as usize);
-                        }
-                    }
-                }
-            }
-            let mut live: Vec<bool> = m.goal_mask().to_vec();
-            let mut grew = true;
-            while grew {
-                grew = false;
-                for s in 0..n {
-                    let reaches = m.choice_range(StateId::new(s)).filter(|&c| keep_choice[c]).any(|c| {
-                        let (ts, ps) = m.successors(ChoiceId::new(c));
-                        ts.iter().zip(ps).any(|(&t, &p)| p > 0.0 && live[t as usize])
-                    });
-                    if !live[s] && reaches {
-                        live[s] = true;
-                        grew = true;
-                    }
-                }
-            }
-            let keep: Vec<bool> = (0..n).map(|s| reach[s] && live[s]).collect();
-            let mut changed = false;
-            for s in 0..n {
-                for c in m.choice_range(StateId::new(s)) {
-                    let (ts, ps) = m.successors(ChoiceId::new(c));
-                    if keep_choice[c] && !(keep[s] && ts.iter().zip(ps).all(|(&t, &p)| p == 0.0 || keep[t as usize])) {
-                        keep_choice[c] = false;
-                        changed = true;
-                    }
-                }
-            }
-            if !changed {
-                return (keep, keep_choice, rounds);
-            }
-        }
-    }
-
-    fn pool(threads: usize) -> rayon::ThreadPool {
-        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
-    }
-
-    /// Exact pruning agrees with the plain reference, and every mode gives identical masks and stats on 1, 2
-    /// and 3 threads.
-    #[test]
-    fn parallel_pruning_matches_the_reference_on_any_thread_count() {
-        let mut multi_round = 0;
-        for seed in 1..=8 {
-            let m = random_model(seed, 3000);
-            let (keep, keep_choice, rounds) = exact_reference(&m);
-            let acc: Vec<bool> = (0..m.num_states()).map(|s| m.is_goal(StateId::new(s)) && s % 2 == 0).collect();
-            let runs: Vec<[Pruned; 3]> = [1, 2, 3]
-                .into_iter()
-                .map(|t| {
-                    pool(t).install(|| {
-                        [PruneMode::Exact, PruneMode::Paper, PruneMode::None].map(|mode| prune(&m, Some(&[&acc]), mode))
-                    })
-                })
-                .collect();
-            assert_eq!(runs[0][0].keep_state, keep, "seed {seed}");
-            assert_eq!(runs[0][0].keep_choice, keep_choice, "seed {seed}");
-            assert_eq!(runs[0][0].stats.rounds, rounds, "seed {seed}");
-            assert!(keep.iter().any(|&k| k) && keep.iter().any(|&k| !k), "seed {seed}: a non-trivial pruning");
-            multi_round += usize::from(rounds > 2);
-            assert_eq!(runs[0], runs[1], "seed {seed}: 1 vs 2 threads");
-            assert_eq!(runs[0], runs[2], "seed {seed}: 1 vs 3 threads");
-        }
-        assert!(multi_round > 0, "some model needs more than two rounds");
-    }
-
-    /// The reversed view lists, for every state, its predecessors through kept choices in increasing order
-    /// with one entry per transition (checked against a direct scan), whatever the number of threads.
-    #[test]
-    fn reverse_view_matches_a_direct_scan() {
-        let m = random_model(99, 2000);
-        let keep: Vec<bool> = (0..m.num_choices()).map(|c| c % 3 != 0).collect();
-        let mut expected: Vec<Vec<u32>> = vec![Vec::new(); m.num_states()];
-        for s in 0..m.num_states() {
-            for c in m.choice_range(StateId::new(s)).filter(|&c| keep[c]) {
-                let (ts, ps) = m.successors(ChoiceId::new(c));
-                for (&t, &p) in ts.iter().zip(ps) {
-                    if p > 0.0 {
-                        expected[t as usize].push(s as u32);
-                    }
-                }
-            }
-        }
-        for threads in [1, 2, 3] {
-            let rev = pool(threads).install(|| ReverseView::new(&m, &keep));
-            for (t, e) in expected.iter().enumerate() {
-                assert_eq!(&(&rev).neighbors(t as u32).collect::<Vec<_>>(), e, "state {t}, {threads} threads");
-            }
-        }
-    }
-
-    /// `almost_sure` against the textbook `Prob1E` (Baier & Katoen, Algorithm 46), written independently:
-    /// `U` = all states; repeat { `R` = the states that reach `target` through choices whose successors all lie
-    /// in `U` (backward search); `U = R` } until `U` is stable. The initial states are kept exactly when they
-    /// lie in `U`; every kept choice stays in `U`.
-    #[test]
-    fn almost_sure_matches_textbook_prob1e() {
-        let mut sure_some = 0;
-        for seed in 0..60 {
-            let m = random_model(seed, 40 + seed as usize % 50);
-            let n = m.num_states();
-            // Target: every other goal state.
-            let target: Vec<bool> = (0..n).map(|s| m.is_goal(StateId::new(s)) && s % 2 == 0).collect();
-            let mut u = vec![true; n];
-            loop {
-                let mut r: Vec<bool> = target.clone();
-                let mut changed = true;
-                while changed {
-                    changed = false;
-                    for s in 0..n {
-                        if r[s] || !u[s] || m.is_goal(StateId::new(s)) {
-                            continue;
-                        }
-                        let ok = m.choice_range(StateId::new(s)).any(|c| {
-                            let (ts, ps) = m.successors(ChoiceId::new(c));
-                            let stays = ts.iter().zip(ps).all(|(&t, &p)| p == 0.0 || u[t as usize]);
-                            stays && ts.iter().zip(ps).any(|(&t, &p)| p > 0.0 && r[t as usize])
-                        });
-                        if ok {
-                            r[s] = true;
-                            changed = true;
-                        }
-                    }
-                }
-                if r == u {
-                    break;
-                }
-                u = r;
-            }
-            let sure = almost_sure(&m, &target);
-            let expected = m.initial().iter().all(|(s, _)| u[s.as_usize()]);
-            assert_eq!(sure.keeps_initial(&m), expected, "seed {seed}");
-            sure_some += usize::from(expected);
-            for (s, (&kept, &inside)) in sure.keep_state.iter().zip(&u).enumerate() {
-                assert!(!kept || inside, "seed {seed}: state {s} kept outside Prob1E");
-            }
-        }
-        // Both outcomes occur among the seeds (the test would be vacuous otherwise).
-        assert!(sure_some > 0 && sure_some < 60, "{sure_some} of 60 seeds reach the target surely");
-    }
-}
+mod tests;
