@@ -4,6 +4,7 @@
 mod raw;
 
 use lcmdp::{ChoiceId, CostId, Lcmdp, Policy, StateId};
+use prune::{Csr, Reverse};
 
 use crate::index::{LpIndex, NONE, RawReach, initial_target_mass, target_probability};
 use crate::pricing::lagrangian_bound;
@@ -203,10 +204,11 @@ fn extract_policy(
     // - at a state of tiny occupation a residue choice can lead into states with no way to a goal (a sink the
     //   exact LP gives no flow): such a choice is dropped where the state has another one.
     // What is still stuck takes the fallback.
+    let reverse = Reverse::new(Csr::of(model));
     let mut reached = reached_under(model, &lists);
     let mut widened = vec![false; n];
     for _ in 0..n {
-        let good = reaches_goal(model, &lists, &reached);
+        let good = reaches_goal(model, &reverse, &lists, &reached);
         let mut changed = false;
         for s in 0..n {
             if !reached[s] || lists[s].is_empty() {
@@ -240,7 +242,7 @@ fn extract_policy(
         }
         reached = reached_under(model, &lists);
     }
-    let good = reaches_goal(model, &lists, &reached);
+    let good = reaches_goal(model, &reverse, &lists, &reached);
     for s in (0..n).filter(|&s| reached[s] && !good[s]) {
         lists[s].clear();
     }
@@ -257,43 +259,26 @@ fn extract_policy(
     Ok((Policy::from_lists(model, &lists)?, fallback_mask))
 }
 
-/// The states reached from the initial states through the choices of `lists`.
-fn reached_under(model: &Lcmdp, lists: &[Vec<(ChoiceId, f64)>]) -> Vec<bool> {
-    let mut reached = vec![false; model.num_states()];
-    let mut stack: Vec<usize> = model.initial().iter().map(|(s, _)| s.as_usize()).collect();
-    for &s in &stack {
-        reached[s] = true;
+/// The choices of `lists` (of the states where `from` holds), as a mask over the model's choices.
+fn listed(model: &Lcmdp, lists: &[Vec<(ChoiceId, f64)>], from: impl Fn(usize) -> bool) -> Vec<bool> {
+    let mut mask = vec![false; model.num_choices()];
+    for (_, list) in lists.iter().enumerate().filter(|&(s, _)| from(s)) {
+        list.iter().for_each(|&(c, _)| mask[c] = true);
     }
-    while let Some(s) = stack.pop() {
-        for &(c, _) in &lists[s] {
-            let (ts, ps) = model.successors(c);
-            for (&t, &p) in ts.iter().zip(ps) {
-                if p > 0.0 && !reached[t as usize] {
-                    reached[t as usize] = true;
-                    stack.push(t as usize);
-                }
-            }
-        }
-    }
-    reached
+    mask
 }
 
-/// Which states reach a goal state through the choices of `lists` of `reached` states (goal states do).
-fn reaches_goal(model: &Lcmdp, lists: &[Vec<(ChoiceId, f64)>], reached: &[bool]) -> Vec<bool> {
-    let n = model.num_states();
-    let edges = |f: &mut dyn FnMut(usize, usize)| {
-        for s in (0..n).filter(|&s| reached[s]) {
-            for &(c, _) in &lists[s] {
-                let (ts, ps) = model.successors(c);
-                for (&t, &p) in ts.iter().zip(ps) {
-                    if p > 0.0 {
-                        f(s, t as usize);
-                    }
-                }
-            }
-        }
-    };
-    crate::ssp::backward_reach(n, &edges, &|s| model.is_goal(StateId::new(s))).1
+/// The states reached from the initial states through the choices of `lists`.
+fn reached_under(model: &Lcmdp, lists: &[Vec<(ChoiceId, f64)>]) -> Vec<bool> {
+    let used = listed(model, lists, |_| true);
+    prune::forward_reach(Csr::of(model), model.initial().iter().map(|(s, _)| s.as_u32()), |c| used[c])
+}
+
+/// Which states reach a goal state through the choices of `lists` of `reached` states (goal states do), on the
+/// model's transposed graph `reverse`.
+fn reaches_goal(model: &Lcmdp, reverse: &Reverse, lists: &[Vec<(ChoiceId, f64)>], reached: &[bool]) -> Vec<bool> {
+    let used = listed(model, lists, |s| reached[s]);
+    prune::backward_reach(reverse, |s| model.is_goal(StateId::new(s)), |c| used[c])
 }
 
 /// Explains an infeasible LP by auxiliary solves: the flow alone, each cost's minimum, each reach probability's

@@ -14,6 +14,7 @@ use std::borrow::Cow;
 use std::ops::Range;
 
 use lcmdp::{ChoiceId, CostId, Lcmdp, StateId};
+use prune::{Csr, Reverse};
 
 use crate::index::{LpIndex, NONE};
 
@@ -145,8 +146,6 @@ pub(crate) struct Ssp {
     pub(crate) ch_ptr: Vec<u32>,
     /// Model choice of each local choice.
     pub(crate) ch_model: Vec<u32>,
-    /// Slot of the state of each local choice.
-    ch_state: Vec<u32>,
     /// Transition range of each local choice.
     tr_ptr: Vec<u32>,
     /// Successor slot of each transition.
@@ -155,9 +154,9 @@ pub(crate) struct Ssp {
     tr_p: Vec<f64>,
     /// Self-loop probability of each local choice.
     self_p: Vec<f64>,
-    /// Local choices with a transition into each transient slot (CSR over slots `0..n`).
-    rev_ptr: Vec<u32>,
-    rev_choice: Vec<u32>,
+    /// The transposed graph of the transient slots: the local choices with a transition into each, and the
+    /// slot of every local choice.
+    rev: Reverse,
     /// Model state of each goal slot.
     pub(crate) goals: Vec<u32>,
     /// Number of costs, and the costs of each local choice (`nk` per choice).
@@ -188,8 +187,10 @@ impl Ssp {
         let mut allowed: Vec<bool> = (0..model.num_choices()).map(|c| index.choice_var[c] != NONE).collect();
         // Fixpoint: `alive` = in-LP states that can reach a terminal (goal, or a state outside the LP) through
         // allowed choices; choices that risk a non-alive in-LP state are disallowed.
+        let reverse = Reverse::new(Csr::of(model));
         let (order, alive) = loop {
-            let (order, alive) = backward_bfs(model, &allowed, &in_lp);
+            let (order, reached) = prune::backward_order(&reverse, |s| !in_lp(s), |c| allowed[c]);
+            let alive: Vec<bool> = (0..ns).map(|s| in_lp(s) && reached[s]).collect();
             let mut changed = false;
             for s in (0..ns).filter(|&s| in_lp(s)) {
                 for c in model.choice_range(StateId::new(s)) {
@@ -231,13 +232,11 @@ impl Ssp {
 
             ch_ptr: Vec::with_capacity(n + 1),
             ch_model: Vec::new(),
-            ch_state: Vec::new(),
             tr_ptr: vec![0],
             tr_to: Vec::new(),
             tr_p: Vec::new(),
             self_p: Vec::new(),
-            rev_ptr: Vec::new(),
-            rev_choice: Vec::new(),
+            rev: Reverse::default(),
             goals,
             nk,
             costs: Vec::new(),
@@ -265,7 +264,6 @@ impl Ssp {
                 ssp.tr_ptr.push(ssp.tr_to.len() as u32);
                 ssp.self_p.push(self_p);
                 ssp.ch_model.push(c as u32);
-                ssp.ch_state.push(i as u32);
                 ssp.costs.extend((0..nk).map(|k| model.cost(ChoiceId::new(c), CostId::new(k))));
             }
             ssp.ch_ptr.push(ssp.ch_model.len() as u32);
@@ -282,7 +280,7 @@ impl Ssp {
                 ssp.stuck_initial += p;
             }
         }
-        ssp.build_reverse();
+        ssp.rev = Reverse::new(ssp.graph());
         ssp
     }
 
@@ -607,7 +605,7 @@ impl Ssp {
                 }
             }
             if mass[c] > 0.0 && self.self_p[c] < PURE_LOOP {
-                let i = self.ch_state[c] as usize;
+                let i = self.rev.node(c) as usize;
                 let k = key(c, &mass, &acc);
                 if k < best[i] {
                     best[i] = k;
@@ -623,9 +621,9 @@ impl Ssp {
             }
             settled[s] = true;
             order.push(s as u32);
-            for &c in &self.rev_choice[self.rev_ptr[s] as usize..self.rev_ptr[s + 1] as usize] {
+            for &c in self.rev.incoming(s) {
                 let c = c as usize;
-                let i = self.ch_state[c] as usize;
+                let i = self.rev.node(c) as usize;
                 if settled[i] || stamp[c] == s as u32 {
                     continue;
                 }
@@ -684,13 +682,11 @@ impl Ssp {
 
             ch_ptr: Vec::with_capacity(n + 1),
             ch_model: Vec::with_capacity(self.num_choices()),
-            ch_state: Vec::with_capacity(self.num_choices()),
             tr_ptr: Vec::with_capacity(self.tr_ptr.len()),
             tr_to: Vec::with_capacity(self.tr_to.len()),
             tr_p: Vec::with_capacity(self.tr_p.len()),
             self_p: Vec::with_capacity(self.num_choices()),
-            rev_ptr: Vec::new(),
-            rev_choice: Vec::new(),
+            rev: Reverse::default(),
             goals: self.goals.clone(),
             nk: self.nk,
             costs: Vec::with_capacity(self.costs.len()),
@@ -700,12 +696,11 @@ impl Ssp {
         };
         out.ch_ptr.push(0);
         out.tr_ptr.push(0);
-        for (k, &i) in order.iter().enumerate() {
+        for &i in order {
             let i = i as usize;
             for c in self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize {
                 choice_map[c] = out.ch_model.len() as u32;
                 out.ch_model.push(self.ch_model[c]);
-                out.ch_state.push(k as u32);
                 out.self_p.push(self.self_p[c]);
                 out.costs.extend_from_slice(&self.costs[c * self.nk..(c + 1) * self.nk]);
                 for e in self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize {
@@ -716,35 +711,14 @@ impl Ssp {
             }
             out.ch_ptr.push(out.ch_model.len() as u32);
         }
-        out.build_reverse();
+        out.rev = Reverse::new(out.graph());
         (out, choice_map)
     }
 
-    /// Builds the reverse adjacency (`rev_ptr`, `rev_choice`) from the transitions.
-    fn build_reverse(&mut self) {
-        let n = self.n;
-        let mut count = vec![0u32; n + 1];
-        for &t in &self.tr_to {
-            if (t as usize) < n {
-                count[t as usize + 1] += 1;
-            }
-        }
-        for i in 0..n {
-            count[i + 1] += count[i];
-        }
-        let mut fill = count.clone();
-        let mut rev = vec![0u32; count[n] as usize];
-        for c in 0..self.ch_model.len() {
-            for e in self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize {
-                let t = self.tr_to[e] as usize;
-                if t < n {
-                    rev[fill[t] as usize] = c as u32;
-                    fill[t] += 1;
-                }
-            }
-        }
-        self.rev_ptr = count;
-        self.rev_choice = rev;
+    /// The graph of the transient slots: their local choices and the transitions among them (transitions into
+    /// terminal slots are not edges).
+    fn graph(&self) -> Csr<'_> {
+        Csr::new(&self.ch_ptr, &self.tr_ptr, &self.tr_to, None)
     }
 
     /// The end components of the sub-MDP of zero-cost choices with at least two states (maximal), or `None`
@@ -768,7 +742,7 @@ impl Ssp {
         let mut count = vec![0u32; n];
         for c in 0..self.num_choices() {
             if inside[c] {
-                count[self.ch_state[c] as usize] += 1;
+                count[self.rev.node(c) as usize] += 1;
             }
         }
         let mut queue: Vec<u32> = (0..n as u32).filter(|&i| count[i as usize] == 0).collect();
@@ -777,11 +751,11 @@ impl Ssp {
             while head < queue.len() {
                 let t = queue[head] as usize;
                 head += 1;
-                for &c in &self.rev_choice[self.rev_ptr[t] as usize..self.rev_ptr[t + 1] as usize] {
+                for &c in self.rev.incoming(t) {
                     let c = c as usize;
                     if inside[c] {
                         inside[c] = false;
-                        let i = self.ch_state[c] as usize;
+                        let i = self.rev.node(c) as usize;
                         count[i] -= 1;
                         if count[i] == 0 {
                             queue.push(i as u32);
@@ -790,13 +764,13 @@ impl Ssp {
                 }
             }
             queue.clear();
-            let comp = self.scc(&inside);
+            let comp = prune::scc(self.graph(), |c| inside[c]);
             let mut changed = false;
             for c in 0..self.num_choices() {
                 if !inside[c] {
                     continue;
                 }
-                let i = self.ch_state[c] as usize;
+                let i = self.rev.node(c) as usize;
                 let leaves = (self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize)
                     .any(|e| comp[self.tr_to[e] as usize] != comp[i]);
                 if leaves {
@@ -816,7 +790,7 @@ impl Ssp {
             let mut has = vec![false; n];
             for c in 0..self.num_choices() {
                 if inside[c] {
-                    has[self.ch_state[c] as usize] = true;
+                    has[self.rev.node(c) as usize] = true;
                 }
             }
             for i in 0..n {
@@ -863,86 +837,6 @@ impl Ssp {
             }
             return Some(Mecs { class, ptr, list, first });
         }
-    }
-
-    /// Strongly connected components (Tarjan, iterative) of the graph on transient slots whose edges are the
-    /// transitions of the `inside` choices. Returns a component id per slot.
-    fn scc(&self, inside: &[bool]) -> Vec<u32> {
-        let n = self.n;
-        let mut index = vec![NONE; n];
-        let mut low = vec![0u32; n];
-        let mut on_stack = vec![false; n];
-        let mut comp = vec![NONE; n];
-        let mut stack: Vec<u32> = Vec::new();
-        // Call stack: (node, next choice, next transition within that choice).
-        let mut calls: Vec<(u32, u32, u32)> = Vec::new();
-        let mut next = 0u32;
-        let mut ncomp = 0u32;
-        for root in 0..n {
-            if index[root] != NONE {
-                continue;
-            }
-            calls.push((root as u32, self.ch_ptr[root], 0));
-            index[root] = next;
-            low[root] = next;
-            next += 1;
-            stack.push(root as u32);
-            on_stack[root] = true;
-            while let Some(&mut (v, ref mut c, ref mut e)) = calls.last_mut() {
-                let v = v as usize;
-                let mut descend = None;
-                while (*c as usize) < self.ch_ptr[v + 1] as usize {
-                    let ch = *c as usize;
-                    if !inside[ch] {
-                        *c += 1;
-                        *e = 0;
-                        continue;
-                    }
-                    let start = self.tr_ptr[ch] as usize;
-                    let end = self.tr_ptr[ch + 1] as usize;
-                    if start + (*e as usize) >= end {
-                        *c += 1;
-                        *e = 0;
-                        continue;
-                    }
-                    let w = self.tr_to[start + *e as usize] as usize;
-                    *e += 1;
-                    if index[w] == NONE {
-                        descend = Some(w);
-                        break;
-                    } else if on_stack[w] {
-                        low[v] = low[v].min(index[w]);
-                    }
-                }
-                if let Some(w) = descend {
-                    index[w] = next;
-                    low[w] = next;
-                    next += 1;
-                    stack.push(w as u32);
-                    on_stack[w] = true;
-                    calls.push((w as u32, self.ch_ptr[w], 0));
-                    continue;
-                }
-                // v is finished.
-                calls.pop();
-                if low[v] == index[v] {
-                    loop {
-                        let w = stack.pop().expect("tarjan stack") as usize;
-                        on_stack[w] = false;
-                        comp[w] = ncomp;
-                        if w == v {
-                            break;
-                        }
-                    }
-                    ncomp += 1;
-                }
-                if let Some(&(u, _, _)) = calls.last() {
-                    let u = u as usize;
-                    low[u] = low[u].min(low[v]);
-                }
-            }
-        }
-        comp
     }
 
     /// `max_i (v(i) - (T v)(i))^+`: by how much `v` fails the dual constraints `v(i) <= cc(c) + sum P v`.
@@ -996,7 +890,7 @@ impl Ssp {
         }
         let near: Vec<bool> = (0..self.num_choices())
             .map(|c| {
-                let i = self.ch_state[c] as usize;
+                let i = self.rev.node(c) as usize;
                 self.q_solved(cc, v, c) <= best[i] + tie * best[i].abs().max(1.0)
             })
             .collect();
@@ -1075,8 +969,8 @@ impl Ssp {
         while head < queue.len() {
             let t = queue[head] as usize;
             head += 1;
-            for &c in &self.rev_choice[self.rev_ptr[t] as usize..self.rev_ptr[t + 1] as usize] {
-                let i = self.ch_state[c as usize] as usize;
+            for &c in self.rev.incoming(t) {
+                let i = self.rev.node(c as usize) as usize;
                 if pick[i] == NONE {
                     pick[i] = self.attract(i, &pick, &near, &into_assigned);
                     queue.push(i as u32);
@@ -1099,33 +993,15 @@ impl Ssp {
     }
 
     /// Which transient slots reach a terminal with positive probability under the deterministic policy `pick`
-    /// (a backward search over the policy's transitions).
+    /// (a backward search over the policy's transitions, from the slots whose choice can move to a terminal).
     pub(crate) fn proper_states(&self, pick: &[u32]) -> Vec<bool> {
         let n = self.n;
-        let mut ok = vec![false; n];
-        let mut queue: Vec<u32> = Vec::new();
-        for i in 0..n {
+        let exits = |i: usize| {
             let c = pick[i] as usize;
-            if pick[i] != NONE
+            pick[i] != NONE
                 && (self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize).any(|e| self.tr_to[e] as usize >= n)
-            {
-                ok[i] = true;
-                queue.push(i as u32);
-            }
-        }
-        let mut head = 0;
-        while head < queue.len() {
-            let t = queue[head] as usize;
-            head += 1;
-            for &c in &self.rev_choice[self.rev_ptr[t] as usize..self.rev_ptr[t + 1] as usize] {
-                let i = self.ch_state[c as usize] as usize;
-                if !ok[i] && pick[i] == c {
-                    ok[i] = true;
-                    queue.push(i as u32);
-                }
-            }
-        }
-        ok
+        };
+        prune::backward_reach(&self.rev, exits, |c| pick[self.rev.node(c) as usize] == c as u32)
     }
 
     /// The expected visits `x` of every transient slot under the deterministic policy `pick`, by Gauss-Seidel on
@@ -1289,65 +1165,6 @@ impl Ssp {
         }
         Some(self.initial_value(&w))
     }
-}
-
-/// Breadth-first search backward from the terminals (goal states and transient states outside the LP) over the
-/// allowed choices of in-LP states. Returns the in-LP states reached, in order of discovery (hop distance to a
-/// terminal), and the reached mask.
-fn backward_bfs(model: &Lcmdp, allowed: &[bool], in_lp: &dyn Fn(usize) -> bool) -> (Vec<u32>, Vec<bool>) {
-    let ns = model.num_states();
-    let edges = |f: &mut dyn FnMut(usize, usize)| {
-        for s in (0..ns).filter(|&s| in_lp(s)) {
-            for c in model.choice_range(StateId::new(s)).filter(|&c| allowed[c]) {
-                let (ts, ps) = model.successors(ChoiceId::new(c));
-                for (&t, &p) in ts.iter().zip(ps) {
-                    if p > 0.0 && t as usize != s {
-                        f(s, t as usize);
-                    }
-                }
-            }
-        }
-    };
-    let (order, reached) = backward_reach(ns, &edges, &|s| !in_lp(s));
-    let alive = (0..ns).map(|s| in_lp(s) && reached[s]).collect();
-    (order, alive)
-}
-
-/// An enumeration of directed edges `s -> t`: calls its argument once per edge.
-pub(crate) type EdgeList<'a> = dyn Fn(&mut dyn FnMut(usize, usize)) + 'a;
-
-/// Breadth-first search backward over the edges `s -> t` that `edges` enumerates (it is called twice), from the
-/// states where `seed` holds. Returns the other states reached, in order of discovery, and the reached mask
-/// (seeds included).
-pub(crate) fn backward_reach(n: usize, edges: &EdgeList<'_>, seed: &dyn Fn(usize) -> bool) -> (Vec<u32>, Vec<bool>) {
-    // Predecessors, CSR by target.
-    let mut ptr = vec![0u32; n + 1];
-    edges(&mut |_, t| ptr[t + 1] += 1);
-    for i in 0..n {
-        ptr[i + 1] += ptr[i];
-    }
-    let mut fill = ptr.clone();
-    let mut pred = vec![0u32; ptr[n] as usize];
-    edges(&mut |s, t| {
-        pred[fill[t] as usize] = s as u32;
-        fill[t] += 1;
-    });
-    let mut reached: Vec<bool> = (0..n).map(seed).collect();
-    let mut frontier: Vec<u32> = (0..n as u32).filter(|&s| reached[s as usize]).collect();
-    let seeds = frontier.len();
-    let mut head = 0;
-    while head < frontier.len() {
-        let t = frontier[head] as usize;
-        head += 1;
-        for &s in &pred[ptr[t] as usize..ptr[t + 1] as usize] {
-            if !reached[s as usize] {
-                reached[s as usize] = true;
-                frontier.push(s);
-            }
-        }
-    }
-    frontier.drain(..seeds);
-    (frontier, reached)
 }
 
 /// Zero-cost end components of an [`Ssp`] (at least two states each), as classes of transient slots.
