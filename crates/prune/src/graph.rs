@@ -472,7 +472,7 @@ fn reach(
     graph: &impl Successors,
     n: usize,
     starts: impl IntoIterator<Item = u32>,
-    mut order: Option<&mut Vec<u32>>,
+    order: Option<&mut Vec<u32>>,
 ) -> Vec<bool> {
     let marks: Vec<AtomicBool> = (0..n).into_par_iter().map(|_| AtomicBool::new(false)).collect();
     let mut pending: Vec<u32> = starts.into_iter().filter(|&s| !marks[s as usize].swap(true, Relaxed)).collect();
@@ -494,7 +494,7 @@ fn reach(
         }
     };
     if threads == 1 {
-        task(&mut VecDeque::from(pending), usize::MAX, order.as_deref_mut());
+        task(&mut VecDeque::from(pending), usize::MAX, order);
     } else {
         while !pending.is_empty() {
             let piece = pending.len().div_ceil(threads).max(1);
