@@ -156,9 +156,8 @@ impl Pricer {
 /// most `w - low_old` (its terminal value is at least the smallest old one). Its new terminal part exceeds the old
 /// one by at most the largest increase `up` of a terminal value (it is absorbed with probability at most 1).
 /// Hence `w + (r - 1)^+ (w - low_old) + up` bounds the new optimum from above where `w` is the old fixed point.
-/// Started from the last values unraised, a solve whose prices fell climbs from below: in the 200 x 200 paper
-/// run one pricing solve took 902 sweeps that way and 426 raised, and the run 4,686 sweeps against 3,847 (with
-/// the seeds and phase 2 warm-started too, which only a start from above allows).
+/// Started from the last values unraised, a solve whose prices fell climbs from below, which takes more sweeps
+/// (docs/benchmarks.md); and only a start from above lets the seeds and phase 2 be warm-started too.
 pub(crate) fn warm_start(ssp: &Ssp, w: &WarmValues, cc: &[f64], v: &mut [f64], top: f64) {
     let n = ssp.n;
     let old = ssp.combined_cost(&w.cost_w);

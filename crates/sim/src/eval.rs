@@ -60,15 +60,10 @@ pub struct EvalSettings {
     /// [`Error::NotConverged`]. Default 100 000.
     pub max_sweeps: usize,
     /// [`EvalMethod::Auto`] uses the LU up to this many unknowns (reachable transient states), the iterative
-    /// method above. Default 20 000. Measured on terrain grids (4 moves, 5 successors each; release build, 2
-    /// cores): the LU takes 2-4 s and 0.56 GB at 200 000 unknowns, 27-44 s and 3.3 GB at 1 million, 110-165 s
-    /// and 9.3-10 GB at 2.25 million (growing like `n^1.5`), while the sweeps take 1.5 s / 0.12 GB, 7 s /
-    /// 0.55 GB and 15 s / 1.5 GB. On the paper's product the sweeps were faster from 71 x 72 cells on
-    /// (`evaluation` time of `lcmdp run configs/paper.toml --size S`, two runs each, LU / sweeps: 0.19-0.26 s /
-    /// 0.12-0.14 s at 71 x 72, 0.22 / 0.12 s at 100 x 100, 0.89 / 0.34 s at 141 x 144, 1.5-1.6 / 0.75-0.78 s
-    /// at 200 x 200), with error bounds of 1e-9 to 1e-7 relative against 1e-11 to 1e-9. The LU stays the
-    /// choice for small systems: its cost does not depend on how the chain flows, while the number of sweeps
-    /// grows with the steps spent moving against the sweep order.
+    /// method above. Default 20 000. The LU's time and memory grow like `n^1.5` on terrain grids, the sweeps'
+    /// about linearly, and on the paper's product the sweeps were faster from 71 x 72 cells on
+    /// (docs/benchmarks.md). The LU stays the choice for small systems: its cost does not depend on how the
+    /// chain flows, while the number of sweeps grows with the steps spent moving against the sweep order.
     pub lu_max_states: usize,
 }
 

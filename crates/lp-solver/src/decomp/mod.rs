@@ -239,11 +239,10 @@ impl<'a> Ctx<'a> {
     fn column(&mut self, pick: Vec<u32>, values: Option<&[f64]>) -> Option<Column> {
         let timer = Instant::now();
         let local = self.pricer.ssp.to_local(&pick);
-        // In the order of the pricing solve's values: on the 300 x 300 paper terrain in one run the five columns
-        // after the first took 1,000 -> 727 sweeps (in the first seed's order).
+        // In the order of the pricing solve's values (the policy is greedy for them: the sweep follows its flow),
+        // not in the first seed's.
         let order = values.filter(|v| !v.is_empty()).map(|v| self.pricer.ssp.value_order(v));
-        // Started from the last column's occupation (the policies share most of their routes): on the 300 x 300
-        // paper terrain 1,256 -> 1,140 sweeps for the columns' occupations in one run.
+        // Started from the last column's occupation (the policies share most of their routes).
         let start = self.pricer.last_occupation.take();
         let (x, sweeps) =
             self.pricer.ssp.occupation(&local, 1e-11, self.settings.max_sweeps, start.as_deref(), order.as_deref())?;
@@ -500,8 +499,8 @@ impl<'a> Session<'a> {
             None => (Pricer::new(problem, index, settings.max_sweeps), Vec::new(), None, 1),
         };
         pricer.sweeps = 0;
-        // Carrying the last solve's pricing values into phase 2 was measured on the paper's length curve (133
-        // solves): 208,238 sweeps against 193,575 from the cold start above the fixed point.
+        // Phase 2's pricing starts cold, above the fixed point: carrying the last solve's pricing values into it
+        // took more sweeps on the paper's length curve (docs/benchmarks.md).
         pricer.warm = None;
         pricer.max_sweeps = settings.max_sweeps;
         let reg = regularizer(problem, &pricer.ssp);
@@ -668,16 +667,15 @@ fn seed(ctx: &mut Ctx<'_>, columns: &mut Vec<Column>, goal: &Goal) -> Result<See
             ctx.regularize(&mut cw, &rw, 1e-4);
         }
         if i == 0 && fresh {
-            // The first seed runs in the order of an estimate of its values, not in the hop distance: on the
-            // 300 x 300 paper terrain in one run 545 -> 307 sweeps.
+            // The first seed runs in the order of an estimate of its values, not in the hop distance (fewer
+            // sweeps: docs/benchmarks.md).
             let cc = ctx.pricer.ssp.combined_cost(&cw);
             if Ssp::positive_costs(&cc) {
                 let (order, estimate) = ctx.pricer.ssp.estimate(&cc);
                 ctx.pricer.renumber(&order);
-                // And it starts from twice the estimate, not from far above. 300 x 300 paper terrain, first seed
-                // in one run: 307 sweeps from the cold start, 188 from twice the estimate, 171 from 1.5 times,
-                // 868 from the estimate itself (below the fixed point in places, where the solve climbs). Twice
-                // is a margin for models whose slips send more mass back than the estimate assumes.
+                // And it starts from twice the estimate, not from far above. The estimate itself is below the
+                // fixed point in places, where the solve then climbs; twice is a margin for models whose slips
+                // send more mass back than the estimate assumes.
                 ctx.pricer.start_from(&cw, order.iter().map(|&i| 2.0 * estimate[i as usize]).collect());
             }
         }
@@ -927,9 +925,8 @@ fn mixture(ctx: &mut Ctx<'_>, columns: &mut [Column], support: &[(usize, f64)]) 
     let model: &Lcmdp = ctx.problem.model;
     let max_sweeps = ctx.settings.max_sweeps;
     let pricer = &ctx.pricer;
-    // Every plan's occupation starts from its column's (to 1e-11), else from the last column's. 300 x 300 paper
-    // terrain in one run: the plans' occupations took 643 sweeps started from the last column's, 68 from their
-    // own. Each start is dropped once used.
+    // Every plan's occupation starts from its column's (to 1e-11), else from the last column's. Each start is
+    // dropped once used.
     let timer = Instant::now();
     let last = pricer.last_occupation.as_deref();
     let starts: Vec<Option<Vec<f64>>> = support.iter().map(|&(i, _)| columns[i].occupation.take()).collect();

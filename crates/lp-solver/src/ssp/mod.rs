@@ -41,7 +41,7 @@ pub(crate) const ZERO_COST: f64 = 1e-12;
 /// From this many transient slots on, value iteration sweeps the two halves of the slots on two threads at
 /// once (rayon), each half reading the other's values from the start of the sweep (Gauss-Seidel within a half,
 /// Jacobi between them). The split depends only on the size, so the results do not depend on the number of
-/// threads. On the 300 x 300 terrain the whole solve took 12.0 s this way against 14.8 s with one block.
+/// threads.
 pub(crate) const PARALLEL_SLOTS: usize = 100_000;
 
 /// Unknown `t` during a pass over one block of unknowns: from `own` (the block's values, the first of them

@@ -132,10 +132,8 @@ impl Ssp {
         let mid = if n >= PARALLEL_SLOTS { n / 2 } else { 0 };
         let mut prev = if mid > 0 { vec![0.0f64; n] } else { Vec::new() };
         for sweep in 1..=max_sweeps {
-            // Decreasing order: the flow runs that way. (An earlier sweep in the policy's own flow order over a
-            // system stored in slot order read memory at random: on the 300 x 300 terrain it made the whole solve
-            // 3.5x slower; this system is stored in its sweep's order. GMRES on this sweep, restarted every 20 or
-            // 60 vectors, needed more sweeps than the sweep alone at 300 x 300.)
+            // Decreasing order: the flow runs that way. The system is stored in the sweep's order, so that the
+            // sweep reads memory in sequence.
             let (change, scale) = if mid > 0 {
                 prev.copy_from_slice(&x);
                 let (lo, hi) = x.split_at_mut(mid);

@@ -7,9 +7,9 @@ use std::ops::Range;
 use super::{Mecs, PARALLEL_SLOTS, PURE_LOOP, Ssp, block_read};
 use crate::index::NONE;
 
-/// Sweeps of the greedy policy alone after each Bellman sweep of value iteration (modified policy iteration).
-/// On the 300 x 300 terrain, in one run: 0 (plain value iteration) 45.4 s and 4,583 sweeps, 16: 25.1 s and
-/// 6,614 sweeps, 32: 20.3 s and 9,615 sweeps for the whole solve.
+/// Sweeps of the greedy policy alone after each Bellman sweep of value iteration (modified policy iteration):
+/// more sweeps in all, but each reads about a quarter of what a Bellman sweep reads (the counts tried are in
+/// docs/benchmarks.md).
 const POLICY_SWEEPS: usize = 16;
 
 /// The stopping rule of value iteration (both forms), one per solve: a sweep that changed no value by more than
@@ -127,8 +127,7 @@ impl Ssp {
         while sweeps < max_sweeps {
             sweeps += 1;
             // Every other Bellman sweep runs backward: a better route that the slot order does not follow then
-            // spreads along it in one sweep too, not one state per sweep. On the paper terrain in one run:
-            // 300 x 300 5,306 -> 4,355 sweeps, 100 x 100 2,415 -> 1,874 (policy sweeps backward too: 5,501).
+            // spreads along it in one sweep too, not one state per sweep.
             let backward = bellman % 2 == 1;
             bellman += 1;
             let (change, scale) = if mid < n {
