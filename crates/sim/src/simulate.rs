@@ -316,8 +316,7 @@ fn check_inputs(model: &Lcmdp, product: &Product, policy: &Policy) -> Result<(),
         .into());
     }
     let n = model.num_states();
-    for x in 0..pm.num_states() {
-        let xid = StateId::new(x);
+    for xid in pm.states() {
         let s = product.origin(xid);
         if s.as_usize() >= n {
             return Err(ProductMismatch::OriginOutside { product_state: xid, model_state: s, num_states: n }.into());
@@ -336,10 +335,10 @@ fn check_inputs(model: &Lcmdp, product: &Product, policy: &Policy) -> Result<(),
             .into());
         }
     }
-    for s in 0..n {
-        for c in model.choice_range(StateId::new(s)) {
-            if model.successors(ChoiceId::new(c)).0.is_empty() {
-                return Err(Error::EmptyRow { state: s as u32, choice: c as u32 });
+    for s in model.states() {
+        for c in model.choices(s) {
+            if model.successors(c).0.is_empty() {
+                return Err(Error::EmptyRow { state: s.as_u32(), choice: c.as_u32() });
             }
         }
     }
