@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use lcmdp::{ChoiceId, Lcmdp, Policy, StateId};
+use lcmdp::{Lcmdp, Policy};
 use lp_solver::{LpProblem, LpSettings, LpSolution, LpStatus, WarmStart};
 use product::{Product, ProductMode, SpecAutomaton};
 use prune::Pruned;
@@ -408,67 +408,10 @@ pub(crate) fn sure_pruning(product: &Product, pruned: Pruned, sure: &[usize]) ->
 }
 
 /// Checks that some policy of `model` reaches a goal state with probability 1 (the LP needs an absorbing
-/// model: DESIGN.md section 1). Otherwise names a state from which no goal state is reachable and that an
-/// initial state reaches.
+/// model: DESIGN.md section 1), naming a state from which no goal state is reachable otherwise
+/// ([`prune::check_absorbing`]).
 fn check_absorbing(model: &Lcmdp, file: &str) -> Result<(), Error> {
-    let goals: Vec<bool> = (0..model.num_states()).map(|s| model.is_goal(StateId::new(s))).collect();
-    if prune::almost_sure(model, &goals).keeps_initial(model) {
-        return Ok(());
-    }
-    // The witness: a state, reachable from an initial one, with no path to a goal (one exists: otherwise the
-    // policy choosing uniformly at random would reach a goal almost surely).
-    let n = model.num_states();
-    let mut preds: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for s in 0..n {
-        for c in model.choice_range(StateId::new(s)) {
-            let (ts, ps) = model.successors(ChoiceId::new(c));
-            for (&t, &p) in ts.iter().zip(ps) {
-                if p > 0.0 {
-                    preds[t as usize].push(s as u32);
-                }
-            }
-        }
-    }
-    let mut live = goals.clone();
-    let mut stack: Vec<usize> = (0..n).filter(|&s| goals[s]).collect();
-    while let Some(t) = stack.pop() {
-        for &s in &preds[t] {
-            if !std::mem::replace(&mut live[s as usize], true) {
-                stack.push(s as usize);
-            }
-        }
-    }
-    let mut seen = vec![false; n];
-    let mut stack: Vec<usize> = model.initial().iter().map(|(s, _)| s.as_usize()).collect();
-    stack.iter().for_each(|&s| seen[s] = true);
-    let mut stuck = Vec::new();
-    while let Some(s) = stack.pop() {
-        if !live[s] {
-            stuck.push(s);
-        }
-        for c in model.choice_range(StateId::new(s)) {
-            let (ts, ps) = model.successors(ChoiceId::new(c));
-            for (&t, &p) in ts.iter().zip(ps) {
-                if p > 0.0 && !std::mem::replace(&mut seen[t as usize], true) {
-                    stack.push(t as usize);
-                }
-            }
-        }
-    }
-    stuck.sort_unstable();
-    let example = stuck.first().map_or_else(String::new, |&s| {
-        let labels: Vec<&str> = model.labels().state_props(StateId::new(s)).collect();
-        let labels = if labels.is_empty() { String::new() } else { format!(", labels {}", labels.join(" ")) };
-        let more = if stuck.len() == 1 { String::new() } else { format!("; {} such states", stuck.len()) };
-        format!(" (e.g. state {s}{labels}{more})")
-    });
-    Err(Error::NotAbsorbing {
-        file: file.to_string(),
-        message: format!(
-            "no policy reaches a goal state with probability 1: every policy reaches, with positive probability, \
-             states from which no goal state is reachable{example}; make such states goals or give them a way out"
-        ),
-    })
+    prune::check_absorbing(model).map_err(|e| Error::NotAbsorbing { file: file.to_string(), message: e.to_string() })
 }
 
 /// The model of `exp`, the layout of a terrain world, and the name of the file the model came from.
