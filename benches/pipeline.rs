@@ -16,32 +16,34 @@ fn paper() -> Experiment {
 
 fn pipeline(c: &mut Criterion) {
     let exp = paper();
-    let mut p = Pipeline::new(&exp);
-    let model = p.model().unwrap();
-    let automata = p.automata(&model).unwrap();
+    let mut p = Pipeline::new();
+    let model = p.model(&exp).unwrap();
+    let task = p.resolve(&exp, &model).unwrap();
 
     let mut g = c.benchmark_group("paper");
     g.sample_size(10);
-    g.bench_function("product_reachable", |b| b.iter(|| p.product(&model, &automata, ProductMode::Reachable).unwrap()));
-    g.bench_function("product_full", |b| b.iter(|| p.product(&model, &automata, ProductMode::Full).unwrap()));
-    let product = p.product(&model, &automata, ProductMode::Reachable).unwrap();
-    g.bench_function("prune_exact", |b| b.iter(|| p.prune(&product, PruneMode::Exact)));
-    let pruned = p.prune(&product, PruneMode::Exact);
-    let problem = p.problem(&model, &product, Some(&pruned.keep_choice));
-    let lp = LpSettings { method: Method::Lp, ..exp.solver.lp_settings() };
-    let decomposition = LpSettings { method: Method::Decomposition, ..exp.solver.lp_settings() };
-    let mut q = Pipeline::new(&exp);
-    g.bench_function("lp_pruned", |b| b.iter(|| q.solve(&problem, &lp).unwrap()));
-    g.bench_function("decomposition_pruned", |b| b.iter(|| q.solve(&problem, &decomposition).unwrap()));
-    let solution = q.solve(&problem, &lp).unwrap();
+    g.bench_function("product_reachable", |b| b.iter(|| p.product(&model, &task, ProductMode::Reachable).unwrap()));
+    g.bench_function("product_full", |b| b.iter(|| p.product(&model, &task, ProductMode::Full).unwrap()));
+    let product = p.product(&model, &task, ProductMode::Reachable).unwrap();
+    g.bench_function("prune_exact", |b| b.iter(|| p.prune(&product, &task, PruneMode::Exact)));
+    let pruned = p.prune(&product, &task, PruneMode::Exact);
+    let lp = LpSettings { method: Method::Lp, ..task.solver().lp_settings() };
+    let decomposition = LpSettings { method: Method::Decomposition, ..task.solver().lp_settings() };
+    let mut q = Pipeline::new();
+    g.bench_function("lp_pruned", |b| b.iter(|| q.solve(&task, &product, &pruned, &lp, None).unwrap()));
+    g.bench_function("decomposition_pruned", |b| {
+        b.iter(|| q.solve(&task, &product, &pruned, &decomposition, None).unwrap())
+    });
+    let solution = q.solve(&task, &product, &pruned, &lp, None).unwrap();
     let policy = solution.policy.unwrap();
     g.bench_function("evaluation", |b| b.iter(|| q.evaluate(&product, &policy).unwrap()));
     let mut thousand = exp.clone();
     (thousand.simulation.trajectories, thousand.simulation.max_steps, thousand.simulation.keep_paths) =
         (1000, 100_000, 0);
     thousand.figures.trajectories = 0;
-    let mut s = Pipeline::new(&thousand);
-    g.bench_function("simulation_1000", |b| b.iter(|| s.simulate(&model, &product, &policy).unwrap()));
+    let thousand = thousand.resolve(&model).unwrap();
+    let mut s = Pipeline::new();
+    g.bench_function("simulation_1000", |b| b.iter(|| s.simulate(&thousand, &model, &product, &policy).unwrap()));
     g.finish();
 }
 
@@ -50,16 +52,17 @@ fn pipeline(c: &mut Criterion) {
 fn window_100(c: &mut Criterion) {
     let mut exp = paper();
     planner::rescale(&mut exp, 100, 100, true).unwrap();
-    let mut p = Pipeline::new(&exp);
-    let model = p.model().unwrap();
-    let automata = p.automata(&model).unwrap();
-    let product = p.product(&model, &automata, ProductMode::Reachable).unwrap();
-    let pruned = p.prune(&product, PruneMode::Exact);
-    let problem = p.problem(&model, &product, Some(&pruned.keep_choice));
-    let decomposition = LpSettings { method: Method::Decomposition, ..exp.solver.lp_settings() };
+    let mut p = Pipeline::new();
+    let model = p.model(&exp).unwrap();
+    let task = p.resolve(&exp, &model).unwrap();
+    let product = p.product(&model, &task, ProductMode::Reachable).unwrap();
+    let pruned = p.prune(&product, &task, PruneMode::Exact);
+    let decomposition = LpSettings { method: Method::Decomposition, ..task.solver().lp_settings() };
     let mut g = c.benchmark_group("window_100");
     g.sample_size(10);
-    g.bench_function("decomposition_pruned", |b| b.iter(|| p.solve(&problem, &decomposition).unwrap()));
+    g.bench_function("decomposition_pruned", |b| {
+        b.iter(|| p.solve(&task, &product, &pruned, &decomposition, None).unwrap())
+    });
     g.finish();
 }
 

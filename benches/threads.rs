@@ -27,10 +27,10 @@ fn threads(c: &mut Criterion) {
         }
         let mut exp = Experiment::load(&path).expect("configs/paper.toml");
         planner::rescale(&mut exp, rows, cols, false).unwrap();
-        let mut p = Pipeline::new(&exp);
-        let model = p.model().unwrap();
-        let automata = p.automata(&model).unwrap();
-        let product = p.product(&model, &automata, ProductMode::Reachable).unwrap();
+        let mut p = Pipeline::new();
+        let model = p.model(&exp).unwrap();
+        let task = p.resolve(&exp, &model).unwrap();
+        let product = p.product(&model, &task, ProductMode::Reachable).unwrap();
         eprintln!(
             "{name}: model {} states, product {} states, {} choices, {} transitions",
             model.model.num_states(),
@@ -49,16 +49,16 @@ fn threads(c: &mut Criterion) {
         for k in [1usize, 2] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(k).build().unwrap();
             g.bench_function(BenchmarkId::new("product", k), |b| {
-                b.iter(|| pool.install(|| p.product(&model, &automata, ProductMode::Reachable).unwrap()))
+                b.iter(|| pool.install(|| p.product(&model, &task, ProductMode::Reachable).unwrap()))
             });
             g.bench_function(BenchmarkId::new("prune", k), |b| {
-                b.iter(|| pool.install(|| p.prune(&product, PruneMode::Exact)))
+                b.iter(|| pool.install(|| p.prune(&product, &task, PruneMode::Exact)))
             });
             g.bench_function(BenchmarkId::new("both", k), |b| {
                 b.iter(|| {
                     pool.install(|| {
-                        let built = p.product(&model, &automata, ProductMode::Reachable).unwrap();
-                        p.prune(&built, PruneMode::Exact)
+                        let built = p.product(&model, &task, ProductMode::Reachable).unwrap();
+                        p.prune(&built, &task, PruneMode::Exact)
                     })
                 })
             });

@@ -11,25 +11,31 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+// The families added for the trust issue, each in its own file (all share the helpers below).
+mod collect;
+mod replay;
+mod run;
+mod tradeoff;
+
 /// One bad input.
-struct Case {
+pub(crate) struct Case {
     /// What is fed: experiment, DRN, .asc, regex, language, LTL, command line, sweep, scaling, replay.
-    family: &'static str,
+    pub(crate) family: &'static str,
     /// A short name (also the case's folder).
-    name: &'static str,
+    pub(crate) name: &'static str,
     /// Files written into the case's folder before the run (after the fixtures), relative to it.
-    files: Vec<(&'static str, Vec<u8>)>,
+    pub(crate) files: Vec<(&'static str, Vec<u8>)>,
     /// The command line after `lcmdp`, run in the case's folder.
-    args: Vec<String>,
+    pub(crate) args: Vec<String>,
     /// The exit code expected.
-    exit: i32,
+    pub(crate) exit: i32,
     /// Words the error line must contain.
-    words: &'static [&'static str],
+    pub(crate) words: &'static [&'static str],
 }
 
-const FORK_DRN: &str = include_str!("../configs/models/fork.drn");
+pub(crate) const FORK_DRN: &str = include_str!("../configs/models/fork.drn");
 
-const FORK_TOML: &str = r#"[model]
+pub(crate) const FORK_TOML: &str = r#"[model]
 drn = "fork.drn"
 
 [spec]
@@ -49,7 +55,7 @@ seed = 1
 "#;
 
 /// A 6 x 6 elevation map (metres; cell size 90 m) rising to the east.
-fn map_asc() -> String {
+pub(crate) fn map_asc() -> String {
     let mut s = String::from("ncols 6\nnrows 6\nxllcorner 0\nyllcorner 0\ncellsize 90\nNODATA_value -9999\n");
     for r in 0..6 {
         let row: Vec<String> = (0..6).map(|c| format!("{}", 100 + 10 * c + r)).collect();
@@ -58,7 +64,7 @@ fn map_asc() -> String {
     s
 }
 
-const TERRAIN_TOML: &str = r#"[terrain]
+pub(crate) const TERRAIN_TOML: &str = r#"[terrain]
 map = "map.asc"
 size = { rows = 6, cols = 6 }
 start = { row = 0, col = 5 }
@@ -92,38 +98,38 @@ trajectories = 100
 seed = 1
 "#;
 
-fn text(s: &str) -> Vec<u8> {
+pub(crate) fn text(s: &str) -> Vec<u8> {
     s.as_bytes().to_vec()
 }
 
 /// The fork experiment with `from` replaced by `to` (which must occur).
-fn fork(from: &str, to: &str) -> Vec<u8> {
+pub(crate) fn fork(from: &str, to: &str) -> Vec<u8> {
     assert!(FORK_TOML.contains(from), "{from}");
     text(&FORK_TOML.replacen(from, to, 1))
 }
 
 /// The terrain experiment with `from` replaced by `to`.
-fn terrain(from: &str, to: &str) -> Vec<u8> {
+pub(crate) fn terrain(from: &str, to: &str) -> Vec<u8> {
     assert!(TERRAIN_TOML.contains(from), "{from}");
     text(&TERRAIN_TOML.replacen(from, to, 1))
 }
 
 /// The fork DRN with `from` replaced by `to`.
-fn drn(from: &str, to: &str) -> Vec<u8> {
+pub(crate) fn drn(from: &str, to: &str) -> Vec<u8> {
     assert!(FORK_DRN.contains(from), "{from}");
     text(&FORK_DRN.replacen(from, to, 1))
 }
 
-fn args(a: &[&str]) -> Vec<String> {
+pub(crate) fn args(a: &[&str]) -> Vec<String> {
     a.iter().map(|s| s.to_string()).collect()
 }
 
 /// `run exp.toml --quiet --no-figures --out out`.
-fn run_exp() -> Vec<String> {
+pub(crate) fn run_exp() -> Vec<String> {
     args(&["run", "exp.toml", "--quiet", "--no-figures", "--out", "out"])
 }
 
-fn case(
+pub(crate) fn case(
     family: &'static str,
     name: &'static str,
     files: Vec<(&'static str, Vec<u8>)>,
@@ -251,6 +257,12 @@ fn cases() -> Vec<Case> {
         case("replay", "policy_truncated", vec![], args(&["replay", "exp.toml", "half.json", "--quiet"]), 2, &["half.json"]),
         case("replay", "trajectories_1e12", vec![], args(&["replay", "exp.toml", "fork_out/policy.json", "--trajectories", "1000000000000", "--quiet"]), 2, &["--trajectories", "limit"]),
     ]
+    .into_iter()
+    .chain(run::cases())
+    .chain(replay::cases())
+    .chain(tradeoff::cases())
+    .chain(collect::cases())
+    .collect()
 }
 
 /// Runs `lcmdp ARGS` in `dir` under `ulimit -v 8000000`, killed after 60 s; returns (exit code, stderr).

@@ -126,7 +126,7 @@ pub fn run(args: TradeoffArgs) -> Result<Outcome, Error> {
                 text.push_str(&write_policies(&exp, &c, &output)?);
             }
             let warnings = c.warnings.clone();
-            (TradeoffReport::new(&exp, Some(c), None), text, warnings)
+            (TradeoffReport::new(&exp, Some(*c), None), text, warnings)
         }
         Computed::Surface(s) => {
             let xs = linspace(study.first.from, study.first.to, study.steps);

@@ -28,6 +28,9 @@ pub struct Experiment {
     /// The file it was read from (`None` for one built in code). Relative paths inside it were resolved against
     /// its folder; error messages name it.
     pub file: Option<PathBuf>,
+    /// [`content_hash`] of the file's text (`None` for an experiment not read from a file): what ties a report
+    /// to the very file it planned (`lcmdp collect` checks it).
+    pub file_hash: Option<String>,
     /// The model.
     pub model: ModelSource,
     /// The task specifications, each with its own probability bound; names are distinct.
@@ -561,6 +564,7 @@ impl ExperimentFile {
         };
         let exp = Experiment {
             file: path.map(Path::to_path_buf),
+            file_hash: None,
             model,
             specs,
             objective,
@@ -586,6 +590,15 @@ impl<'de> Deserialize<'de> for Experiment {
     }
 }
 
+/// A stable 64-bit FNV-1a hash of `bytes`, written as `fnv1a64:` and 16 hex digits.
+pub fn content_hash(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h = (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01B3);
+    }
+    format!("fnv1a64:{h:016x}")
+}
+
 /// Reads a text file of at most `limit` bytes, refusing what is not a regular file (a device, a fifo, a
 /// folder) before reading it.
 ///
@@ -602,6 +615,7 @@ impl Experiment {
     pub fn new(model: ModelSource, objective: Objective) -> Self {
         Experiment {
             file: None,
+            file_hash: None,
             model,
             specs: Vec::new(),
             objective,
@@ -651,7 +665,9 @@ impl Experiment {
             line: e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1),
             message: e.message().trim().replace('\n', " "),
         })?;
-        raw.into_experiment(Some(path), None)
+        let mut exp = raw.into_experiment(Some(path), None)?;
+        exp.file_hash = Some(content_hash(text.as_bytes()));
+        Ok(exp)
     }
 
     /// The tables of an experiment without its model (no `[model]`, no `[terrain]`), read from any serde

@@ -277,6 +277,9 @@ pub struct PlannerInfo {
 pub struct ExperimentReport {
     /// The experiment file; `null` for an experiment built in code.
     pub file: Option<String>,
+    /// The FNV-1a hash of the experiment file's text (`fnv1a64:` and 16 hex digits); `null` for an experiment
+    /// not read from a file. `lcmdp collect` checks it against the hash of the job's file.
+    pub file_hash: Option<String>,
     /// The objective.
     pub objective: ObjectiveReport,
     /// The specs, in the experiment's order.
@@ -755,6 +758,7 @@ impl ExperimentReport {
     pub fn new(task: &Task) -> Self {
         ExperimentReport {
             file: task.file().map(|f| f.display().to_string()),
+            file_hash: task.file_hash().map(String::from),
             objective: ObjectiveReport { cost: task.objective_name().to_string(), sense: task.sense().into() },
             specs: task
                 .specs()

@@ -88,6 +88,7 @@ impl TaskSpec {
 #[derive(Debug, Clone)]
 pub struct Task {
     file: Option<PathBuf>,
+    file_hash: Option<String>,
     source: SourceKind,
     objective: CostId,
     objective_name: String,
@@ -150,6 +151,7 @@ impl Experiment {
             .collect();
         Ok(Task {
             file: self.file.clone(),
+            file_hash: self.file_hash.clone(),
             source: match &self.model {
                 ModelSource::Drn { .. } => SourceKind::Drn,
                 ModelSource::Terrain(_) => SourceKind::Terrain,
@@ -172,6 +174,11 @@ impl Task {
     /// The experiment file (`None` for an experiment built in code).
     pub fn file(&self) -> Option<&std::path::Path> {
         self.file.as_deref()
+    }
+
+    /// [`crate::experiment::content_hash`] of the experiment file's text (`None` without a file).
+    pub fn file_hash(&self) -> Option<&str> {
+        self.file_hash.as_deref()
     }
 
     /// The file name for messages: the experiment file, or `<experiment>`.

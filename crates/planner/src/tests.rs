@@ -388,7 +388,7 @@ fn choices_that_share_a_name_are_told_apart() {
     let file = plan.policy_file().unwrap();
     let rule = file.rules.iter().find(|r| r.state == 0).unwrap();
     let mut by_choice: Vec<(Option<u32>, f64)> = rule.actions.iter().map(|a| (a.choice, a.probability)).collect();
-    by_choice.sort_by(|a, b| a.0.cmp(&b.0));
+    by_choice.sort_by_key(|a| a.0);
     assert_eq!(by_choice.len(), 2);
     assert!(by_choice[0].0 == Some(0) && (by_choice[0].1 - 0.3).abs() < 1e-6, "{by_choice:?}");
     assert!(by_choice[1].0 == Some(1) && (by_choice[1].1 - 0.7).abs() < 1e-6, "{by_choice:?}");

@@ -675,7 +675,7 @@ pub fn curve(
 #[derive(Debug, Clone, PartialEq)]
 pub enum Computed {
     /// One parameter.
-    Curve(Curve),
+    Curve(Box<Curve>),
     /// Two parameters.
     Surface(Surface),
 }
@@ -695,7 +695,7 @@ pub fn study(
     let first = &study.first;
     let Some((second, _)) = &study.second else {
         return curve_in(&mut session, &first.parameter, first.slot, &[], first.from, first.to, progress)
-            .map(Computed::Curve);
+            .map(|c| Computed::Curve(Box::new(c)));
     };
     let mut rows = Vec::new();
     for y in study.second_values() {
