@@ -259,20 +259,21 @@ fn summary(plan: &Plan) -> String {
         }
     }
     if let Some(c) = &plan.certificate {
-        match (c.lower_bound, c.gap) {
-            (Some(lb), Some(gap)) => {
+        let verdict = if c.certified { "" } else { ": NOT CERTIFIED (exit 5)" };
+        match (c.lower_bound, c.upper_bound, c.gap) {
+            (Some(b), _, Some(gap)) | (_, Some(b), Some(gap)) => {
+                let which = if c.lower_bound.is_some() { "lower" } else { "upper" };
                 let _ = writeln!(
                     out,
-                    "  certificate: lower bound {lb:.6}, gap {gap:.2e}, worst bound violation {:.2e} (tolerance {:.0e}){}",
+                    "  certificate: {which} bound {b:.6}, gap {gap:.2e}, worst bound violation {:.2e} (tolerance {:.0e}){verdict}",
                     c.worst_violation(),
-                    c.tolerance,
-                    if c.certified { "" } else { ": NOT CERTIFIED (exit 5)" }
+                    c.tolerance
                 );
             }
             _ => {
                 let _ = writeln!(
                     out,
-                    "  certificate: no optimality bound when maximising; worst bound violation {:.2e} (tolerance {:.0e})",
+                    "  certificate: no bound on the optimum was found; worst bound violation {:.2e} (tolerance {:.0e}){verdict}",
                     c.worst_violation(),
                     c.tolerance
                 );

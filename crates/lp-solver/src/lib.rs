@@ -90,6 +90,7 @@ mod problem;
 mod solution;
 mod solve;
 mod ssp;
+mod upper;
 mod validate;
 
 pub use diagnosis::{Constraint, Diagnosis, DiagnosisKind, Violation};

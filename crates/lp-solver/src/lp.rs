@@ -9,6 +9,7 @@ use prune::{Csr, Reverse};
 use crate::index::{LpIndex, NONE, RawReach, initial_target_mass, target_probability};
 use crate::pricing::lagrangian_bound;
 use crate::solution::{Estimate, Outcome};
+use crate::upper::upper_bound;
 use crate::{Diagnosis, Error, LpProblem, LpSettings, LpSolution, LpStatus, MethodStats, Sense};
 use raw::{Objective, RawSolution, solve_raw};
 
@@ -72,6 +73,14 @@ pub(crate) fn solve(problem: &LpProblem<'_>, settings: &LpSettings, index: LpInd
         {
             let (lb, sweeps) = lagrangian_bound(problem, &index, &e.bound_duals, &e.reach_duals, settings);
             out.lower_bound = lb;
+            out.stats = MethodStats::Lp { iterations: raw.iterations, bound_sweeps: sweeps };
+        }
+        if problem.sense == Sense::Maximize
+            && let Some(e) = &out.estimate
+        {
+            let (ub, sweeps) =
+                upper_bound(problem, &index, &e.bound_duals, &e.reach_duals, &raw.flow_duals, settings.max_sweeps);
+            out.upper_bound = if ub.is_finite() { ub } else { f64::NAN };
             out.stats = MethodStats::Lp { iterations: raw.iterations, bound_sweeps: sweeps };
         }
     }

@@ -134,6 +134,11 @@ pub struct LpSolution {
     /// dual constraints exactly (up to floating-point rounding). With an exact evaluation of the policy it
     /// bounds the optimality gap.
     pub lower_bound: f64,
+    /// A certified upper bound on the optimum (maximisation by the LP method; NaN when none was computed or
+    /// found): the dual objective at the solution's prices and a value vector checked to satisfy the dual
+    /// constraints (up to floating-point rounding; see the crate's `upper` module). With an exact evaluation of
+    /// the policy it bounds the optimality gap of a maximisation.
+    pub upper_bound: f64,
     /// What the method that produced the answer did (and which method it was: [`LpSolution::method`]).
     pub stats: MethodStats,
 }
@@ -175,6 +180,7 @@ impl LpSolution {
             plans,
             plan_values,
             lower_bound,
+            upper_bound,
             diagnosis,
             stats,
             solve_seconds,
@@ -217,6 +223,7 @@ impl LpSolution {
             solve_seconds,
             diagnosis,
             lower_bound,
+            upper_bound,
             stats,
         }
     }
@@ -258,6 +265,8 @@ pub(crate) struct Outcome {
     pub(crate) plan_values: Vec<PlanValues>,
     /// The certified lower bound (NaN if none).
     pub(crate) lower_bound: f64,
+    /// The certified upper bound (NaN if none).
+    pub(crate) upper_bound: f64,
     pub(crate) diagnosis: Option<Diagnosis>,
     pub(crate) stats: MethodStats,
     pub(crate) solve_seconds: f64,
@@ -274,6 +283,7 @@ impl Outcome {
             plans: Vec::new(),
             plan_values: Vec::new(),
             lower_bound: f64::NAN,
+            upper_bound: f64::NAN,
             diagnosis: None,
             stats,
             solve_seconds: 0.0,

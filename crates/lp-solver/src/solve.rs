@@ -112,13 +112,65 @@ pub fn solve_with(
     options: SolveOptions<'_>,
 ) -> Result<LpSolution, Error> {
     validate(problem, settings)?;
+    let mut options = options;
     let index = LpIndex::new(problem.model, problem.keep_choice);
+    if let Some(solution) = slack_first(problem, settings, &index, &mut options)? {
+        return Ok(solution);
+    }
     match method(problem, settings, &index) {
         Method::Decomposition => {
             crate::decomp::solve(problem, settings, index, options.warm.map(|w| &mut w.inner), options.progress)
         }
         _ => crate::lp::solve(problem, settings, index),
     }
+}
+
+/// A cost bound whose budget is more than this many times the largest one-step cost of its cost (over the LP's
+/// choices) is first left out: see [`slack_first`].
+pub const SLACK_BUDGET_STEPS: f64 = 1e6;
+
+/// Budgets far above what one step costs (`max > SLACK_BUDGET_STEPS * max_c C_b(c)`, any `max >= 0` for a
+/// cost that no kept choice has) put numbers a million times apart into one LP, and the interior point can
+/// then fail on a well-posed problem (seen: `max = 1e12` on a length reported unbounded). Such bounds are
+/// usually slack. The problem is solved without them first; when that answer is optimal and meets every left-out
+/// bound, it is the answer to the whole problem (its feasible set holds the whole problem's, and the answer
+/// lies in the smaller one), with price 0 on the left-out bounds. Otherwise `None`: the caller solves the whole
+/// problem. The certificate of the answer is the smaller problem's, which bounds the whole problem's optimum.
+fn slack_first(
+    problem: &LpProblem<'_>,
+    settings: &LpSettings,
+    index: &LpIndex,
+    options: &mut SolveOptions<'_>,
+) -> Result<Option<LpSolution>, Error> {
+    let model = problem.model;
+    let step = |k: lcmdp::CostId| {
+        index.var_choice.iter().map(|&c| model.cost(lcmdp::ChoiceId::new(c as usize), k)).fold(0.0f64, f64::max)
+    };
+    let huge: Vec<usize> = (0..problem.bounds.len())
+        .filter(|&i| {
+            let b = &problem.bounds[i];
+            b.max >= 0.0 && b.max > SLACK_BUDGET_STEPS * step(b.cost)
+        })
+        .collect();
+    if huge.is_empty() {
+        return Ok(None);
+    }
+    let mut smaller = problem.clone();
+    smaller.bounds = (0..problem.bounds.len()).filter(|i| !huge.contains(i)).map(|i| problem.bounds[i]).collect();
+    let inner = SolveOptions { warm: options.warm.as_deref_mut(), progress: options.progress };
+    let mut solution = solve_with(&smaller, settings, inner)?;
+    let meets = |i: usize| {
+        let b = &problem.bounds[i];
+        solution.costs[b.cost.as_usize()] <= b.max
+    };
+    if solution.status != LpStatus::Optimal || !huge.iter().all(|&i| meets(i)) {
+        return Ok(None);
+    }
+    let mut duals = solution.bound_duals.iter().copied();
+    solution.bound_duals =
+        (0..problem.bounds.len()).map(|i| if huge.contains(&i) { 0.0 } else { duals.next().unwrap_or(0.0) }).collect();
+    solution.num_constraints += huge.len();
+    Ok(Some(solution))
 }
 
 /// The method [`LpSettings::method`] implies for `problem`.

@@ -9,15 +9,20 @@ use crate::Task;
 /// The certificate of a plan.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Certificate {
-    /// The solver's certified lower bound on the optimum (`None` when maximising: no bound is computed).
+    /// The solver's certified lower bound on the optimum of a minimisation (`None` when maximising, or when the
+    /// solver found none).
     pub lower_bound: Option<f64>,
+    /// The solver's certified upper bound on the optimum of a maximisation (`None` when minimising, or when the
+    /// solver found none).
+    pub upper_bound: Option<f64>,
     /// The objective of the returned policy, evaluated exactly.
     pub objective: f64,
     /// A rigorous bound on the error of that evaluation (see `sim::Evaluation::error_bounds`); the gap and the
     /// violations include it.
     pub evaluation_error: f64,
-    /// `(objective + evaluation_error - lower_bound) / max(1, |objective|)`: how far from optimal the policy
-    /// can be (`None` when maximising).
+    /// How far from optimal the policy can be, relative to `max(1, |objective|)`: `objective + evaluation_error -
+    /// lower_bound` when minimising, `upper_bound - (objective - evaluation_error)` when maximising (`None`
+    /// without a bound).
     pub gap: Option<f64>,
     /// Per cost bound: `max(0, E[C] + error - max) / max(1, |max|)` under the exact evaluation.
     pub bound_violations: Vec<f64>,
@@ -38,7 +43,14 @@ impl Certificate {
         let evaluation_error = err.costs[k];
         let lower_bound =
             (task.sense() == Sense::Minimize && solution.lower_bound.is_finite()).then_some(solution.lower_bound);
-        let gap = lower_bound.map(|lb| (value + evaluation_error - lb) / value.abs().max(1.0));
+        let upper_bound =
+            (task.sense() == Sense::Maximize && solution.upper_bound.is_finite()).then_some(solution.upper_bound);
+        let scale = value.abs().max(1.0);
+        let gap = match (lower_bound, upper_bound) {
+            (Some(lb), _) => Some((value + evaluation_error - lb) / scale),
+            (_, Some(ub)) => Some((ub - (value - evaluation_error)) / scale),
+            (None, None) => None,
+        };
         let bound_violations = task
             .bounds()
             .iter()
@@ -58,6 +70,7 @@ impl Certificate {
             && bound_violations.iter().chain(&spec_violations).all(|&v| v <= tolerance);
         Certificate {
             lower_bound,
+            upper_bound,
             objective: value,
             evaluation_error,
             gap,

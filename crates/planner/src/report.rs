@@ -413,6 +413,9 @@ pub struct SolutionReport {
     /// A certified lower bound on the optimum (minimisation); `null` when none was computed (maximisation,
     /// infeasible).
     pub lower_bound: Option<f64>,
+    /// A certified upper bound on the optimum (maximisation); `null` when none was computed (minimisation,
+    /// infeasible, or no dual-feasible vector found).
+    pub upper_bound: Option<f64>,
     /// Per cost name: its expected total under the solver's occupation measure; `null` values without one.
     pub costs: BTreeMap<String, Option<f64>>,
     /// Per spec name: the solver's probability.
@@ -632,13 +635,16 @@ pub struct PlanReport {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CertificateReport {
-    /// The certified lower bound on the optimum; `null` when maximising (no bound is computed).
+    /// The certified lower bound on the optimum of a minimisation; `null` when maximising or when none was found.
     pub lower_bound: Option<f64>,
+    /// The certified upper bound on the optimum of a maximisation; `null` when minimising or when none was found.
+    pub upper_bound: Option<f64>,
     /// The policy's objective, evaluated exactly.
     pub objective: f64,
     /// The evaluation's error bound on it.
     pub evaluation_error: f64,
-    /// Relative optimality gap, evaluation error included; `null` when maximising.
+    /// Relative optimality gap, evaluation error included, against the lower bound (minimising) or the upper
+    /// bound (maximising); `null` without a bound.
     pub gap: Option<f64>,
     /// Per bounded cost: the relative violation of its bound (0 when met).
     pub bound_violations: BTreeMap<String, f64>,
@@ -912,6 +918,7 @@ impl SolutionReport {
             },
             objective: finite(sol.objective),
             lower_bound: finite(sol.lower_bound),
+            upper_bound: finite(sol.upper_bound),
             costs: keyed(costs, &sol.costs, |&v| finite(v)),
             specs: keyed(spec_names.iter().copied(), &sol.reach_probabilities, |&p| SpecValue {
                 probability: finite(p),
@@ -978,6 +985,7 @@ impl CertificateReport {
         let bound_names: Vec<&str> = task.bounds().iter().map(|b| b.name.as_str()).collect();
         CertificateReport {
             lower_bound: c.lower_bound,
+            upper_bound: c.upper_bound,
             objective: c.objective,
             evaluation_error: c.evaluation_error,
             gap: c.gap,

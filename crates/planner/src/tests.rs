@@ -97,9 +97,10 @@ fn an_infeasible_plan_has_a_typed_diagnosis() {
 }
 
 #[test]
-fn maximisation_has_no_gap_and_says_so() {
-    // Maximise risk with Pr >= 0.7: always long, risk 5, Pr 1. No lower bound exists for a maximisation: the
-    // certificate's gap and lower bound are null, and it is not certified.
+fn maximisation_is_certified_by_an_upper_bound() {
+    // Maximise risk with Pr >= 0.7: always long, risk 5, Pr 1. The certificate is the LP's dual checked for
+    // feasibility: an upper bound of 5 (by hand: v(2) = 3, v(0) = max(1, 2 + 3)), gap 0 up to the interior
+    // point's accuracy.
     let exp = experiment(Objective::Maximize("risk".into()));
     let plan = crate::plan(&exp).unwrap();
     let r = plan.report();
@@ -107,9 +108,20 @@ fn maximisation_has_no_gap_and_says_so() {
     assert!((r.lp.objective.unwrap() - 5.0).abs() < 1e-6);
     assert_eq!(r.experiment.objective.sense.as_str(), "maximize");
     let c = r.certificate.as_ref().unwrap();
-    assert!(c.gap.is_none() && c.lower_bound.is_none() && !c.certified);
-    assert!(v["certificate"]["gap"].is_null());
+    assert!(c.lower_bound.is_none() && v["certificate"]["lower_bound"].is_null());
+    let ub = c.upper_bound.unwrap();
+    assert!(ub >= 5.0 - 1e-12 && ub - 5.0 < 1e-6, "{ub}");
+    assert!(c.gap.unwrap().abs() < 1e-6 && c.certified, "{c:?}");
+    assert_eq!(r.outcome, crate::Outcome::Certified);
     assert_eq!(r.simulation.as_ref().unwrap().specs["task"].satisfied, 200, "every run takes the long way");
+    // Maximise risk with length <= 1.5 and the task at >= 0.3: pi(long) = 0.5, risk 3 (the lp-solver's `upper`
+    // tests by hand).
+    let mut exp = experiment(Objective::Maximize("risk".into())).with_bound("length", 1.5);
+    exp.specs[0].min_probability = 0.3;
+    let plan = crate::plan(&exp).unwrap();
+    let c = plan.certificate.as_ref().unwrap();
+    assert!((plan.solution.objective - 3.0).abs() < 1e-6 && c.certified, "{c:?}");
+    assert!((c.upper_bound.unwrap() - 3.0).abs() < 1e-6);
 }
 
 #[test]

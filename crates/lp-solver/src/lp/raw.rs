@@ -38,6 +38,9 @@ pub(crate) struct RawSolution {
     pub(crate) bound_prices: Vec<f64>,
     /// Price per reach bound, in objective units per unit of probability.
     pub(crate) reach_prices: Vec<f64>,
+    /// The dual value of each flow row, in objective units (for a maximisation, an approximate value vector of
+    /// the dual constraints: see `crate::upper`).
+    pub(crate) flow_duals: Vec<f64>,
     pub(crate) iterations: u32,
     pub(crate) seconds: f64,
 }
@@ -69,6 +72,7 @@ pub(crate) fn solve_raw(
             x: Vec::new(),
             bound_prices: vec![0.0; nb],
             reach_prices: vec![0.0; nr],
+            flow_duals: vec![0.0; nf],
             iterations: 0,
             seconds: 0.0,
         });
@@ -159,6 +163,7 @@ pub(crate) fn solve_raw(
         status: LpStatus::from_clarabel(sol.status),
         bound_prices: (0..nb).map(|i| z[nf + i] * bound_scale[i] / obj_scale).collect(),
         reach_prices: (0..nr).map(|j| z[nf + nb + j] / obj_scale).collect(),
+        flow_duals: (0..nf).map(|r| z[r] / obj_scale).collect(),
         x: sol.x,
         iterations: sol.iterations,
         seconds: sol.solve_time,

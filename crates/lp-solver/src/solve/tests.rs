@@ -171,6 +171,57 @@ fn maximize_with_a_bound_has_a_positive_price() {
     assert_close((hi.objective - sol.objective) / 0.001, 0.5, 1e-5);
 }
 
+/// The same maximisation is certified by an upper bound (the `upper` module: the dual checked for feasibility):
+/// by hand 1.5 at the price 1/2, where v(0) = 1 - 1/2 + v(0)/2 (wander) and v(0) >= 1 (go) give v(0) = 1 and the
+/// bound 1 + 1/2 * 1 = 1.5.
+#[test]
+fn a_maximisation_gets_a_certified_upper_bound() {
+    let mut b = LcmdpBuilder::new(2, &["risk", "length"]);
+    b.add_choice(StateId::new(0), "go", &[(StateId::new(1), 1.0)], &[0.0, 1.0]);
+    b.add_choice(StateId::new(0), "wander", &[(StateId::new(0), 0.5), (StateId::new(1), 0.5)], &[1.0, 1.0]);
+    b.set_goal(StateId::new(1)).set_initial(&[(StateId::new(0), 1.0)]);
+    let m = b.build().unwrap();
+    let mut p = LpProblem::new(&m, length_id());
+    p.sense = Sense::Maximize;
+    p.bounds.push(CostBound { cost: risk_id(), max: 1.0 });
+    let sol = run(&p);
+    assert!(sol.upper_bound >= 1.5 - 1e-12 && sol.upper_bound - 1.5 < 1e-6, "{}", sol.upper_bound);
+    assert!(sol.lower_bound.is_nan());
+}
+
+/// A budget far above what any policy spends is slack: `max = 1e12` on the length of `two_way` (at most 4) gave
+/// clarabel a problem it reported unbounded. Solved first without it, the answer meets it: risk 0 (always
+/// safe), price 0, for both methods and any huge budget.
+#[test]
+fn a_budget_far_above_any_cost_is_slack() {
+    let m = two_way();
+    for max in [1e12, 1e15, 1e300] {
+        for method in [Method::Lp, Method::Decomposition] {
+            let settings = LpSettings { method, ..LpSettings::default() };
+            let sol = solve(&min_risk_with_length(&m, max), &settings).unwrap();
+            assert_eq!(sol.status, LpStatus::Optimal, "{max} {method:?}");
+            assert_close(sol.objective, 0.0, 1e-7);
+            assert_eq!(sol.bound_duals, vec![0.0]);
+            assert_eq!(sol.num_constraints, 2);
+        }
+    }
+    // A huge budget that binds is kept: from s0, `loop` returns to s0 at risk 1 and length 1, `stop` ends.
+    // Maximising length under risk <= 1e7 is the whole problem (without the bound it is unbounded): the answer
+    // is 1e7 (loop 1e7 times on average), never the smaller problem's.
+    let mut b = LcmdpBuilder::new(2, &["risk", "length"]);
+    b.add_choice(StateId::new(0), "loop", &[(StateId::new(0), 1.0)], &[1.0, 1.0]);
+    b.add_choice(StateId::new(0), "stop", &[(StateId::new(1), 1.0)], &[0.0, 0.0]);
+    b.set_goal(StateId::new(1)).set_initial(&[(StateId::new(0), 1.0)]);
+    let m = b.build().unwrap();
+    let mut p = LpProblem::new(&m, length_id());
+    p.sense = Sense::Maximize;
+    p.bounds.push(CostBound { cost: risk_id(), max: 1e7 });
+    let sol = run(&p);
+    assert_eq!(sol.status, LpStatus::Optimal);
+    assert_close(sol.objective / 1e7, 1.0, 1e-6);
+    assert_close(sol.bound_duals[0], 1.0, 1e-6);
+}
+
 #[test]
 fn infeasible_bound_names_the_bound_and_its_minimum() {
     // The shortest expected length is `fast` forever: 1 / (1/2) = 2 steps, so length <= 1.5 cannot hold.
