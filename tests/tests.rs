@@ -8,3 +8,4 @@ mod hand;
 mod properties;
 mod sweep;
 mod tradeoff;
+mod trust;

@@ -30,7 +30,7 @@ pub struct Certificate {
     pub spec_violations: Vec<f64>,
     /// The tolerance the numbers are checked against (`solver.certificate_tolerance`).
     pub tolerance: f64,
-    /// Whether there is a gap and it and every violation are within the tolerance.
+    /// Whether there is a gap, within `[-tolerance, tolerance]`, and every violation is within the tolerance.
     pub certified: bool,
 }
 
@@ -66,7 +66,9 @@ impl Certificate {
             .map(|(s, (&p, &ep))| (s.min_probability() - (p - ep)).max(0.0))
             .collect::<Vec<f64>>();
         let tolerance = task.solver().certificate_tolerance;
-        let certified = gap.is_some_and(|g| g <= tolerance)
+        // A gap below -tolerance means a policy better than the certified bound: one that breaks a constraint
+        // (the violations say by how much) or a bound that is not one. Neither is certified.
+        let certified = gap.is_some_and(|g| g <= tolerance && g >= -tolerance)
             && bound_violations.iter().chain(&spec_violations).all(|&v| v <= tolerance);
         Certificate {
             lower_bound,

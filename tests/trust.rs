@@ -1,0 +1,94 @@
+//! The certificate decides, on PRISM case studies exported by Storm (`scripts/export_prism_cases.py`, which also
+//! prints Storm's own values; stormpy is not needed here): `configs/coin2_16.toml`, where clarabel's answer at its
+//! default tolerance is not certified, and `configs/firewire.toml`, a maximisation certified by an upper bound.
+
+use std::path::Path;
+use std::process::Command;
+
+use planner::{Experiment, Method, Outcome};
+
+fn config(name: &str) -> Experiment {
+    Experiment::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs").join(name)).unwrap()
+}
+
+/// Storm 2.0's multi-objective value of the coin query (`scripts/export_prism_cases.py`): min steps s.t. work1
+/// <= 1000 and P(F heads) >= 0.505. Storm works to about 1e-4 by default, so the planner's certified answer must
+/// agree to that, and its own certificate says the rest.
+const COIN_STORM: f64 = 3134.399989142492;
+
+/// Storm's value of the firewire query: max time s.t. time_sending <= 5 and P(F node1_root) >= 0.6.
+const FIREWIRE_STORM: f64 = 239.20000079970234;
+
+/// The LP at clarabel's default tolerance (1e-9) on the coin model: a policy whose certificate fails (it is
+/// 1e-5 from the certified bound and misses the probability bound by 3e-6, beyond the tolerance 1e-6). With
+/// `method = "lp"` that is the answer: uncertified, exit 5. With `auto` the planner retries with a tighter
+/// tolerance and keeps the certified answer, both attempts in the report.
+#[test]
+fn an_uncertified_lp_answer_is_retried_by_auto_and_never_certified() {
+    let mut exp = config("coin2_16.toml");
+    exp.solver.method = Method::Lp;
+    let lp = planner::plan(&exp).unwrap();
+    assert_eq!(lp.outcome(), Outcome::Uncertified, "{:?}", lp.certificate);
+    assert_eq!(lp.attempts.len(), 1);
+    let c = lp.certificate.as_ref().unwrap();
+    assert!(!c.certified && (c.worst_violation() > c.tolerance || c.gap.unwrap().abs() > c.tolerance), "{c:?}");
+
+    exp.solver.method = Method::Auto;
+    let auto = planner::plan(&exp).unwrap();
+    assert_eq!(auto.outcome(), Outcome::Certified, "{:?}", auto.attempts);
+    assert!(auto.attempts.len() >= 2, "{:?}", auto.attempts);
+    assert_eq!(auto.attempts[0].outcome, Outcome::Uncertified);
+    let kept: Vec<_> = auto.attempts.iter().filter(|a| a.kept).collect();
+    assert_eq!(kept.len(), 1);
+    assert_eq!(kept[0].outcome, Outcome::Certified);
+    let e = auto.evaluation.as_ref().unwrap();
+    let c = auto.certificate.as_ref().unwrap();
+    // The exact evaluation meets the probability bound within the tolerance, and the value is Storm's.
+    assert!(e.reach_probabilities[0] >= 0.505 - c.tolerance, "{}", e.reach_probabilities[0]);
+    assert!((c.objective - COIN_STORM).abs() <= 1e-4 * COIN_STORM, "{} vs Storm {COIN_STORM}", c.objective);
+    let r = auto.report();
+    assert_eq!(r.outcome, Outcome::Certified);
+    assert_eq!(r.lp.attempts.len(), auto.attempts.len());
+}
+
+/// A maximisation is certified by an upper bound from the LP's dual checked for feasibility: on firewire the
+/// gap is within the tolerance and the value is Storm's.
+#[test]
+fn a_maximisation_is_certified_by_its_upper_bound() {
+    let plan = planner::plan(&config("firewire.toml")).unwrap();
+    assert_eq!(plan.outcome(), Outcome::Certified, "{:?}", plan.certificate);
+    let c = plan.certificate.as_ref().unwrap();
+    let ub = c.upper_bound.unwrap();
+    // The policy may beat the bound by what it breaks the constraints by (the spec's probability falls 1.2e-8
+    // short): within the tolerance.
+    assert!(ub >= c.objective - c.evaluation_error - c.tolerance * c.objective, "{c:?}");
+    assert!(c.gap.unwrap().abs() <= c.tolerance, "{c:?}");
+    assert!((c.objective - FIREWIRE_STORM).abs() <= 1e-6 * FIREWIRE_STORM, "{} vs Storm {FIREWIRE_STORM}", c.objective);
+}
+
+/// The command line's exit status follows the outcome: 5 for the uncertified LP answer, 0 for auto's.
+#[test]
+fn an_uncertified_answer_exits_5() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/coin2_16.toml");
+    let out = std::env::temp_dir().join(format!("lcmdp-trust-{}", std::process::id()));
+    let run = |method: &str| {
+        let o = Command::new(env!("CARGO_BIN_EXE_lcmdp"))
+            .arg("run")
+            .arg(&file)
+            .args(["--method", method, "--out"])
+            .arg(out.join(method))
+            .output()
+            .unwrap();
+        (o.status.code(), String::from_utf8_lossy(&o.stdout).into_owned())
+    };
+    let (code, text) = run("lp");
+    assert_eq!(code, Some(5), "{text}");
+    assert!(text.contains("NOT CERTIFIED (exit 5)"), "{text}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("lp/report.json")).unwrap()).unwrap();
+    assert_eq!(report["outcome"], "uncertified");
+    let (code, text) = run("auto");
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("attempts: lp at tolerance 1e-9: uncertified"), "{text}");
+    let _ = std::fs::remove_dir_all(&out);
+}
