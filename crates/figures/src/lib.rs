@@ -14,6 +14,7 @@
 //! | `curves.rs` | [`plot_curve`] ([`CurvePlot`]) and [`plot_heatmap`] ([`HeatmapPlot`]) |
 //! | `loglog.rs` | [`plot_loglog`] |
 //! | `histograms.rs` | [`plot_histograms`] |
+//! | `map.rs` | the renderer the maps share: raster layers, axes, overlays, hillshade |
 //! | `style.rs`, `panel.rs` | the font, rendering to both formats, colour ramps, ticks; colour bars and legends |
 //!
 //! # Example
@@ -29,6 +30,7 @@ mod curves;
 mod error;
 mod histograms;
 mod loglog;
+mod map;
 mod maps;
 mod panel;
 mod policy;

@@ -1,20 +1,10 @@
 //! The policy map: per cell the most likely move as an arrow, the cell shaded by its expected visits.
 
-use std::path::{Path, PathBuf};
-
-use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
-use terrain::Layout;
-
 use crate::Error;
-use crate::maps::{Layer, MapFigure, hillshade};
-use crate::panel::ARROW;
-use crate::style::{DrawError, FAMILY, render, with_ext};
-
-/// Occupation colours of [`plot_policy`], few to many expected visits (light yellow to blue, light enough
-/// everywhere for the dark arrows to stand out).
-pub(crate) const OCCUPATION_STOPS: [(f64, [u8; 3]); 4] =
-    [(0.0, [255, 250, 190]), (0.35, [190, 230, 150]), (0.7, [95, 195, 200]), (1.0, [60, 130, 200])];
+use crate::map::{Layer, MapFigure, PolicyLayer, hillshade};
+use crate::style::{render, with_ext};
+use std::path::{Path, PathBuf};
+use terrain::Layout;
 
 /// Cells with fewer expected visits than this fraction of the largest are drawn as unvisited (no shading,
 /// no arrow): the exact occupation is positive almost everywhere a slip can lead.
@@ -23,144 +13,6 @@ pub const POLICY_VISIT_FLOOR: f64 = 1e-3;
 /// At most this many arrows along each side of a [`plot_policy`] figure: larger grids get one arrow per
 /// block of cells.
 pub const MAX_ARROWS_PER_SIDE: usize = 60;
-
-/// What [`plot_policy`] draws over the map.
-pub(crate) struct PolicyLayer {
-    /// Per cell (row-major): expected visits, NaN for a cell without a policy entry.
-    pub(crate) visits: Vec<f64>,
-    /// The largest and the smallest shaded number of visits (`max * POLICY_VISIT_FLOOR`).
-    pub(crate) max: f64,
-    pub(crate) floor: f64,
-    /// Cells per arrow along each side.
-    pub(crate) stride: usize,
-    /// Arrows: centre (column, -row) in map coordinates, the move (index into [`terrain::MOVES`]).
-    pub(crate) arrows: Vec<(f64, f64, usize)>,
-}
-
-impl PolicyLayer {
-    /// The position of cell `i` on the log colour scale, `None` if it is below the floor.
-    pub(crate) fn shade_t(&self, i: usize) -> Option<f64> {
-        let v = self.visits[i];
-        (v >= self.floor).then(|| {
-            let (lo, hi) = (self.floor.log10(), self.max.log10());
-            if hi > lo { (v.log10() - lo) / (hi - lo) } else { 1.0 }
-        })
-    }
-}
-
-/// Darkens the pixels of `buf` (`pw x ph`, columns of the pixels `cols`) where the region letter changes to
-/// the right or below, between cells that have a state.
-pub(crate) fn region_borders(buf: &mut [u8], (pw, ph): (u32, u32), cols: &[usize], w: &Layout) {
-    let (nr, nc) = (w.nrows(), w.ncols());
-    let rows: Vec<usize> = (0..ph).map(|y| (((y as f64 + 0.5) * nr as f64 / ph as f64) as usize).min(nr - 1)).collect();
-    let (letters, states) = (w.letters(), w.state_of_cell());
-    let differs = |a: usize, b: usize| a != b && states[a].is_some() && states[b].is_some() && letters[a] != letters[b];
-    for y in 0..ph as usize {
-        for x in 0..pw as usize {
-            let i = rows[y] * nc + cols[x];
-            let right = x + 1 < pw as usize && differs(i, rows[y] * nc + cols[x + 1]);
-            let below = y + 1 < ph as usize && differs(i, rows[y + 1] * nc + cols[x]);
-            if right || below {
-                let o = (y * pw as usize + x) * 3;
-                buf[o..o + 3].copy_from_slice(&[70, 70, 70]);
-            }
-        }
-    }
-}
-
-/// One letter per connected region (4-neighbours, same letter) of at least 4 cells, at its cell nearest to
-/// its centroid, on a white patch.
-pub(crate) fn draw_region_letters<DB: DrawingBackend>(
-    chart: &ChartContext<
-        '_,
-        DB,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-    >,
-    w: &Layout,
-) -> Result<(), DrawError> {
-    let (nr, nc) = (w.nrows(), w.ncols());
-    let (letters, states) = (w.letters(), w.state_of_cell());
-    let mut seen = vec![false; nr * nc];
-    let mut stack = Vec::new();
-    let font = TextStyle::from((FAMILY, 22).into_font()).pos(Pos::new(HPos::Center, VPos::Center)).color(&BLACK);
-    for start in 0..nr * nc {
-        if seen[start] || states[start].is_none() {
-            continue;
-        }
-        seen[start] = true;
-        stack.push(start);
-        let mut members = Vec::new();
-        while let Some(i) = stack.pop() {
-            members.push(i);
-            let (r, c) = (i / nc, i % nc);
-            let mut push = |j: usize| {
-                if !seen[j] && states[j].is_some() && letters[j] == letters[start] {
-                    seen[j] = true;
-                    stack.push(j);
-                }
-            };
-            if r > 0 {
-                push(i - nc);
-            }
-            if r + 1 < nr {
-                push(i + nc);
-            }
-            if c > 0 {
-                push(i - 1);
-            }
-            if c + 1 < nc {
-                push(i + 1);
-            }
-        }
-        if members.len() < 4 {
-            continue;
-        }
-        let n = members.len() as f64;
-        let (mr, mc) = members.iter().fold((0.0, 0.0), |(a, b), &i| (a + (i / nc) as f64 / n, b + (i % nc) as f64 / n));
-        let d = |i: usize| ((i / nc) as f64 - mr).powi(2) + ((i % nc) as f64 - mc).powi(2);
-        let at = members.iter().copied().min_by(|&a, &b| d(a).total_cmp(&d(b))).unwrap_or(start);
-        let centre = ((at % nc) as f64 + 0.5, -((at / nc) as f64 + 0.5));
-        let text = (letters[start] as char).to_string();
-        chart.plotting_area().draw(
-            &(EmptyElement::at(centre)
-                + Rectangle::new([(-10, -12), (10, 12)], WHITE.mix(0.85).filled())
-                + Rectangle::new([(-10, -12), (10, 12)], RGBColor(70, 70, 70).stroke_width(1))
-                + Text::new(text, (0, 0), font.clone())),
-        )?;
-    }
-    Ok(())
-}
-
-/// The arrows of a policy layer, scaled to their block.
-pub(crate) fn draw_arrows<DB: DrawingBackend>(
-    chart: &ChartContext<
-        '_,
-        DB,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-    >,
-    p: &PolicyLayer,
-) -> Result<(), DrawError> {
-    let (pw, _) = chart.plotting_area().dim_in_pixel();
-    let ncols = chart.x_range().end.max(1.0);
-    let block_px = pw as f64 / ncols * p.stride as f64;
-    let width = if block_px >= 16.0 { 2 } else { 1 };
-    let len = 0.8 * p.stride as f64;
-    for &(x, y, m) in &p.arrows {
-        let (_, dr, dc) = terrain::MOVES[m];
-        let (dx, dy) = (dc as f64, -(dr as f64));
-        let (nx, ny) = (-dy, dx);
-        let tail = (x - 0.5 * len * dx, y - 0.5 * len * dy);
-        let tip = (x + 0.5 * len * dx, y + 0.5 * len * dy);
-        let base = (tip.0 - 0.45 * len * dx, tip.1 - 0.45 * len * dy);
-        let half = 0.25 * len;
-        chart.plotting_area().draw(&PathElement::new(vec![tail, base], ARROW.stroke_width(width)))?;
-        chart.plotting_area().draw(&Polygon::new(
-            vec![tip, (base.0 + half * nx, base.1 + half * ny), (base.0 - half * nx, base.1 - half * ny)],
-            ARROW.filled(),
-        ))?;
-    }
-    Ok(())
-}
 
 /// A policy over the map: for each cell with an entry `Some((move, visits))` (row-major, `nrows * ncols`
 /// entries; `move` an index into [`terrain::MOVES`]: up, down, left, right), the cell is shaded by its expected
