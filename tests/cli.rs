@@ -85,9 +85,7 @@ fn schema() -> serde_json::Value {
 /// Reads a report.json and validates it against the committed schema.
 pub fn read_report(file: &Path) -> serde_json::Value {
     let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
-    let validator = jsonschema::validator_for(&schema()).unwrap();
-    let errors: Vec<String> =
-        validator.iter_errors(&report).map(|e| format!("{} at {}", e, e.instance_path())).collect();
+    let errors = testkit::schema::validate(&schema(), &report);
     assert!(errors.is_empty(), "{}: does not match docs/report.schema.json: {errors:?}", file.display());
     assert_eq!(report["schema_version"], 1);
     report

@@ -65,7 +65,13 @@ def test_input_forms_give_the_same_plan():
     p = lcmdp.plan(other, **FORK_SETTINGS)
     assert p.objective == pytest.approx(base.objective, abs=1e-12)
     assert p.duals["specs"]["task"] == pytest.approx(base.duals["specs"]["task"], abs=1e-9)
-    assert p.report["lp"] == base.report["lp"] | {"solve_seconds": p.report["lp"]["solve_seconds"]}
+    def answer(lp):
+        # the LP's section without what measures the run (its times)
+        lp = dict(lp, solve_seconds=None)
+        lp["attempts"] = [dict(a, seconds=None) for a in lp["attempts"]]
+        return lp
+
+    assert answer(p.report["lp"]) == answer(base.report["lp"])
 
 
 def test_scipy_sparse_and_goal_self_loops():

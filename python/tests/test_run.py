@@ -30,6 +30,8 @@ def strip(report):
             d = d.get(k) if isinstance(d, dict) else None
         if isinstance(d, dict):
             d.pop(path[-1], None)
+    for attempt in (r.get("lp") or {}).get("attempts") or []:
+        attempt.pop("seconds", None)
     return r
 
 

@@ -35,8 +35,7 @@ fn experiment(objective: Objective) -> Experiment {
 fn validate(report: &crate::Report) -> serde_json::Value {
     let value = serde_json::to_value(report).unwrap();
     let schema = crate::report::schema();
-    let validator = jsonschema::validator_for(&schema).unwrap();
-    let errors: Vec<String> = validator.iter_errors(&value).map(|e| format!("{e} at {}", e.instance_path())).collect();
+    let errors = testkit::schema::validate(&schema, &value);
     assert!(errors.is_empty(), "{errors:?}");
     // And it reads back as the same report.
     let back: crate::Report = serde_json::from_value(value.clone()).unwrap();

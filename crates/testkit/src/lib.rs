@@ -31,6 +31,7 @@
 
 mod grids;
 mod random;
+pub mod schema;
 
 pub use grids::{layered_terrain, quadrant_grid};
 pub use random::{CostSpec, Goals, Initial, LabelMode, ModelOptions, random_model};
