@@ -46,6 +46,7 @@ use product::Product;
 use prune::Pruned;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
+use sim::Evaluation;
 
 pub use crate::parameter::{Parameter, Slot};
 use crate::pipeline::sure_pruning;
@@ -65,7 +66,8 @@ pub struct CurvePoint {
     /// The parameter's value.
     pub x: f64,
     /// Why it was solved: `end` (an end of the interval), `probe` (a tangent intersection), `boundary` (the
-    /// feasibility boundary) or `bisection` (a feasibility search, the fallback).
+    /// feasibility boundary), `bisection` (a feasibility search, the fallback) or `slack` (the solve without
+    /// the varied budget, at the point where the budget goes slack: [`Curve::slack`]).
     pub role: String,
     /// The solver's status, as in report.json's `lp.status`.
     pub status: String,
@@ -160,6 +162,12 @@ pub struct Curve {
     /// The solved feasible part of the interval `[lo, hi]`; `null` when none of it is feasible. When the solves
     /// next to the feasibility boundary fail, it ends before [`Boundary::at`] (at [`Boundary::solved_at`]).
     pub feasible: Option<[f64; 2]>,
+    /// Where the budget goes slack: the expected cost, plus its evaluation's error bound, of the optimal policy
+    /// without the bound (a solve of its own, the point of role `slack`). From there on the curve is flat at
+    /// that policy's value: no budget does better, and it meets every larger one. `null` for a probability, or
+    /// when that solve is infeasible or not certified.
+    #[serde(default)]
+    pub slack: Option<f64>,
     /// Parts of the interval where the solves failed or were not certified (the solver's limits, not
     /// infeasibility): the curve is not known there, and [`Curve::value_at`] is `None`.
     pub unsolved: Vec<[f64; 2]>,
@@ -275,6 +283,11 @@ pub fn schema() -> serde_json::Value {
 pub struct Session {
     /// The task as planned: every solve starts from it and moves the right-hand sides it is given.
     base: Task,
+    /// The experiment of the task, without its `[tradeoff]` table: what the tasks without one bound are
+    /// resolved from ([`Session::relaxed`]).
+    experiment: Experiment,
+    /// Per bound of the task, the task without that bound (resolved on first use).
+    relaxed: Vec<Option<Task>>,
     model: Model,
     product: Product,
     /// The pruning for the specs' acceptance, before any restriction for sure specs.
@@ -308,6 +321,7 @@ struct Solved {
     status: LpStatus,
     solution: LpSolution,
     certificate: Option<Certificate>,
+    evaluation: Option<Evaluation>,
     seconds: f64,
 }
 
@@ -322,30 +336,15 @@ impl Session {
         let mut pipe = Pipeline::observed(observer);
         let model = pipe.model(exp)?;
         let task = pipe.resolve(exp, &model)?;
-        Session::with_task(task, model, warm_starts, observer, t)
-    }
-
-    /// The session of a resolved `task` on its `model`: builds the product and the pruning.
-    ///
-    /// # Errors
-    /// As [`Pipeline::product`].
-    pub fn of_task(task: Task, model: Model, warm_starts: bool, observer: &dyn Observer) -> Result<Session, Error> {
-        Session::with_task(task, model, warm_starts, observer, Instant::now())
-    }
-
-    fn with_task(
-        task: Task,
-        model: Model,
-        warm_starts: bool,
-        observer: &dyn Observer,
-        t: Instant,
-    ) -> Result<Session, Error> {
-        let mut pipe = Pipeline::observed(observer);
         let product = pipe.product(&model, &task, crate::product_mode(task.prune_mode()))?;
         // The task's own sure specs must not restrict the pruning of points that ask for less.
         let pruned = pipe.prune(&product, &task.without_sure(), task.prune_mode());
+        let mut experiment = exp.clone();
+        experiment.tradeoff = None;
         Ok(Session {
+            relaxed: vec![None; task.bounds().len()],
             base: task,
+            experiment,
             model,
             product,
             pruned,
@@ -414,13 +413,55 @@ impl Session {
     /// Solves the task with the right-hand sides of `assign` ([`Pipeline::solve`]: sure specs on the
     /// almost-sure part of the product, or proven infeasible), evaluates and certifies an optimal policy.
     fn solve(&mut self, assign: &[(Slot, f64)]) -> Result<Solved, Error> {
-        let t = Instant::now();
         let task = self.assigned(assign);
+        self.solve_task(&task)
+    }
+
+    /// [`Pipeline::solve_certified`] of `task` on its variant.
+    fn solve_task(&mut self, task: &Task) -> Result<Solved, Error> {
+        let t = Instant::now();
         let certified =
-            self.run_lp(&task, |pipe, product, pruned, warm| pipe.solve_certified(&task, product, pruned, Some(warm)))?;
+            self.run_lp(task, |pipe, product, pruned, warm| pipe.solve_certified(task, product, pruned, Some(warm)))?;
         self.sweeps += sweeps_of(&certified.solution.stats);
-        let Certified { solution, certificate, .. } = certified;
-        Ok(Solved { status: solution.status, solution, certificate, seconds: t.elapsed().as_secs_f64() })
+        let Certified { solution, certificate, evaluation, .. } = certified;
+        Ok(Solved { status: solution.status, solution, certificate, evaluation, seconds: t.elapsed().as_secs_f64() })
+    }
+
+    /// The base task without bound `i`, resolved from the experiment on first use.
+    fn relaxed_task(&mut self, i: usize) -> Result<Task, Error> {
+        if let Some(task) = &self.relaxed[i] {
+            return Ok(task.clone());
+        }
+        let mut exp = self.experiment.clone();
+        exp.bounds.remove(i);
+        let task = Pipeline::new().resolve(&exp, &self.model)?;
+        self.relaxed[i] = Some(task.clone());
+        Ok(task)
+    }
+
+    /// Solves the task without bound `i`, with the other right-hand sides of `assign` (slots of the base task,
+    /// none of them bound `i`). When its answer is certified, also returns where bound `i` goes slack: the
+    /// expected cost of the bounded cost under the optimal policy without the bound, plus its evaluation's error
+    /// bound (that policy meets every budget from there on, and no policy does better than it with any budget).
+    fn solve_without(&mut self, i: usize, assign: &[(Slot, f64)]) -> Result<(Solved, Option<f64>), Error> {
+        let mut task = self.relaxed_task(i)?;
+        for &(slot, x) in assign {
+            let slot = match slot {
+                Slot::Bound(k) if k > i => Slot::Bound(k - 1),
+                other => other,
+            };
+            task.set_slot(slot, x);
+        }
+        let cost = self.base.bounds()[i].bound.cost.as_usize();
+        let solved = self.solve_task(&task)?;
+        let certified = solved.status == LpStatus::Optimal && solved.certificate.as_ref().is_some_and(|c| c.certified);
+        let at = solved
+            .evaluation
+            .as_ref()
+            .filter(|_| certified)
+            .map(|e| e.costs[cost] + e.error_bounds.costs[cost])
+            .filter(|at| at.is_finite());
+        Ok((solved, at))
     }
 
     /// The smallest expected value of bound `i`'s cost under the other constraints (of `assign`): an LP of its
@@ -461,6 +502,12 @@ impl Session {
     }
 }
 
+/// A certificate's gap and worst violation, for messages.
+fn gap_text(c: &Certificate) -> String {
+    let gap = c.gap.map_or("no bound on the optimum".to_string(), |g| format!("gap {g:.1e}"));
+    format!("{gap}, worst violation {:.1e}, tolerance {:.0e}", c.worst_violation(), c.tolerance)
+}
+
 /// The Gauss-Seidel sweeps of a solve (0 for the LP method).
 fn sweeps_of(stats: &lp_solver::MethodStats) -> u64 {
     match *stats {
@@ -475,6 +522,16 @@ struct Tangent {
     x: f64,
     w: f64,
     s: f64,
+}
+
+/// What the solve without the varied budget says.
+enum Relaxed {
+    /// The budget goes slack at this point (`s = 0`): the curve is flat to its right.
+    Slack(Tangent),
+    /// The other constraints cannot be met: no budget is feasible.
+    Infeasible,
+    /// Not known (not a budget, or the solve was not certified).
+    Unknown,
 }
 
 /// The state of one curve's computation.
@@ -525,13 +582,12 @@ impl Builder<'_> {
             }
             Err(e) => return Err(e),
         };
-        // A point of the curve must be optimal and, when minimising, certified with a gap that is no more
-        // negative than the tolerance: a lower bound above the policy's exact value means the policy is
-        // (slightly) infeasible, as happens next to a boundary where the slope is huge, and its dual is no slope
-        // of the curve.
+        // A point of the curve must be optimal and certified, whatever the sense, with a gap that is no more
+        // negative than the tolerance: a bound on the optimum beyond the policy's exact value means the policy
+        // is (slightly) infeasible, as happens next to a boundary where the slope is huge, and its dual is no
+        // slope of the curve.
         let sense_min = self.sign > 0.0;
-        let certified = s.certificate.as_ref().is_some_and(|c| c.certified && c.gap.is_none_or(|g| g >= -self.tol));
-        let optimal = s.status == LpStatus::Optimal && (!sense_min || certified);
+        let optimal = s.status == LpStatus::Optimal && self.certified(&s);
         let slope = optimal.then(|| match self.slot {
             Slot::Bound(i) => {
                 let d = s.solution.bound_duals[i];
@@ -561,8 +617,8 @@ impl Builder<'_> {
         self.points.push(point);
         if !optimal && !s.status.is_infeasible() {
             let why = match (&s.certificate, s.status) {
-                (Some(c), LpStatus::Optimal) => format!("optimal but not certified (gap {:?})", c.gap),
-                (Some(c), status) => format!("{status} (gap {:?})", c.gap),
+                (Some(c), LpStatus::Optimal) => format!("optimal but not certified ({})", gap_text(c)),
+                (Some(c), status) => format!("{status} ({})", gap_text(c)),
                 (None, status) => status.to_string(),
             };
             self.warnings.push(format!("{} = {x}: the solve ended {why}", self.key()));
@@ -574,6 +630,40 @@ impl Builder<'_> {
         Ok((t, s.status))
     }
 
+    /// Whether a solve's certificate holds, with a gap no more negative than the tolerance.
+    fn certified(&self, s: &Solved) -> bool {
+        s.certificate.as_ref().is_some_and(|c| c.certified && c.gap.is_none_or(|g| g >= -self.tol))
+    }
+
+    /// Where bound `i` goes slack, from a solve without it ([`Session::solve_without`], recorded as a point of
+    /// role `slack` at that budget): the curve is flat from there on, at that solve's value.
+    fn slack(&mut self, i: usize) -> Result<Relaxed, Error> {
+        let (s, at) = match self.session.solve_without(i, &self.fixed) {
+            Ok(found) => found,
+            // The solver gave up: no slack point, the curve is computed as if there were none.
+            Err(Error::Solver { .. }) => return Ok(Relaxed::Unknown),
+            Err(e) => return Err(e),
+        };
+        if s.status.is_infeasible() {
+            return Ok(Relaxed::Infeasible);
+        }
+        let Some(at) = at.filter(|_| self.certified(&s)) else { return Ok(Relaxed::Unknown) };
+        let value = s.solution.objective;
+        let point = CurvePoint {
+            x: at,
+            role: "slack".into(),
+            status: s.status.as_str().to_string(),
+            value: Some(value),
+            slope: Some(0.0),
+            gap: s.certificate.as_ref().and_then(|c| c.gap),
+            certified: s.certificate.as_ref().map(|c| c.certified),
+            seconds: s.seconds,
+        };
+        (self.progress)(&point);
+        self.points.push(point);
+        Ok(Relaxed::Slack(Tangent { x: at, w: self.sign * value, s: 0.0 }))
+    }
+
     fn key(&self) -> String {
         match self.slot {
             Slot::Bound(i) => format!("bound.{}", self.session.base.bounds()[i].name),
@@ -581,11 +671,16 @@ impl Builder<'_> {
         }
     }
 
-    /// The sandwich recursion on `[a, c]` (iterative, depth first, left to right).
-    fn refine(&mut self, a: Tangent, c: Tangent, xtol: f64) -> Result<(), Error> {
+    /// The sandwich recursion on `[a, c]` (iterative, depth first, left to right). `width` is the curve's
+    /// interval: points closer than `1e-9` of it, or of their own size (on `[0, 1e9]` a kink at 3 is still
+    /// found to 3e-9), are not told apart. `flat` is the slack point of a budget when `c` lies beyond it: `c` is
+    /// then no solve but that point's flat tangent moved to the interval's end, and an interval beyond the slack
+    /// point is split there, never solved.
+    fn refine(&mut self, a: Tangent, c: Tangent, width: f64, flat: Option<Tangent>) -> Result<(), Error> {
+        let xtol = |p: f64, q: f64| 1e-9 * width.min(p.abs().max(q.abs()).max(1.0));
         let mut stack = vec![(a, c)];
         while let Some((a, c)) = stack.pop() {
-            if c.x - a.x <= xtol {
+            if c.x - a.x <= xtol(a.x, c.x) {
                 continue;
             }
             // a's tangent through c (or c's through a): V is that line on [a, c].
@@ -603,15 +698,25 @@ impl Builder<'_> {
             // The tangents' intersection: a.w + a.s (m - a.x) = c.w + c.s (m - c.x).
             let denom = c.s - a.s;
             let mut m = if denom > 0.0 { (a.w - c.w + c.s * c.x - a.s * a.x) / denom } else { f64::NAN };
-            let mut intersection = m.is_finite() && m - a.x > xtol && c.x - m > xtol;
+            let mut intersection = m.is_finite() && m - a.x > xtol(a.x, m) && c.x - m > xtol(m, c.x);
             if !intersection {
                 // Inconsistent duals (rounding): split in the middle.
-                m = 0.5 * (a.x + c.x);
+                m = 0.5 * a.x + 0.5 * c.x;
+            }
+            if let Some(f) = flat.filter(|f| c.x > f.x && m >= f.x) {
+                // Beyond the slack point the curve is known: split there.
+                stack.push((f, c));
+                stack.push((a, f));
+                continue;
             }
             let line = (a.w + a.s * (m - a.x)).max(c.w + c.s * (m - c.x));
             let (mut t, _) = self.probe(m, "probe")?;
-            let mid = 0.5 * (a.x + c.x);
-            if t.is_none() && intersection && (mid - m).abs() > xtol {
+            let mid = 0.5 * a.x + 0.5 * c.x;
+            if t.is_none()
+                && intersection
+                && (mid - m).abs() > xtol(mid, m)
+                && flat.is_none_or(|f| c.x <= f.x || mid < f.x)
+            {
                 // The solver failed at the intersection: the middle may solve, and splits the interval as well.
                 m = mid;
                 t = self.probe(m, "probe")?.0;
@@ -729,7 +834,6 @@ fn curve_in(
     let solve_seconds0 = session.solve_seconds;
     let sign = if session.base.sense() == Sense::Minimize { 1.0 } else { -1.0 };
     let tol = session.base.solver().certificate_tolerance;
-    let xtol = 1e-9 * (to - from);
     let mut b = Builder {
         session,
         slot,
@@ -743,106 +847,148 @@ fn curve_in(
         warnings: Vec::new(),
         progress,
     };
-    let (ta, sa) = b.probe(from, "end")?;
-    let (tc, sc) = b.probe(to, "end")?;
+    // A budget goes slack where the optimal policy without it meets it: from there on the curve is flat at that
+    // policy's value (no budget does better, and that policy meets every larger one). The curve is solved up to
+    // that point only, so an interval far beyond it (`--to 1e9`) costs no solve there and has no breakpoint
+    // there.
+    let relaxed = match slot {
+        Slot::Bound(i) => b.slack(i)?,
+        Slot::Spec(_) => Relaxed::Unknown,
+    };
+    let flat = match relaxed {
+        Relaxed::Slack(t) if t.x < to => Some(t),
+        _ => None,
+    };
+    let width = (to - from).min(f64::MAX);
+    // Beyond the slack point the curve is the flat tangent there: the interval's end needs no solve.
+    let end = flat.map(|t| Tangent { x: to, ..t });
     let mut boundary = None;
     let mut infeasible = Vec::new();
     let mut feasible = None;
-    let ends = match (ta, tc) {
-        (Some(a), Some(c)) => Some((a, c)),
-        (None, None) if sa.is_infeasible() && sc.is_infeasible() => {
-            // Monotone feasibility: the whole interval is on the infeasible side. Say where the boundary is.
-            let at = match slot {
-                Slot::Bound(i) => {
-                    let mut assign = b.fixed.clone();
-                    assign.push((slot, to));
-                    b.session.min_cost(i, &assign)?.map(|v| (v, "min_cost"))
-                }
-                Slot::Spec(j) => b.session.max_probability(j, &b.fixed)?.map(|v| (v, "max_probability")),
-            };
-            boundary = at.map(|(at, m)| Boundary { at, method: m.to_string(), solved_at: None });
-            infeasible.push([from, to]);
-            None
-        }
-        // One end feasible, the other infeasible, or not solved (the decomposition can stall at an infeasible
-        // right-hand side): the boundary lies between them.
-        (Some(_), None) | (None, Some(_)) => {
-            let (good, bad_x) = match (ta, tc) {
-                (Some(a), _) => (a, to),
-                (_, Some(c)) => (c, from),
-                _ => unreachable!(),
-            };
-            let (at, method) = match slot {
-                Slot::Bound(i) => {
-                    let mut assign = b.fixed.clone();
-                    assign.push((slot, good.x));
-                    (b.session.min_cost(i, &assign)?, "min_cost")
-                }
-                Slot::Spec(j) => (b.session.max_probability(j, &b.fixed)?, "max_probability"),
-            };
-            let up = slot.feasible_above();
-            // The boundary must lie between the infeasible end and the feasible one.
-            let inside = |v: f64| if up { v > bad_x && v <= good.x } else { v < bad_x && v >= good.x };
-            let mut found = None;
-            let known = at.filter(|&v| inside(v));
-            if let Some(at) = known {
-                let nudge = b.tol_at(at) * if up { 1.0 } else { -1.0 };
-                for (x, role) in [(at, "boundary"), (at + nudge, "boundary")] {
-                    if !inside(x) {
-                        continue;
+    let ends = if matches!(relaxed, Relaxed::Infeasible) {
+        // Without the budget the other constraints cannot be met: with it neither.
+        infeasible.push([from, to]);
+        None
+    } else if let Some(t) = flat.filter(|t| t.x <= from) {
+        // Slack on the whole interval: the flat tangent at both ends.
+        Some((Tangent { x: from, ..t }, Tangent { x: to, ..t }))
+    } else {
+        let (ta, sa) = b.probe(from, "end")?;
+        let (tc, sc) = match end {
+            Some(t) => (Some(t), LpStatus::Optimal),
+            None => b.probe(to, "end")?,
+        };
+        match (ta, tc) {
+            (Some(a), Some(c)) => Some((a, c)),
+            (None, None) if sa.is_infeasible() && sc.is_infeasible() => {
+                // Monotone feasibility: the whole interval is on the infeasible side. Say where the boundary is.
+                let at = match slot {
+                    Slot::Bound(i) => {
+                        let mut assign = b.fixed.clone();
+                        assign.push((slot, to));
+                        b.session.min_cost(i, &assign)?.map(|v| (v, "min_cost"))
                     }
-                    if let (Some(t), _) = b.probe(x, role)? {
-                        found = Some((t, at, method));
-                        break;
+                    Slot::Spec(j) => b.session.max_probability(j, &b.fixed)?.map(|v| (v, "max_probability")),
+                };
+                boundary = at.map(|(at, m)| Boundary { at, method: m.to_string(), solved_at: None });
+                infeasible.push([from, to]);
+                None
+            }
+            // One end feasible, the other infeasible, or not solved (the decomposition can stall at an infeasible
+            // right-hand side): the boundary lies between them.
+            (Some(_), None) | (None, Some(_)) => {
+                let (good, bad_x) = match (ta, tc) {
+                    (Some(a), _) => (a, to),
+                    (_, Some(c)) => (c, from),
+                    _ => unreachable!(),
+                };
+                // The feasible end of the curve; the boundary search starts from a solved point (the slack
+                // point rather than the flat tangent moved to the interval's end).
+                let far = good;
+                let good = if end.is_some() && good.x == to { flat.unwrap_or(good) } else { good };
+                let (at, method) = match slot {
+                    Slot::Bound(i) => {
+                        let mut assign = b.fixed.clone();
+                        assign.push((slot, good.x));
+                        (b.session.min_cost(i, &assign)?, "min_cost")
                     }
+                    Slot::Spec(j) => (b.session.max_probability(j, &b.fixed)?, "max_probability"),
+                };
+                let up = slot.feasible_above();
+                // The boundary must lie between the infeasible end and the feasible one (a boundary solved just
+                // beyond the feasible end, within the tolerance, is that end: the fork's budget goes slack where
+                // it becomes feasible).
+                let inside = |v: f64| if up { v > bad_x && v <= good.x } else { v < bad_x && v >= good.x };
+                let slack = b.tol_at(good.x);
+                let mut found = None;
+                let known =
+                    at.map(|v| if up && v > good.x && v <= good.x + slack { good.x } else { v }).filter(|&v| inside(v));
+                if let Some(at) = known {
+                    let nudge = b.tol_at(at) * if up { 1.0 } else { -1.0 };
+                    for (x, role) in [(at, "boundary"), (at + nudge, "boundary")] {
+                        if !inside(x) {
+                            continue;
+                        }
+                        if let (Some(t), _) = b.probe(x, role)? {
+                            found = Some((t, at, method));
+                            break;
+                        }
+                    }
+                }
+                if found.is_none() {
+                    // Bisection between the feasible end and the boundary when its solve gave it (that point is
+                    // achieved by a policy: a failed solve between is the solver's, not infeasibility), else the
+                    // infeasible end.
+                    let (mut ok, mut no) = (good, known.unwrap_or(bad_x));
+                    if matches!(slot, Slot::Bound(_)) {
+                        // Costs are not negative: every negative budget is infeasible.
+                        no = no.max(0.0);
+                    }
+                    for _ in 0..40 {
+                        if (ok.x - no).abs() <= 1e-7 * width {
+                            break;
+                        }
+                        let m = 0.5 * ok.x + 0.5 * no;
+                        match b.probe(m, "bisection")? {
+                            (Some(t), _) => ok = t,
+                            (None, _) => no = m,
+                        }
+                    }
+                    found = Some(match known {
+                        Some(at) => {
+                            b.warnings.push(format!(
+                                "{}: feasible up to the boundary {at} ({method}), but solved only up to {}: the \
+                                 solves between failed (see above)",
+                                b.key(),
+                                ok.x
+                            ));
+                            (ok, at, method)
+                        }
+                        None => (ok, ok.x, "bisection"),
+                    });
+                }
+                let (t, at, method) = found.unwrap_or((good, good.x, "bisection"));
+                boundary = Some(Boundary { at, method: method.to_string(), solved_at: Some(t.x) });
+                if up {
+                    infeasible.push([from, at]);
+                    Some((t, far))
+                } else {
+                    infeasible.push([at, to]);
+                    Some((far, t))
                 }
             }
-            if found.is_none() {
-                // Bisection between the feasible end and the boundary when its solve gave it (that point is
-                // achieved by a policy: a failed solve between is the solver's, not infeasibility), else the
-                // infeasible end.
-                let (mut ok, mut no) = (good, known.unwrap_or(bad_x));
-                for _ in 0..40 {
-                    if (ok.x - no).abs() <= 1e-7 * (to - from) {
-                        break;
-                    }
-                    let m = 0.5 * (ok.x + no);
-                    match b.probe(m, "bisection")? {
-                        (Some(t), _) => ok = t,
-                        (None, _) => no = m,
-                    }
-                }
-                found = Some(match known {
-                    Some(at) => {
-                        b.warnings.push(format!(
-                            "{}: feasible up to the boundary {at} ({method}), but solved only up to {}: the solves \
-                             between failed (see above)",
-                            b.key(),
-                            ok.x
-                        ));
-                        (ok, at, method)
-                    }
-                    None => (ok, ok.x, "bisection"),
-                });
+            (None, None) => {
+                b.warnings.push(format!(
+                    "{}: neither end of the interval was solved and certified ({sa} at {from}, {sc} at {to})",
+                    b.key()
+                ));
+                None
             }
-            let (t, at, method) = found.unwrap_or((good, good.x, "bisection"));
-            boundary = Some(Boundary { at, method: method.to_string(), solved_at: Some(t.x) });
-            if up {
-                infeasible.push([from, at]);
-                Some((t, good))
-            } else {
-                infeasible.push([at, to]);
-                Some((good, t))
-            }
-        }
-        (None, None) => {
-            b.warnings.push(format!("{}: neither end of the interval could be solved", b.key()));
-            None
         }
     };
     if let Some((a, c)) = ends {
         feasible = Some([a.x, c.x]);
-        b.refine(a, c, xtol)?;
+        b.refine(a, c, width, flat)?;
     }
     let Builder { mut points, mut breakpoints, warnings, session, unsolved: gaps, .. } = b;
     points.sort_by(|p, q| p.x.total_cmp(&q.x));
@@ -850,7 +996,11 @@ fn curve_in(
     let mut vertices = Vec::new();
     let mut unsolved: Vec<[f64; 2]> = gaps.iter().map(|(a, c)| [a[0], c[0]]).collect();
     if let Some([lo, hi]) = feasible {
-        let value = |x: f64| points.iter().find(|p| p.x == x).and_then(|p| p.value);
+        // From the slack point on the value is known (the ends of the interval there are no solves).
+        let value = |x: f64| match flat {
+            Some(t) if x >= t.x => Some(sign * t.w),
+            _ => points.iter().find(|p| p.x == x).and_then(|p| p.value),
+        };
         if let Some(v) = value(lo) {
             vertices.push([lo, v]);
         }
@@ -873,14 +1023,24 @@ fn curve_in(
             if known.contains(&x1) || unsolved.iter().any(|u| u[0] == x1 || u[1] == x1) {
                 continue;
             }
-            let left = (v1 - v0) / (x1 - x0);
-            if (v1 + left * (x2 - x1) - v2).abs() > tol * v2.abs().max(1.0) {
+            // A kink where the left piece's line misses the right neighbour. Extrapolated far beyond its own
+            // length that line turns the values' rounding into false kinks; then (the flat part beyond a slack
+            // point, a piece a million times longer) the right piece's line must miss the left neighbour too.
+            let (left, right) = ((v1 - v0) / (x1 - x0), (v2 - v1) / (x2 - x1));
+            let off_left = (v1 + left * (x2 - x1) - v2).abs();
+            let off_right = (v1 - right * (x1 - x0) - v0).abs();
+            let off = match flat {
+                Some(_) if x2 == to => off_right,
+                _ if x2 - x1 > 1e6 * (x1 - x0) => off_left.min(off_right),
+                _ => off_left,
+            };
+            if off > tol * v2.abs().max(1.0) {
                 let point = points.iter().find(|p| p.x == x1);
                 breakpoints.push(Breakpoint {
                     x: x1,
                     value: v1,
                     left_slope: left,
-                    right_slope: (v2 - v1) / (x2 - x1),
+                    right_slope: right,
                     gap: point.and_then(|p| p.gap),
                     certified: point.is_some_and(|p| p.certified == Some(true)),
                 });
@@ -910,6 +1070,10 @@ fn curve_in(
         base,
         base_value: None,
         feasible,
+        slack: match relaxed {
+            Relaxed::Slack(t) => Some(t.x),
+            _ => None,
+        },
         unsolved,
         infeasible,
         boundary,
@@ -1112,6 +1276,62 @@ mod tests {
         assert!(close(c.value_at(0.0).unwrap(), 1.0) && close(c.value_at(0.5).unwrap(), 3.0), "{c:#?}");
         assert!(close(c.value_at(1.0).unwrap(), 5.0) && c.base_value.is_some_and(|v| close(v, 5.0)));
         assert!(c.boundary.is_none() && c.breakpoints.is_empty());
+    }
+
+    /// A budget far beyond the point where it goes slack (3.1 on the detour) is slack: the same one breakpoint
+    /// and boundary as on [1, 5], the curve flat at 1.35 up to the end, no solve there and no false
+    /// breakpoint (before, [1, 1e9] gave kinks at 2.63 and 3.56, [1, 1.7e308] one at 1.6e299, all certified).
+    #[test]
+    fn budgets_beyond_the_slack_point_are_slack() {
+        let exp = detour();
+        let p = Parameter::parse("bound.length").unwrap();
+        for (from, to) in [(1.0, 5.0), (1.0, 1e9), (1.0, 1.7e308), (-1.7e308, 1.7e308), (0.0, f64::MAX)] {
+            let c = curve(&exp, &p, from, to, &Silent, &mut |_| {}).unwrap();
+            assert_eq!(c.breakpoints.len(), 1, "[{from}, {to}]: {c:#?}");
+            let bp = &c.breakpoints[0];
+            assert!(close(bp.x, 3.1) && close(bp.value, 1.35) && bp.certified, "[{from}, {to}]: {bp:?}");
+            assert!(close(bp.left_slope, -1.75) && bp.right_slope.abs() < 1e-6, "[{from}, {to}]: {bp:?}");
+            assert!(close(c.boundary.as_ref().unwrap().at, 1.7), "[{from}, {to}]");
+            assert!(close(c.slack.unwrap(), 3.1), "[{from}, {to}]: {:?}", c.slack);
+            assert_eq!(c.feasible.unwrap()[1], to);
+            let (half, end) = (c.value_at((0.5 * to).max(4.0)), c.value_at(to));
+            assert!(
+                half.is_some_and(|v| close(v, 1.35)) && end.is_some_and(|v| close(v, 1.35)),
+                "[{from}, {to}]: {half:?} {end:?}\n{c:#?}"
+            );
+            assert!(close(c.base_value.unwrap(), 3.45), "[{from}, {to}]");
+            assert!(c.points.iter().all(|q| q.x <= 3.2), "[{from}, {to}]: a solve beyond the slack point");
+            assert!(c.stats.solves <= 7, "[{from}, {to}]: {} solves", c.stats.solves);
+            assert!(c.warnings.is_empty(), "[{from}, {to}]: {:?}", c.warnings);
+        }
+        // Slack on the whole interval: one solve (without the bound), flat.
+        let c = curve(&exp, &p, 4.0, 1e300, &Silent, &mut |_| {}).unwrap();
+        assert!(c.breakpoints.is_empty() && c.boundary.is_none() && c.infeasible.is_empty(), "{c:#?}");
+        assert_eq!((c.stats.solves, c.feasible), (1, Some([4.0, 1e300])));
+        assert!(close(c.value_at(4.0).unwrap(), 1.35) && close(c.value_at(1e299).unwrap(), 1.35));
+    }
+
+    /// Every value on a curve is certified, whatever the sense (a maximising curve's points count only with a
+    /// certificate; uncertified solves leave the curve unknown there, with a warning).
+    #[test]
+    fn maximising_curves_hold_only_certified_values() {
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/fork.toml");
+        let mut exp = Experiment::load(std::path::Path::new(file)).unwrap();
+        exp.objective = crate::Objective::Maximize("risk".into());
+        exp.solver.method = crate::Method::Lp;
+        let p = Parameter::parse("bound.length").unwrap();
+        let c = curve(&exp, &p, 0.0, 1e9, &Silent, &mut |_| {}).unwrap();
+        assert!(c.points.iter().all(|q| q.value.is_none() || q.certified == Some(true)), "{c:#?}");
+        assert!(c.breakpoints.iter().all(|b| b.certified), "{c:#?}");
+        // By hand: infeasible below 1.7, 1 + 4 (b - 1) up to b = 2 (all on long), 5 from there on.
+        for x in [1.8, 2.0, 3.0, 1e8] {
+            if let Some(v) = c.value_at(x) {
+                assert!(close(v, if x < 2.0 { 1.0 + 4.0 * (x - 1.0) } else { 5.0 }), "{x}: {v}\n{c:#?}");
+            }
+        }
+        if c.points.iter().any(|q| q.certified != Some(true) && q.status == "optimal") {
+            assert!(!c.warnings.is_empty(), "uncertified solves without a warning: {c:#?}");
+        }
     }
 
     #[test]
