@@ -83,6 +83,7 @@ impl TradeoffArgs {
             steps: self.steps,
             policies: self.policies,
             cold: self.cold,
+            jobs: self.emit_jobs.is_some(),
         }
     }
 }

@@ -10,8 +10,13 @@ use crate::parameter::{Names, Parameter, Slot};
 /// The most grid points of one parameter (`steps`, `steps2`): each is a job file or a column of the heat map.
 pub const MAX_STEPS: usize = 10_000;
 
-/// The most grid points of a study in all (`steps * steps2` job files with `--emit-jobs`).
+/// The most grid points of a study in all (`steps * steps2`: the heat map's cells).
 pub const MAX_GRID_POINTS: usize = 1_000_000;
+
+/// The most job files of `lcmdp tradeoff --emit-jobs` (`steps`, times `steps2` with a second parameter): each
+/// is an experiment file, a line of jobs.txt, a task of the Slurm array and an output folder of its own, and
+/// `lcmdp collect` reads one report per point.
+pub const MAX_JOB_POINTS: usize = 10_000;
 
 /// `[tradeoff]`: the trade-off study of the experiment as written, what `lcmdp tradeoff` computes when no
 /// `--vary` is given. [`Study::new`] merges it with the command line's [`StudyFlags`] and checks it.
@@ -85,6 +90,8 @@ pub struct StudyFlags {
     pub policies: bool,
     /// `--cold` (turns the table's `warm_starts` off).
     pub cold: bool,
+    /// `--emit-jobs`: the grid is written as job files, at most [`MAX_JOB_POINTS`] of them.
+    pub jobs: bool,
 }
 
 /// One varied right-hand side over an interval, resolved.
@@ -134,8 +141,10 @@ impl From {
 impl Study {
     /// Merges the flags over the table (`--vary`, or the table, is required; the table's interval goes with
     /// the table's parameter only) and checks the result against the experiment's bounds and specs: known
-    /// parameters, two different ones, intervals finite and inside the parameters' domains, step counts from 2
-    /// to [`MAX_STEPS`] and at most [`MAX_GRID_POINTS`] grid points.
+    /// parameters whose keys name them alone, two different ones, intervals finite and inside the parameters'
+    /// domains, step counts from 2 to [`MAX_STEPS`] and at most [`MAX_GRID_POINTS`] grid points (at most
+    /// [`MAX_JOB_POINTS`] with [`StudyFlags::jobs`]). Where the grid is used (a second parameter, job files) its
+    /// values must be distinct numbers and each interval's width a finite one.
     ///
     /// # Errors
     /// [`Error::Field`] naming the flag (`--vary`, `--from`, ...) or the table field (`tradeoff.vary`, ...).
@@ -173,6 +182,12 @@ impl Study {
         let interval_from =
             if matches!((from_from, to_from), (From::Table, From::Table)) { From::Table } else { From::Flag };
         let first = axis(&vary, vary_from, (from, to), interval_from, ("--vary", "--from", "--to"), names, &field)?;
+        // Where a grid that does not fit is named: its step count when given, else its interval.
+        let interval = |from: From, (flag_a, flag_b): (&str, &str), (a, b): (f64, f64)| match from {
+            From::Flag => format!("{flag_a} {} {flag_b} {}", num(a), num(b)),
+            From::Table => From::Table.name(flag_a, &flag_a[2..]),
+        };
+        let first_at = interval(interval_from, ("--from", "--to"), (from, to));
         // The table's second parameter only goes with the table's first one.
         let table2 = table.filter(|_| flags.vary.is_none());
         let (vary2, vary2_from) = match (&flags.vary2, table2.and_then(|t| t.vary2.as_ref())) {
@@ -188,8 +203,15 @@ impl Study {
             (None, Some(v)) => (v, From::Table),
             (None, None) => (default, From::Table),
         };
+        let given = |flag: Option<usize>, t: Option<usize>| flag.is_some() || t.is_some();
         let (steps, steps_from) = steps_of(flags.steps, table.and_then(|t| t.steps), 41);
         check_steps(steps, &steps_from.name("--steps", "steps"), &field)?;
+        if flags.jobs && steps > MAX_JOB_POINTS {
+            return Err(field(
+                steps_from.name("--steps", "steps"),
+                format!("{steps} job files is more than the limit of {MAX_JOB_POINTS} (--emit-jobs)"),
+            ));
+        }
         let second = match vary2 {
             None => {
                 if let Some((_, f)) = from2.or(to2) {
@@ -230,9 +252,39 @@ impl Study {
                         ),
                     ));
                 }
+                if flags.jobs && steps.saturating_mul(steps2) > MAX_JOB_POINTS {
+                    return Err(field(
+                        at,
+                        format!(
+                            "{steps} x {steps2} job files is more than the limit of {MAX_JOB_POINTS} (--emit-jobs, \
+                             --steps times --steps2)"
+                        ),
+                    ));
+                }
+                let grid_at = if given(flags.steps2, table2.and_then(|t| t.steps2)) {
+                    at
+                } else {
+                    interval(
+                        match (fa, fb) {
+                            (From::Table, From::Table) => From::Table,
+                            _ => From::Flag,
+                        },
+                        ("--from2", "--to2"),
+                        (a, b),
+                    )
+                };
+                check_grid(&second, steps2, &grid_at, &field)?;
                 Some((second, steps2))
             }
         };
+        if flags.jobs || second.is_some() {
+            let at = if given(flags.steps, table.and_then(|t| t.steps)) {
+                steps_from.name("--steps", "steps")
+            } else {
+                first_at
+            };
+            check_grid(&first, steps, &at, &field)?;
+        }
         Ok(Study {
             first,
             second,
@@ -248,12 +300,49 @@ impl Study {
     }
 }
 
-/// `n` evenly spaced values from `a` to `b`, both included (`a` alone for `n <= 1`).
+/// `n` evenly spaced values from `a` to `b`, both included (`a` alone for `n <= 1`); also when `b - a` is
+/// beyond the largest float.
 pub fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
     if n <= 1 {
         return vec![a];
     }
-    (0..n).map(|k| if k + 1 == n { b } else { a + (b - a) * k as f64 / (n - 1) as f64 }).collect()
+    let d = b - a;
+    let at = |k: usize| {
+        let t = k as f64 / (n - 1) as f64;
+        if d.is_finite() { a + d * k as f64 / (n - 1) as f64 } else { a * (1.0 - t) + b * t }
+    };
+    (0..n).map(|k| if k + 1 == n { b } else { at(k) }).collect()
+}
+
+/// A number for a message: as Rust writes it, in exponent form beyond 1e16 and below 1e-5 (`1.7e308`, not
+/// 309 digits).
+pub fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-5..1e16).contains(&v.abs()) { format!("{v:e}") } else { format!("{v}") }
+}
+
+/// The grid of `axis` with `n` values must be `n` distinct numbers over an interval of finite width (a
+/// heat map's cells, the job files' values).
+fn check_grid(axis: &Axis, n: usize, at: &str, field: &dyn Fn(String, String) -> Error) -> Result<(), Error> {
+    let (a, b) = (axis.from, axis.to);
+    // The heat map's cells reach half a cell beyond the outer values.
+    let w = b - a;
+    if !(w.is_finite() && (a - w / 2.0).is_finite() && (b + w / 2.0).is_finite()) {
+        return Err(field(
+            at.to_string(),
+            format!("a grid over [{}, {}]: too wide, its figure's axis is beyond the largest number", num(a), num(b)),
+        ));
+    }
+    if w <= 1e-12 * a.abs().max(b.abs()) || linspace(a, b, n).windows(2).any(|q| q[1] <= q[0]) {
+        return Err(field(
+            at.to_string(),
+            format!(
+                "{n} values over [{}, {}] are not distinct numbers: the interval is too narrow for them",
+                num(a),
+                num(b)
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn check_steps(n: usize, at: &str, field: &dyn Fn(String, String) -> Error) -> Result<(), Error> {
@@ -281,6 +370,24 @@ fn axis(
         From::Table => field(From::Table.name(flag, &flag[2..]), m),
     })?;
     let parameter = Parameter::of(slot, names);
+    // Every table and job file names the parameter by its key: it must name this bound or spec alone.
+    let named = Parameter::parse(&parameter.key()).ok().and_then(|k| k.resolve(names).ok());
+    if named != Some(slot) {
+        let what = if parameter.is_probability() { "spec" } else { "the bound on" };
+        let m = match named {
+            Some(other) => format!(
+                "the key {} of {what} '{}' names '{}' instead: rename one of them",
+                parameter.key(),
+                parameter.name(),
+                Parameter::of(other, names).name()
+            ),
+            None => format!("{what} '{}' has no key that names it: rename it", parameter.name()),
+        };
+        return Err(match p_from {
+            From::Flag => field(format!("{flag} {}", p.key()), m),
+            From::Table => field(From::Table.name(flag, &flag[2..]), m),
+        });
+    }
     let (lo, hi) = parameter.domain();
     let finite = a.is_finite() && b.is_finite() && a < b;
     if finite && a >= lo && b <= hi {
@@ -388,5 +495,78 @@ mod tests {
         assert!(err(Some(&t), &flags).ends_with("--steps2: 1: expected at least 2"));
         let flags = StudyFlags { vary2: Some(Parameter::parse("bound.length").unwrap()), steps2: None, ..flags };
         assert!(err(Some(&t), &flags).ends_with("--vary2: bound.length: must differ from tradeoff.vary"));
+    }
+
+    /// `--emit-jobs` writes at most `MAX_JOB_POINTS` job files; the grid it writes (and a heat map's) has
+    /// distinct values over a width that is a number.
+    #[test]
+    fn job_files_and_grids_are_bounded() {
+        let (b, s) = names();
+        let n = Names { bounds: &b, specs: &s };
+        let t = table("bound.length", 1.0, 2.0);
+        let surface = |steps, steps2, jobs| StudyFlags {
+            vary2: Some(Parameter::parse("spec.task").unwrap()),
+            from2: Some(0.0),
+            to2: Some(1.0),
+            steps: Some(steps),
+            steps2: Some(steps2),
+            jobs,
+            ..StudyFlags::default()
+        };
+        // 101 x 100 grid points are fine for a heat map, not as job files.
+        assert!(Study::new(Some(&t), &surface(101, 100, false), n, "x.toml").is_ok());
+        assert!(err(Some(&t), &surface(101, 100, true)).ends_with(
+            "--steps2: 101 x 100 job files is more than the limit of 10000 (--emit-jobs, --steps times --steps2)"
+        ));
+        assert!(Study::new(Some(&t), &surface(100, 100, true), n, "x.toml").is_ok());
+        let jobs = |from: f64, to: f64, steps| StudyFlags {
+            from: Some(from),
+            to: Some(to),
+            steps: Some(steps),
+            jobs: true,
+            ..StudyFlags::default()
+        };
+        let e = err(Some(&t), &jobs(-1.7e308, 1.7e308, 3));
+        assert!(
+            e.ends_with(
+                "--steps: a grid over [-1.7e308, 1.7e308]: too wide, its figure's axis is beyond the largest number"
+            ),
+            "{e}"
+        );
+        assert!(
+            err(Some(&t), &jobs(1.0, 1.0 + 1e-15, 41))
+                .contains("--steps: 41 values over [1, 1.000000000000001] are not distinct numbers")
+        );
+        // The curve alone needs no grid: the same intervals are fine without job files.
+        let curve = StudyFlags { jobs: false, ..jobs(-1.7e308, 1.7e308, 3) };
+        assert!(Study::new(Some(&t), &curve, n, "x.toml").is_ok());
+        assert!(Study::new(Some(&t), &jobs(1.0, 1e9, 10_000), n, "x.toml").is_ok());
+        assert_eq!(linspace(-1.7e308, 1.7e308, 3), vec![-1.7e308, 0.0, 1.7e308]);
+        assert_eq!(linspace(1.0, 2.0, 3), vec![1.0, 1.5, 2.0]);
+    }
+
+    /// A spec named `t` beside one named `t.min_probability`: the key `spec.t.min_probability` names the second,
+    /// so the first has no key of its own and is refused (tables and job files name parameters by key).
+    #[test]
+    fn parameters_whose_key_names_another_are_refused() {
+        let bounds = vec!["length"];
+        let specs = vec!["t", "t.min_probability", "a.b,c"];
+        let n = Names { bounds: &bounds, specs: &specs };
+        let flags = |key: &str| StudyFlags {
+            vary: Some(Parameter::parse(key).unwrap()),
+            from: Some(0.0),
+            to: Some(1.0),
+            ..StudyFlags::default()
+        };
+        let e = Study::new(None, &flags("spec.t"), n, "x.toml").unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "x.toml: --vary spec.t.min_probability: the key spec.t.min_probability of spec 't' names \
+             't.min_probability' instead: rename one of them"
+        );
+        let s = Study::new(None, &flags("spec.t.min_probability"), n, "x.toml").unwrap();
+        assert_eq!(s.first.slot, Slot::Spec(1));
+        let s = Study::new(None, &flags("spec.a.b,c"), n, "x.toml").unwrap();
+        assert_eq!((s.first.slot, s.first.parameter.key()), (Slot::Spec(2), "spec.a.b,c.min_probability".to_string()));
     }
 }
