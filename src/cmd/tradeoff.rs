@@ -13,7 +13,7 @@ use planner::study::linspace;
 use planner::tradeoff::{self, Computed, Curve, Parameter, Surface, TradeoffReport};
 use planner::{Experiment, StudyFlags};
 
-pub use jobs::Manifest;
+pub use jobs::{Job, JobParameter, Kind, Manifest};
 
 use super::{Method, Overrides, load};
 use crate::error::{Error, Outcome};
@@ -93,7 +93,8 @@ fn input(msg: String) -> Error {
 }
 
 /// `lcmdp tradeoff`: the curve (or the surface with `--vary2`), or the job files with `--emit-jobs`.
-/// [`Outcome::NotOptimal`] when some solve ended neither optimal nor infeasible (see the warnings).
+/// [`Outcome::NotOptimal`] when some solve ended neither certified nor infeasible (that part of the curve is
+/// `unsolved`: no uncertified value is on it), or `--policies` could not write every policy (see the warnings).
 ///
 /// # Errors
 /// Bad input (a parameter the experiment does not have, an empty interval), a planner failure, or an output
@@ -120,18 +121,20 @@ pub fn run(args: TradeoffArgs) -> Result<Outcome, Error> {
     drop(progress);
     let (report, text, warnings) = match computed {
         Computed::Curve(c) => {
-            output.write("tradeoff.csv", curve_csv(&c).as_bytes())?;
+            output.write("tradeoff.csv", &curve_csv(&c)?)?;
             plot::plot_curve(&c, &output.stage().join("tradeoff"))?;
             let mut text = curve_summary(&c);
+            let mut warnings = c.warnings.clone();
             if study.policies {
-                text.push_str(&write_policies(&exp, &c, &output)?);
+                let (lines, w) = write_policies(&exp, &c, &output)?;
+                text.push_str(&lines);
+                warnings.extend(w);
             }
-            let warnings = c.warnings.clone();
             (TradeoffReport::new(&exp, Some(*c), None), text, warnings)
         }
         Computed::Surface(s) => {
             let xs = linspace(study.first.from, study.first.to, study.steps);
-            output.write("tradeoff.csv", surface_csv(&s, &xs).as_bytes())?;
+            output.write("tradeoff.csv", &surface_csv(&s, &xs)?)?;
             plot::plot_surface(&s, &xs, &exp, &study.first.parameter, &output.stage().join("tradeoff"))?;
             let text = surface_summary(&s);
             let warnings = s.rows.iter().flat_map(|r| r.curve.warnings.clone()).collect();
@@ -177,66 +180,89 @@ pub(crate) fn opt(v: Option<f64>) -> String {
 }
 
 /// The CSV columns after the parameters.
-pub(crate) const COLUMNS: &str = "kind,status,value,left_slope,right_slope,gap,certified";
+pub(crate) const COLUMNS: [&str; 7] = ["kind", "status", "value", "left_slope", "right_slope", "gap", "certified"];
 
-/// tradeoff.csv of a curve: every solve (`kind` = its role) and every breakpoint, by increasing x.
-fn curve_csv(c: &Curve) -> String {
-    let mut out = format!("{},{COLUMNS}\n", c.key);
-    curve_rows(c, "", &mut out);
-    out
+/// A CSV table in memory, through the `csv` crate: a field with a comma, a quote or a line break (a spec or
+/// cost name in the header) is quoted as RFC 4180 says; lines end in `\n`.
+pub(crate) struct Table(csv::Writer<Vec<u8>>);
+
+impl Table {
+    /// A table with the parameters' keys (`keys`) and [`COLUMNS`] as its header.
+    pub(crate) fn new(keys: &[String]) -> Table {
+        let w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
+        let mut t = Table(w);
+        t.row(keys.iter().map(String::as_str).chain(COLUMNS));
+        t
+    }
+
+    /// One record.
+    pub(crate) fn row<'a>(&mut self, fields: impl IntoIterator<Item = &'a str>) {
+        // Writing into memory cannot fail.
+        let _ = self.0.write_record(fields);
+    }
+
+    /// The table's bytes.
+    pub(crate) fn into_bytes(self) -> Result<Vec<u8>, Error> {
+        self.0.into_inner().map_err(|e| Error::Internal(format!("tradeoff.csv: {}", e.error())))
+    }
 }
 
-fn curve_rows(c: &Curve, prefix: &str, out: &mut String) {
-    let mut rows: Vec<(f64, String)> = c
+/// tradeoff.csv of a curve: every solve (`kind` = its role) and every breakpoint, by increasing x.
+fn curve_csv(c: &Curve) -> Result<Vec<u8>, Error> {
+    let mut t = Table::new(std::slice::from_ref(&c.key));
+    curve_rows(c, None, &mut t);
+    t.into_bytes()
+}
+
+fn curve_rows(c: &Curve, prefix: Option<f64>, t: &mut Table) {
+    let mut rows: Vec<(f64, Vec<String>)> = c
         .points
         .iter()
         .map(|p| {
             let s = opt(p.slope);
             let cert = p.certified.map(|b| b.to_string()).unwrap_or_default();
-            (p.x, format!("{prefix}{},{},{},{},{s},{s},{},{cert}", p.x, p.role, p.status, opt(p.value), opt(p.gap)))
+            let fields =
+                [p.x.to_string(), p.role.clone(), p.status.clone(), opt(p.value), s.clone(), s, opt(p.gap), cert];
+            (p.x, fields.into())
         })
         .collect();
     rows.extend(c.breakpoints.iter().map(|b| {
-        (
-            b.x,
-            format!(
-                "{prefix}{},breakpoint,optimal,{},{},{},{},{}",
-                b.x,
-                b.value,
-                b.left_slope,
-                b.right_slope,
-                opt(b.gap),
-                b.certified
-            ),
-        )
+        let fields = [
+            b.x.to_string(),
+            "breakpoint".into(),
+            "optimal".into(),
+            b.value.to_string(),
+            b.left_slope.to_string(),
+            b.right_slope.to_string(),
+            opt(b.gap),
+            b.certified.to_string(),
+        ];
+        (b.x, fields.into())
     }));
     rows.sort_by(|a, b| a.0.total_cmp(&b.0));
-    for (_, r) in rows {
-        out.push_str(&r);
-        out.push('\n');
+    let prefix = prefix.map(|y| y.to_string());
+    for (_, r) in &rows {
+        t.row(prefix.iter().chain(r).map(String::as_str));
     }
 }
 
 /// tradeoff.csv of a surface: per row its solves and breakpoints, and the curve read at `xs` (`kind` =
 /// `grid`).
-fn surface_csv(s: &Surface, xs: &[f64]) -> String {
+fn surface_csv(s: &Surface, xs: &[f64]) -> Result<Vec<u8>, Error> {
     let key1 = s.rows.first().map_or(String::new(), |r| r.curve.key.clone());
-    let mut out = format!("{},{key1},{COLUMNS}\n", s.key);
+    let mut t = Table::new(&[s.key.clone(), key1]);
     for row in &s.rows {
-        let prefix = format!("{},", row.y);
-        curve_rows(&row.curve, &prefix, &mut out);
+        curve_rows(&row.curve, Some(row.y), &mut t);
+        let y = row.y.to_string();
         for &x in xs {
+            let at = x.to_string();
             match row.curve.value_at(x) {
-                Some(v) => {
-                    let _ = writeln!(out, "{prefix}{x},grid,optimal,{v},,,,");
-                }
-                None => {
-                    let _ = writeln!(out, "{prefix}{x},grid,infeasible,,,,,");
-                }
+                Some(v) => t.row([y.as_str(), &at, "grid", "optimal", &v.to_string(), "", "", "", ""]),
+                None => t.row([y.as_str(), &at, "grid", "infeasible", "", "", "", "", ""]),
             }
         }
     }
-    out
+    t.into_bytes()
 }
 
 fn curve_summary(c: &Curve) -> String {
@@ -261,6 +287,19 @@ fn curve_summary(c: &Curve) -> String {
     }
     for r in &c.infeasible {
         let _ = writeln!(t, "  infeasible: [{}, {}]", short(r[0]), short(r[1]));
+    }
+    if let Some(s) = c.slack.filter(|s| *s < c.to)
+        && let Some(v) = c.vertices.last()
+    {
+        let _ = writeln!(
+            t,
+            "  slack from {} = {}: {} {} up to {}",
+            c.key,
+            short(s.max(c.from)),
+            c.objective,
+            short(v[1]),
+            short(c.to)
+        );
     }
     for r in &c.unsolved {
         let _ =
@@ -305,25 +344,57 @@ fn surface_summary(s: &Surface) -> String {
     t
 }
 
-/// `--policies`: a full plan at each end of the feasible part and each breakpoint, its policy written as
-/// `policy-<k>.json` (the format of `lcmdp run`'s policy.json). Returns the summary lines.
-fn write_policies(exp: &Experiment, c: &Curve, output: &Output) -> Result<String, Error> {
+/// `--policies`: a full plan at each vertex of the curve (on the flat part beyond the slack point, the plan at
+/// the slack point: its policy meets every larger budget), its policy written as `policy-<k>.json` (the format
+/// of `lcmdp run`'s policy.json). All of them or none: when the plan at some vertex is not certified no policy
+/// file is written, and the warnings say which. Returns the summary lines and the warnings.
+fn write_policies(exp: &Experiment, c: &Curve, output: &Output) -> Result<(String, Vec<String>), Error> {
     let slot = exp.slot(&c.parameter).map_err(input)?;
-    let mut text = String::new();
+    let mut files = Vec::new();
+    let mut warnings = Vec::new();
+    let mut planned: Vec<(f64, Vec<u8>)> = Vec::new();
     for (k, v) in c.vertices.iter().enumerate() {
-        let mut e = exp.clone();
-        e.set_value(slot, v[0]);
-        e.simulation.trajectories = 0;
-        let plan = planner::plan(&e)?;
-        if !plan.is_optimal() {
-            continue;
-        }
-        let policy = plan.policy_file()?;
+        let x = match c.slack {
+            Some(s) if v[0] > s => s,
+            _ => v[0],
+        };
         let name = format!("policy-{k}.json");
-        let bytes =
-            serde_json::to_vec(&policy).map_err(|e| Error::Write { file: name.clone(), message: e.to_string() })?;
-        output.write(&name, &bytes)?;
-        let _ = writeln!(text, "  {name}: the policy at {} = {}", c.key, short(v[0]));
+        let bytes = match planned.iter().find(|(y, _)| *y == x) {
+            Some((_, bytes)) => bytes.clone(),
+            None => {
+                let mut e = exp.clone();
+                e.set_value(slot, x);
+                e.simulation.trajectories = 0;
+                let plan = planner::plan(&e)?;
+                if plan.outcome() != planner::Outcome::Certified {
+                    warnings.push(format!(
+                        "--policies: the plan at {} = {x} ended {}: no policy file is written",
+                        c.key,
+                        plan.outcome().as_str()
+                    ));
+                    continue;
+                }
+                let policy = plan.policy_file()?;
+                let bytes = serde_json::to_vec(&policy)
+                    .map_err(|e| Error::Write { file: name.clone(), message: e.to_string() })?;
+                planned.push((x, bytes.clone()));
+                bytes
+            }
+        };
+        files.push((name, bytes, v[0], x));
     }
-    Ok(text)
+    let mut text = String::new();
+    if !warnings.is_empty() {
+        return Ok((text, warnings));
+    }
+    for (name, bytes, x, planned) in &files {
+        output.write(name, bytes)?;
+        let slack = if planned == x {
+            String::new()
+        } else {
+            format!(" (the one at {}: the budget is slack)", short(*planned))
+        };
+        let _ = writeln!(text, "  {name}: the policy at {} = {}{slack}", c.key, short(*x));
+    }
+    Ok((text, warnings))
 }

@@ -20,17 +20,103 @@ pub(crate) fn axis(key: &str) -> String {
     key.to_string()
 }
 
+/// Whether an axis over `[a, b]` can be drawn: finite ends and width, and enough floating-point numbers
+/// between them for the ticks.
+pub(crate) fn drawable(a: f64, b: f64) -> bool {
+    a.is_finite() && b.is_finite() && b > a && (b - a).is_finite() && b - a > 1e-12 * a.abs().max(b.abs())
+}
+
+/// A range that [`drawable`] accepts around `[a, b]` (`a <= b`, both finite): the range itself, else halved
+/// toward 0 until its width is finite, or widened around a single value.
+pub(crate) fn drawable_range(a: f64, b: f64) -> (f64, f64) {
+    let (mut a, mut b) = (a, b);
+    while !(b - a).is_finite() {
+        (a, b) = (a / 2.0, b / 2.0);
+    }
+    if drawable(a, b) {
+        return (a, b);
+    }
+    let mid = 0.5 * a + 0.5 * b;
+    let half = (1e-6 * mid.abs()).max(0.5);
+    (mid - half, mid + half)
+}
+
+/// The x range a curve's figure shows, and whether it is cut: the whole interval, unless what happens on it
+/// (the feasibility boundary, the solved vertices, the breakpoints, the slack point) takes less than a
+/// thousandth of it (`--to 1e9` on a budget that goes slack at 3), or the interval is too wide to draw; then
+/// that part with a margin.
+fn shown_range(c: &Curve) -> ((f64, f64), bool) {
+    let flat_end = c.slack.is_some_and(|s| s < c.to);
+    let solved = c.vertices.iter().filter(|v| !(flat_end && v[0] == c.to)).map(|v| v[0]);
+    let events: Vec<f64> = solved
+        .chain(c.breakpoints.iter().map(|b| b.x))
+        .chain(c.boundary.iter().map(|b| b.at))
+        .chain(c.slack)
+        .filter(|x| x.is_finite() && *x >= c.from && *x <= c.to)
+        .collect();
+    let whole = drawable(c.from, c.to);
+    let (Some(lo), Some(hi)) = (events.iter().copied().reduce(f64::min), events.iter().copied().reduce(f64::max))
+    else {
+        return (drawable_range(c.from, c.to), !whole);
+    };
+    let span = hi - lo;
+    let pad = if span > 0.0 { 0.15 * span } else { 0.1 * lo.abs().max(1.0) };
+    let part = ((lo - pad).max(c.from), (hi + pad).min(c.to));
+    if whole && (part.1 - part.0) >= 1e-3 * (c.to - c.from) {
+        return ((c.from, c.to), false);
+    }
+    (drawable_range(part.0, part.1), true)
+}
+
+/// `line` (by increasing x) cut to `[a, b]`, the values at the cuts interpolated.
+fn clip_line(line: &[(f64, f64)], (a, b): (f64, f64)) -> Vec<(f64, f64)> {
+    let at = |p: (f64, f64), q: (f64, f64), x: f64| {
+        if q.0 > p.0 { p.1 + (q.1 - p.1) * ((x - p.0) / (q.0 - p.0)) } else { p.1 }
+    };
+    let mut out = Vec::new();
+    for (k, &p) in line.iter().enumerate() {
+        if k > 0 {
+            let q = line[k - 1];
+            if q.0 < a && p.0 > a {
+                out.push((a, at(q, p, a)));
+            }
+            if q.0 < b && p.0 > b && q.0 >= a {
+                out.push((b, at(q, p, b)));
+            }
+        }
+        if p.0 >= a && p.0 <= b {
+            out.push(p);
+        }
+    }
+    if line.len() > 1 && out.is_empty() {
+        // The whole range between two vertices.
+        if let Some(w) = line.windows(2).find(|w| w[0].0 < a && w[1].0 > b) {
+            out = vec![(a, at(w[0], w[1], a)), (b, at(w[0], w[1], b))];
+        }
+    }
+    out
+}
+
+/// Ranges cut to `[a, b]`; the empty ones dropped.
+fn clip_ranges(ranges: &[[f64; 2]], (a, b): (f64, f64)) -> Vec<(f64, f64)> {
+    ranges.iter().map(|r| (r[0].max(a), r[1].min(b))).filter(|r| r.1 > r.0).collect()
+}
+
 /// The figure of a curve: the line through its vertices, breakpoints labelled with their slopes, the solves, the
-/// infeasible and unsolved ranges, the base experiment.
+/// infeasible and unsolved ranges, the base experiment. The x axis is [`shown_range`].
 pub(super) fn plot_curve(c: &Curve, stem: &Path) -> Result<Vec<PathBuf>, Error> {
-    let line: Vec<(f64, f64)> = c.vertices.iter().map(|v| (v[0], v[1])).collect();
+    let (range, cut) = shown_range(c);
+    let inside = |x: f64| x >= range.0 && x <= range.1;
+    let all: Vec<(f64, f64)> = c.vertices.iter().map(|v| (v[0], v[1])).collect();
+    let line = clip_line(&all, range);
     // Labels (the slopes) only where they do not overlap: at least a tenth of the axis apart.
     let mut last = f64::NEG_INFINITY;
     let breakpoints = c
         .breakpoints
         .iter()
+        .filter(|b| inside(b.x))
         .map(|b| {
-            let label = if b.x - last >= (c.to - c.from) / 10.0 {
+            let label = if b.x - last >= (range.1 - range.0) / 10.0 {
                 last = b.x;
                 format!("{}: slopes {} | {}", short(b.x), short(b.left_slope), short(b.right_slope))
             } else {
@@ -39,14 +125,28 @@ pub(super) fn plot_curve(c: &Curve, stem: &Path) -> Result<Vec<PathBuf>, Error> 
             (b.x, b.value, label)
         })
         .collect();
-    let solves = c.points.iter().filter_map(|p| p.value.map(|v| (p.x, v))).collect();
-    let base = c.base_value.map(|v| (c.base, v, format!("base experiment ({} = {})", c.key, short(c.base))));
+    let solves = c.points.iter().filter(|p| inside(p.x)).filter_map(|p| p.value.map(|v| (p.x, v))).collect();
+    let base = c
+        .base_value
+        .filter(|_| inside(c.base))
+        .map(|v| (c.base, v, format!("base experiment ({} = {})", c.key, short(c.base))));
     let mut note = String::new();
     let slopes: Vec<String> = pieces(c).iter().map(|s| short(*s)).collect();
     if slopes.len() > 6 {
         note = format!("{} linear pieces, slopes from {} to {}", slopes.len(), slopes[0], slopes[slopes.len() - 1]);
     } else if !slopes.is_empty() {
         note = format!("slopes of the pieces, left to right: {}", slopes.join(", "));
+    }
+    if cut {
+        // What the figure leaves out, instead of the slopes (they are in tradeoff.csv).
+        let flat = c.slack.filter(|s| *s < c.to).map(|s| format!(", flat from {}", short(s))).unwrap_or_default();
+        note = format!(
+            "x axis cut to [{}, {}] of [{}, {}]{flat}",
+            short(range.0),
+            short(range.1),
+            short(c.from),
+            short(c.to)
+        );
     }
     let fig = CurvePlot {
         title: format!(
@@ -55,12 +155,12 @@ pub(super) fn plot_curve(c: &Curve, stem: &Path) -> Result<Vec<PathBuf>, Error> 
         ),
         x_label: axis(&c.key),
         y_label: format!("optimal expected {}", c.objective),
-        x_range: (c.from, c.to),
+        x_range: range,
         line,
         breakpoints,
         solves,
-        infeasible: c.infeasible.iter().map(|r| (r[0], r[1])).collect(),
-        unsolved: c.unsolved.iter().map(|r| (r[0], r[1])).collect(),
+        infeasible: clip_ranges(&c.infeasible, range),
+        unsolved: clip_ranges(&c.unsolved, range),
         base,
         note,
     };
