@@ -4,6 +4,7 @@ mod common;
 
 mod bad_inputs;
 mod cli;
+mod collect_properties;
 mod hand;
 mod properties;
 mod sweep;

@@ -311,3 +311,183 @@ fn emit_jobs_run_and_collect_round_trip() {
     }
     assert!(jobs.join("collected/tradeoff.png").exists());
 }
+
+/// The curve of tradeoff.json as JSON.
+fn curve_json(out: &Path) -> serde_json::Value {
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("tradeoff.json")).unwrap()).unwrap();
+    json["curve"].clone()
+}
+
+/// Huge and whole-float ranges of the detour's length budget give the true curve (one breakpoint at 3.1, the
+/// boundary 1.7, flat at 1.35 to the end), quickly, with the figure drawn. Before, `--to 1e9` gave breakpoints
+/// at 2.63 and 3.56 and `--to 1.7e308` one at 1.6e299, all certified, and `--from -1.7e308 --to 1.7e308` hung
+/// in the plot.
+#[test]
+fn huge_budget_ranges_give_the_true_curve() {
+    let d = Dir::new("huge");
+    let exp = detour();
+    for (k, (from, to)) in [("1", "1e9"), ("1", "1.7e308"), ("-1.7e308", "1.7e308"), ("0", "1e300")].iter().enumerate()
+    {
+        let out = d.0.join(format!("r{k}"));
+        let t = std::time::Instant::now();
+        let (code, stdout, err) = lcmdp(&[
+            "tradeoff",
+            exp.to_str().unwrap(),
+            "--vary",
+            "bound.length",
+            "--from",
+            from,
+            "--to",
+            to,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "[{from}, {to}]: {stdout}{err}");
+        assert!(t.elapsed().as_secs() < 30, "[{from}, {to}]: {:?}", t.elapsed());
+        let c = curve_json(&out);
+        let bps = c["breakpoints"].as_array().unwrap();
+        assert_eq!(bps.len(), 1, "[{from}, {to}]: {c:#}");
+        let num = |v: &serde_json::Value| v.as_f64().unwrap();
+        assert!(close(num(&bps[0]["x"]), 3.1) && close(num(&bps[0]["left_slope"]), -1.75), "{c:#}");
+        assert!(close(num(&c["slack"]), 3.1) && close(num(&c["boundary"]["at"]), 1.7), "{c:#}");
+        let last = c["vertices"].as_array().unwrap().last().unwrap().clone();
+        assert!(num(&last[0]) == to.parse::<f64>().unwrap() && close(num(&last[1]), 1.35), "{c:#}");
+        assert!(stdout.contains("breakpoint 3.1: risk 1.35, slope -1.75 left, 0 right"), "{stdout}");
+        assert!(out.join("tradeoff.png").exists() && out.join("tradeoff.svg").exists());
+    }
+}
+
+/// Spec and cost names with `.` and `,`: `--vary` finds them, and every table (tradeoff.csv of a curve and of
+/// a surface, the collected CSV) quotes the key, so a CSV reader sees the columns as written.
+#[test]
+fn names_with_dots_and_commas_work_in_every_table() {
+    let d = Dir::new("names");
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/models/detour.drn");
+    let drn = std::fs::read_to_string(models).unwrap().replace("risk length", "risk len,gth");
+    std::fs::write(d.0.join("d.drn"), drn).unwrap();
+    let toml = std::fs::read_to_string(detour())
+        .unwrap()
+        .replace("models/detour.drn", "d.drn")
+        .replace("cost = \"length\"", "cost = \"len,gth\"")
+        .replace("vary = \"bound.length\"", "vary = \"bound.len,gth\"")
+        .replace("name = \"task\"", "name = \"t.a,b\"");
+    let exp = d.0.join("d.toml");
+    std::fs::write(&exp, toml).unwrap();
+    let e = exp.to_str().unwrap();
+    let header = |file: &Path| -> Vec<String> {
+        let mut r = csv::Reader::from_path(file).unwrap();
+        let h: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+        for row in r.records() {
+            assert_eq!(row.unwrap().len(), h.len(), "{}", file.display());
+        }
+        h
+    };
+    // The file's table, then --vary of the spec.
+    let out = d.0.join("b");
+    let (code, stdout, err) = lcmdp(&["tradeoff", e, "--out", out.to_str().unwrap(), "--quiet"]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    assert_eq!(header(&out.join("tradeoff.csv"))[0], "bound.len,gth");
+    assert!(std::fs::read_to_string(out.join("tradeoff.csv")).unwrap().starts_with("\"bound.len,gth\",kind,"));
+    let out = d.0.join("p");
+    let (code, stdout, err) =
+        lcmdp(&["tradeoff", e, "--vary", "spec.t.a,b", "--from", "0", "--to", "1", "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    assert!(stdout.contains("breakpoint 0.3: risk 1.15"), "{stdout}");
+    assert_eq!(header(&out.join("tradeoff.csv"))[0], "spec.t.a,b.min_probability");
+    // A surface over both.
+    let out = d.0.join("s");
+    let (code, stdout, err) = lcmdp(&[
+        "tradeoff",
+        e,
+        "--vary2",
+        "spec.t.a,b",
+        "--from2",
+        "0",
+        "--to2",
+        "1",
+        "--steps2",
+        "3",
+        "--steps",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    assert_eq!(header(&out.join("tradeoff.csv"))[..2], ["spec.t.a,b.min_probability", "bound.len,gth"]);
+    // Emitted, run and collected: the slopes come from the duals of the spec by its name.
+    let jobs = d.0.join("jobs");
+    let (code, stdout, err) = lcmdp(&[
+        "tradeoff",
+        e,
+        "--vary",
+        "spec.t.a,b.min_probability",
+        "--from",
+        "0",
+        "--to",
+        "0.8",
+        "--steps",
+        "3",
+        "--emit-jobs",
+        jobs.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    for line in std::fs::read_to_string(jobs.join("jobs.txt")).unwrap().lines() {
+        let status = Command::new("sh")
+            .arg("-c")
+            .arg(line)
+            .current_dir(&jobs)
+            .env("LCMDP", env!("CARGO_BIN_EXE_lcmdp"))
+            .status()
+            .unwrap();
+        assert_eq!(status.code(), Some(0), "{line}");
+    }
+    let (code, stdout, err) = lcmdp(&["collect", jobs.to_str().unwrap(), "--quiet"]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    let file = jobs.join("collected/tradeoff.csv");
+    assert_eq!(header(&file)[0], "spec.t.a,b.min_probability");
+    let mut r = csv::Reader::from_path(&file).unwrap();
+    let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+    // At p = 0.4 (above the breakpoint 0.3) the slope is 5.75.
+    assert!(close(rows[1][4].parse().unwrap(), 5.75), "{rows:?}");
+}
+
+/// `--policies` writes a policy at every vertex, and a later curve into the same folder leaves no policy file
+/// of the earlier one (the folder holds its own run's files only: src/output.rs).
+#[test]
+#[ignore = "needs the output folders that hold only their own run's files (src/output.rs, helper D's branch)"]
+fn policies_of_an_earlier_curve_do_not_stay() {
+    let d = Dir::new("policies");
+    let exp = detour();
+    let out = d.0.join("o");
+    let run = |from: &str, to: &str| {
+        let (code, stdout, err) = lcmdp(&[
+            "tradeoff",
+            exp.to_str().unwrap(),
+            "--vary",
+            "bound.length",
+            "--from",
+            from,
+            "--to",
+            to,
+            "--policies",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert_eq!(code, 0, "{stdout}{err}");
+        let mut files: Vec<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|f| f.starts_with("policy-"))
+            .collect();
+        files.sort();
+        files
+    };
+    let first = run("1", "5");
+    assert!(first.len() >= 4, "{first:?}");
+    // Slack everywhere: two vertices, the same policy at both.
+    assert_eq!(run("4", "5"), ["policy-0.json", "policy-1.json"]);
+}
