@@ -221,17 +221,26 @@ proptest! {
                     let fields = ["file", "out", "values", "content_hash"];
                     match r.random_range(0..4) {
                         0 => mutate(v, &mut r),
-                        1 => mutate(&mut v["points"][i], &mut r),
+                        1 => {
+                            if let Some(p) = v.pointer_mut(&format!("/points/{i}")) {
+                                mutate(p, &mut r);
+                            }
+                        }
                         2 => {
                             // One field of two points exchanged: a job that is not its report's.
                             let f = fields[r.random_range(0..4)];
-                            let (a, b) = (v["points"][i][f].clone(), v["points"][j][f].clone());
-                            v["points"][i][f] = b;
-                            v["points"][j][f] = a;
+                            let (pi, pj) = (format!("/points/{i}/{f}"), format!("/points/{j}/{f}"));
+                            if let (Some(a), Some(b)) = (v.pointer(&pi).cloned(), v.pointer(&pj).cloned()) {
+                                *v.pointer_mut(&pi).unwrap() = b;
+                                *v.pointer_mut(&pj).unwrap() = a;
+                            }
                         }
                         _ => {
                             // Two whole entries exchanged: the same jobs in another order.
-                            if let Some(points) = v["points"].as_array_mut() && i < points.len() && j < points.len() {
+                            if let Some(points) = v.get_mut("points").and_then(Value::as_array_mut)
+                                && i < points.len()
+                                && j < points.len()
+                            {
                                 points.swap(i, j);
                             }
                         }
