@@ -3,7 +3,8 @@
 //! The command line only: each command (`src/cmd/`) reads its flags, calls the planner library (`planner`),
 //! writes its files through [`output`] and talks to the terminal. The pipeline itself lives in
 //! `crates/planner`; nothing here chains its stages. Every command ends here, in one exit path: an
-//! [`error::Outcome`] (exit 0 or 1) or an [`error::Error`] printed as one line `error: ...` (exit 2, 3 or 4).
+//! [`error::Outcome`] (exit 0, 1 or 5) or an [`error::Error`] printed as one line `error: ...` (exit 2, 3 or
+//! 4; a stdout that could not be written is exit 4 too, once the command's files are written).
 
 use std::process::ExitCode;
 
@@ -52,6 +53,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    output::check_stdout();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         // `--help` and `--version`: on stdout, exit 0. `lcmdp` alone: its help on stderr, exit 2 (clap's own).
@@ -70,7 +72,8 @@ fn main() -> ExitCode {
         Command::Collect(args) => cmd::collect::run(args),
         Command::Scaling(args) => cmd::scaling::run(args),
     };
-    match result {
+    // A stdout that could not take the summary fails the command (exit 4), after its files are written.
+    match result.and_then(|outcome| output::stdout_error().map_or(Ok(outcome), Err)) {
         Ok(outcome) => outcome.into(),
         Err(e) => fail(&e),
     }

@@ -680,3 +680,156 @@ fn outputs_are_published_together_and_locked() {
     assert_eq!(code, 0, "{err}");
     assert!(!out.join(".lcmdp.lock").exists() && out.join("COMPLETE").exists());
 }
+
+/// `lcmdp ARGS` in `dir` with stdout on `/dev/full` (`full`) or closed: (exit code, stderr).
+fn with_bad_stdout(dir: &Path, args: &[&str], full: bool) -> (i32, String) {
+    let mut cmd = Command::new("sh");
+    let redirect = if full { ">/dev/full" } else { ">&-" };
+    cmd.arg("-c").arg(format!("exec \"$0\" \"$@\" {redirect}")).arg(env!("CARGO_BIN_EXE_lcmdp")).args(args);
+    let o = cmd.current_dir(dir).output().unwrap();
+    (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into_owned())
+}
+
+/// A full or closed stdout is exit 4, a line naming stdout, after the command's files are written: `run`,
+/// `replay` (with `--out`), `schema`, `tradeoff`, `sweep`. With `--quiet` nothing is printed and nothing fails.
+#[test]
+fn a_full_or_closed_stdout_exits_4_after_the_files() {
+    let d = Dir::new("stdout");
+    d.write("fork.drn", FORK_DRN);
+    d.write("exp.toml", FORK_TOML);
+    d.write("map.asc", &crate::bad_inputs::map_asc());
+    d.write("terrain.toml", crate::bad_inputs::TERRAIN_TOML);
+    d.write("sweep.toml", "[sweep]\nbase = \"terrain.toml\"\nsizes = [[6, 6]]\n");
+    for full in [true, false] {
+        let tag = if full { "full" } else { "closed" };
+        let cases: [(&[&str], &str); 5] = [
+            (&["run", "exp.toml", "--out", "run"], "run/COMPLETE"),
+            (&["replay", "exp.toml", "quiet/policy.json", "--trajectories", "10", "--out", "replay.json"], "replay.json"),
+            (&["schema"], ""),
+            (&["tradeoff", "exp.toml", "--vary", "bound.length", "--from", "1", "--to", "2", "--out", "tradeoff"], "tradeoff/COMPLETE"),
+            (&["sweep", "sweep.toml", "--out", "sweep"], "sweep/COMPLETE"),
+        ];
+        // The policy to replay, written quietly.
+        let (code, err) = with_bad_stdout(&d.0, &["run", "exp.toml", "--quiet", "--out", "quiet"], full);
+        assert_eq!(code, 0, "{tag}: --quiet prints nothing: {err}");
+        for (args, file) in cases {
+            let _ = std::fs::remove_file(d.0.join("replay.json"));
+            let (code, err) = with_bad_stdout(&d.0, args, full);
+            assert_eq!(code, 4, "{tag}: {args:?}: {err}");
+            // The last line (sweep reports its sizes on stderr first), the only error.
+            let last = err.lines().last().unwrap_or("");
+            assert!(last.starts_with("error: stdout: cannot write: "), "{tag}: {args:?}: {err}");
+            assert_eq!(err.matches("error:").count(), 1, "{tag}: {args:?}: {err}");
+            assert!(file.is_empty() || d.0.join(file).exists(), "{tag}: {args:?}: {file} is not written");
+        }
+    }
+}
+
+/// Names of the entries of `dir`, sorted.
+fn entries(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    names
+}
+
+/// A run into a folder that holds an earlier run's files leaves only its own: the files its `COMPLETE` listed
+/// and files with the names `lcmdp` writes go; other files, the run's inputs, and what an earlier list names
+/// outside the folder stay. The lists of runs that did not finish are kept until a run commits.
+#[test]
+fn a_run_leaves_only_its_own_files() {
+    let d = Dir::new("stale");
+    d.write("fork.drn", FORK_DRN);
+    let t = d.write("exp.toml", FORK_TOML);
+    let inf = d.write("inf.toml", &FORK_TOML.replace("max = 140.0", "max = 1.6"));
+    let out = d.0.join("out");
+    let o = out.display().to_string();
+    let (code, err) = run_with(&t, &["--export-lp", "--export-model", "--out", &o]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(entries(&out), ["COMPLETE", "lp.mps", "model.drn", "policy.csv", "policy.json", "report.json"]);
+    // An infeasible run writes its report only: the earlier policy and exports go.
+    let (code, err) = run_with(&inf, &["--out", &o]);
+    assert_eq!(code, 1, "{err}");
+    assert_eq!(entries(&out), ["COMPLETE", "report.json"]);
+    assert_eq!(std::fs::read_to_string(out.join("COMPLETE")).unwrap(), "report.json\n");
+    // A folder without COMPLETE (an older lcmdp, or a killed run): the known names go, other files stay.
+    std::fs::remove_file(out.join("COMPLETE")).unwrap();
+    for f in ["policy.json", "plans.json", "lp.mps", "policy-3.json", "notes.txt", "model.drn"] {
+        std::fs::write(out.join(f), "x").unwrap();
+    }
+    let (code, err) = run_with(&inf, &["--out", &o]);
+    assert_eq!(code, 1, "{err}");
+    assert_eq!(entries(&out), ["COMPLETE", "model.drn", "notes.txt", "report.json"]);
+    // A failed run (bad input after the folder is locked is not possible; a killed one is) keeps the earlier
+    // list: simulated by a list left in `.lcmdp.previous`.
+    std::fs::write(out.join("extra.dat"), "x").unwrap();
+    std::fs::write(out.join(".lcmdp.previous"), "extra.dat\n../exp.toml\n").unwrap();
+    let (code, err) = run_with(&t, &["--out", &o]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(entries(&out), ["COMPLETE", "model.drn", "notes.txt", "policy.csv", "policy.json", "report.json"]);
+    assert_eq!(std::fs::read_to_string(&t).unwrap(), FORK_TOML, "a name with a path is not removed");
+    // Into the experiment's own folder, with a list naming the inputs: the inputs stay.
+    std::fs::write(d.0.join("COMPLETE"), "exp.toml\nfork.drn\ninf.toml\n").unwrap();
+    let (code, err) = run_with(&t, &["--out", &d.0.display().to_string()]);
+    assert_eq!(code, 0, "{err}");
+    for f in ["exp.toml", "fork.drn"] {
+        assert!(d.0.join(f).exists(), "the input {f} was removed");
+    }
+    assert!(!d.0.join("inf.toml").exists(), "an earlier run's listed file (not an input of this run) goes");
+}
+
+/// `lcmdp scaling` lists its runs' folders in COMPLETE; a later scaling into the same folder removes the runs
+/// of sizes it does not run, and never reads a report that a failed run left.
+#[test]
+fn a_scaling_run_leaves_only_its_own_runs() {
+    let d = Dir::new("stale-scaling");
+    d.write("map.asc", &crate::bad_inputs::map_asc());
+    d.write("terrain.toml", crate::bad_inputs::TERRAIN_TOML);
+    let scaling = |sizes: &str| {
+        d.write("s.toml", &format!("[scaling]\nbase = \"terrain.toml\"\nsizes = {sizes}\nmethods = [\"lp\"]\n"));
+        let o = Command::new(env!("CARGO_BIN_EXE_lcmdp"))
+            .args(["scaling", "s.toml", "--quiet", "--out", "out"])
+            .current_dir(&d.0)
+            .output()
+            .unwrap();
+        (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    let (code, err) = scaling("[[6, 6], [7, 7]]");
+    assert_eq!(code, 0, "{err}");
+    let complete = std::fs::read_to_string(d.0.join("out/COMPLETE")).unwrap();
+    assert!(complete.lines().any(|l| l == "6x6_lp") && complete.lines().any(|l| l == "7x7_lp"), "{complete}");
+    let (code, err) = scaling("[[7, 7]]");
+    assert_eq!(code, 0, "{err}");
+    assert!(!d.0.join("out/6x6_lp").exists() && d.0.join("out/7x7_lp/report.json").exists());
+}
+
+/// `replay --out` never replaces an input, under any name: a symbolic link or a hard link to the policy, the
+/// experiment or the model is refused before anything is written, and the files are unchanged.
+#[cfg(unix)]
+#[test]
+fn replay_out_is_never_an_input() {
+    let d = Dir::new("replay-out");
+    d.write("fork.drn", FORK_DRN);
+    let t = d.write("exp.toml", FORK_TOML);
+    let (code, err) = run_with(&t, &["--out", &d.0.join("out").display().to_string()]);
+    assert_eq!(code, 0, "{err}");
+    let policy = d.0.join("out/policy.json");
+    let before = std::fs::read(&policy).unwrap();
+    std::os::unix::fs::symlink(&policy, d.0.join("sym.json")).unwrap();
+    std::fs::hard_link(&policy, d.0.join("hard.json")).unwrap();
+    std::fs::hard_link(d.0.join("fork.drn"), d.0.join("model-link")).unwrap();
+    std::os::unix::fs::symlink(&t, d.0.join("exp-link")).unwrap();
+    for out in ["sym.json", "hard.json", "model-link", "exp-link", "out/../out/policy.json"] {
+        let o = Command::new(env!("CARGO_BIN_EXE_lcmdp"))
+            .args(["replay", "exp.toml", "out/policy.json", "--quiet", "--out", out])
+            .current_dir(&d.0)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{out}: {err}");
+        assert!(err.contains("--out: the same file as"), "{out}: {err}");
+    }
+    assert_eq!(std::fs::read(&policy).unwrap(), before);
+    assert_eq!(std::fs::read_to_string(&t).unwrap(), FORK_TOML);
+    assert_eq!(std::fs::read_to_string(d.0.join("fork.drn")).unwrap(), FORK_DRN);
+}

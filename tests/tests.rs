@@ -5,6 +5,7 @@ mod common;
 mod bad_inputs;
 mod cli;
 mod hand;
+mod policy_readers;
 mod properties;
 mod sweep;
 mod tradeoff;

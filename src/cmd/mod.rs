@@ -79,6 +79,22 @@ pub fn load(path: &Path, overrides: Overrides) -> Result<Experiment, Error> {
     Ok(exp)
 }
 
+/// The files an experiment reads: the experiment file itself and its model (the DRN file, or the elevation map
+/// and the label raster). No output may replace them (`lcmdp replay --out`), and no output folder removes them
+/// as an earlier run's files.
+pub fn input_files(path: &Path, exp: &Experiment) -> Vec<PathBuf> {
+    let mut files = vec![path.to_path_buf()];
+    match &exp.model {
+        planner::ModelSource::Drn { path, .. } => files.push(path.clone()),
+        planner::ModelSource::Terrain(t) => {
+            files.push(t.map.clone());
+            files.extend(t.label_raster.clone());
+        }
+        planner::ModelSource::Given(_) => {}
+    }
+    files
+}
+
 /// The default output folder of an experiment (or sweep, scaling) file: beside it, named after it without its
 /// extension (for a file without one, its name with `_out` appended, so that the folder is never the file
 /// itself).

@@ -2,11 +2,11 @@
 //! evaluated exactly and simulated step by step as a controller, without solving.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use super::{Overrides, load};
+use super::{Overrides, input_files, load};
 use crate::error::{Error, Outcome};
-use crate::output::{print_stdout, write_atomic};
+use crate::output::{COMPLETE, print_stdout, same_file, write_atomic};
 
 /// The flags of `lcmdp replay`.
 #[derive(Debug, clap::Args)]
@@ -15,6 +15,10 @@ pub struct ReplayArgs {
     experiment: PathBuf,
     /// The policy file.
     policy: PathBuf,
+    /// Rescale a terrain experiment to ROWS,COLS cells first, as `lcmdp run --size` does (to replay the policy of
+    /// such a run).
+    #[arg(long, value_name = "ROWS,COLS", value_parser = super::run::parse_size)]
+    size: Option<(usize, usize)>,
     /// Trajectories to simulate (default: the experiment's `simulation.trajectories`).
     #[arg(long)]
     trajectories: Option<usize>,
@@ -31,10 +35,23 @@ pub struct ReplayArgs {
 /// `--out`, writes them as JSON.
 ///
 /// # Errors
-/// Bad input (a policy of another model, a truncated or foreign file, too many trajectories), a planner failure,
-/// or an output that cannot be written.
+/// Bad input (a policy of another model, a truncated or foreign file, an improper policy, a policy file that an
+/// earlier run left in a run's folder, too many trajectories, an `--out` that is one of the inputs), a planner
+/// failure, or an output that cannot be written.
 pub fn run(args: ReplayArgs) -> Result<Outcome, Error> {
-    let exp = load(&args.experiment, Overrides::default())?;
+    let exp = load(&args.experiment, Overrides { size: args.size, ..Overrides::default() })?;
+    if let Some(out) = &args.out {
+        let mut inputs = input_files(&args.experiment, &exp);
+        inputs.push(args.policy.clone());
+        if let Some(input) = inputs.iter().find(|i| same_file(out, i)) {
+            return Err(Error::Input(format!(
+                "{}: --out: the same file as {}, an input of this replay: write the numbers to another file",
+                out.display(),
+                input.display()
+            )));
+        }
+    }
+    check_listed(&args.policy)?;
     let n = args.trajectories.unwrap_or(exp.simulation.trajectories);
     if n > planner::experiment::MAX_TRAJECTORIES {
         return Err(Error::Input(format!(
@@ -76,4 +93,30 @@ pub fn run(args: ReplayArgs) -> Result<Outcome, Error> {
         print_stdout(&text);
     }
     Ok(Outcome::Success)
+}
+
+/// A policy file in a run's folder must be one of that run's files: when the folder has a `COMPLETE`, it must
+/// list the file (a file it does not list was left by an earlier run, by a version of `lcmdp` that did not
+/// remove it).
+///
+/// # Errors
+/// [`Error::Input`] naming the file and the folder's `COMPLETE`.
+fn check_listed(policy: &Path) -> Result<(), Error> {
+    let dir = policy.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let complete = dir.join(COMPLETE);
+    if !complete.is_file() {
+        return Ok(());
+    }
+    let Some(name) = policy.file_name().map(|n| n.to_string_lossy().into_owned()) else { return Ok(()) };
+    let list = super::read_text(&complete, 16 << 20)
+        .map_err(|e| Error::Input(format!("{}: cannot read: {e}", complete.display())))?;
+    if list.lines().any(|l| l.trim() == name) {
+        return Ok(());
+    }
+    Err(Error::Input(format!(
+        "{}: not a file of the run in {}: its {COMPLETE} does not list it (an earlier run's file, left beside a \
+         later run's report)",
+        policy.display(),
+        dir.display()
+    )))
 }

@@ -52,7 +52,7 @@ pub struct RunArgs {
 }
 
 /// `--size ROWS,COLS`.
-fn parse_size(s: &str) -> Result<(usize, usize), String> {
+pub(crate) fn parse_size(s: &str) -> Result<(usize, usize), String> {
     let bad = || format!("'{s}': expected ROWS,COLS, two positive integers such as 100,100");
     let (r, c) = s.split_once(',').ok_or_else(bad)?;
     let r: usize = r.trim().parse().map_err(|_| bad())?;
@@ -75,6 +75,9 @@ pub fn run(args: RunArgs) -> Result<Outcome, Error> {
     let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&args.experiment));
     // The output folder is made, found writable and locked before the work starts, not after a long solve.
     let output = Output::begin(&dir)?;
+    for f in super::input_files(&args.experiment, &exp) {
+        output.protect(&f);
+    }
     let progress = Progress::new(!args.quiet);
     let plan = planner::Pipeline::observed(&progress).run(&exp)?;
     drop(progress);

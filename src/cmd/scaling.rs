@@ -74,6 +74,8 @@ struct Row {
     pub report: Option<Report>,
     /// Why it was skipped or failed.
     pub note: String,
+    /// Whether the run was started (it has a folder `RxC_METHOD`).
+    pub ran: bool,
 }
 
 /// Reads the scaling file (through the planner's bounded reader); errors name the file and the key.
@@ -106,7 +108,7 @@ fn run_all(config: &Path, cfg: &ScalingConfig, dir: &Path, mut progress: impl Fn
             if m == "lp" && vars.is_some_and(|v| v > cfg.lp_max_variables as f64) {
                 let note = format!("skipped: more than {} LP variables", cfg.lp_max_variables);
                 progress(&format!("{r} x {c} {m}: {note}"));
-                rows.push(Row { size, method: m.clone(), report: None, note });
+                rows.push(Row { size, method: m.clone(), report: None, note, ran: false });
                 continue;
             }
             let out = dir.join(format!("{r}x{c}_{m}"));
@@ -120,8 +122,13 @@ fn run_all(config: &Path, cfg: &ScalingConfig, dir: &Path, mut progress: impl Fn
                 .stdout(Stdio::null())
                 .stderr(Stdio::piped())
                 .output();
-            let report = read_text(&out.join("report.json"), MAX_REPORT_BYTES)
-                .ok()
+            // The child's report only if the child finished (its COMPLETE lists it): a run that failed before
+            // writing leaves an earlier run's report in its folder.
+            let finished = read_text(&out.join(crate::output::COMPLETE), MAX_REPORT_BYTES)
+                .is_ok_and(|list| list.lines().any(|l| l.trim() == "report.json"));
+            let report = finished
+                .then(|| read_text(&out.join("report.json"), MAX_REPORT_BYTES).ok())
+                .flatten()
                 .and_then(|t| serde_json::from_str::<Report>(&t).ok());
             let exit = |s: &std::process::ExitStatus| match s.code() {
                 Some(c) => format!("exit {c}"),
@@ -151,7 +158,7 @@ fn run_all(config: &Path, cfg: &ScalingConfig, dir: &Path, mut progress: impl Fn
                     rep.memory.peak_rss_mb.unwrap_or(f64::NAN)
                 ));
             }
-            rows.push(Row { size, method: m.clone(), report, note });
+            rows.push(Row { size, method: m.clone(), report, note, ran: true });
         }
         known_vars = vars_here.or(known_vars);
     }
@@ -264,6 +271,13 @@ pub fn run(args: ScalingArgs) -> Result<Outcome, Error> {
             eprintln!("scaling: {line}");
         }
     });
+    // The runs' folders are this run's files too (listed in COMPLETE); an earlier run's other folders go.
+    for row in &rows {
+        let name = format!("{}x{}_{}", row.size.0, row.size.1, row.method);
+        if row.ran && dir.join(&name).is_dir() {
+            output.adopt(&name);
+        }
+    }
     write_outputs(&rows, &cfg, &output)?;
     output.commit()?;
     if !args.quiet {
@@ -387,8 +401,8 @@ mod tests {
     fn table_cells_come_from_the_report() {
         let rep = report();
         let rows = vec![
-            Row { size: (10, 10), method: "decomposition".into(), report: Some(rep), note: String::new() },
-            Row { size: (10, 10), method: "lp".into(), report: None, note: "skipped: more than 5 LP variables".into() },
+            Row { size: (10, 10), method: "decomposition".into(), report: Some(rep), note: String::new(), ran: true },
+            Row { size: (10, 10), method: "lp".into(), report: None, note: "skipped: more than 5 LP variables".into(), ran: false },
         ];
         // Total = 0.5 + 0.25 + 0.125 + 1 + 0.0625 + 0.0625 = 2.
         let md = markdown(&rows);

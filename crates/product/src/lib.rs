@@ -74,15 +74,74 @@ pub enum Error {
         /// Letters of the DFA.
         letters: usize,
     },
-    /// The product would have more than 2^32 - 1 states or choices.
-    #[error("the product has {0} {1}, more than a u32 id can hold")]
-    TooLarge(u64, &'static str),
+    /// The product is larger than [`MAX_SIZE`] (its states, counted once for the model state and once per
+    /// spec's DFA state, its choices or its transitions), or its full state space is too large for the 64-bit
+    /// codes of its states; found before the arrays it would take are allocated.
+    #[error("{}", too_large_message(what, *size, *limit, *model_states, dfa_states))]
+    TooLarge {
+        /// What is too large: `full product's choices`, `reachable product's transitions`, ...
+        what: String,
+        /// How large (`None`: beyond 2^64), or how large it was when the limit was passed.
+        size: Option<u64>,
+        /// The limit (`None`: what the 64-bit codes of the product's states count).
+        limit: Option<u64>,
+        /// States of the model.
+        model_states: u64,
+        /// States of each spec's DFA, in the specs' order.
+        dfa_states: Vec<u32>,
+    },
     /// The model's region letters could not be read.
     #[error("{0}")]
     Labels(String),
     /// The product arrays were inconsistent (a bug).
     #[error(transparent)]
     Model(#[from] lcmdp::Error),
+}
+
+/// The largest product built: at most 2^30 (about 1.07 billion) state entries (its states, each counted once
+/// for the model state and once per spec's DFA state: the arrays it keeps per state), choices and transitions.
+/// Its rows take 12 bytes a transition (a `u32` target and an `f64` probability), so the largest product's
+/// rows alone take 12.9 GB, and the pruning, the solver and the evaluation take several times that. Raise it
+/// for a larger machine (its ids are `u32`: at most 2^32 - 2).
+pub const MAX_SIZE: u64 = 1 << 30;
+
+/// The message of [`Error::TooLarge`].
+fn too_large_message(
+    what: &str,
+    size: Option<u64>,
+    limit: Option<u64>,
+    model_states: u64,
+    dfa_states: &[u32],
+) -> String {
+    let size = size.map_or("more than 2^64".to_string(), |n| n.to_string());
+    let limit = limit.map_or("too many for the 64-bit codes of its states".to_string(), |l| {
+        format!("more than the limit of {l}")
+    });
+    format!(
+        "the {what} would be {size}, {limit} ({model_states} model states x the DFA states of {})",
+        describe_specs(dfa_states)
+    )
+}
+
+/// The specs and their DFA sizes in a few words: `spec 0 (3 states)`, `specs 0 to 62 (2 states each)`, runs of
+/// equal sizes joined.
+fn describe_specs(dfa_states: &[u32]) -> String {
+    if dfa_states.is_empty() {
+        return "no spec".into();
+    }
+    let mut parts = Vec::new();
+    let mut start = 0;
+    for i in 1..=dfa_states.len() {
+        if i == dfa_states.len() || dfa_states[i] != dfa_states[start] {
+            let n = dfa_states[start];
+            parts.push(match i - start {
+                1 => format!("spec {start} ({n} states)"),
+                _ => format!("specs {start} to {} ({n} states each)", i - 1),
+            });
+            start = i;
+        }
+    }
+    parts.join(", ")
 }
 
 /// A specification's DFA together with the letter each model symbol reads as.
@@ -261,9 +320,21 @@ impl Product {
             next.push(table);
         }
         let radix: Vec<u32> = specs.iter().map(|s| s.dfa.num_states() as u32).collect();
-        let tuples: u64 = radix.iter().map(|&r| r as u64).product();
-        let full =
-            FullSize { states: model.num_states() as u64 * tuples, choices: model.num_choices() as u64 * tuples };
+        // The full product's sizes, checked: its states' codes must fit 64 bits, whatever is built.
+        let tuples = radix.iter().try_fold(1u64, |acc, &r| acc.checked_mul(r as u64));
+        let times = |n: usize| tuples.and_then(|t| t.checked_mul(n as u64));
+        let (Some(tuples), Some(states), Some(choices)) =
+            (tuples, times(model.num_states()), times(model.num_choices()))
+        else {
+            return Err(Error::TooLarge {
+                what: "full product's states".into(),
+                size: None,
+                limit: None,
+                model_states: model.num_states() as u64,
+                dfa_states: radix,
+            });
+        };
+        let full = FullSize { states, choices };
         let dfa_initial: Vec<u32> = specs.iter().map(|s| s.dfa.initial().as_u32()).collect();
         let accepting_q: Vec<Vec<bool>> = specs
             .iter()
@@ -289,11 +360,19 @@ impl Product {
         };
         match mode {
             ProductMode::Full => {
-                if full.states > u32::MAX as u64 - 1 {
-                    return Err(Error::TooLarge(full.states, "states"));
+                // Every size is known before anything is allocated.
+                let k = specs.len() as u64;
+                let entries = full.states.checked_mul(k + 1);
+                if entries.is_none_or(|e| e > MAX_SIZE) {
+                    let what = "full product's state entries (states x (1 + specs))";
+                    return Err(p.too_large(model, what, entries, MAX_SIZE));
                 }
-                if full.choices > u32::MAX as u64 - 1 {
-                    return Err(Error::TooLarge(full.choices, "choices"));
+                if full.choices > MAX_SIZE {
+                    return Err(p.too_large(model, "full product's choices", Some(full.choices), MAX_SIZE));
+                }
+                let transitions = tuples.checked_mul(model.num_transitions() as u64);
+                if transitions.is_none_or(|t| t > MAX_SIZE) {
+                    return Err(p.too_large(model, "full product's transitions", transitions, MAX_SIZE));
                 }
                 let k = specs.len();
                 p.origin = (0..full.states).into_par_iter().map(|x| StateId::from_u32((x / tuples) as u32)).collect();
@@ -319,6 +398,17 @@ impl Product {
             .collect();
         p.model = p.build_model(model)?;
         Ok(p)
+    }
+
+    /// [`Error::TooLarge`] for this product of `model`.
+    fn too_large(&self, model: &Lcmdp, what: &str, size: Option<u64>, limit: u64) -> Error {
+        Error::TooLarge {
+            what: what.to_string(),
+            size,
+            limit: Some(limit),
+            model_states: model.num_states() as u64,
+            dfa_states: self.radix.clone(),
+        }
     }
 
     /// The code of `(s, tuple)`: `s * prod(radix) + mixed-radix(tuple)`.
@@ -398,7 +488,8 @@ impl Product {
             let chunk = if threads == 1 { layer.len() } else { layer.len().div_ceil(4 * threads).max(MIN_CHUNK) };
             let num_chunks = layer.len().div_ceil(chunk);
             if num_chunks as u64 >= (UNSEEN - CLAIM) as u64 {
-                return Err(Error::TooLarge(layer.len() as u64, "states in one layer"));
+                let limit = (UNSEEN - CLAIM) as u64;
+                return Err(self.too_large(model, "product's states in one layer", Some(layer.len() as u64), limit));
             }
             let this = &*self;
             let (origin_ref, dfa_ref, index_ref) = (&origin, &dfa_states, &index);
@@ -434,8 +525,10 @@ impl Product {
             });
             let start = origin.len();
             let added: usize = lists.iter().map(Vec::len).sum();
-            if (start + added) as u64 > u32::MAX as u64 - 1 {
-                return Err(Error::TooLarge((start + added) as u64, "states"));
+            let entries = (start + added) as u64 * (k as u64 + 1);
+            if entries > MAX_SIZE {
+                let what = "reachable product's state entries (states x (1 + specs))";
+                return Err(self.too_large(model, what, Some(entries), MAX_SIZE));
             }
             // Number the kept codes in chunk order, each chunk writing its own slice.
             let mut bounds = vec![0usize];
@@ -533,8 +626,10 @@ impl Product {
                     insert(code, t, &tuple, &mut origin, &mut dfa_states);
                 }
             }
-            if origin.len() as u64 > u32::MAX as u64 - 1 {
-                return Err(Error::TooLarge(origin.len() as u64, "states"));
+            let entries = origin.len() as u64 * (k as u64 + 1);
+            if entries > MAX_SIZE {
+                let what = "reachable product's state entries (states x (1 + specs))";
+                return Err(self.too_large(model, what, Some(entries), MAX_SIZE));
             }
             layer = start..origin.len();
         }
@@ -565,15 +660,30 @@ impl Product {
         let num_costs = model.cost_names().len();
         let model_groups = model.row_groups();
         let model_ptr = model.transitions().symbolic().row_ptr();
-        let too_large = |what| move |total| Error::TooLarge(total, what);
+        // The choices and transitions, counted before anything is allocated.
+        let (choices, transitions) = (0..n)
+            .into_par_iter()
+            .map(|x| {
+                let s = self.origin[x].as_usize();
+                if model.is_goal(self.origin[x]) {
+                    return (0u64, 0u64);
+                }
+                let (a, b) = (model_groups[s] as usize, model_groups[s + 1] as usize);
+                ((b - a) as u64, (model_ptr[b] - model_ptr[a]) as u64)
+            })
+            .reduce(|| (0, 0), |x, y| (x.0 + y.0, x.1 + y.1));
+        if choices > MAX_SIZE {
+            return Err(self.too_large(model, "reachable product's choices", Some(choices), MAX_SIZE));
+        }
+        if transitions > MAX_SIZE {
+            return Err(self.too_large(model, "reachable product's transitions", Some(transitions), MAX_SIZE));
+        }
+        let too_large = |what| move |total| self.too_large(model, what, Some(total), MAX_SIZE);
         let row_groups = offsets(n, |x| {
             let s = self.origin[x];
             if model.is_goal(s) { 0 } else { model_groups[s.as_usize() + 1] - model_groups[s.as_usize()] }
         })
-        .map_err(too_large("choices"))?;
-        if row_groups[n] == u32::MAX {
-            return Err(Error::TooLarge(u32::MAX as u64, "choices"));
-        }
+        .map_err(too_large("reachable product's choices"))?;
         let num_choices = row_groups[n] as usize;
         let state_bounds: Vec<usize> = (0..n.div_ceil(CHUNK)).map(|ci| ci * CHUNK).chain([n]).collect();
         let choice_bounds: Vec<usize> = state_bounds.iter().map(|&x| row_groups[x] as usize).collect();
@@ -593,7 +703,7 @@ impl Product {
             let mc = model_choice[c] as usize;
             model_ptr[mc + 1] - model_ptr[mc]
         })
-        .map_err(too_large("transitions"))?;
+        .map_err(too_large("reachable product's transitions"))?;
         let nnz = row_ptr[num_choices] as usize;
         let nnz_bounds: Vec<usize> = choice_bounds.iter().map(|&c| row_ptr[c] as usize).collect();
         let mut col_idx = vec![0u32; nnz];
@@ -792,6 +902,79 @@ mod tests {
         assert_eq!(p.accepting(0).iter().filter(|&&a| a).count(), 2);
         assert_eq!(p.accepting(1).iter().filter(|&&a| a).count(), 1);
         assert_eq!(p.full_size().states, 4 * (d1.num_states() * d2.num_states()) as u64);
+    }
+
+    /// 63 two-state DFAs: the full product's size (4 x 2^63 states) does not fit 64 bits. Both constructions
+    /// refuse it before allocating, naming the specs and the sizes (they overflowed and panicked before).
+    #[test]
+    fn a_product_beyond_64_bits_is_refused() {
+        let m = diamond();
+        let letters = m.labels().region_letters().unwrap();
+        let d = Dfa::from_regex(".*B.*", &letters).unwrap();
+        assert_eq!(d.num_states(), 2);
+        let specs: Vec<SpecAutomaton> = (0..63).map(|_| SpecAutomaton::new(&d, &m).unwrap()).collect();
+        for mode in [ProductMode::Full, ProductMode::Reachable] {
+            let err = Product::build(&m, &specs, mode).unwrap_err();
+            assert!(matches!(err, Error::TooLarge { size: None, .. }), "{err:?}");
+            assert_eq!(
+                err.to_string(),
+                "the full product's states would be more than 2^64, too many for the 64-bit codes of its states \
+                 (4 model states x the DFA states of specs 0 to 62 (2 states each))"
+            );
+        }
+        // 61 of them fit 64-bit codes (4 x 2^61 = 2^63 states; 62 make 2^64): the reachable product is tiny (the
+        // specs all read the same word), the full one is refused by its limit.
+        let specs: Vec<SpecAutomaton> = (0..61).map(|_| SpecAutomaton::new(&d, &m).unwrap()).collect();
+        let p = Product::build(&m, &specs, ProductMode::Reachable).unwrap();
+        assert_eq!(p.model().num_states(), 5);
+        let err = Product::build(&m, &specs, ProductMode::Full).unwrap_err().to_string();
+        assert!(
+            err.starts_with("the full product's state entries (states x (1 + specs)) would be more than 2^64, more than the limit of 1073741824"),
+            "{err}"
+        );
+        assert!(err.ends_with("(4 model states x the DFA states of specs 0 to 60 (2 states each))"), "{err}");
+        // 24 of them: 4 x 2^24 states with 25 entries each.
+        let specs: Vec<SpecAutomaton> = (0..24).map(|_| SpecAutomaton::new(&d, &m).unwrap()).collect();
+        let err = Product::build(&m, &specs, ProductMode::Full).unwrap_err().to_string();
+        assert!(err.starts_with("the full product's state entries (states x (1 + specs)) would be 1677721600, "), "{err}");
+    }
+
+    /// The limit on transitions holds before the rows are allocated.
+    #[test]
+    fn transitions_beyond_the_limit_are_refused() {
+        // State 0 has 100 choices, each to the goals 1 to 10: 100 choices, 1000 transitions, 11 states.
+        let mut b = LcmdpBuilder::new(11, &["risk"]);
+        let targets: Vec<(StateId, f64)> = (1..11).map(|t| (StateId::new(t), 0.1)).collect();
+        for a in 0..100 {
+            b.add_choice(StateId::new(0), &format!("a{a}"), &targets, &[1.0]);
+        }
+        b.set_initial(&[(StateId::new(0), 1.0)]).add_label(StateId::new(0), "A");
+        for t in 1..11 {
+            b.set_goal(StateId::new(t)).add_label(StateId::new(t), "D");
+        }
+        let m = b.build().unwrap();
+        let letters = m.labels().region_letters().unwrap();
+        let d = Dfa::from_regex(".*D", &letters).unwrap();
+        assert_eq!(d.num_states(), 2);
+        // 2^21 tuples: 11 x 2^21 x 22 = 5.1e8 state entries and 2.1e8 choices are within the limit, 2.1e9
+        // transitions are not.
+        let specs: Vec<SpecAutomaton> = (0..21).map(|_| SpecAutomaton::new(&d, &m).unwrap()).collect();
+        let err = Product::build(&m, &specs, ProductMode::Full).unwrap_err().to_string();
+        assert_eq!(
+            err,
+            "the full product's transitions would be 2097152000, more than the limit of 1073741824 (11 model \
+             states x the DFA states of specs 0 to 20 (2 states each))"
+        );
+        // The reachable product is small: 11 states, 100 choices, 1000 transitions.
+        let p = Product::build(&m, &specs, ProductMode::Reachable).unwrap();
+        assert_eq!((p.model().num_states(), p.model().num_transitions()), (11, 1000));
+    }
+
+    #[test]
+    fn specs_are_described_in_runs() {
+        assert_eq!(describe_specs(&[3]), "spec 0 (3 states)");
+        assert_eq!(describe_specs(&[3, 2, 2, 4]), "spec 0 (3 states), specs 1 to 2 (2 states each), spec 3 (4 states)");
+        assert_eq!(describe_specs(&[]), "no spec");
     }
 
     /// A random model of `n` states over letters A-D from the shared generator: 1-3 choices per transient

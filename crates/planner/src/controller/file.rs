@@ -1,6 +1,7 @@
 //! The policy file format: policy.json (`lcmdp-policy`), plans.json (`lcmdp-plans`) and policy.csv, written
 //! from a [`Plan`] and read back with their format and version checked.
 
+use std::collections::HashMap;
 use std::path::Path;
 
 use lcmdp::{ChoiceId, Lcmdp, Policy, StateId};
@@ -387,81 +388,457 @@ pub enum Written {
     Plans(PlansFile),
 }
 
+/// Which of the two formats a file says it is, and its version (the first pass of both readers).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Policy,
+    Plans,
+}
+
+/// What the errors of reading `path` look like: an I/O error, a syntax error at a line.
+struct Reader<'a> {
+    path: &'a Path,
+    file: String,
+}
+
+impl<'a> Reader<'a> {
+    fn new(path: &'a Path) -> Self {
+        Reader { path, file: path.display().to_string() }
+    }
+
+    fn read_err(&self, source: std::io::Error) -> Error {
+        Error::Read { file: self.file.clone(), source }
+    }
+
+    fn syntax(&self, line: Option<usize>, message: String) -> Error {
+        Error::Syntax { file: self.file.clone(), line, message }
+    }
+
+    fn json_err(&self, e: serde_json::Error) -> Error {
+        if e.is_io() {
+            self.read_err(std::io::Error::other(e.to_string()))
+        } else {
+            self.syntax(Some(e.line()), e.to_string())
+        }
+    }
+
+    /// A fresh buffered reader over the file, through the bounded reader (regular files of at most
+    /// [`MAX_POLICY_BYTES`]).
+    fn open(&self) -> Result<impl std::io::Read, Error> {
+        lcmdp::files::open_bounded(self.path, MAX_POLICY_BYTES)
+            .map(|f| std::io::BufReader::with_capacity(1 << 16, f))
+            .map_err(|e| self.read_err(e))
+    }
+
+    /// The first pass: the format and version, every other key skipped; said before any missing key.
+    fn kind(&self) -> Result<(Kind, u32), Error> {
+        #[derive(Deserialize)]
+        struct Header {
+            format: Option<String>,
+            version: Option<u32>,
+        }
+        let header: Header = serde_json::from_reader(self.open()?).map_err(|e| self.json_err(e))?;
+        let (kind, name) = match header.format.as_deref() {
+            Some(POLICY_FORMAT) => (Kind::Policy, "policy"),
+            Some(PLANS_FORMAT) => (Kind::Plans, "plans"),
+            _ => {
+                return Err(self.syntax(
+                    None,
+                    format!("not a policy file: expected \"format\": \"{POLICY_FORMAT}\" or \"{PLANS_FORMAT}\""),
+                ));
+            }
+        };
+        match header.version {
+            Some(v) if READ_VERSIONS.contains(&v) => Ok((kind, v)),
+            v => Err(self.syntax(
+                None,
+                format!(
+                    "{name} file version {} is not supported; this planner reads versions 1 and {POLICY_VERSION}",
+                    v.map_or("(none)".into(), |v| v.to_string())
+                ),
+            )),
+        }
+    }
+}
+
+/// What is wrong with an action that breaks its version's rule about `choice`.
+pub(super) fn choice_message(version: u32) -> &'static str {
+    if version >= 2 {
+        "missing `choice` (version 2 numbers every action's choice)"
+    } else {
+        "`choice` in a version 1 file (it has names only; version 2 numbers choices)"
+    }
+}
+
+/// Version 2 numbers every action's choice, version 1 names actions only: the first action that breaks its
+/// version's rule, as an error naming `PREFIXrules[i].actions[k]`.
+fn check_choices<'r>(
+    file: &str,
+    version: u32,
+    prefix: &str,
+    rules: impl Iterator<Item = (usize, &'r [ActionProbability])>,
+) -> Result<(), Error> {
+    for (i, actions) in rules {
+        if let Some(k) = actions.iter().position(|a| a.choice.is_some() != (version >= 2)) {
+            let field = format!("{prefix}rules[{i}].actions[{k}]");
+            return Err(Error::Field { file: file.into(), field, message: choice_message(version).into() });
+        }
+    }
+    Ok(())
+}
+
 /// Reads a policy or a plans file, telling them apart by their `format`.
 ///
 /// # Errors
 /// [`Error::Read`] or [`Error::Syntax`]: not JSON, another format or version (said so before any missing key),
-/// a missing or malformed key.
+/// a missing or malformed key; [`Error::Field`] naming `rules[i].actions[k]` for an action without its
+/// `choice` in a version 2 file, or with one in a version 1 file.
 pub fn read_file(path: &Path) -> Result<Written, Error> {
-    let file = path.display().to_string();
-    let read_err = |source: std::io::Error| Error::Read { file: file.clone(), source };
-    let syntax = |line: Option<usize>, message: String| Error::Syntax { file: file.clone(), line, message };
-    let json_err = |e: serde_json::Error| {
-        if e.is_io() { read_err(std::io::Error::other(e.to_string())) } else { syntax(Some(e.line()), e.to_string()) }
-    };
     // Two streaming passes over the file, no copy of its text in memory: the header (every other key skipped),
     // then the whole file as the format and version it says.
-    let open =
-        || lcmdp::files::open_bounded(path, MAX_POLICY_BYTES).map(|f| std::io::BufReader::with_capacity(1 << 16, f));
-    #[derive(Deserialize)]
-    struct Header {
-        format: Option<String>,
-        version: Option<u32>,
+    let r = Reader::new(path);
+    let (kind, version) = r.kind()?;
+    let reader = r.open()?;
+    let written = match kind {
+        Kind::Policy => serde_json::from_reader(reader).map(Written::Policy),
+        Kind::Plans => serde_json::from_reader(reader).map(Written::Plans),
     }
-    let header: Header = serde_json::from_reader(open().map_err(read_err)?).map_err(json_err)?;
-    let kind = match header.format.as_deref() {
-        Some(POLICY_FORMAT) => "policy",
-        Some(PLANS_FORMAT) => "plans",
-        _ => {
-            return Err(syntax(
-                None,
-                format!("not a policy file: expected \"format\": \"{POLICY_FORMAT}\" or \"{PLANS_FORMAT}\""),
-            ));
+    .map_err(|e| r.json_err(e))?;
+    match &written {
+        Written::Policy(p) => {
+            check_choices(&r.file, version, "", p.rules.iter().map(|r| &r.actions[..]).enumerate())?;
         }
-    };
-    let version = match header.version {
-        Some(v) if READ_VERSIONS.contains(&v) => v,
-        v => {
-            return Err(syntax(
-                None,
-                format!(
-                    "{kind} file version {} is not supported; this planner reads versions 1 and {POLICY_VERSION}",
-                    v.map_or("(none)".into(), |v| v.to_string())
-                ),
-            ));
-        }
-    };
-    let reader = open().map_err(read_err)?;
-    let parsed = if kind == "policy" {
-        serde_json::from_reader(reader).map(Written::Policy)
-    } else {
-        serde_json::from_reader(reader).map(Written::Plans)
-    };
-    let written = parsed.map_err(json_err)?;
-    // Version 2 numbers every action's choice; version 1 names them only.
-    let rules: Vec<(String, &[Rule])> = match &written {
-        Written::Policy(p) => vec![(String::new(), &p.rules[..])],
-        Written::Plans(p) => p.plans.iter().enumerate().map(|(i, w)| (format!("plans[{i}]."), &w.rules[..])).collect(),
-    };
-    for (prefix, rules) in rules {
-        for (i, r) in rules.iter().enumerate() {
-            if let Some(k) = r.actions.iter().position(|a| a.choice.is_some() != (version >= 2)) {
-                let message = if version >= 2 {
-                    "missing `choice` (version 2 numbers every action's choice)".to_string()
-                } else {
-                    "`choice` in a version 1 file (it has names only; version 2 numbers choices)".to_string()
-                };
-                return Err(Error::Field { file, field: format!("{prefix}rules[{i}].actions[{k}]"), message });
+        Written::Plans(p) => {
+            for (i, w) in p.plans.iter().enumerate() {
+                let prefix = format!("plans[{i}].");
+                check_choices(&r.file, version, &prefix, w.rules.iter().map(|r| &r.actions[..]).enumerate())?;
             }
         }
     }
     Ok(written)
 }
 
-/// Errors of checking a file against a model name the file.
-pub(super) fn in_file(path: &Path) -> impl Fn(Error) -> Error + '_ {
-    move |e| match e {
-        Error::Field { field, message, .. } => Error::Field { file: path.display().to_string(), field, message },
-        other => other,
+/// What a policy or plans file says besides its rules: the model it is for, its alphabet and its specs.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Header {
+    /// The layout's version (1 or 2).
+    pub(super) version: u32,
+    /// The model's fingerprint.
+    pub(super) model: ModelFingerprint,
+    /// The label alphabet.
+    pub(super) alphabet: Vec<Vec<String>>,
+    /// The specs and their DFAs.
+    pub(super) specs: Vec<SpecMachine>,
+}
+
+/// One action of a [`RuleTable`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct TableAction {
+    /// Its name: an index into [`RuleTable::names`].
+    pub(super) name: u32,
+    /// Its choice among the state's (version 2).
+    pub(super) choice: Option<u32>,
+    /// Its probability.
+    pub(super) probability: f64,
+}
+
+/// The rules of a file, flat: what the controller is built from, without a `String` per action (each
+/// distinct action name is kept once) or a `Vec` per rule. Filled one rule at a time, as the file is read.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(super) struct RuleTable {
+    /// Per rule: the model state.
+    pub(super) state: Vec<u64>,
+    /// Per rule: where its memory ends in `memory` (it starts where the previous rule's ends).
+    memory_end: Vec<u32>,
+    memory: Vec<u32>,
+    /// Per rule: where its actions end in `actions`.
+    action_end: Vec<u32>,
+    actions: Vec<TableAction>,
+    /// The distinct action names with their indices, in order of first use (each name kept once).
+    name_ids: HashMap<String, u32>,
+}
+
+impl RuleTable {
+    /// Rules.
+    pub(super) fn len(&self) -> usize {
+        self.state.len()
+    }
+
+    /// Rule `i`'s memory.
+    pub(super) fn memory(&self, i: usize) -> &[u32] {
+        let start = if i == 0 { 0 } else { self.memory_end[i - 1] as usize };
+        &self.memory[start..self.memory_end[i] as usize]
+    }
+
+    /// Rule `i`'s actions.
+    pub(super) fn actions(&self, i: usize) -> &[TableAction] {
+        let start = if i == 0 { 0 } else { self.action_end[i - 1] as usize };
+        &self.actions[start..self.action_end[i] as usize]
+    }
+
+    /// Appends `rule`.
+    ///
+    /// # Errors
+    /// More memory entries or actions in all than a `u32` counts (a file far above [`MAX_POLICY_BYTES`]).
+    pub(super) fn push(&mut self, rule: &Rule) -> Result<(), String> {
+        self.memory.extend_from_slice(&rule.memory);
+        for a in &rule.actions {
+            self.push_action(a)?;
+        }
+        self.end_rule(rule.state)
+    }
+
+    /// Appends an action to the rule being read (its name kept once).
+    fn push_action(&mut self, a: &ActionProbability) -> Result<(), String> {
+        let name = match self.name_ids.get(&a.action) {
+            Some(&id) => id,
+            None => {
+                let id = u32::try_from(self.name_ids.len()).map_err(|_| too_many())?;
+                self.name_ids.insert(a.action.clone(), id);
+                id
+            }
+        };
+        self.actions.push(TableAction { name, choice: a.choice, probability: a.probability });
+        Ok(())
+    }
+
+    /// Ends the rule being read (its memory and actions are the entries pushed since the last rule).
+    fn end_rule(&mut self, state: u64) -> Result<(), String> {
+        self.memory_end.push(u32::try_from(self.memory.len()).map_err(|_| too_many())?);
+        self.action_end.push(u32::try_from(self.actions.len()).map_err(|_| too_many())?);
+        self.state.push(state);
+        Ok(())
+    }
+
+    /// The distinct action names, by the index [`TableAction::name`] gives them (moved out of the table).
+    pub(super) fn take_names(&mut self) -> Vec<String> {
+        let mut names = vec![String::new(); self.name_ids.len()];
+        for (name, id) in std::mem::take(&mut self.name_ids) {
+            names[id as usize] = name;
+        }
+        names
+    }
+
+    /// The table of `rules`.
+    pub(super) fn of(rules: &[Rule]) -> Result<RuleTable, String> {
+        let mut t = RuleTable::default();
+        for r in rules {
+            t.push(r)?;
+        }
+        Ok(t)
+    }
+}
+
+fn too_many() -> String {
+    "more memory entries or actions in all than the reader counts".to_string()
+}
+
+/// The rules read one at a time into the table, each rule's memory and actions straight into its flat arrays:
+/// no `Vec<Rule>` of the whole file, nor a `Vec` of one rule's memory or actions, is ever built. The keys,
+/// types and errors are those of [`Rule`]'s derived reader (a property test compares the two readers).
+impl<'de> Deserialize<'de> for RuleTable {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::{SeqAccess, Visitor};
+        struct Rules;
+        impl<'de> Visitor<'de> for Rules {
+            type Value = RuleTable;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a sequence")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<RuleTable, A::Error> {
+                let mut t = RuleTable::default();
+                while seq.next_element_seed(RuleSeed(&mut t))?.is_some() {}
+                Ok(t)
+            }
+        }
+        d.deserialize_seq(Rules)
+    }
+}
+
+/// One rule, appended to the table.
+struct RuleSeed<'t>(&'t mut RuleTable);
+
+/// The fields of [`Rule`].
+#[derive(Deserialize)]
+#[serde(field_identifier, rename_all = "lowercase")]
+enum RuleField {
+    State,
+    Memory,
+    Actions,
+    Fallback,
+}
+
+const RULE_FIELDS: &[&str] = &["state", "memory", "actions", "fallback"];
+
+impl<'de> serde::de::DeserializeSeed<'de> for RuleSeed<'_> {
+    type Value = ();
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+        d.deserialize_struct("Rule", RULE_FIELDS, self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for RuleSeed<'_> {
+    type Value = ();
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("struct Rule")
+    }
+
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+        use serde::de::Error as _;
+        let t = self.0;
+        let missing = |i: usize| A::Error::invalid_length(i, &"struct Rule with 4 elements");
+        let state: u64 = seq.next_element()?.ok_or_else(|| missing(0))?;
+        seq.next_element_seed(MemorySeed(&mut t.memory))?.ok_or_else(|| missing(1))?;
+        seq.next_element_seed(ActionsSeed(t))?.ok_or_else(|| missing(2))?;
+        let _fallback: bool = seq.next_element()?.ok_or_else(|| missing(3))?;
+        t.end_rule(state).map_err(A::Error::custom)
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
+        use serde::de::Error as _;
+        let t = self.0;
+        let (mut state, mut memory, mut actions, mut fallback) = (None, false, false, None::<bool>);
+        while let Some(key) = map.next_key::<RuleField>()? {
+            match key {
+                RuleField::State if state.is_some() => return Err(A::Error::duplicate_field("state")),
+                RuleField::State => state = Some(map.next_value::<u64>()?),
+                RuleField::Memory if memory => return Err(A::Error::duplicate_field("memory")),
+                RuleField::Memory => {
+                    map.next_value_seed(MemorySeed(&mut t.memory))?;
+                    memory = true;
+                }
+                RuleField::Actions if actions => return Err(A::Error::duplicate_field("actions")),
+                RuleField::Actions => {
+                    map.next_value_seed(ActionsSeed(t))?;
+                    actions = true;
+                }
+                RuleField::Fallback if fallback.is_some() => return Err(A::Error::duplicate_field("fallback")),
+                RuleField::Fallback => fallback = Some(map.next_value()?),
+            }
+        }
+        let state = state.ok_or_else(|| A::Error::missing_field("state"))?;
+        if !memory {
+            return Err(A::Error::missing_field("memory"));
+        }
+        if !actions {
+            return Err(A::Error::missing_field("actions"));
+        }
+        fallback.ok_or_else(|| A::Error::missing_field("fallback"))?;
+        t.end_rule(state).map_err(A::Error::custom)
+    }
+}
+
+/// A rule's memory, appended to the flat memory array.
+struct MemorySeed<'t>(&'t mut Vec<u32>);
+
+impl<'de> serde::de::DeserializeSeed<'de> for MemorySeed<'_> {
+    type Value = ();
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+        d.deserialize_seq(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for MemorySeed<'_> {
+    type Value = ();
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a sequence")
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+        while let Some(q) = seq.next_element::<u32>()? {
+            self.0.push(q);
+        }
+        Ok(())
+    }
+}
+
+/// A rule's actions, each read as [`ActionProbability`] and appended to the flat action array.
+struct ActionsSeed<'t>(&'t mut RuleTable);
+
+impl<'de> serde::de::DeserializeSeed<'de> for ActionsSeed<'_> {
+    type Value = ();
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+        d.deserialize_seq(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for ActionsSeed<'_> {
+    type Value = ();
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a sequence")
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+        use serde::de::Error as _;
+        while let Some(a) = seq.next_element::<ActionProbability>()? {
+            self.0.push_action(&a).map_err(A::Error::custom)?;
+        }
+        Ok(())
+    }
+}
+
+/// A policy or a plans file with its rules in [`RuleTable`]s: what [`super::load`] builds controllers from.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) enum Document {
+    /// `lcmdp-policy`.
+    Policy(Header, RuleTable),
+    /// `lcmdp-plans`: the plans with their weights.
+    Plans(Header, Vec<(f64, RuleTable)>),
+}
+
+/// Reads a policy or plans file as [`read_file`] does (the same keys and types; the controller checks the
+/// rest), keeping its rules in
+/// [`RuleTable`]s as they are read: the memory it takes is a fraction of the file's size (README, "The policy").
+///
+/// # Errors
+/// As [`read_file`].
+pub(super) fn read_document(path: &Path) -> Result<Document, Error> {
+    // The same keys as `PolicyFile` and `PlansFile` (a test checks that both readers agree).
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct PolicyDoc {
+        #[allow(dead_code)]
+        format: String,
+        version: u32,
+        model: ModelFingerprint,
+        alphabet: Vec<Vec<String>>,
+        specs: Vec<SpecMachine>,
+        rules: RuleTable,
+    }
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct PlansDoc {
+        #[allow(dead_code)]
+        format: String,
+        version: u32,
+        model: ModelFingerprint,
+        alphabet: Vec<Vec<String>>,
+        specs: Vec<SpecMachine>,
+        plans: Vec<PlanDoc>,
+    }
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct PlanDoc {
+        weight: f64,
+        rules: RuleTable,
+    }
+    let r = Reader::new(path);
+    let (kind, version) = r.kind()?;
+    let reader = r.open()?;
+    let changed = |v: u32| {
+        (v != version).then(|| r.syntax(None, format!("version {v}, but version {version} when first read")))
+    };
+    match kind {
+        Kind::Policy => {
+            let d: PolicyDoc = serde_json::from_reader(reader).map_err(|e| r.json_err(e))?;
+            changed(d.version).map_or(Ok(()), Err)?;
+            let header = Header { version: d.version, model: d.model, alphabet: d.alphabet, specs: d.specs };
+            Ok(Document::Policy(header, d.rules))
+        }
+        Kind::Plans => {
+            let d: PlansDoc = serde_json::from_reader(reader).map_err(|e| r.json_err(e))?;
+            changed(d.version).map_or(Ok(()), Err)?;
+            let header = Header { version: d.version, model: d.model, alphabet: d.alphabet, specs: d.specs };
+            Ok(Document::Plans(header, d.plans.into_iter().map(|p| (p.weight, p.rules)).collect()))
+        }
     }
 }

@@ -1,5 +1,5 @@
 //! The plan as a robot runs it: a finite-memory controller over the ORIGINAL model, written to and read from
-//! `policy.json` (format `lcmdp-policy`, version 1; [`PolicyFile`]) and `policy.csv`.
+//! `policy.json` (format `lcmdp-policy`, version 2; [`PolicyFile`]) and `policy.csv`.
 //!
 //! The controller's memory is the tuple of DFA states, one per spec. It starts at each DFA's initial state
 //! advanced by the label of the initial model state ([`Controller::start`]); after each move it advances
@@ -64,4 +64,4 @@ pub use file::{
     PolicyFile, Rule, SpecMachine, WeightedPlan, Written, model_hash, read_file,
 };
 pub use replay::{ReplayReport, ReplaySimulation, replay, simulate, simulate_mixture};
-pub use run::{Action, Controller, Memory, MixtureController};
+pub use run::{Action, Controller, Loaded, Memory, MixtureController, load};

@@ -7,8 +7,8 @@ use rand::Rng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::file::{SpecMachine, Written, in_file, read_file};
-use super::run::{Controller, MixtureController};
+use super::file::SpecMachine;
+use super::run::{Controller, Loaded, MixtureController, load};
 use crate::Error;
 
 /// What a replay measured.
@@ -53,7 +53,7 @@ pub fn simulate(
     seed: u64,
     max_steps: usize,
 ) -> ReplaySimulation {
-    simulate_with(model, &controller.file.specs, &|_| controller, trajectories, seed, max_steps)
+    simulate_with(model, controller.specs(), &|_| controller, trajectories, seed, max_steps)
 }
 
 /// Like [`simulate`], with a mixture of plans: each trajectory first draws its plan.
@@ -64,8 +64,7 @@ pub fn simulate_mixture(
     seed: u64,
     max_steps: usize,
 ) -> ReplaySimulation {
-    let specs = &mixture.plans[0].file.specs; // every plan has the file's specs; `new` refuses an empty mixture
-    simulate_with(model, specs, &|rng| mixture.draw(rng), trajectories, seed, max_steps)
+    simulate_with(model, mixture.specs(), &|rng| mixture.draw(rng), trajectories, seed, max_steps)
 }
 
 type Pick<'c> = dyn Fn(&mut rand_pcg::Pcg64Mcg) -> &'c Controller + 'c;
@@ -160,12 +159,14 @@ fn simulate_with<'c>(
 }
 
 /// Replays the policy file `policy` on the experiment's model without solving anything: builds the model,
-/// loads and checks the controller against it, builds the DFAs and the reachable product (checking that the
-/// DFAs are the file's), evaluates the controller exactly, and runs `trajectories` trajectories of it step by
-/// step (`exp.simulation.seed`, `max_steps`).
+/// loads and checks the controller against it ([`load`]), builds the DFAs and the reachable product (checking
+/// that the DFAs are the file's), evaluates the controller exactly, and runs `trajectories` trajectories of it
+/// step by step (`exp.simulation.seed`, `max_steps`). The spec names of the report are the experiment's.
 ///
 /// # Errors
-/// Bad input of the experiment, a policy file that is malformed or does not fit it, or a failed evaluation.
+/// Bad input of the experiment; a policy file that is malformed or does not fit it, or whose policy is
+/// improper (it never reaches a goal from some state it reaches), naming the file and the field; a failed
+/// evaluation ([`Error::Internal`]).
 pub fn replay(exp: &crate::Experiment, policy: &Path, trajectories: usize) -> Result<ReplayReport, Error> {
     if trajectories > crate::experiment::MAX_TRAJECTORIES {
         return Err(Error::Field {
@@ -176,25 +177,23 @@ pub fn replay(exp: &crate::Experiment, policy: &Path, trajectories: usize) -> Re
     }
     let mut p = crate::Pipeline::new();
     let m = p.model(exp)?;
-    let written = read_file(policy)?;
+    // The controller first: its rules are compact once checked, before the product takes its memory.
+    let loaded = load(policy, &m.model)?;
     let task = p.resolve(exp, &m)?;
     let product = p.product(&m, &task, product::ProductMode::Reachable)?;
     let names: Vec<&str> = task.specs().iter().map(|s| s.name()).collect();
-    let (evaluation, simulation, hash, rules) = match written {
-        Written::Policy(file) => {
-            let controller = Controller::new(file, &m.model).map_err(in_file(policy))?;
-            let e = p.evaluate(&product, &controller.product_policy(&product, &task)?)?;
-            let sim = (trajectories > 0)
-                .then(|| simulate(&m.model, &controller, trajectories, exp.simulation.seed, exp.simulation.max_steps));
-            let rules = controller.file.rules.len() as u64;
-            (e, sim, controller.file.model.hash.clone(), rules)
+    let (seed, max_steps) = (exp.simulation.seed, exp.simulation.max_steps);
+    let (evaluation, mut simulation, hash, rules) = match &loaded {
+        Loaded::Policy(controller) => {
+            let e = controller.evaluate(&product, &task)?;
+            let sim = (trajectories > 0).then(|| simulate(&m.model, controller, trajectories, seed, max_steps));
+            (e, sim, controller.model().hash.clone(), controller.num_rules() as u64)
         }
-        Written::Plans(file) => {
-            let mixture = MixtureController::new(&file, &m.model).map_err(in_file(policy))?;
+        Loaded::Plans(mixture) => {
             // The mixture's exact values: the weighted sum of each plan's.
             let mut total: Option<sim::Evaluation> = None;
             for (w, c) in mixture.plans() {
-                let e = p.evaluate(&product, &c.product_policy(&product, &task)?)?;
+                let e = c.evaluate(&product, &task)?;
                 match &mut total {
                     None => {
                         let mut first = e;
@@ -217,13 +216,25 @@ pub fn replay(exp: &crate::Experiment, policy: &Path, trajectories: usize) -> Re
                 field: "plans".into(),
                 message: "no plan".into(),
             })?;
-            let sim = (trajectories > 0).then(|| {
-                simulate_mixture(&m.model, &mixture, trajectories, exp.simulation.seed, exp.simulation.max_steps)
-            });
-            let rules = file.plans.iter().map(|p| p.rules.len() as u64).sum();
-            (e, sim, file.model.hash.clone(), rules)
+            let sim = (trajectories > 0).then(|| simulate_mixture(&m.model, mixture, trajectories, seed, max_steps));
+            let rules = mixture.plans().map(|(_, c)| c.num_rules() as u64).sum();
+            (e, sim, mixture.plans[0].model().hash.clone(), rules)
         }
     };
+    // The simulation's specs under the experiment's names (the DFAs are the experiment's, checked above).
+    if let Some(s) = &mut simulation {
+        let by_file = std::mem::take(&mut s.specs);
+        let file_names: Vec<String> = match &loaded {
+            Loaded::Policy(c) => c.specs().iter().map(|s| s.name.clone()).collect(),
+            Loaded::Plans(m) => m.specs().iter().map(|s| s.name.clone()).collect(),
+        };
+        let mut by_file = by_file;
+        for (ours, theirs) in names.iter().zip(&file_names) {
+            if let Some(v) = by_file.remove(theirs) {
+                s.specs.insert((*ours).to_string(), v);
+            }
+        }
+    }
     Ok(ReplayReport {
         model_hash: hash,
         rules,

@@ -1,14 +1,21 @@
 //! The controller: a loaded policy file checked against its model, stepping a robot through it.
 
-use std::collections::HashMap;
 use std::path::Path;
 
 use lcmdp::{ChoiceId, Lcmdp, Policy, StateId};
 use product::Product;
 use rand::Rng;
 
-use super::file::{PlansFile, PolicyFile, fingerprint, in_file};
+use super::file::{
+    Document, Header, ModelFingerprint, PlansFile, PolicyFile, RuleTable, SpecMachine, choice_message, fingerprint,
+    read_document,
+};
 use crate::{Error, Stage};
+
+/// The name errors give a file checked in memory ([`Controller::new`], [`MixtureController::new`]): the file it
+/// is written as.
+const POLICY_NAME: &str = "policy.json";
+const PLANS_NAME: &str = "plans.json";
 
 /// Runs a [`PlansFile`]: draws one deterministic plan at the start, then follows it.
 #[derive(Debug, Clone)]
@@ -18,40 +25,64 @@ pub struct MixtureController {
 }
 
 impl MixtureController {
-    /// Checks every plan of `file` against `model`.
+    /// Checks every plan of `file` against `model` (errors name the file `plans.json`).
     ///
     /// # Errors
     /// As [`Controller::new`], naming `plans[i]`; weights that are not a distribution.
     pub fn new(file: &PlansFile, model: &Lcmdp) -> Result<MixtureController, Error> {
-        let mut plans = Vec::with_capacity(file.plans.len());
-        let mut cumulative = Vec::with_capacity(file.plans.len());
+        let header = Header {
+            version: file.version,
+            model: file.model.clone(),
+            alphabet: file.alphabet.clone(),
+            specs: file.specs.clone(),
+        };
+        let source = PLANS_NAME;
+        let plans = file.plans.iter().map(|p| Ok((p.weight, RuleTable::of(&p.rules)?)));
+        let plans: Result<Vec<(f64, RuleTable)>, String> = plans.collect();
+        let plans = plans.map_err(|message| Error::Field { file: source.into(), field: "plans".into(), message })?;
+        MixtureController::build(source, &header, plans, model)
+    }
+
+    /// Reads the plans file at `path` and checks it against `model`; errors name the file.
+    ///
+    /// # Errors
+    /// As [`read_file`](super::read_file) and [`MixtureController::new`]; a policy file is an error here.
+    pub fn load(path: &Path, model: &Lcmdp) -> Result<MixtureController, Error> {
+        match load(path, model)? {
+            Loaded::Plans(m) => Ok(m),
+            Loaded::Policy(_) => Err(Error::Syntax {
+                file: path.display().to_string(),
+                line: None,
+                message: format!("a policy file, expected a plans file (\"format\": \"{}\")", super::PLANS_FORMAT),
+            }),
+        }
+    }
+
+    fn build(
+        source: &str,
+        header: &Header,
+        plans: Vec<(f64, RuleTable)>,
+        model: &Lcmdp,
+    ) -> Result<MixtureController, Error> {
+        let bad = |field: String, message: String| Err(Error::Field { file: source.into(), field, message });
+        let mut controllers = Vec::with_capacity(plans.len());
+        let mut cumulative = Vec::with_capacity(plans.len());
         let mut total = 0.0;
-        for (i, p) in file.plans.iter().enumerate() {
-            let c = Controller::new(file.plan(i).unwrap_or_else(|| unreachable!()), model).map_err(|e| match e {
-                Error::Field { file, field, message } => {
-                    Error::Field { file, field: format!("plans[{i}].{field}"), message }
-                }
-                other => other,
-            })?;
-            if !(p.weight.is_finite() && p.weight >= 0.0) {
-                return Err(Error::Field {
-                    file: "<plans>".into(),
-                    field: format!("plans[{i}].weight"),
-                    message: format!("{} is not a probability", p.weight),
-                });
+        for (i, (weight, table)) in plans.into_iter().enumerate() {
+            if !(weight.is_finite() && weight >= 0.0) {
+                return bad(format!("plans[{i}].weight"), format!("{weight} is not a probability"));
             }
-            total += p.weight;
-            plans.push(c);
+            controllers.push(Controller::build(source, &format!("plans[{i}]."), header.clone(), table, model)?);
+            total += weight;
             cumulative.push(total);
         }
-        if plans.is_empty() || (total - 1.0).abs() > 1e-6 {
-            return Err(Error::Field {
-                file: "<plans>".into(),
-                field: "plans".into(),
-                message: format!("the weights sum to {total}, not 1"),
-            });
+        if controllers.is_empty() {
+            return bad("plans".into(), "no plan".into());
         }
-        Ok(MixtureController { plans, cumulative })
+        if (total - 1.0).abs() > 1e-6 {
+            return bad("plans".into(), format!("the weights sum to {total}, not 1"));
+        }
+        Ok(MixtureController { plans: controllers, cumulative })
     }
 
     /// Draws the plan to follow in this run.
@@ -70,6 +101,35 @@ impl MixtureController {
             prev = c;
             (w, p)
         })
+    }
+
+    /// The specs and their DFAs (the memory), as the file has them (every plan has the same).
+    pub fn specs(&self) -> &[SpecMachine] {
+        self.plans[0].specs() // `build` refuses an empty mixture
+    }
+}
+
+/// A policy or a plans file read and checked against a model ([`load`]).
+#[derive(Debug, Clone)]
+pub enum Loaded {
+    /// policy.json.
+    Policy(Controller),
+    /// plans.json.
+    Plans(MixtureController),
+}
+
+/// Reads the policy or plans file at `path` (telling them apart by their `format`) and checks it against
+/// `model`. The rules are kept as they are read, one compact table, with no copy of the file's text and no
+/// `String` per action: the memory taken is a fraction of the file's size (README, "The policy").
+///
+/// # Errors
+/// As [`read_file`](super::read_file), [`Controller::new`] and [`MixtureController::new`]; every error names
+/// the file and the field.
+pub fn load(path: &Path, model: &Lcmdp) -> Result<Loaded, Error> {
+    let source = path.display().to_string();
+    match read_document(path)? {
+        Document::Policy(header, table) => Controller::build(&source, "", header, table, model).map(Loaded::Policy),
+        Document::Plans(header, plans) => MixtureController::build(&source, &header, plans, model).map(Loaded::Plans),
     }
 }
 
@@ -98,66 +158,124 @@ impl Memory {
     }
 }
 
-/// A loaded policy, checked against its model and ready to step.
+/// One action of a rule as the controller draws it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Pick {
+    choice: ChoiceId,
+    /// Its name, an index into `Controller::names`.
+    name: u32,
+    /// The rule's probabilities summed up to this action.
+    cumulative: f64,
+}
+
+/// A loaded policy, checked against its model and ready to step. It keeps the specs, an index from (state,
+/// memory) to rule and each rule's choices (about 30 bytes a rule), not the file.
 #[derive(Debug, Clone)]
 pub struct Controller {
-    pub(super) file: PolicyFile,
+    /// The file, as errors name it.
+    source: String,
+    /// Where its rules are in the file: empty, or `plans[i].` for a plan of a plans file.
+    prefix: String,
+    model: ModelFingerprint,
+    specs: Vec<SpecMachine>,
     /// The alphabet symbol of every model state.
     symbol: Vec<u32>,
-    /// (state, memory code) -> rule.
-    index: HashMap<(u64, u64), usize>,
-    /// Per rule: its choices and cumulative probabilities.
-    picks: Vec<Vec<(ChoiceId, f64)>>,
+    /// Per spec: its number of DFA states (the mixed radix of memory codes).
     radix: Vec<u64>,
+    /// Memory codes: the product of `radix`.
+    code_space: u64,
+    /// (state * code_space + memory code, rule), sorted.
+    index: Vec<(u64, u32)>,
+    /// Per rule: where its picks end in `picks`.
+    pick_end: Vec<u32>,
+    picks: Vec<Pick>,
+    /// The distinct action names.
+    names: Vec<String>,
 }
 
 impl Controller {
-    /// Reads `path` and checks it against `model`.
+    /// Reads the policy file at `path` and checks it against `model`; errors name the file.
     ///
     /// # Errors
-    /// See [`PolicyFile::read`] and [`Controller::new`]; errors name the file.
+    /// As [`read_file`](super::read_file) and [`Controller::new`]; a plans file is an error here.
     pub fn load(path: &Path, model: &Lcmdp) -> Result<Controller, Error> {
-        Controller::new(PolicyFile::read(path)?, model).map_err(in_file(path))
+        match load(path, model)? {
+            Loaded::Policy(c) => Ok(c),
+            Loaded::Plans(_) => Err(Error::Syntax {
+                file: path.display().to_string(),
+                line: None,
+                message: format!(
+                    "a plans file, expected a policy file (\"format\": \"{}\")",
+                    super::POLICY_FORMAT
+                ),
+            }),
+        }
     }
 
-    /// Checks `file` against `model` (size and hash, then every table and rule) and indexes it.
+    /// Checks `file` against `model` (size and hash, the alphabet, the DFA tables, then every rule) and indexes
+    /// it. Errors name the file `policy.json` (the file it is written as; [`Controller::load`] names the file
+    /// read).
     ///
     /// # Errors
-    /// [`Error::Field`] naming the part of the file that does not fit: `model.hash` for another model, a rule's
-    /// state, memory or action that the model or the DFAs do not have.
+    /// [`Error::Field`] naming the part of the file that does not fit: `model.hash` for another model,
+    /// `alphabet`, `specs[j]`, a rule's state (not a state of the model, or a goal state), memory, action or
+    /// probabilities, a second rule for one (state, memory), an action without its `choice` in a version 2
+    /// file.
     pub fn new(file: PolicyFile, model: &Lcmdp) -> Result<Controller, Error> {
-        let bad = |field: String, message: String| Err(Error::Field { file: "<policy>".into(), field, message });
+        let PolicyFile { version, model: fp, alphabet, specs, rules, .. } = file;
+        let header = Header { version, model: fp, alphabet, specs };
+        let mut table = RuleTable::default();
+        // Rule by rule, each dropped once in the table.
+        for r in rules {
+            table.push(&r).map_err(|message| Error::Field {
+                file: POLICY_NAME.into(),
+                field: "rules".into(),
+                message,
+            })?;
+        }
+        Controller::build(POLICY_NAME, "", header, table, model)
+    }
+
+    /// The checks of [`Controller::new`] on a file read as `source` whose rules are at `prefix` (`plans[i].`).
+    pub(super) fn build(
+        source: &str,
+        prefix: &str,
+        header: Header,
+        table: RuleTable,
+        model: &Lcmdp,
+    ) -> Result<Controller, Error> {
+        let bad = |field: String, message: String| Err(Error::Field { file: source.into(), field, message });
         let here = fingerprint(model);
-        if (file.model.states, file.model.choices, file.model.transitions)
-            != (here.states, here.choices, here.transitions)
-        {
+        let fp = &header.model;
+        if (fp.states, fp.choices, fp.transitions) != (here.states, here.choices, here.transitions) {
             return bad(
                 "model".into(),
                 format!(
                     "the policy is for a model of {} states, {} choices and {} transitions, this one has {}, {} and {}",
-                    file.model.states,
-                    file.model.choices,
-                    file.model.transitions,
-                    here.states,
-                    here.choices,
-                    here.transitions
+                    fp.states, fp.choices, fp.transitions, here.states, here.choices, here.transitions
                 ),
             );
         }
-        if file.model.hash != here.hash {
+        if fp.hash != here.hash {
             return bad(
                 "model.hash".into(),
-                format!("the policy is for another model ({}; this one is {})", file.model.hash, here.hash),
+                format!("the policy is for another model ({}; this one is {})", fp.hash, here.hash),
             );
         }
         let labels = model.labels();
         let nsym = labels.symbols().len();
-        if file.alphabet.len() != nsym {
-            return bad("alphabet".into(), format!("{} symbols, the model has {nsym}", file.alphabet.len()));
+        if header.alphabet.len() != nsym {
+            return bad("alphabet".into(), format!("{} symbols, the model has {nsym}", header.alphabet.len()));
         }
-        let mut radix = Vec::with_capacity(file.specs.len());
+        for (y, (set, ours)) in header.alphabet.iter().zip(labels.symbols()).enumerate() {
+            let ours: Vec<&str> = ours.iter().map(|p| labels.props()[p.as_usize()].as_str()).collect();
+            if set.len() != ours.len() || set.iter().zip(&ours).any(|(a, b)| a != b) {
+                return bad(format!("alphabet[{y}]"), format!("{set:?} is not the model's symbol {y}, {ours:?}"));
+            }
+        }
+        let mut radix = Vec::with_capacity(header.specs.len());
         let mut code_space: u64 = 1;
-        for (j, s) in file.specs.iter().enumerate() {
+        for (j, s) in header.specs.iter().enumerate() {
             let nq = s.accepting.len();
             let ok = nq > 0
                 && (s.initial as usize) < nq
@@ -170,58 +288,67 @@ impl Controller {
                 );
             }
             code_space = match code_space.checked_mul(nq as u64) {
-                Some(c) => c,
-                None => return bad("specs".into(), "too many DFA states in all".into()),
+                Some(c) if c.checked_mul(here.states.max(1)).is_some() => c,
+                _ => return bad("specs".into(), "too many DFA states in all".into()),
             };
             radix.push(nq as u64);
         }
-        let mut index = HashMap::with_capacity(file.rules.len());
-        let mut picks = Vec::with_capacity(file.rules.len());
-        for (i, r) in file.rules.iter().enumerate() {
-            let at = format!("rules[{i}]");
-            if r.state >= here.states {
-                return bad(at, format!("state {} is not a state of the model", r.state));
+        let version = header.version;
+        let mut table = table;
+        let names = table.take_names();
+        let mut index = Vec::with_capacity(table.len());
+        let mut pick_end = Vec::with_capacity(table.len());
+        let mut picks = Vec::with_capacity(table.len());
+        for i in 0..table.len() {
+            let at = || format!("{prefix}rules[{i}]");
+            let state = table.state[i];
+            let memory = table.memory(i);
+            if state >= here.states {
+                return bad(at(), format!("state {state} is not a state of the model"));
             }
-            if r.memory.len() != radix.len() || r.memory.iter().zip(&radix).any(|(&q, &n)| u64::from(q) >= n) {
-                return bad(at, format!("memory {:?} is not a tuple of DFA states", r.memory));
+            let sid = StateId::new(state as usize);
+            if model.is_goal(sid) {
+                return bad(at(), format!("state {state} is a goal state, which has no rule (a run ends there)"));
             }
-            let sid = StateId::new(r.state as usize);
-            let mut list = Vec::with_capacity(r.actions.len());
-            let mut total = 0.0;
+            if memory.len() != radix.len() || memory.iter().zip(&radix).any(|(&q, &n)| u64::from(q) >= n) {
+                return bad(at(), format!("memory {memory:?} is not a tuple of DFA states"));
+            }
             let range = model.choice_range(sid);
-            for a in &r.actions {
+            let first = picks.len();
+            let mut total = 0.0;
+            for (k, a) in table.actions(i).iter().enumerate() {
+                let name = &names[a.name as usize];
+                if a.choice.is_some() != (version >= 2) {
+                    return bad(format!("{}.actions[{k}]", at()), choice_message(version).into());
+                }
                 let c = match a.choice {
                     Some(k) => {
                         let Some(c) = range.clone().nth(k as usize).map(ChoiceId::new) else {
-                            return bad(at, format!("state {} has no choice {k} ({} choices)", r.state, range.len()));
+                            return bad(at(), format!("state {state} has no choice {k} ({} choices)", range.len()));
                         };
-                        if model.action_name(c) != a.action {
+                        if model.action_name(c) != name {
                             return bad(
-                                at,
+                                at(),
                                 format!(
-                                    "choice {k} of state {} is action '{}', not '{}'",
-                                    r.state,
-                                    model.action_name(c),
-                                    a.action
+                                    "choice {k} of state {state} is action '{}', not '{name}'",
+                                    model.action_name(c)
                                 ),
                             );
                         }
                         c
                     }
                     None => {
-                        let mut named = range.clone().map(ChoiceId::new).filter(|&c| model.action_name(c) == a.action);
+                        let mut named = range.clone().map(ChoiceId::new).filter(|&c| model.action_name(c) == name);
                         let Some(c) = named.next() else {
-                            return bad(at, format!("state {} has no action '{}'", r.state, a.action));
+                            return bad(at(), format!("state {state} has no action '{name}'"));
                         };
                         if named.next().is_some() {
                             return bad(
-                                at,
+                                at(),
                                 format!(
-                                    "state {} has several choices named '{}', and the rule does not say which (a \
-                                     version 1 file names actions only: plan again to write version {}, which \
-                                     numbers them)",
-                                    r.state,
-                                    a.action,
+                                    "state {state} has several choices named '{name}', and the rule does not say \
+                                     which (a version 1 file names actions only: plan again to write version {}, \
+                                     which numbers them)",
                                     super::POLICY_VERSION
                                 ),
                             );
@@ -229,80 +356,142 @@ impl Controller {
                         c
                     }
                 };
+                if picks[first..].iter().any(|p: &Pick| p.choice == c) {
+                    let local = c.as_usize() - range.start;
+                    return bad(format!("{}.actions[{k}]", at()), format!("a second entry for choice {local} ('{name}')"));
+                }
                 if !(a.probability.is_finite() && a.probability >= 0.0) {
-                    return bad(at, format!("{} is not a probability", a.probability));
+                    return bad(at(), format!("{} is not a probability", a.probability));
                 }
                 total += a.probability;
-                list.push((c, total));
+                picks.push(Pick { choice: c, name: a.name, cumulative: total });
             }
-            if list.is_empty() || (total - 1.0).abs() > 1e-6 {
-                return bad(at, format!("the action probabilities sum to {total}, not 1"));
+            if picks.len() == first || (total - 1.0).abs() > 1e-6 {
+                return bad(at(), format!("the action probabilities sum to {total}, not 1"));
             }
-            if index.insert((r.state, code(&r.memory, &radix)), i).is_some() {
-                return bad(at, format!("a second rule for state {} with memory {:?}", r.state, r.memory));
-            }
-            picks.push(list);
+            index.push((state * code_space + code(memory, &radix), i as u32));
+            pick_end.push(u32::try_from(picks.len()).map_err(|_| Error::Field {
+                file: source.into(),
+                field: format!("{prefix}rules"),
+                message: "more actions in all than the reader counts".into(),
+            })?);
+        }
+        // A second rule for one (state, memory): the later one in the file is named.
+        index.sort_unstable();
+        if let Some(w) = index.windows(2).find(|w| w[0].0 == w[1].0) {
+            let i = w[1].1 as usize;
+            return bad(
+                format!("{prefix}rules[{i}]"),
+                format!("a second rule for state {} with memory {:?}", table.state[i], table.memory(i)),
+            );
         }
         let symbol = (0..model.num_states()).map(|s| labels.symbol(StateId::new(s)).as_u32()).collect();
-        Ok(Controller { file, symbol, index, picks, radix })
+        Ok(Controller {
+            source: source.to_string(),
+            prefix: prefix.to_string(),
+            model: header.model,
+            specs: header.specs,
+            symbol,
+            radix,
+            code_space,
+            index,
+            pick_end,
+            picks,
+            names,
+        })
     }
 
-    /// The file it was loaded from.
-    pub fn file(&self) -> &PolicyFile {
-        &self.file
+    /// The file it was read from, as its errors name it (`policy.json` for a file checked in memory).
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
+    /// The model the file says it is for.
+    pub fn model(&self) -> &ModelFingerprint {
+        &self.model
+    }
+
+    /// The specs and their DFAs, as the file has them.
+    pub fn specs(&self) -> &[SpecMachine] {
+        &self.specs
+    }
+
+    /// Rules.
+    pub fn num_rules(&self) -> usize {
+        self.pick_end.len()
     }
 
     /// The memory at the start, in model state `initial`: each DFA's initial state advanced by its label.
     pub fn start(&self, initial: StateId) -> Memory {
         let y = self.symbol[initial.as_usize()] as usize;
-        Memory(self.file.specs.iter().map(|s| s.next[s.initial as usize][y]).collect())
+        Memory(self.specs.iter().map(|s| s.next[s.initial as usize][y]).collect())
     }
 
     /// Advances the memory by the label of the state just entered.
     pub fn observe(&self, next: StateId, memory: &mut Memory) {
         let y = self.symbol[next.as_usize()] as usize;
-        for (q, s) in memory.0.iter_mut().zip(&self.file.specs) {
+        for (q, s) in memory.0.iter_mut().zip(&self.specs) {
             *q = s.next[*q as usize][y];
         }
+    }
+
+    /// The rule for `state` with `memory` (one DFA state per spec): its index in the file, or `None` (a goal
+    /// state, or a state the plan never reaches with this memory).
+    fn rule_of(&self, state: StateId, memory: &[u32]) -> Option<usize> {
+        if memory.len() != self.radix.len() || memory.iter().zip(&self.radix).any(|(&q, &n)| u64::from(q) >= n) {
+            return None;
+        }
+        let key = (state.as_usize() as u64).checked_mul(self.code_space)? + code(memory, &self.radix);
+        let at = self.index.partition_point(|&(k, _)| k < key);
+        self.index.get(at).filter(|&&(k, _)| k == key).map(|&(_, i)| i as usize)
     }
 
     /// The rule for `state` with `memory`: its index in the file, or `None` (a goal state, or a state the plan
     /// never reaches with this memory).
     pub fn rule(&self, state: StateId, memory: &Memory) -> Option<usize> {
-        self.index.get(&(state.as_usize() as u64, code(&memory.0, &self.radix))).copied()
+        self.rule_of(state, &memory.0)
+    }
+
+    /// Rule `i`'s picks.
+    fn picks(&self, i: usize) -> &[Pick] {
+        let start = if i == 0 { 0 } else { self.pick_end[i - 1] as usize };
+        &self.picks[start..self.pick_end[i] as usize]
     }
 
     /// Draws the action to take in `state` with `memory`; `None` where there is no rule (see [`Self::rule`]).
     pub fn act<R: Rng + ?Sized>(&self, state: StateId, memory: &Memory, rng: &mut R) -> Option<Action<'_>> {
-        let i = self.rule(state, memory)?;
-        let list = &self.picks[i];
-        let u: f64 = rng.random::<f64>() * list.last().map_or(1.0, |l| l.1);
-        let k = list.iter().position(|&(_, acc)| u < acc).unwrap_or(list.len() - 1);
-        Some(Action { name: &self.file.rules[i].actions[k].action, choice: list[k].0 })
+        let list = self.picks(self.rule(state, memory)?);
+        let u: f64 = rng.random::<f64>() * list.last().map_or(1.0, |l| l.cumulative);
+        let k = list.iter().position(|p| u < p.cumulative).unwrap_or(list.len() - 1);
+        Some(Action { name: &self.names[list[k].name as usize], choice: list[k].choice })
     }
 
     /// Whether spec `j` accepts with this memory (read it at a goal state: the spec holds on the trajectory).
     pub fn accepting(&self, memory: &Memory, j: usize) -> bool {
-        self.file.specs[j].accepting[memory.0[j] as usize]
+        self.specs[j].accepting[memory.0[j] as usize]
+    }
+
+    fn field(&self, field: &str, message: String) -> Error {
+        Error::Field { file: self.source.clone(), field: format!("{}{field}", self.prefix), message }
     }
 
     /// The controller as a stationary policy on `product` (built from the same model and the same DFAs): what
     /// exact evaluation needs. Product states without a rule (goal states) get none.
     ///
     /// # Errors
-    /// [`Error::Field`] when a reachable non-goal product state has no rule, or the product's DFAs are not the
-    /// file's.
+    /// [`Error::Field`] naming the file: a reachable non-goal product state has no rule (`rules`), or the
+    /// product's DFAs are not the file's (`specs[j]`).
     pub fn product_policy(&self, product: &Product, task: &crate::Task) -> Result<Policy, Error> {
         let automata: Vec<&automaton::Dfa> = task.automata().collect();
-        let bad = |field: &str, message: String| Error::Field { file: "<policy>".into(), field: field.into(), message };
-        if automata.len() != self.file.specs.len() {
-            return Err(bad(
+        if automata.len() != self.specs.len() {
+            return Err(self.field(
                 "specs",
-                format!("{} specs, the experiment has {}", self.file.specs.len(), automata.len()),
+                format!("{} specs, the experiment has {}", self.specs.len(), automata.len()),
             ));
         }
-        for (j, (s, d)) in self.file.specs.iter().zip(&automata).enumerate() {
+        for (j, (s, d)) in self.specs.iter().zip(&automata).enumerate() {
             let same = d.num_states() == s.accepting.len()
+                && d.num_letters() == s.next.first().map_or(0, Vec::len)
                 && d.initial().as_u32() == s.initial
                 && d.accepting() == s.accepting.as_slice()
                 && s.next.iter().enumerate().all(|(q, row)| {
@@ -311,7 +500,7 @@ impl Controller {
                         .all(|(y, &t)| d.next(automaton::DfaState::new(q), automaton::Letter::new(y)).as_u32() == t)
                 });
             if !same {
-                return Err(bad(
+                return Err(self.field(
                     &format!("specs[{j}]"),
                     format!(
                         "the DFA of '{}' is not the experiment's spec {j}: plan and replay with the same specs",
@@ -332,19 +521,49 @@ impl Controller {
                 *q = product.dfa_state(xid, j).as_u32();
             }
             let s = product.origin(xid);
-            let Some(&i) = self.index.get(&(s.as_usize() as u64, code(&memory, &self.radix))) else {
-                return Err(bad("rules", format!("no rule for state {} with memory {memory:?}", s.as_usize())));
+            let Some(i) = self.rule_of(s, &memory) else {
+                return Err(self.field("rules", format!("no rule for state {} with memory {memory:?}", s.as_usize())));
             };
             let mut prev = 0.0;
-            for &(c, acc) in &self.picks[i] {
-                let pc = pm.choice_range(xid).map(ChoiceId::new).find(|&pc| product.model_choice(xid, pc) == c);
-                let pc = pc.ok_or_else(|| bad("rules", format!("rule {i}: a choice the product does not have")))?;
-                list.push((pc, acc - prev));
-                prev = acc;
+            for p in self.picks(i) {
+                let pc = pm.choice_range(xid).map(ChoiceId::new).find(|&pc| product.model_choice(xid, pc) == p.choice);
+                let pc = pc.ok_or_else(|| {
+                    self.field(&format!("rules[{i}]"), "a choice the product does not have".to_string())
+                })?;
+                list.push((pc, p.cumulative - prev));
+                prev = p.cumulative;
             }
         }
         Policy::from_lists(pm, &lists)
             .map_err(|e| Error::Internal { stage: Stage::Evaluate, message: format!("the controller's policy: {e}") })
+    }
+
+    /// The controller evaluated exactly on `product` ([`Controller::product_policy`], then [`sim::evaluate`]).
+    ///
+    /// # Errors
+    /// As [`Controller::product_policy`]; [`Error::Field`] naming the file's rule when the policy is improper
+    /// (from some state it reaches, it never reaches a goal): bad input, not a failure of the evaluation;
+    /// [`Error::Internal`] when the evaluation fails numerically.
+    pub fn evaluate(&self, product: &Product, task: &crate::Task) -> Result<sim::Evaluation, Error> {
+        let policy = self.product_policy(product, task)?;
+        let accepting: Vec<&[bool]> = (0..product.num_specs()).map(|j| product.accepting(j)).collect();
+        sim::evaluate(product.model(), &policy, &accepting).map_err(|e| match e {
+            sim::Error::Improper { state } => {
+                let x = StateId::new(state as usize);
+                let s = product.origin(x);
+                let memory: Vec<u32> = (0..product.num_specs()).map(|j| product.dfa_state(x, j).as_u32()).collect();
+                let rule = self.rule_of(s, &memory).map_or("rules".to_string(), |i| format!("rules[{i}]"));
+                self.field(
+                    &rule,
+                    format!(
+                        "the policy never reaches a goal from state {} with memory {memory:?}, which it reaches: a \
+                         policy must reach a goal with probability 1",
+                        s.as_usize()
+                    ),
+                )
+            }
+            e => Error::Internal { stage: Stage::Evaluate, message: format!("exact evaluation of the policy failed: {e}") },
+        })
     }
 }
 
