@@ -6,6 +6,7 @@ mod bad_inputs;
 mod cli;
 mod collect_properties;
 mod hand;
+mod policy_readers;
 mod properties;
 mod sweep;
 mod tradeoff;
