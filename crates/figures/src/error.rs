@@ -4,6 +4,7 @@
 ///
 /// Messages are lowercase and name the figure file.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum Error {
     /// Drawing or writing a figure failed, or its data cannot be drawn (a point outside the grid, a value
     /// that is not finite).

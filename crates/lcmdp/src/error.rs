@@ -6,6 +6,7 @@ use crate::{ActionId, ChoiceId, PropId, StateId, SymbolId};
 ///
 /// Messages are lowercase, name the place (file and line, state, choice, cost) and say what was expected.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum Error {
     /// A choice's probabilities do not sum to one.
     #[error(
@@ -100,6 +101,7 @@ pub enum Error {
 
 /// What is wrong with an initial distribution ([`Error::Initial`]).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum InitialError {
     /// The distribution is empty.
     #[error("no initial state")]
@@ -142,6 +144,7 @@ pub enum InitialError {
 
 /// How the arrays of a model, labelling or policy fail to fit together ([`Error::Shape`]).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ShapeError {
     /// An array has the wrong number of entries.
     #[error("{what} has {found} entries, expected {expected}")]

@@ -8,6 +8,7 @@ use lcmdp::CostId;
 /// Messages are one lowercase line; those of malformed input name the offending field (and bound) and say what
 /// was expected.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum Error {
     /// A cost id (objective or bound) is not a cost of the model.
     #[error("{what}: cost id {cost} is not a cost of the model (it has {num_costs} costs)")]

@@ -6,6 +6,7 @@
 /// An infeasible or unbounded problem is not an error: it is a [`crate::Plan`] whose solution carries a
 /// diagnosis.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum Error {
     /// A file could not be read.
     #[error("{file}: cannot read: {source}")]

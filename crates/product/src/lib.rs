@@ -51,6 +51,7 @@ use rayon::prelude::*;
 
 /// What can go wrong when building a product.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum Error {
     /// The letter map of a spec does not cover the model's symbols.
     #[error("spec {spec}: the letter map has {got} entries, expected one per model symbol ({expected})")]

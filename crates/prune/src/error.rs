@@ -4,6 +4,7 @@ use lcmdp::StateId;
 
 /// What the checks of this crate find wrong with a model.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
 pub enum Error {
     /// No policy reaches a goal state with probability 1 (see [`check_absorbing`](crate::check_absorbing)).
     #[error(

@@ -8,6 +8,7 @@ use lcmdp::StateId;
 /// model) or a numerical failure of the linear solve; none is a bug to be hidden. Messages are lowercase and
 /// name the state, mask or field at fault and what was expected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum Error {
     /// The policy was built for a model with a different number of states.
     #[error("the policy covers {policy} states, but the model has {model} states")]

@@ -8,6 +8,7 @@ use crate::{Cell, Rect};
 ///
 /// Messages are lowercase, name the place (file and line, cell, config field) and say what was expected.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum Error {
     /// An ESRI ASCII grid could not be parsed.
     #[error("{file}:{line}: {msg}")]
@@ -41,6 +42,7 @@ pub enum Error {
 
 /// Impossible arguments to a grid constructor or operation ([`Error::Grid`]).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum GridError {
     /// A grid with no row or no column.
     #[error("a grid needs at least one row and column, got {nrows} x {ncols}")]
@@ -153,6 +155,7 @@ impl fmt::Display for RectSource {
 
 /// An invalid world configuration ([`Error::Config`]).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ConfigError {
     /// A region letter that is not an ASCII letter.
     #[error("{what} is '{found}', expected an ASCII letter (A-Z, a-z)")]
