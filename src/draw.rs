@@ -27,7 +27,7 @@ const MAX_MEMORIES: usize = 3;
 ///
 /// # Errors
 /// [`Error::Write`] naming `dir` when a figure cannot be drawn or written.
-pub fn run_figures(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, Error> {
+pub(crate) fn run_figures(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, Error> {
     let Some(layout) = &plan.model.layout else { return Ok(Vec::new()) };
     if !plan.task.figures().enabled {
         return Ok(Vec::new());

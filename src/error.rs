@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 /// Why a command failed.
 #[derive(Debug, thiserror::Error)]
-pub enum Error {
+pub(crate) enum Error {
     /// Bad input (exit 2): the experiment, model, spec, configuration or command line is malformed; the message
     /// names the file and line or field, or the flag.
     #[error("{0}")]
@@ -31,12 +31,12 @@ pub enum Error {
 
 impl Error {
     /// Writing `file` failed with `e`.
-    pub fn write(file: &std::path::Path, e: &dyn std::fmt::Display) -> Error {
+    pub(crate) fn write(file: &std::path::Path, e: &dyn std::fmt::Display) -> Error {
         Error::Write { file: file.display().to_string(), message: e.to_string() }
     }
 
     /// The exit code: 2 bad input, 3 an internal failure, 4 an output that cannot be written.
-    pub fn exit_code(&self) -> u8 {
+    pub(crate) fn exit_code(&self) -> u8 {
         match self {
             Error::Input(_) => 2,
             Error::Planner(e) if e.is_input() => 2,
@@ -99,7 +99,7 @@ impl From<Outcome> for ExitCode {
 /// A command-line error of clap as one line (without `error: `), as every other bad input: the flag, the value
 /// and what was expected, then clap's tips and which `--help` to read, in parentheses. clap's usage block and
 /// its "For more information, try '--help'" are left out.
-pub fn usage_message(e: &clap::Error) -> String {
+pub(crate) fn usage_message(e: &clap::Error) -> String {
     use clap::error::{ContextKind, ContextValue, ErrorKind};
     let text = |kind| match e.get(kind) {
         Some(ContextValue::String(s)) => Some(s.clone()),

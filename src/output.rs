@@ -27,7 +27,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use crate::error::Error;
 
 /// The marker written last: the list of files of the finished run, one per line.
-pub const COMPLETE: &str = "COMPLETE";
+pub(crate) const COMPLETE: &str = "COMPLETE";
 const LOCK: &str = ".lcmdp.lock";
 /// The lists of the earlier runs' files, from the start of a run to its commit.
 const PREVIOUS: &str = ".lcmdp.previous";
@@ -42,7 +42,7 @@ const MAX_LIST_BYTES: u64 = 16 << 20;
 /// folder whose earlier run left no `COMPLETE` is taken for that run's and removed when a run commits. Names a
 /// user may give an input (`model.drn`, `product.drn`, `jobs.json`, experiment files) are not in it: those go
 /// only when a `COMPLETE` lists them.
-pub const KNOWN: &[&str] = &[
+pub(crate) const KNOWN: &[&str] = &[
     "report.json",
     "policy.json",
     "policy.csv",
@@ -89,7 +89,7 @@ fn is_known(name: &str) -> bool {
 }
 
 /// An output folder being written.
-pub struct Output {
+pub(crate) struct Output {
     dir: PathBuf,
     stage: PathBuf,
     /// The files of the earlier runs (their `COMPLETE` lists).
@@ -134,7 +134,7 @@ fn read_list(file: &Path) -> Vec<String> {
 /// Whether `a` and `b` are the same file: the same canonical path, or (Unix) the same device and inode, so a
 /// symbolic or hard link to a file is that file. `a` need not exist (then its folder's canonical path and its
 /// name are compared).
-pub fn same_file(a: &Path, b: &Path) -> bool {
+pub(crate) fn same_file(a: &Path, b: &Path) -> bool {
     #[cfg(unix)]
     {
         use std::os::unix::fs::MetadataExt;
@@ -159,7 +159,7 @@ impl Output {
     ///
     /// # Errors
     /// [`Error::Input`] naming the folder: it is a file, cannot be written, or another run holds its lock.
-    pub fn begin(dir: &Path) -> Result<Output, Error> {
+    pub(crate) fn begin(dir: &Path) -> Result<Output, Error> {
         if dir.exists() && !dir.is_dir() {
             return Err(input(dir, &"it is a file, not a folder"));
         }
@@ -214,23 +214,23 @@ impl Output {
     }
 
     /// The folder the files end up in.
-    pub fn dir(&self) -> &Path {
+    pub(crate) fn dir(&self) -> &Path {
         &self.dir
     }
 
     /// The staging folder to write into (file names are kept when they move into place).
-    pub fn stage(&self) -> &Path {
+    pub(crate) fn stage(&self) -> &Path {
         &self.stage
     }
 
     /// Declares `name`, written straight into the folder rather than staged (a child run's subfolder), part of
     /// this run: it is listed in `COMPLETE` and not removed as an earlier run's.
-    pub fn adopt(&self, name: &str) {
+    pub(crate) fn adopt(&self, name: &str) {
         self.adopted.borrow_mut().insert(name.to_string());
     }
 
     /// Declares `file` an input of this run: it is never removed as an earlier run's file, whatever its name.
-    pub fn protect(&self, file: &Path) {
+    pub(crate) fn protect(&self, file: &Path) {
         self.protected.borrow_mut().push(file.to_path_buf());
     }
 
@@ -238,7 +238,7 @@ impl Output {
     ///
     /// # Errors
     /// [`Error::Write`] naming the final file.
-    pub fn write(&self, name: &str, bytes: &[u8]) -> Result<(), Error> {
+    pub(crate) fn write(&self, name: &str, bytes: &[u8]) -> Result<(), Error> {
         std::fs::write(self.stage.join(name), bytes).map_err(|e| write_error(&self.dir.join(name), &e))
     }
 
@@ -246,7 +246,7 @@ impl Output {
     ///
     /// # Errors
     /// [`Error::Write`] naming the final file.
-    pub fn write_with(
+    pub(crate) fn write_with(
         &self,
         name: &str,
         f: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
@@ -303,7 +303,7 @@ impl Output {
     ///
     /// # Errors
     /// [`Error::Write`] when a removal, a move or the marker fails (the marker is then not written).
-    pub fn commit(self) -> Result<Vec<PathBuf>, Error> {
+    pub(crate) fn commit(self) -> Result<Vec<PathBuf>, Error> {
         let staged: BTreeSet<String> = std::fs::read_dir(&self.stage)
             .map_err(|e| write_error(&self.stage, &e))?
             .flatten()
@@ -353,7 +353,7 @@ impl Drop for Output {
 ///
 /// # Errors
 /// [`Error::Write`] naming `file`.
-pub fn write_atomic(file: &Path, bytes: &[u8]) -> Result<(), Error> {
+pub(crate) fn write_atomic(file: &Path, bytes: &[u8]) -> Result<(), Error> {
     use std::io::Write;
     let name = file.file_name().map_or_else(|| "output".into(), |n| n.to_string_lossy().into_owned());
     let tmp = file.with_file_name(format!(".{name}.partial-{}", std::process::id()));
@@ -376,7 +376,7 @@ static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
 /// `/dev/null` before `main` (read and write, where a shell's `> /dev/null` opens it write-only), and its writes
 /// then succeed: [`print_stdout`] is told here instead. Linux only (`/proc/self/fdinfo/1`); elsewhere a closed
 /// stdout goes unnoticed. Call it first thing in `main`.
-pub fn check_stdout() {
+pub(crate) fn check_stdout() {
     let Ok(target) = std::fs::read_link("/proc/self/fd/1") else { return };
     let Ok(info) = std::fs::read_to_string("/proc/self/fdinfo/1") else { return };
     let flags = info.lines().find_map(|l| l.strip_prefix("flags:")).and_then(|f| u32::from_str_radix(f.trim(), 8).ok());
@@ -394,7 +394,7 @@ fn record_stdout_error(message: &str) {
 /// Prints `text` on stdout. A closed or full stdout does not stop the command (its files are written before
 /// it prints): the failure is recorded, and `main` reports it and exits 4 ([`stdout_error`]). Every command
 /// prints through here.
-pub fn print_stdout(text: &str) {
+pub(crate) fn print_stdout(text: &str) {
     use std::io::Write;
     if text.is_empty() {
         return;
@@ -410,7 +410,7 @@ pub fn print_stdout(text: &str) {
 }
 
 /// The error of the first write to stdout that failed ([`print_stdout`]), as [`Error::Write`] naming `stdout`.
-pub fn stdout_error() -> Option<Error> {
+pub(crate) fn stdout_error() -> Option<Error> {
     let slot = STDOUT_ERROR.lock().unwrap_or_else(|e| e.into_inner());
     slot.as_ref().map(|m| Error::Write { file: "stdout".into(), message: m.clone() })
 }

@@ -6,7 +6,7 @@ use std::time::Duration;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 /// A phase shown on stderr once it has run for a second.
-pub struct Phase {
+pub(crate) struct Phase {
     bar: Option<ProgressBar>,
     /// The label without details (empty until the first detail).
     label: String,
@@ -14,7 +14,7 @@ pub struct Phase {
 
 impl Phase {
     /// Starts a phase; shows nothing unless `enabled`, and nothing during the phase's first second.
-    pub fn start(enabled: bool, label: String) -> Phase {
+    pub(crate) fn start(enabled: bool, label: String) -> Phase {
         if !enabled {
             return Phase { bar: None, label: String::new() };
         }
@@ -63,14 +63,14 @@ impl Drop for Phase {
 
 /// The planner observer of the command line: each stage that lasts longer than a second shows on stderr,
 /// when stderr is a terminal and the run is not `--quiet`.
-pub struct Progress {
+pub(crate) struct Progress {
     enabled: bool,
     current: std::sync::Mutex<Option<Phase>>,
 }
 
 impl Progress {
     /// Shows progress if `wanted` and stderr is a terminal.
-    pub fn new(wanted: bool) -> Self {
+    pub(crate) fn new(wanted: bool) -> Self {
         use std::io::IsTerminal;
         Progress { enabled: wanted && std::io::stderr().is_terminal(), current: std::sync::Mutex::new(None) }
     }

@@ -83,7 +83,7 @@ fn schema() -> serde_json::Value {
 }
 
 /// Reads a report.json and validates it against the committed schema.
-pub fn read_report(file: &Path) -> serde_json::Value {
+pub(crate) fn read_report(file: &Path) -> serde_json::Value {
     let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
     let errors = testkit::schema::validate(&schema(), &report);
     assert!(errors.is_empty(), "{}: does not match docs/report.schema.json: {errors:?}", file.display());
@@ -702,9 +702,15 @@ fn a_full_or_closed_stdout_exits_4_after_the_files() {
         let tag = if full { "full" } else { "closed" };
         let cases: [(&[&str], &str); 5] = [
             (&["run", "exp.toml", "--out", "run"], "run/COMPLETE"),
-            (&["replay", "exp.toml", "quiet/policy.json", "--trajectories", "10", "--out", "replay.json"], "replay.json"),
+            (
+                &["replay", "exp.toml", "quiet/policy.json", "--trajectories", "10", "--out", "replay.json"],
+                "replay.json",
+            ),
             (&["schema"], ""),
-            (&["tradeoff", "exp.toml", "--vary", "bound.length", "--from", "1", "--to", "2", "--out", "tradeoff"], "tradeoff/COMPLETE"),
+            (
+                &["tradeoff", "exp.toml", "--vary", "bound.length", "--from", "1", "--to", "2", "--out", "tradeoff"],
+                "tradeoff/COMPLETE",
+            ),
             (&["sweep", "sweep.toml", "--out", "sweep"], "sweep/COMPLETE"),
         ];
         // The policy to replay, written quietly.

@@ -68,7 +68,7 @@ struct Read {
 fn read_both(path: &Path, model: &Lcmdp) -> Read {
     let load = planner::controller::load(path, model);
     let parsed = planner::controller::read_file(path).and_then(|w| match w {
-        Written::Policy(f) => Controller::new(f, model).map(Loaded::Policy),
+        Written::Policy(f) => Controller::new(f, model).map(|c| Loaded::Policy(Box::new(c))),
         Written::Plans(f) => MixtureController::new(&f, model).map(Loaded::Plans),
     });
     Read { load, parsed }
@@ -313,9 +313,11 @@ fn mutate_rule(doc: &mut Value, m: &Mutation, model: &Lcmdp) {
         return;
     }
     let mut i = m.at % total;
-    let list = lists.into_iter().find(|l| i < l.len() || {
-        i -= l.len();
-        false
+    let list = lists.into_iter().find(|l| {
+        i < l.len() || {
+            i -= l.len();
+            false
+        }
     });
     let Some(list) = list else { return };
     let arg = m.arg as usize;

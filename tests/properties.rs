@@ -14,7 +14,7 @@ use crate::common::{PAPER, absorbing, close, experiment, plan};
 /// A random absorbing model from the shared generator: 4..=10 states, the last one or two are goals, a
 /// transient state may be a trap (it only loops, so it cannot reach a goal and everything leading to it must be
 /// pruned). Labels are random region letters (each of A-D occurs); costs are a random risk (to 0.01) and length 1.
-pub fn random_model(seed: u64) -> Lcmdp {
+pub(crate) fn random_model(seed: u64) -> Lcmdp {
     let options = ModelOptions {
         states: 4..=10,
         goals: Goals::Last(1..=2),

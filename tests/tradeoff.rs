@@ -457,7 +457,6 @@ fn names_with_dots_and_commas_work_in_every_table() {
 /// `--policies` writes a policy at every vertex, and a later curve into the same folder leaves no policy file
 /// of the earlier one (the folder holds its own run's files only: src/output.rs).
 #[test]
-#[ignore = "needs the output folders that hold only their own run's files (src/output.rs, helper D's branch)"]
 fn policies_of_an_earlier_curve_do_not_stay() {
     let d = Dir::new("policies");
     let exp = detour();

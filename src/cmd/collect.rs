@@ -22,7 +22,7 @@ const MAX_MANIFEST_BYTES: u64 = 16 << 20;
 
 /// The flags of `lcmdp collect`.
 #[derive(Debug, clap::Args)]
-pub struct CollectArgs {
+pub(crate) struct CollectArgs {
     /// The jobs folder (with jobs.json).
     dir: PathBuf,
     /// Output folder (default: DIR/collected).
@@ -132,7 +132,7 @@ fn check(r: &Report, m: &Manifest, k: usize, job: &Job, file: &Path) -> Result<(
 /// # Errors
 /// A missing or malformed manifest (exit 2 naming the field), a report that is malformed or not its job's
 /// (exit 2 naming the point), or an output that cannot be written.
-pub fn run(args: CollectArgs) -> Result<Outcome, Error> {
+pub(crate) fn run(args: CollectArgs) -> Result<Outcome, Error> {
     let (dir, quiet) = (&args.dir, args.quiet);
     let mfile = dir.join("jobs.json");
     let text = read_text(&mfile, MAX_MANIFEST_BYTES).map_err(|e| {

@@ -7,17 +7,17 @@ use planner::Experiment;
 
 use crate::error::Error;
 
-pub mod collect;
-pub mod replay;
-pub mod run;
-pub mod scaling;
-pub mod schema;
-pub mod sweep;
-pub mod tradeoff;
+pub(crate) mod collect;
+pub(crate) mod replay;
+pub(crate) mod run;
+pub(crate) mod scaling;
+pub(crate) mod schema;
+pub(crate) mod sweep;
+pub(crate) mod tradeoff;
 
 /// The largest report.json read back (`lcmdp collect`, `lcmdp scaling`): a report has no per-state data, so
 /// even a run at the grid limit writes a few hundred kB.
-pub const MAX_REPORT_BYTES: u64 = 64 << 20;
+pub(crate) const MAX_REPORT_BYTES: u64 = 64 << 20;
 
 /// `--method`: the solver method, overriding the experiment's `solver.method` ([`planner::Method`]): `lp` (the
 /// LP, clarabel), `decomposition` (column generation priced by value iteration) or `auto`. (The variants have
@@ -52,7 +52,7 @@ impl From<Method> for planner::Method {
 
 /// Command-line changes to the experiment.
 #[derive(Debug, Default, Clone, Copy)]
-pub struct Overrides {
+pub(crate) struct Overrides {
     /// `--size ROWS,COLS`: rescale a terrain experiment first.
     pub size: Option<(usize, usize)>,
     /// `--method`.
@@ -65,7 +65,7 @@ pub struct Overrides {
 ///
 /// # Errors
 /// [`Error::Input`] for a `--size` that does not apply, or the planner's error for the file.
-pub fn load(path: &Path, overrides: Overrides) -> Result<Experiment, Error> {
+pub(crate) fn load(path: &Path, overrides: Overrides) -> Result<Experiment, Error> {
     let mut exp = Experiment::load(path)?;
     if let Some((rows, cols)) = overrides.size {
         planner::rescale(&mut exp, rows, cols, true).map_err(|e| Error::Input(format!("--size: {e}")))?;
@@ -82,7 +82,7 @@ pub fn load(path: &Path, overrides: Overrides) -> Result<Experiment, Error> {
 /// The files an experiment reads: the experiment file itself and its model (the DRN file, or the elevation map
 /// and the label raster). No output may replace them (`lcmdp replay --out`), and no output folder removes them
 /// as an earlier run's files.
-pub fn input_files(path: &Path, exp: &Experiment) -> Vec<PathBuf> {
+pub(crate) fn input_files(path: &Path, exp: &Experiment) -> Vec<PathBuf> {
     let mut files = vec![path.to_path_buf()];
     match &exp.model {
         planner::ModelSource::Drn { path, .. } => files.push(path.clone()),
@@ -98,7 +98,7 @@ pub fn input_files(path: &Path, exp: &Experiment) -> Vec<PathBuf> {
 /// The default output folder of an experiment (or sweep, scaling) file: beside it, named after it without its
 /// extension (for a file without one, its name with `_out` appended, so that the folder is never the file
 /// itself).
-pub fn default_out_dir(path: &Path) -> PathBuf {
+pub(crate) fn default_out_dir(path: &Path) -> PathBuf {
     let dir = path.with_extension("");
     if dir == path {
         let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_else(|| "lcmdp".into());
@@ -113,7 +113,7 @@ pub fn default_out_dir(path: &Path) -> PathBuf {
 ///
 /// # Errors
 /// The I/O error (a missing file, a fifo, a file over the limit, not UTF-8), for the caller to name the file.
-pub fn read_text(path: &Path, limit: u64) -> std::io::Result<String> {
+pub(crate) fn read_text(path: &Path, limit: u64) -> std::io::Result<String> {
     let bytes = lcmdp::files::read_bounded(path, limit)?;
     String::from_utf8(bytes).map_err(|_| std::io::Error::new(std::io::ErrorKind::InvalidData, "not valid UTF-8"))
 }

@@ -10,7 +10,7 @@ use crate::output::{COMPLETE, print_stdout, same_file, write_atomic};
 
 /// The flags of `lcmdp replay`.
 #[derive(Debug, clap::Args)]
-pub struct ReplayArgs {
+pub(crate) struct ReplayArgs {
     /// The experiment file (TOML) whose model and specs the policy was planned on.
     experiment: PathBuf,
     /// The policy file.
@@ -38,7 +38,7 @@ pub struct ReplayArgs {
 /// Bad input (a policy of another model, a truncated or foreign file, an improper policy, a policy file that an
 /// earlier run left in a run's folder, too many trajectories, an `--out` that is one of the inputs), a planner
 /// failure, or an output that cannot be written.
-pub fn run(args: ReplayArgs) -> Result<Outcome, Error> {
+pub(crate) fn run(args: ReplayArgs) -> Result<Outcome, Error> {
     let exp = load(&args.experiment, Overrides { size: args.size, ..Overrides::default() })?;
     if let Some(out) = &args.out {
         let mut inputs = input_files(&args.experiment, &exp);

@@ -13,7 +13,7 @@ use crate::progress::Progress;
 
 /// The flags of `lcmdp run`.
 #[derive(Debug, clap::Args)]
-pub struct RunArgs {
+pub(crate) struct RunArgs {
     /// The experiment file (TOML).
     experiment: PathBuf,
     /// Output folder (default: beside the experiment file, named after it).
@@ -69,7 +69,7 @@ pub(crate) fn parse_size(s: &str) -> Result<(usize, usize), String> {
 ///
 /// # Errors
 /// Bad input, a planner failure, or an output that cannot be written.
-pub fn run(args: RunArgs) -> Result<Outcome, Error> {
+pub(crate) fn run(args: RunArgs) -> Result<Outcome, Error> {
     let overrides = Overrides { size: args.size, method: args.method, no_figures: args.no_figures };
     let exp = load(&args.experiment, overrides)?;
     let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&args.experiment));
@@ -131,7 +131,7 @@ pub fn run(args: RunArgs) -> Result<Outcome, Error> {
 /// Serialising any of the output types through one closure.
 mod erased {
     /// A value written as JSON.
-    pub trait Json {
+    pub(super) trait Json {
         /// Writes it (pretty for the report, compact for the large policy files).
         fn write(&self, w: &mut dyn std::io::Write) -> std::io::Result<()>;
     }

@@ -25,7 +25,7 @@ use crate::output::{Output, print_stdout};
 
 /// The flags of `lcmdp scaling`.
 #[derive(Debug, clap::Args)]
-pub struct ScalingArgs {
+pub(crate) struct ScalingArgs {
     /// The scaling file (TOML, a `[scaling]` table).
     config: PathBuf,
     /// Output folder (default: beside the scaling file, named after it).
@@ -260,7 +260,7 @@ fn markdown(rows: &[Row]) -> String {
 /// # Errors
 /// A bad scaling file or output folder, outputs that cannot be written, or [`Error::Internal`] after the
 /// outputs when some run failed without a report (a bug of that run).
-pub fn run(args: ScalingArgs) -> Result<Outcome, Error> {
+pub(crate) fn run(args: ScalingArgs) -> Result<Outcome, Error> {
     let cfg = load(&args.config).and_then(|cfg| check_base(&args.config, &cfg).map(|()| cfg)).map_err(Error::Input)?;
     // The output folder is made, checked and locked before the runs; the tables and plots are staged and moved
     // into place at the end, `COMPLETE` last. Each run writes its own subfolder, all-or-nothing as well.
@@ -402,7 +402,13 @@ mod tests {
         let rep = report();
         let rows = vec![
             Row { size: (10, 10), method: "decomposition".into(), report: Some(rep), note: String::new(), ran: true },
-            Row { size: (10, 10), method: "lp".into(), report: None, note: "skipped: more than 5 LP variables".into(), ran: false },
+            Row {
+                size: (10, 10),
+                method: "lp".into(),
+                report: None,
+                note: "skipped: more than 5 LP variables".into(),
+                ran: false,
+            },
         ];
         // Total = 0.5 + 0.25 + 0.125 + 1 + 0.0625 + 0.0625 = 2.
         let md = markdown(&rows);

@@ -7,7 +7,7 @@ use crate::output::print_stdout;
 ///
 /// # Errors
 /// [`Error::Internal`] if the schema does not serialise (a bug).
-pub fn run() -> Result<Outcome, Error> {
+pub(crate) fn run() -> Result<Outcome, Error> {
     let text = serde_json::to_string_pretty(&planner::report::schema())
         .map_err(|e| Error::Internal(format!("report schema: {e}")))?;
     print_stdout(&format!("{text}\n"));

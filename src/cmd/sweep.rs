@@ -13,7 +13,7 @@ use crate::output::{Output, print_stdout};
 
 /// The flags of `lcmdp sweep`.
 #[derive(Debug, clap::Args)]
-pub struct SweepArgs {
+pub(crate) struct SweepArgs {
     /// The sweep file (TOML, a `[sweep]` table).
     config: PathBuf,
     /// Output folder (default: beside the sweep file, named after it).
@@ -228,7 +228,7 @@ fn write_outputs(rows: &[SizeResult], cfg: &SweepConfig, output: &Output, stem: 
 ///
 /// # Errors
 /// A bad config or output folder, a failure while running (a bug), or outputs that cannot be written.
-pub fn run(args: SweepArgs) -> Result<Outcome, Error> {
+pub(crate) fn run(args: SweepArgs) -> Result<Outcome, Error> {
     let cfg = load(&args.config)?;
     // The output folder is made, checked and locked before the work starts; the files are staged and moved
     // into place at the end, `COMPLETE` last (as for `lcmdp run`).

@@ -4,7 +4,7 @@
 //! `lcmdp collect` merges back into the same table and figure.
 
 mod jobs;
-pub mod plot;
+pub(crate) mod plot;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -13,7 +13,7 @@ use planner::study::linspace;
 use planner::tradeoff::{self, Computed, Curve, Parameter, Surface, TradeoffReport};
 use planner::{Experiment, StudyFlags};
 
-pub use jobs::{Job, JobParameter, Kind, Manifest};
+pub(crate) use jobs::{Job, JobParameter, Kind, Manifest};
 
 use super::{Method, Overrides, load};
 use crate::error::{Error, Outcome};
@@ -22,7 +22,7 @@ use crate::progress::Progress;
 
 /// The flags of `lcmdp tradeoff`. The study's fields left out come from the experiment's `[tradeoff]` table.
 #[derive(Debug, clap::Args)]
-pub struct TradeoffArgs {
+pub(crate) struct TradeoffArgs {
     /// The experiment file (TOML).
     experiment: PathBuf,
     /// The parameter: bound.<cost> or spec.<name>.min_probability (default: the file's [tradeoff] table).
@@ -99,7 +99,7 @@ fn input(msg: String) -> Error {
 /// # Errors
 /// Bad input (a parameter the experiment does not have, an empty interval), a planner failure, or an output
 /// that cannot be written.
-pub fn run(args: TradeoffArgs) -> Result<Outcome, Error> {
+pub(crate) fn run(args: TradeoffArgs) -> Result<Outcome, Error> {
     let overrides = Overrides { size: None, method: args.method, no_figures: true };
     let exp = load(&args.experiment, overrides)?;
     let study = exp.study(&args.study_flags())?;

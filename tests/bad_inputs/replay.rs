@@ -28,7 +28,8 @@ fn header(format: &str, version: u32, hash: &str, alphabet: &str, rest: &str) ->
 
 /// The fork's two rules: state 0 mixes short and long, state 2 goes.
 const RULE_0: &str = r#"{"state":0,"memory":[0],"actions":[{"action":"short","choice":0,"probability":0.3},{"action":"long","choice":1,"probability":0.7}],"fallback":false}"#;
-const RULE_2: &str = r#"{"state":2,"memory":[0],"actions":[{"action":"go","choice":0,"probability":1.0}],"fallback":false}"#;
+const RULE_2: &str =
+    r#"{"state":2,"memory":[0],"actions":[{"action":"go","choice":0,"probability":1.0}],"fallback":false}"#;
 
 /// The rules with rule 0 replaced by `rule`.
 fn with_rule_0(rule: &str) -> Vec<u8> {
@@ -54,63 +55,285 @@ fn loop_header(format: &str, rest: &str) -> String {
     )
 }
 
-const STAY: &str = r#"[{"state":0,"memory":[0],"actions":[{"action":"stay","choice":0,"probability":1.0}],"fallback":false}]"#;
-const GO: &str = r#"[{"state":0,"memory":[0],"actions":[{"action":"go","choice":1,"probability":1.0}],"fallback":false}]"#;
+const STAY: &str =
+    r#"[{"state":0,"memory":[0],"actions":[{"action":"stay","choice":0,"probability":1.0}],"fallback":false}]"#;
+const GO: &str =
+    r#"[{"state":0,"memory":[0],"actions":[{"action":"go","choice":1,"probability":1.0}],"fallback":false}]"#;
 
 pub(super) fn cases() -> Vec<Case> {
     let replay = |p: &str| args(&["replay", "exp.toml", p, "--quiet", "--trajectories", "10"]);
     // A policy file `p.json` replayed on the fork.
-    let p = |name, doc: Vec<u8>, exit, words| case("replay", name, vec![("p.json", doc)], replay("p.json"), exit, words);
+    let p =
+        |name, doc: Vec<u8>, exit, words| case("replay", name, vec![("p.json", doc)], replay("p.json"), exit, words);
     let out = |name, to: &str, words| {
-        case("replay", name, vec![], args(&["replay", "exp.toml", "fork_out/policy.json", "--quiet", "--out", to]), 2, words)
+        case(
+            "replay",
+            name,
+            vec![],
+            args(&["replay", "exp.toml", "fork_out/policy.json", "--quiet", "--out", to]),
+            2,
+            words,
+        )
     };
     vec![
         // The hand-written files are the fork's own: replayed as they are, they are accepted.
         p("hand_written_policy_is_accepted", policy(&format!("[{RULE_0},{RULE_2}]")), 0, &[]),
-        p("hand_written_plans_are_accepted", plans(&format!(r#"[{{"weight":1.0,"rules":[{},{RULE_2}]}}]"#, RULE_0.replace(r#"{"action":"short","choice":0,"probability":0.3},"#, "").replace("0.7", "1.0"))), 0, &[]),
+        p(
+            "hand_written_plans_are_accepted",
+            plans(&format!(
+                r#"[{{"weight":1.0,"rules":[{},{RULE_2}]}}]"#,
+                RULE_0.replace(r#"{"action":"short","choice":0,"probability":0.3},"#, "").replace("0.7", "1.0")
+            )),
+            0,
+            &[],
+        ),
         // An improper policy (it stays forever in state 0): bad input naming the file, the rule, the state.
-        case("replay", "improper_policy", looping(loop_header("lcmdp-policy", &format!("\"rules\":{STAY}"))), args(&["replay", "loop.toml", "p.json", "--quiet"]), 2, &["p.json: rules[0]", "never reaches a goal from state 0 with memory [0]"]),
-        case("replay", "improper_plan", looping(loop_header("lcmdp-plans", &format!(r#""plans":[{{"weight":0.5,"rules":{GO}}},{{"weight":0.5,"rules":{STAY}}}]"#))), args(&["replay", "loop.toml", "p.json", "--quiet"]), 2, &["p.json: plans[1].rules[0]", "never reaches a goal from state 0"]),
+        case(
+            "replay",
+            "improper_policy",
+            looping(loop_header("lcmdp-policy", &format!("\"rules\":{STAY}"))),
+            args(&["replay", "loop.toml", "p.json", "--quiet"]),
+            2,
+            &["p.json: rules[0]", "never reaches a goal from state 0 with memory [0]"],
+        ),
+        case(
+            "replay",
+            "improper_plan",
+            looping(loop_header(
+                "lcmdp-plans",
+                &format!(r#""plans":[{{"weight":0.5,"rules":{GO}}},{{"weight":0.5,"rules":{STAY}}}]"#),
+            )),
+            args(&["replay", "loop.toml", "p.json", "--quiet"]),
+            2,
+            &["p.json: plans[1].rules[0]", "never reaches a goal from state 0"],
+        ),
         // The rules.
-        p("rule_on_a_goal_state", policy(&format!(r#"[{RULE_0},{RULE_2},{{"state":1,"memory":[1],"actions":[{{"action":"stay","choice":0,"probability":1.0}}],"fallback":false}}]"#)), 2, &["p.json: rules[2]", "state 1 is a goal state"]),
+        p(
+            "rule_on_a_goal_state",
+            policy(&format!(
+                r#"[{RULE_0},{RULE_2},{{"state":1,"memory":[1],"actions":[{{"action":"stay","choice":0,"probability":1.0}}],"fallback":false}}]"#
+            )),
+            2,
+            &["p.json: rules[2]", "state 1 is a goal state"],
+        ),
         p("rule_missing", policy(&format!("[{RULE_0}]")), 2, &["p.json: rules", "no rule for state 2 with memory [0]"]),
-        p("rule_twice", policy(&format!("[{RULE_0},{RULE_2},{RULE_0}]")), 2, &["p.json: rules[2]", "a second rule for state 0 with memory [0]"]),
-        p("rule_moved_to_another_memory", with_rule_0(&RULE_0.replace("\"memory\":[0]", "\"memory\":[2]")), 2, &["p.json: rules", "no rule for state 0 with memory [0]"]),
-        p("state_out_of_range", with_rule_0(&RULE_0.replace("\"state\":0", "\"state\":99")), 2, &["p.json: rules[0]", "state 99 is not a state of the model"]),
-        p("state_negative", with_rule_0(&RULE_0.replace("\"state\":0", "\"state\":-1")), 2, &["p.json:1", "invalid value"]),
-        p("memory_out_of_range", with_rule_0(&RULE_0.replace("\"memory\":[0]", "\"memory\":[7]")), 2, &["p.json: rules[0]", "memory [7] is not a tuple of DFA states"]),
-        p("memory_too_long", with_rule_0(&RULE_0.replace("\"memory\":[0]", "\"memory\":[0,0]")), 2, &["p.json: rules[0]", "memory [0, 0]"]),
-        p("choice_twice", with_rule_0(&RULE_0.replace("\"long\",\"choice\":1", "\"short\",\"choice\":0")), 2, &["p.json: rules[0].actions[1]", "a second entry for choice"]),
-        p("choice_out_of_range", with_rule_0(&RULE_0.replace("\"choice\":1", "\"choice\":5")), 2, &["p.json: rules[0]", "state 0 has no choice 5 (2 choices)"]),
-        p("choice_of_another_name", with_rule_0(&RULE_0.replace("\"long\"", "\"fly\"")), 2, &["p.json: rules[0]", "choice 1 of state 0 is action 'long', not 'fly'"]),
-        p("choice_missing_in_version_2", with_rule_0(&RULE_0.replace(",\"choice\":0", "")), 2, &["p.json: rules[0].actions[0]", "missing `choice`"]),
-        p("probabilities_sum_to_0_9", with_rule_0(&RULE_0.replace("0.7", "0.6")), 2, &["p.json: rules[0]", "sum to 0.8999"]),
-        p("probability_negative", with_rule_0(&RULE_0.replace("0.3", "-0.3").replace("0.7", "1.3")), 2, &["p.json: rules[0]", "-0.3 is not a probability"]),
-        p("no_actions", with_rule_0(r#"{"state":0,"memory":[0],"actions":[],"fallback":false}"#), 2, &["p.json: rules[0]", "sum to 0, not 1"]),
+        p(
+            "rule_twice",
+            policy(&format!("[{RULE_0},{RULE_2},{RULE_0}]")),
+            2,
+            &["p.json: rules[2]", "a second rule for state 0 with memory [0]"],
+        ),
+        p(
+            "rule_moved_to_another_memory",
+            with_rule_0(&RULE_0.replace("\"memory\":[0]", "\"memory\":[2]")),
+            2,
+            &["p.json: rules", "no rule for state 0 with memory [0]"],
+        ),
+        p(
+            "state_out_of_range",
+            with_rule_0(&RULE_0.replace("\"state\":0", "\"state\":99")),
+            2,
+            &["p.json: rules[0]", "state 99 is not a state of the model"],
+        ),
+        p(
+            "state_negative",
+            with_rule_0(&RULE_0.replace("\"state\":0", "\"state\":-1")),
+            2,
+            &["p.json:1", "invalid value"],
+        ),
+        p(
+            "memory_out_of_range",
+            with_rule_0(&RULE_0.replace("\"memory\":[0]", "\"memory\":[7]")),
+            2,
+            &["p.json: rules[0]", "memory [7] is not a tuple of DFA states"],
+        ),
+        p(
+            "memory_too_long",
+            with_rule_0(&RULE_0.replace("\"memory\":[0]", "\"memory\":[0,0]")),
+            2,
+            &["p.json: rules[0]", "memory [0, 0]"],
+        ),
+        p(
+            "choice_twice",
+            with_rule_0(&RULE_0.replace("\"long\",\"choice\":1", "\"short\",\"choice\":0")),
+            2,
+            &["p.json: rules[0].actions[1]", "a second entry for choice"],
+        ),
+        p(
+            "choice_out_of_range",
+            with_rule_0(&RULE_0.replace("\"choice\":1", "\"choice\":5")),
+            2,
+            &["p.json: rules[0]", "state 0 has no choice 5 (2 choices)"],
+        ),
+        p(
+            "choice_of_another_name",
+            with_rule_0(&RULE_0.replace("\"long\"", "\"fly\"")),
+            2,
+            &["p.json: rules[0]", "choice 1 of state 0 is action 'long', not 'fly'"],
+        ),
+        p(
+            "choice_missing_in_version_2",
+            with_rule_0(&RULE_0.replace(",\"choice\":0", "")),
+            2,
+            &["p.json: rules[0].actions[0]", "missing `choice`"],
+        ),
+        p(
+            "probabilities_sum_to_0_9",
+            with_rule_0(&RULE_0.replace("0.7", "0.6")),
+            2,
+            &["p.json: rules[0]", "sum to 0.8999"],
+        ),
+        p(
+            "probability_negative",
+            with_rule_0(&RULE_0.replace("0.3", "-0.3").replace("0.7", "1.3")),
+            2,
+            &["p.json: rules[0]", "-0.3 is not a probability"],
+        ),
+        p(
+            "no_actions",
+            with_rule_0(r#"{"state":0,"memory":[0],"actions":[],"fallback":false}"#),
+            2,
+            &["p.json: rules[0]", "sum to 0, not 1"],
+        ),
         // The header.
-        p("hash_changed", text(&header("lcmdp-policy", 2, "fnv1a64:0000000000000000", ALPHABET, &format!("\"rules\":[{RULE_0},{RULE_2}]"))), 2, &["p.json: model.hash", "another model"]),
-        p("alphabet_changed", text(&header("lcmdp-policy", 2, "fnv1a64:ae5abf4355c3dcfe", r#"[["init","A"],["goal","B"],["C"],["goal","E"]]"#, &format!("\"rules\":[{RULE_0},{RULE_2}]"))), 2, &["p.json: alphabet[3]", "not the model's symbol 3"]),
-        p("dfa_changed", text(&String::from_utf8(policy(&format!("[{RULE_0},{RULE_2}]"))).unwrap().replace("[2,2,1,1]", "[2,2,1,2]")), 2, &["p.json: specs[0]", "not the experiment's spec 0"]),
-        p("dfa_incomplete", text(&String::from_utf8(policy(&format!("[{RULE_0},{RULE_2}]"))).unwrap().replace("[2,2,1,1]", "[2,2,1]")), 2, &["p.json: specs[0]", "not a complete table over 4 symbols"]),
-        p("version_3", text(&header("lcmdp-policy", 3, "fnv1a64:ae5abf4355c3dcfe", ALPHABET, "\"rules\":[]")), 2, &["p.json", "version 3 is not supported"]),
-        p("unknown_key", text(&header("lcmdp-policy", 2, "fnv1a64:ae5abf4355c3dcfe", ALPHABET, &format!("\"rules\":[{RULE_0},{RULE_2}],\"extra\":1"))), 2, &["p.json:1", "unknown field `extra`"]),
-        p("top_level_array", text("[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[["), 2, &["p.json:1"]),
-        case("replay", "policy_is_a_folder", vec![("p.json/x", text(""))], replay("p.json"), 2, &["p.json", "regular file"]),
+        p(
+            "hash_changed",
+            text(&header(
+                "lcmdp-policy",
+                2,
+                "fnv1a64:0000000000000000",
+                ALPHABET,
+                &format!("\"rules\":[{RULE_0},{RULE_2}]"),
+            )),
+            2,
+            &["p.json: model.hash", "another model"],
+        ),
+        p(
+            "alphabet_changed",
+            text(&header(
+                "lcmdp-policy",
+                2,
+                "fnv1a64:ae5abf4355c3dcfe",
+                r#"[["init","A"],["goal","B"],["C"],["goal","E"]]"#,
+                &format!("\"rules\":[{RULE_0},{RULE_2}]"),
+            )),
+            2,
+            &["p.json: alphabet[3]", "not the model's symbol 3"],
+        ),
+        p(
+            "dfa_changed",
+            text(
+                &String::from_utf8(policy(&format!("[{RULE_0},{RULE_2}]"))).unwrap().replace("[2,2,1,1]", "[2,2,1,2]"),
+            ),
+            2,
+            &["p.json: specs[0]", "not the experiment's spec 0"],
+        ),
+        p(
+            "dfa_incomplete",
+            text(&String::from_utf8(policy(&format!("[{RULE_0},{RULE_2}]"))).unwrap().replace("[2,2,1,1]", "[2,2,1]")),
+            2,
+            &["p.json: specs[0]", "not a complete table over 4 symbols"],
+        ),
+        p(
+            "version_3",
+            text(&header("lcmdp-policy", 3, "fnv1a64:ae5abf4355c3dcfe", ALPHABET, "\"rules\":[]")),
+            2,
+            &["p.json", "version 3 is not supported"],
+        ),
+        p(
+            "unknown_key",
+            text(&header(
+                "lcmdp-policy",
+                2,
+                "fnv1a64:ae5abf4355c3dcfe",
+                ALPHABET,
+                &format!("\"rules\":[{RULE_0},{RULE_2}],\"extra\":1"),
+            )),
+            2,
+            &["p.json:1", "unknown field `extra`"],
+        ),
+        p(
+            "top_level_array",
+            text(
+                "[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[",
+            ),
+            2,
+            &["p.json:1"],
+        ),
+        case(
+            "replay",
+            "policy_is_a_folder",
+            vec![("p.json/x", text(""))],
+            replay("p.json"),
+            2,
+            &["p.json", "regular file"],
+        ),
         // Plans files.
-        p("plans_weights_sum_to_0_5", plans(&format!(r#"[{{"weight":0.5,"rules":[{RULE_0},{RULE_2}]}}]"#)), 2, &["p.json: plans", "the weights sum to 0.5, not 1"]),
-        p("plans_weight_negative", plans(&format!(r#"[{{"weight":-1.0,"rules":[{RULE_0},{RULE_2}]}},{{"weight":2.0,"rules":[{RULE_0},{RULE_2}]}}]"#)), 2, &["p.json: plans[0].weight", "-1 is not a probability"]),
+        p(
+            "plans_weights_sum_to_0_5",
+            plans(&format!(r#"[{{"weight":0.5,"rules":[{RULE_0},{RULE_2}]}}]"#)),
+            2,
+            &["p.json: plans", "the weights sum to 0.5, not 1"],
+        ),
+        p(
+            "plans_weight_negative",
+            plans(&format!(
+                r#"[{{"weight":-1.0,"rules":[{RULE_0},{RULE_2}]}},{{"weight":2.0,"rules":[{RULE_0},{RULE_2}]}}]"#
+            )),
+            2,
+            &["p.json: plans[0].weight", "-1 is not a probability"],
+        ),
         p("plans_none", plans("[]"), 2, &["p.json: plans", "no plan"]),
-        p("plans_bad_rule", plans(&format!(r#"[{{"weight":0.5,"rules":[{RULE_0},{RULE_2}]}},{{"weight":0.5,"rules":[{RULE_0}]}}]"#)), 2, &["p.json: plans[1].rules", "no rule for state 2"]),
-        p("plans_dfa_changed", text(&String::from_utf8(plans(&format!(r#"[{{"weight":1.0,"rules":[{RULE_0},{RULE_2}]}}]"#))).unwrap().replace("[2,2,1,1]", "[2,2,1,2]")), 2, &["p.json: plans[0].specs[0]", "not the experiment's spec 0"]),
+        p(
+            "plans_bad_rule",
+            plans(&format!(r#"[{{"weight":0.5,"rules":[{RULE_0},{RULE_2}]}},{{"weight":0.5,"rules":[{RULE_0}]}}]"#)),
+            2,
+            &["p.json: plans[1].rules", "no rule for state 2"],
+        ),
+        p(
+            "plans_dfa_changed",
+            text(
+                &String::from_utf8(plans(&format!(r#"[{{"weight":1.0,"rules":[{RULE_0},{RULE_2}]}}]"#)))
+                    .unwrap()
+                    .replace("[2,2,1,1]", "[2,2,1,2]"),
+            ),
+            2,
+            &["p.json: plans[0].specs[0]", "not the experiment's spec 0"],
+        ),
         // The specs of another experiment: the file and the field are named (no `<policy>`).
-        case("replay", "specs_of_another_experiment", vec![("other.toml", text(&FORK_TOML.replace("(A+B+C)*D(D+C)*", "(A+C)*(B+D)")))], args(&["replay", "other.toml", "fork_out/policy.json", "--quiet"]), 2, &["fork_out/policy.json: specs[0]", "not the experiment's spec 0"]),
+        case(
+            "replay",
+            "specs_of_another_experiment",
+            vec![("other.toml", text(&FORK_TOML.replace("(A+B+C)*D(D+C)*", "(A+C)*(B+D)")))],
+            args(&["replay", "other.toml", "fork_out/policy.json", "--quiet"]),
+            2,
+            &["fork_out/policy.json: specs[0]", "not the experiment's spec 0"],
+        ),
         // --out: never one of the inputs, refused before anything is written.
         out("out_is_the_experiment", "exp.toml", &["exp.toml: --out", "the same file as exp.toml"]),
         out("out_is_the_policy", "fork_out/policy.json", &["--out", "the same file as fork_out/policy.json"]),
-        out("out_is_the_policy_by_another_path", "./fork_out/../fork_out/policy.json", &["--out", "the same file as fork_out/policy.json"]),
+        out(
+            "out_is_the_policy_by_another_path",
+            "./fork_out/../fork_out/policy.json",
+            &["--out", "the same file as fork_out/policy.json"],
+        ),
         out("out_is_the_model", "fork.drn", &["fork.drn: --out", "the same file as", "fork.drn"]),
-        case("replay", "out_is_the_map", vec![], args(&["replay", "terrain.toml", "terrain_out/policy.json", "--quiet", "--out", "map.asc"]), 2, &["map.asc: --out", "the same file as", "map.asc"]),
+        case(
+            "replay",
+            "out_is_the_map",
+            vec![],
+            args(&["replay", "terrain.toml", "terrain_out/policy.json", "--quiet", "--out", "map.asc"]),
+            2,
+            &["map.asc: --out", "the same file as", "map.asc"],
+        ),
         // A policy file that the folder's COMPLETE does not list: an earlier run's, left beside a later report.
-        case("replay", "policy_left_by_an_earlier_run", vec![("fork_out/COMPLETE", text("report.json\n"))], replay("fork_out/policy.json"), 2, &["fork_out/policy.json", "its COMPLETE does not list it"]),
+        case(
+            "replay",
+            "policy_left_by_an_earlier_run",
+            vec![("fork_out/COMPLETE", text("report.json\n"))],
+            replay("fork_out/policy.json"),
+            2,
+            &["fork_out/policy.json", "its COMPLETE does not list it"],
+        ),
     ]
 }

@@ -6,11 +6,11 @@ use lcmdp::{CostId, Lcmdp};
 use planner::{Experiment, Method, ModelSource, Objective, Plan, PruneMode, Spec, SpecForm};
 
 /// The paper's spec in its formal-language syntax.
-pub const PAPER: &str = "(A+B+C)*D(D+C)*";
+pub(crate) const PAPER: &str = "(A+B+C)*D(D+C)*";
 
 /// An experiment over `model` minimising cost `objective` subject to `bounds` and every spec of `specs`
 /// (name, form, min probability), pruned with `mode`, solved by the LP (clarabel), without simulation.
-pub fn experiment(
+pub(crate) fn experiment(
     model: &Lcmdp,
     specs: &[(&str, SpecForm, f64)],
     objective: CostId,
@@ -32,7 +32,7 @@ pub fn experiment(
 }
 
 /// Plans one spec in the formal-language syntax (`language`) with Pr >= `min_probability`; see [`experiment`].
-pub fn plan(
+pub(crate) fn plan(
     model: &Lcmdp,
     language: &str,
     objective: CostId,
@@ -46,12 +46,12 @@ pub fn plan(
 
 /// Whether some policy of `m` reaches a goal state with probability 1 (the planner refuses the other models at
 /// its model stage): the almost-sure part of the goal states keeps the initial states.
-pub fn absorbing(m: &Lcmdp) -> bool {
+pub(crate) fn absorbing(m: &Lcmdp) -> bool {
     let goals: Vec<bool> = (0..m.num_states()).map(|s| m.is_goal(lcmdp::StateId::new(s))).collect();
     prune::almost_sure(m, &goals).keeps_initial(m)
 }
 
 /// |a - b| <= tol * max(1, |a|, |b|).
-pub fn close(a: f64, b: f64, tol: f64) -> bool {
+pub(crate) fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * 1f64.max(a.abs()).max(b.abs())
 }

@@ -82,6 +82,15 @@ pub struct SolveOptions<'a> {
     pub progress: Option<&'a dyn Fn(&Iteration)>,
 }
 
+impl std::fmt::Debug for SolveOptions<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SolveOptions")
+            .field("warm", &self.warm)
+            .field("progress", &self.progress.map(|_| "Fn(&Iteration)"))
+            .finish()
+    }
+}
+
 /// One column-generation iteration, as [`SolveOptions::progress`] hears of it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Iteration {
@@ -127,7 +136,7 @@ pub fn solve_with(
 
 /// A cost bound whose budget is more than this many times the largest one-step cost of its cost (over the LP's
 /// choices) is first left out: see [`slack_first`].
-pub const SLACK_BUDGET_STEPS: f64 = 1e6;
+pub(crate) const SLACK_BUDGET_STEPS: f64 = 1e6;
 
 /// Budgets far above what one step costs (`max > SLACK_BUDGET_STEPS * max_c C_b(c)`, any `max >= 0` for a
 /// cost that no kept choice has) put numbers a million times apart into one LP, and the interior point can

@@ -210,6 +210,7 @@ fn the_controller_is_the_plan_on_the_model() {
     let err = crate::controller::Controller::new(bad.clone(), &model).unwrap_err().to_string();
     assert!(err.contains("rules[0]") && err.contains("is action 'short', not 'fly'"), "{err}");
     // Named only (as version 1 files are), the name is looked up.
+    bad.version = 1;
     bad.rules[0].actions.iter_mut().for_each(|a| a.choice = None);
     let err = crate::controller::Controller::new(bad, &model).unwrap_err().to_string();
     assert!(err.contains("rules[0]") && err.contains("no action 'fly'"), "{err}");
@@ -411,6 +412,7 @@ fn choices_that_share_a_name_are_told_apart() {
     // The CSV says which choice each line is.
     assert!(file.to_csv().lines().any(|l| l.starts_with("0,") && l.contains(",go,1,")), "{}", file.to_csv());
     let mut v1 = file;
+    v1.version = 1;
     v1.rules.iter_mut().flat_map(|r| r.actions.iter_mut()).for_each(|a| a.choice = None);
     let err = crate::controller::Controller::new(v1, &model).unwrap_err().to_string();
     assert!(err.contains("several choices named 'go'"), "{err}");

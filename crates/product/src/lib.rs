@@ -115,9 +115,8 @@ fn too_large_message(
     dfa_states: &[u32],
 ) -> String {
     let size = size.map_or("more than 2^64".to_string(), |n| n.to_string());
-    let limit = limit.map_or("too many for the 64-bit codes of its states".to_string(), |l| {
-        format!("more than the limit of {l}")
-    });
+    let limit = limit
+        .map_or("too many for the 64-bit codes of its states".to_string(), |l| format!("more than the limit of {l}"));
     format!(
         "the {what} would be {size}, {limit} ({model_states} model states x the DFA states of {})",
         describe_specs(dfa_states)
@@ -937,7 +936,10 @@ mod tests {
         // 24 of them: 4 x 2^24 states with 25 entries each.
         let specs: Vec<SpecAutomaton> = (0..24).map(|_| SpecAutomaton::new(&d, &m).unwrap()).collect();
         let err = Product::build(&m, &specs, ProductMode::Full).unwrap_err().to_string();
-        assert!(err.starts_with("the full product's state entries (states x (1 + specs)) would be 1677721600, "), "{err}");
+        assert!(
+            err.starts_with("the full product's state entries (states x (1 + specs)) would be 1677721600, "),
+            "{err}"
+        );
     }
 
     /// The limit on transitions holds before the rows are allocated.

@@ -47,7 +47,7 @@ impl Default for RiskModel {
 /// The largest risk cost a move may get, `risk_scale * p_max`: far beyond any meaningful scale, and small
 /// enough that sums of costs over any number of moves a planner or simulation meets (and their squares, in
 /// statistics) stay finite.
-pub const MAX_RISK_COST: f64 = 1e100;
+pub(crate) const MAX_RISK_COST: f64 = 1e100;
 
 impl RiskModel {
     /// Checks the parameters: `0 <= p_min <= p_max < 1`, `gain >= 0`, `risk_scale >= 0`, all finite, and

@@ -18,11 +18,11 @@ use crate::output::{Output, print_stdout};
 
 /// The version of jobs.json's layout: 2 records each point file's content hash and the parameters by kind and
 /// name (version 1 had neither, and is refused: its reports cannot be checked against their jobs).
-pub const SCHEMA_VERSION: u32 = 2;
+pub(super) const SCHEMA_VERSION: u32 = 2;
 
 /// The manifest of `--emit-jobs` (DIR/jobs.json), read back by `lcmdp collect` ([`Manifest::parse`]).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct Manifest {
+pub(crate) struct Manifest {
     /// [`SCHEMA_VERSION`].
     pub schema_version: u32,
     /// The base experiment file, as given to `lcmdp tradeoff`.
@@ -41,7 +41,7 @@ pub struct Manifest {
 
 /// A varied parameter of the jobs: its key and, unambiguously, which bound or spec it is.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct JobParameter {
+pub(crate) struct JobParameter {
     /// `bound.<cost>` or `spec.<name>.min_probability` (the tables' column).
     pub key: String,
     /// `bound` or `spec`.
@@ -53,7 +53,7 @@ pub struct JobParameter {
 /// What a [`JobParameter`] varies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum Kind {
+pub(crate) enum Kind {
     /// A cost bound's `max`.
     Bound,
     /// A spec's `min_probability`.
@@ -62,7 +62,7 @@ pub enum Kind {
 
 impl JobParameter {
     /// The parameter it is.
-    pub fn parameter(&self) -> Parameter {
+    pub(crate) fn parameter(&self) -> Parameter {
         match self.kind {
             Kind::Bound => Parameter::Bound(self.name.clone()),
             Kind::Spec => Parameter::Spec(self.name.clone()),
@@ -72,7 +72,7 @@ impl JobParameter {
 
 /// One emitted run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct Job {
+pub(crate) struct Job {
     /// The experiment file of this point, relative to the jobs folder.
     pub file: String,
     /// Its output folder, relative to the jobs folder.
@@ -211,7 +211,7 @@ fn set_in_table(table: &mut toml::Table, slot: Slot, v: f64) -> Result<(), Error
 
 /// A field of jobs.json that is not what it must be: its path (`points[3].values[0]`) and why.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct FieldError {
+pub(crate) struct FieldError {
     /// Where, as `key`, `key[i]` and `a.b`.
     pub field: String,
     /// What is wrong and what was expected.
@@ -297,7 +297,7 @@ impl Manifest {
     ///
     /// # Errors
     /// The first field that is wrong, named by its path.
-    pub fn parse(text: &str) -> Result<Manifest, FieldError> {
+    pub(crate) fn parse(text: &str) -> Result<Manifest, FieldError> {
         let v: Value = serde_json::from_str(text).map_err(|e| bad("", format!("not JSON: {e}")))?;
         let version = v.get("schema_version").ok_or_else(|| bad("schema_version", "missing"))?;
         match version.as_u64() {

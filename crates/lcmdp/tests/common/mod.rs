@@ -5,17 +5,17 @@ use lcmdp::Lcmdp;
 use testkit::{CostSpec, Goals, Initial, LabelMode, ModelOptions};
 
 /// Label names drawn for random models: region letters, a quoted one, and the two reserved DRN labels.
-pub const LABEL_POOL: [&str; 7] = ["A", "B", "C", "my label", "init", "goal", "x_1"];
+pub(crate) const LABEL_POOL: [&str; 7] = ["A", "B", "C", "my label", "init", "goal", "x_1"];
 /// Action names drawn for random models (single tokens, so they survive a round trip unchanged).
-pub const ACTION_POOL: [&str; 5] = ["up", "down", "0", "1", "__NOLABEL__"];
+pub(crate) const ACTION_POOL: [&str; 5] = ["up", "down", "0", "1", "__NOLABEL__"];
 /// Cost names drawn for random models.
-pub const COST_POOL: [&str; 3] = ["length", "risk", "energy"];
+pub(crate) const COST_POOL: [&str; 3] = ["length", "risk", "energy"];
 
 /// A random valid model: 2..30 states (about 20% goals), 1..=4 choices of 1..=4 successors with weights in
 /// [0.01, 10], 0..=3 costs (the number drawn from the seed) in [0, 10] and half of them exactly 0, 0..=3
 /// labels per state from [`LABEL_POOL`], actions from [`ACTION_POOL`], and 1..=8 initial states (goals too)
 /// with the uniform probabilities a DRN `init` label expresses.
-pub fn model(seed: u64) -> Lcmdp {
+pub(crate) fn model(seed: u64) -> Lcmdp {
     let k = (seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 62) as usize;
     let options = ModelOptions {
         states: 2..=29,

@@ -18,7 +18,7 @@ pub const POLICY_FORMAT: &str = "lcmdp-policy";
 pub const POLICY_VERSION: u32 = 2;
 
 /// The versions of the policy file's layout this planner reads.
-pub const READ_VERSIONS: [u32; 2] = [1, 2];
+pub(super) const READ_VERSIONS: [u32; 2] = [1, 2];
 /// The largest policy file read (bytes): about 10 million rules.
 pub const MAX_POLICY_BYTES: u64 = 4 << 30;
 
@@ -824,9 +824,8 @@ pub(super) fn read_document(path: &Path) -> Result<Document, Error> {
     let r = Reader::new(path);
     let (kind, version) = r.kind()?;
     let reader = r.open()?;
-    let changed = |v: u32| {
-        (v != version).then(|| r.syntax(None, format!("version {v}, but version {version} when first read")))
-    };
+    let changed =
+        |v: u32| (v != version).then(|| r.syntax(None, format!("version {v}, but version {version} when first read")));
     match kind {
         Kind::Policy => {
             let d: PolicyDoc = serde_json::from_reader(reader).map_err(|e| r.json_err(e))?;

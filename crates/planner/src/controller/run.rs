@@ -113,7 +113,7 @@ impl MixtureController {
 #[derive(Debug, Clone)]
 pub enum Loaded {
     /// policy.json.
-    Policy(Controller),
+    Policy(Box<Controller>),
     /// plans.json.
     Plans(MixtureController),
 }
@@ -128,7 +128,9 @@ pub enum Loaded {
 pub fn load(path: &Path, model: &Lcmdp) -> Result<Loaded, Error> {
     let source = path.display().to_string();
     match read_document(path)? {
-        Document::Policy(header, table) => Controller::build(&source, "", header, table, model).map(Loaded::Policy),
+        Document::Policy(header, table) => {
+            Controller::build(&source, "", header, table, model).map(|c| Loaded::Policy(Box::new(c)))
+        }
         Document::Plans(header, plans) => MixtureController::build(&source, &header, plans, model).map(Loaded::Plans),
     }
 }
@@ -200,14 +202,11 @@ impl Controller {
     /// As [`read_file`](super::read_file) and [`Controller::new`]; a plans file is an error here.
     pub fn load(path: &Path, model: &Lcmdp) -> Result<Controller, Error> {
         match load(path, model)? {
-            Loaded::Policy(c) => Ok(c),
+            Loaded::Policy(c) => Ok(*c),
             Loaded::Plans(_) => Err(Error::Syntax {
                 file: path.display().to_string(),
                 line: None,
-                message: format!(
-                    "a plans file, expected a policy file (\"format\": \"{}\")",
-                    super::POLICY_FORMAT
-                ),
+                message: format!("a plans file, expected a policy file (\"format\": \"{}\")", super::POLICY_FORMAT),
             }),
         }
     }
@@ -358,7 +357,10 @@ impl Controller {
                 };
                 if picks[first..].iter().any(|p: &Pick| p.choice == c) {
                     let local = c.as_usize() - range.start;
-                    return bad(format!("{}.actions[{k}]", at()), format!("a second entry for choice {local} ('{name}')"));
+                    return bad(
+                        format!("{}.actions[{k}]", at()),
+                        format!("a second entry for choice {local} ('{name}')"),
+                    );
                 }
                 if !(a.probability.is_finite() && a.probability >= 0.0) {
                     return bad(at(), format!("{} is not a probability", a.probability));
@@ -484,10 +486,9 @@ impl Controller {
     pub fn product_policy(&self, product: &Product, task: &crate::Task) -> Result<Policy, Error> {
         let automata: Vec<&automaton::Dfa> = task.automata().collect();
         if automata.len() != self.specs.len() {
-            return Err(self.field(
-                "specs",
-                format!("{} specs, the experiment has {}", self.specs.len(), automata.len()),
-            ));
+            return Err(
+                self.field("specs", format!("{} specs, the experiment has {}", self.specs.len(), automata.len()))
+            );
         }
         for (j, (s, d)) in self.specs.iter().zip(&automata).enumerate() {
             let same = d.num_states() == s.accepting.len()
@@ -562,7 +563,10 @@ impl Controller {
                     ),
                 )
             }
-            e => Error::Internal { stage: Stage::Evaluate, message: format!("exact evaluation of the policy failed: {e}") },
+            e => Error::Internal {
+                stage: Stage::Evaluate,
+                message: format!("exact evaluation of the policy failed: {e}"),
+            },
         })
     }
 }
