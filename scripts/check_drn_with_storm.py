@@ -173,7 +173,7 @@ def main():
         export_storm_files(d)
         env = dict(os.environ, LCMDP_DRN_DIR=d)
         subprocess.run(
-            ["cargo", "test", "-q", "-p", "lcmdp", "--test", "drn_storm_dump", "--", "--ignored"],
+            ["cargo", "test", "-q", "-p", "lcmdp", "--test", "tests", "drn_storm_dump", "--", "--ignored"],
             cwd=root, env=env, check=True,
         )
         failures = 0

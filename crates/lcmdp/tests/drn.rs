@@ -1,7 +1,7 @@
 //! Reading and writing Storm's DRN format: a hand-written file checked number by number, Storm-exported
 //! shapes, one test per error message, a write -> read round trip on random models, and a no-panic fuzz test.
 
-mod common;
+use crate::common;
 
 use lcmdp::drn::{DrnOptions, parse_drn, read_drn, to_drn_string, write_drn};
 use lcmdp::{ChoiceId, CostId, Error, Lcmdp, LcmdpBuilder, StateId};

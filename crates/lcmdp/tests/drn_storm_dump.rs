@@ -1,11 +1,11 @@
 //! DEV-ONLY helper for `scripts/check_drn_with_storm.py` (ignored by default; needs no Storm itself).
 //!
-//! With `LCMDP_DRN_DIR=<dir>`, `cargo test -p lcmdp --test drn_storm_dump -- --ignored` writes random models
+//! With `LCMDP_DRN_DIR=<dir>`, `cargo test -p lcmdp --test tests drn_storm_dump -- --ignored` writes random models
 //! as `ours_<i>.drn` with a plain-text `ours_<i>.summary` of what they contain, and reads every `storm_*.drn`
 //! in the directory (files exported by Storm) into `storm_*.summary`. The script compares the summaries with
 //! what stormpy reads from the same files.
 
-mod common;
+use crate::common;
 
 use std::fmt::Write as _;
 use std::path::Path;
