@@ -6,6 +6,8 @@
 //! - `policy_0`, `policy_1`, `policy_2` (PNG and SVG): the optimal policy of the memory values (tuples of DFA
 //!   states) that carry the most expected visits, in decreasing order: per cell the most likely move as an
 //!   arrow, the cell shaded by its expected number of visits in that memory (from the exact evaluation).
+//! - `regions.geojson`, `trajectories.geojson`: the regions (one polygon per rectangle of one letter) and the
+//!   example trajectories (line strings through the cells' centres) in the map's coordinates, for GIS tools.
 //! - `lengths`, `risks` (one histogram per cost of the model, named after it): the distribution of the cost
 //!   over the simulated trajectories, with its mean and the experiment's bound on it.
 
@@ -36,10 +38,16 @@ pub(crate) fn run_figures(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, Error
     let mut files = figures::plot_terrain(layout.elevation(), &dir.join("terrain")).map_err(err)?;
     files.extend(figures::plot_risk(layout, &dir.join("risk")).map_err(err)?);
     files.extend(figures::plot_regions(layout, &dir.join("regions")).map_err(err)?);
+    files.push(write_geojson(
+        &terrain::geojson::regions_geojson(layout.elevation(), layout.letters()),
+        dir,
+        "regions",
+    )?);
     if let Some(s) = &plan.simulation {
         let paths: Vec<Vec<Cell>> =
             s.paths.iter().take(plan.task.figures().trajectories).map(|p| layout.path_cells(p)).collect();
         files.extend(figures::plot_trajectories(layout, &paths, &dir.join("trajectories")).map_err(err)?);
+        files.push(write_geojson(&terrain::geojson::paths_geojson(layout.elevation(), &paths), dir, "trajectories")?);
     }
     if let (Some(policy), Some(eval)) = (plan.policy(), &plan.evaluation) {
         files.extend(policy_maps(plan, layout, policy, eval, dir).map_err(err)?);
@@ -48,6 +56,15 @@ pub(crate) fn run_figures(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, Error
         files.extend(histograms(plan, dir).map_err(err)?);
     }
     Ok(files)
+}
+
+/// Writes `dir/NAME.geojson` (the map's coordinates: GIS tools lay it over the map).
+fn write_geojson(value: &serde_json::Value, dir: &Path, name: &str) -> Result<PathBuf, Error> {
+    let path = dir.join(format!("{name}.geojson"));
+    let text = serde_json::to_string(value).map_err(|e| Error::Internal(format!("{name}.geojson: {e}")))?;
+    std::fs::write(&path, text + "\n")
+        .map_err(|e| Error::Write { file: path.display().to_string(), message: e.to_string() })?;
+    Ok(path)
 }
 
 /// One memory value's share of the policy: expected visits and move weights per cell.

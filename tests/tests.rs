@@ -5,6 +5,7 @@ mod common;
 mod bad_inputs;
 mod cli;
 mod collect_properties;
+mod geo;
 mod hand;
 mod policy_readers;
 mod properties;

@@ -79,8 +79,8 @@ pub(crate) fn load(path: &Path, overrides: Overrides) -> Result<Experiment, Erro
     Ok(exp)
 }
 
-/// The files an experiment reads: the experiment file itself and its model (the DRN file, or the elevation map
-/// and the label raster). No output may replace them (`lcmdp replay --out`), and no output folder removes them
+/// The files an experiment reads: the experiment file itself and its model (the DRN file, or the elevation map,
+/// the label raster and the GeoJSON regions). No output may replace them (`lcmdp replay --out`), and no output folder removes them
 /// as an earlier run's files.
 pub(crate) fn input_files(path: &Path, exp: &Experiment) -> Vec<PathBuf> {
     let mut files = vec![path.to_path_buf()];
@@ -89,6 +89,7 @@ pub(crate) fn input_files(path: &Path, exp: &Experiment) -> Vec<PathBuf> {
         planner::ModelSource::Terrain(t) => {
             files.push(t.map.clone());
             files.extend(t.label_raster.clone());
+            files.extend(t.regions_geojson.as_ref().map(|g| g.path.clone()));
         }
         planner::ModelSource::Given(_) => {}
     }

@@ -323,12 +323,31 @@ pub struct TerrainConfig {
     /// The letter of each raster code, e.g. `{ 1 = "B", 2 = "C" }`.
     #[serde(default)]
     pub label_codes: std::collections::BTreeMap<String, char>,
+    /// Region polygons from a GeoJSON file, in the map's coordinates: each labels the cells whose centres it
+    /// contains (above the raster, below the rectangles; a later polygon wins where they overlap).
+    pub regions_geojson: Option<GeoJsonRegions>,
     /// Region rectangles; a later one wins where they overlap.
     #[serde(default)]
     pub region: Vec<RegionConfig>,
     /// The risk model.
     #[serde(default)]
     pub risk: RiskConfig,
+}
+
+/// `terrain.regions_geojson = { path = "regions.geojson", property = "letter" }`.
+#[derive(Debug, Deserialize, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GeoJsonRegions {
+    /// The GeoJSON file (a FeatureCollection of Polygon and MultiPolygon features); relative to the experiment
+    /// file in the file, resolved on load.
+    pub path: PathBuf,
+    /// The feature property that holds each polygon's region letter (default `letter`).
+    #[serde(default = "default_letter_property")]
+    pub property: String,
+}
+
+fn default_letter_property() -> String {
+    "letter".into()
 }
 
 fn default_region() -> char {
@@ -534,6 +553,9 @@ impl ExperimentFile {
             (None, Some(mut t), None) => {
                 t.map = base.join(&t.map);
                 t.label_raster = t.label_raster.map(|r| base.join(r));
+                if let Some(g) = &mut t.regions_geojson {
+                    g.path = base.join(&g.path);
+                }
                 ModelSource::Terrain(Box::new(t))
             }
         };

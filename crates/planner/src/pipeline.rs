@@ -477,9 +477,14 @@ fn build_terrain(exp: &Experiment, t: &crate::experiment::TerrainConfig) -> Resu
             Some(LabelRaster { grid, codes })
         }
     };
+    let polygons = match &t.regions_geojson {
+        None => Vec::new(),
+        Some(g) => terrain::geojson::read_regions(&g.path, &g.property).map_err(Error::Map)?,
+    };
     let regions = Regions {
         default_letter: t.default_region,
         raster,
+        polygons,
         rects: t.region.iter().map(|r| Region { letter: r.letter, rect: rect(&r.rows, &r.cols) }).collect(),
     };
     let risk = RiskModel { p_min: t.risk.p_min, gain: t.risk.gain, p_max: t.risk.p_max, risk_scale: t.risk.risk_scale };

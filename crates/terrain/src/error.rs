@@ -29,6 +29,14 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// A GeoJSON file of regions is malformed (the message names the feature and what was expected).
+    #[error("{file}: {msg}")]
+    GeoJson {
+        /// The file name.
+        file: String,
+        /// What was wrong, where, and what was expected.
+        msg: String,
+    },
     /// A grid operation was given impossible arguments (a window outside the grid, a size of zero...).
     #[error("grid: {0}")]
     Grid(#[from] GridError),
@@ -118,6 +126,8 @@ pub enum LetterSource {
     RasterCode(i64),
     /// The letter of the region rectangle with this index in [`crate::Regions::rects`].
     Region(usize),
+    /// The letter of the polygon with this index in [`crate::Regions::polygons`].
+    Polygon(usize),
 }
 
 impl fmt::Display for LetterSource {
@@ -126,6 +136,7 @@ impl fmt::Display for LetterSource {
             LetterSource::Default => f.write_str("the default region letter"),
             LetterSource::RasterCode(code) => write!(f, "the letter of raster code {code}"),
             LetterSource::Region(k) => write!(f, "the letter of region rectangle {k}"),
+            LetterSource::Polygon(k) => write!(f, "the letter of region polygon {k}"),
         }
     }
 }
@@ -198,6 +209,27 @@ pub enum ConfigError {
         /// The codes known.
         codes: Vec<i64>,
     },
+    /// A region polygon that labels no cell: it lies outside the map, or between its cells' centres.
+    #[error(
+        "{origin} (region '{letter}') covers no cell centre of the {nrows} x {ncols} grid, which spans x {} to {} \
+         and y {} to {}: a polygon must be in the map's coordinates and contain the centre of a cell",
+        .extent[0], .extent[1], .extent[2], .extent[3]
+    )]
+    PolygonEmpty {
+        /// The polygon: file and feature.
+        origin: String,
+        /// Its letter.
+        letter: char,
+        /// Rows of the grid.
+        nrows: usize,
+        /// Columns of the grid.
+        ncols: usize,
+        /// The grid's extent: x from, x to, y from, y to (boxed: the error stays small).
+        extent: Box<[f64; 4]>,
+    },
+    /// Region polygons given for a grid without its georeference ([`crate::Regions::assign`]).
+    #[error("region polygons need the map's coordinates: assign them on the grid (Regions::assign_on)")]
+    PolygonsWithoutMap,
     /// A parameter of the [`crate::RiskModel`] out of range.
     #[error("risk model: {field} is {}, expected {expected}", short(*.value))]
     RiskModel {

@@ -41,12 +41,14 @@
 #![deny(missing_docs)]
 
 mod error;
+pub mod geojson;
 mod grid;
 mod regions;
 mod risk;
 mod world;
 
 pub use error::{ConfigError, Error, GridError, LetterSource, RectSource};
+pub use geojson::PolygonRegion;
 pub use grid::Grid;
 pub use regions::{Cell, LabelRaster, Rect, Region, Regions};
 pub use risk::RiskModel;

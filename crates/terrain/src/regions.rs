@@ -2,6 +2,7 @@
 
 use std::ops::Range;
 
+use crate::geojson::{Georef, PolygonRegion};
 use crate::{ConfigError, Error, Grid, LetterSource, RectSource};
 
 /// A cell of a grid: row 0 is north, column 0 west.
@@ -112,13 +113,16 @@ pub struct Regions {
     pub default_letter: char,
     /// A raster of codes covering the whole grid, if any.
     pub raster: Option<LabelRaster>,
+    /// Polygons in the map's coordinates ([`crate::geojson::read_regions`]), later ones on top, each
+    /// labelling the cells whose centres it contains; above the raster, below the rectangles.
+    pub polygons: Vec<PolygonRegion>,
     /// Rectangles, later ones on top.
     pub rects: Vec<Region>,
 }
 
 impl Default for Regions {
     fn default() -> Self {
-        Regions { default_letter: 'A', raster: None, rects: Vec::new() }
+        Regions { default_letter: 'A', raster: None, polygons: Vec::new(), rects: Vec::new() }
     }
 }
 
@@ -133,6 +137,21 @@ impl Regions {
     /// [`Error::Config`] if a letter is not an ASCII letter, a rectangle is empty or leaves the grid, the
     /// raster has another size, or a raster cell holds a code that is not an integer or not in `codes`.
     pub fn assign(&self, nrows: usize, ncols: usize) -> Result<Vec<u8>, Error> {
+        if !self.polygons.is_empty() {
+            return Err(ConfigError::PolygonsWithoutMap.into());
+        }
+        self.assign_impl(nrows, ncols, None)
+    }
+
+    /// The letter of every cell of `grid` (row-major), the polygons placed by the grid's georeference.
+    ///
+    /// # Errors
+    /// As [`Regions::assign`]; a polygon that contains no cell's centre.
+    pub fn assign_on(&self, grid: &Grid) -> Result<Vec<u8>, Error> {
+        self.assign_impl(grid.nrows(), grid.ncols(), Some(grid))
+    }
+
+    fn assign_impl(&self, nrows: usize, ncols: usize, grid: Option<&Grid>) -> Result<Vec<u8>, Error> {
         let default = check_letter(self.default_letter, LetterSource::Default)?;
         let mut letters = vec![default; nrows * ncols];
         if let Some(raster) = &self.raster {
@@ -155,6 +174,24 @@ impl Regions {
                         Error::from(ConfigError::RasterCode { cell: Cell::new(row, col), value: v, codes })
                     })?;
                 letters[i] = letter.1;
+            }
+        }
+        if let Some(grid) = grid {
+            let g = Georef::of(grid);
+            for (k, p) in self.polygons.iter().enumerate() {
+                let letter = check_letter(p.letter, LetterSource::Polygon(k))?;
+                if p.fill(letter, &g, &mut letters) == 0 {
+                    let (x0, y0) = (grid.xll(), grid.yll());
+                    let (x1, y1) = (x0 + ncols as f64 * grid.cellsize(), y0 + nrows as f64 * grid.cellsize_y());
+                    return Err(ConfigError::PolygonEmpty {
+                        origin: p.source.clone(),
+                        letter: p.letter,
+                        nrows,
+                        ncols,
+                        extent: Box::new([x0, x1, y0, y1]),
+                    }
+                    .into());
+                }
             }
         }
         for (k, region) in self.rects.iter().enumerate() {
@@ -182,6 +219,7 @@ mod tests {
         let regions = Regions {
             default_letter: 'C',
             raster: None,
+            polygons: Vec::new(),
             rects: vec![region('B', 0..2, 0..2), region('D', 1..2, 1..4)],
         };
         let got = String::from_utf8(regions.assign(3, 4).unwrap()).unwrap();
@@ -195,6 +233,7 @@ mod tests {
         let regions = Regions {
             default_letter: 'D',
             raster: Some(LabelRaster { grid, codes: vec![(1, 'B'), (2, 'C')] }),
+            polygons: Vec::new(),
             rects: vec![region('A', 1..2, 1..2)],
         };
         assert_eq!(regions.assign(2, 2).unwrap(), b"BCDA".to_vec());

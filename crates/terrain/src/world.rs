@@ -232,7 +232,7 @@ pub fn build_world(grid: &Grid, config: &WorldConfig) -> Result<World, Error> {
     if !(dx.is_finite() && dx > 0.0 && dy.is_finite() && dy > 0.0) {
         return Err(ConfigError::CellSize { dx, dy }.into());
     }
-    let letters = config.regions.assign(nrows, ncols)?;
+    let letters = config.regions.assign_on(grid)?;
     let start = config.start;
     if start.row >= nrows || start.col >= ncols {
         return Err(ConfigError::StartOutside { start, nrows, ncols }.into());
