@@ -292,7 +292,28 @@ pub(crate) fn run(args: ScalingArgs) -> Result<Outcome, Error> {
             "some runs failed without a report (see their lines above); each is a bug to report".into(),
         ));
     }
-    Ok(Outcome::Success)
+    Ok(outcome(&rows))
+}
+
+/// Exit 5 when some run's answer is uncertified (as that run's own exit), else 0: a scaling table measures runs,
+/// and an infeasible one (a budget too small at some size) is reported as such, but an uncertified answer is
+/// never passed as exit 0.
+fn outcome(rows: &[Row]) -> Outcome {
+    let uncertified: Vec<String> = rows
+        .iter()
+        .filter(|r| r.report.as_ref().is_some_and(|rep| rep.outcome == planner::Outcome::Uncertified))
+        .map(|r| format!("{}x{}_{}", r.size.0, r.size.1, r.method))
+        .collect();
+    if uncertified.is_empty() {
+        return Outcome::Success;
+    }
+    eprintln!(
+        "warning: {} of {} runs returned an uncertified answer (their reports say why): {}",
+        uncertified.len(),
+        rows.len(),
+        uncertified.join(", ")
+    );
+    Outcome::Uncertified
 }
 
 /// Checks the base experiment before any run: it loads, is a terrain experiment, and rescales to every size.
@@ -423,5 +444,19 @@ mod tests {
         assert_eq!(lines[0].split(',').count(), lines[1].split(',').count());
         assert_eq!(lines[0].split(',').count(), lines[2].split(',').count());
         assert!(lines[1].contains(",2,12,2.5,2.5,0.000000001,true,3,4,"), "{}", lines[1]);
+    }
+
+    /// One uncertified run makes the command exit 5; certified, infeasible and skipped runs exit 0.
+    #[test]
+    fn an_uncertified_run_is_not_exit_0() {
+        let row = |outcome: Option<planner::Outcome>| {
+            let report = outcome.map(|o| Report { outcome: o, ..report() });
+            Row { size: (10, 10), method: "lp".into(), report, note: String::new(), ran: true }
+        };
+        let ok = vec![row(Some(planner::Outcome::Certified)), row(Some(planner::Outcome::Infeasible)), row(None)];
+        assert_eq!(outcome(&ok), Outcome::Success);
+        let mut bad = ok;
+        bad.push(row(Some(planner::Outcome::Uncertified)));
+        assert_eq!(outcome(&bad), Outcome::Uncertified);
     }
 }
