@@ -1,7 +1,9 @@
 //! The `lcmdp` binary: exit codes, report keys, and one-line errors that name the file and line or field.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
+
+use crate::common::Dir;
 
 /// The fork of `hand.rs` as a DRN file: from 0, `short` reaches goal 1 (label B, spec fails) at risk 1;
 /// `long` goes through 2 (C) to goal 3 (D, spec holds) at risk 2 + 3. Length 1 per step.
@@ -53,28 +55,6 @@ trajectories = 2000
 seed = 7
 "#;
 
-struct Dir(PathBuf);
-
-impl Dir {
-    fn new(name: &str) -> Dir {
-        let d = std::env::temp_dir().join(format!("lcmdp-cli-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Dir(d)
-    }
-    fn write(&self, name: &str, text: &str) -> PathBuf {
-        let p = self.0.join(name);
-        std::fs::write(&p, text).unwrap();
-        p
-    }
-}
-
-impl Drop for Dir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
 /// Runs `lcmdp run FILE --quiet`; returns (exit code, stderr).
 /// The committed JSON Schema of report.json.
 fn schema() -> serde_json::Value {
@@ -124,7 +104,7 @@ fn expect_input_error(name: &str, toml: &str, drn: &str, fragments: &[&str]) {
 
 #[test]
 fn optimal_run_writes_the_report() {
-    let d = Dir::new("ok");
+    let d = Dir::new("cli-ok");
     d.write("fork.drn", FORK_DRN);
     let t = d.write("exp.toml", FORK_TOML);
     let (code, err) = run(&t);
@@ -155,7 +135,7 @@ fn optimal_run_writes_the_report() {
 
 #[test]
 fn infeasible_run_exits_1_with_a_report() {
-    let d = Dir::new("infeasible");
+    let d = Dir::new("cli-infeasible");
     d.write("fork.drn", FORK_DRN);
     let t = d.write("exp.toml", &FORK_TOML.replace("max = 140.0", "max = 1.6"));
     let (code, err) = run(&t);
@@ -236,7 +216,7 @@ fn regex_plus_is_not_union() {
     // In the regex form `A+` is "one or more A": A+(B|CD) accepts both words of the fork, A B (short) and
     // A C D (long), so the spec holds whatever the policy and the cheapest action wins: risk 1. Read as the
     // language form, `+` would be union and the pattern would not even parse the same way.
-    let d = Dir::new("regexplus");
+    let d = Dir::new("cli-regexplus");
     d.write("fork.drn", FORK_DRN);
     let t = d.write("exp.toml", &FORK_TOML.replace("language = \"(A+B+C)*D(D+C)*\"", "regex = \"A+(B|CD)\""));
     let (code, err) = run(&t);
@@ -249,7 +229,7 @@ fn regex_plus_is_not_union() {
 fn ltl_spec_gives_the_regex_optimum() {
     // The paper's spec in LTL on the finite word: (A|B|C) until D, and from then on always D or C. Same
     // language as (A+B+C)*D(D+C)*, so the fork's closed form applies: risk 1 + 4 * 0.7 = 3.8.
-    let d = Dir::new("ltl");
+    let d = Dir::new("cli-ltl");
     d.write("fork.drn", FORK_DRN);
     let toml = FORK_TOML.replace("language = \"(A+B+C)*D(D+C)*\"", "ltl = \"(A | B | C) U (D & G (D | C))\"");
     let t = d.write("exp.toml", &toml);
@@ -272,7 +252,7 @@ fn ltl_errors_name_the_column_and_the_proposition() {
 fn several_specs_are_reported_by_name() {
     // Fork with the paper's spec >= 0.7 and "the word ends in B" >= 0.2: pi(long) = 0.7 as before, the
     // second spec holds with probability 0.3 (hand.rs derives it).
-    let d = Dir::new("multi");
+    let d = Dir::new("cli-multi");
     d.write("fork.drn", FORK_DRN);
     let toml = FORK_TOML.replace(
         "[spec]\nlanguage = \"(A+B+C)*D(D+C)*\"\nmin_probability = 0.7\n",
@@ -312,7 +292,7 @@ fn duplicate_spec_names_are_an_error() {
 /// probability well below 0.1, so Pr >= 0.9 is feasible and the expected length is 4 moves plus retries.
 #[test]
 fn terrain_with_a_label_raster() {
-    let d = Dir::new("raster");
+    let d = Dir::new("cli-raster");
     let header = "ncols 3\nnrows 3\nxllcorner 0\nyllcorner 0\ncellsize 100\nNODATA_value -9999\n";
     d.write("map.asc", &format!("{header}10 10 10\n10 10 10\n10 10 10\n"));
     d.write("labels.asc", &format!("{header}2 1 1\n2 1 1\n2 2 2\n"));
@@ -360,7 +340,7 @@ fn run_with(toml: &Path, args: &[&str]) -> (i32, String) {
 fn decomposition_gives_the_fork_optimum_with_a_certificate() {
     // The fork's closed form (hand.rs): risk 3.8 at Pr(spec) = 0.7, spec dual 4; the decomposition mixes the
     // `short` and `long` policies 0.3 / 0.7 and must land on the same numbers, certified.
-    let d = Dir::new("decomposition");
+    let d = Dir::new("cli-decomposition");
     d.write("fork.drn", FORK_DRN);
     let t = d.write("exp.toml", &format!("{FORK_TOML}\n[solver]\nmethod = \"decomposition\"\n"));
     let (code, err) = run(&t);
@@ -385,7 +365,7 @@ fn decomposition_gives_the_fork_optimum_with_a_certificate() {
 
 #[test]
 fn bad_command_line_overrides_are_one_line_errors() {
-    let d = Dir::new("overrides");
+    let d = Dir::new("cli-overrides");
     d.write("fork.drn", FORK_DRN);
     let t = d.write("exp.toml", FORK_TOML);
     let (code, err) = run_with(&t, &["--method", "simplex"]);
@@ -430,7 +410,7 @@ fn solver_settings_are_checked() {
 #[test]
 fn shipped_experiments_run_from_the_committed_files() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let d = Dir::new("shipped");
+    let d = Dir::new("cli-shipped");
     for (name, optimum, figures) in
         [("fork", 3.8, false), ("paper", 564.2449319, true), ("two_tasks", 565.0144076, false)]
     {
@@ -459,7 +439,7 @@ fn shipped_experiments_run_from_the_committed_files() {
 #[test]
 fn shipped_sweep_and_scaling_run_at_one_small_size() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let d = Dir::new("shipped-tables");
+    let d = Dir::new("cli-shipped-tables");
     for (command, file, table, outputs) in [
         ("sweep", "pruning.toml", "sweep", &["small.md", "small.csv", "small.png", "small_variables.png"][..]),
         ("scaling", "scaling.toml", "scaling", &["scaling.md", "scaling.csv", "scaling.png"][..]),
@@ -498,7 +478,7 @@ fn shipped_sweep_and_scaling_run_at_one_small_size() {
 #[test]
 fn the_policy_file_replays_to_the_reported_evaluation() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let d = Dir::new("replay");
+    let d = Dir::new("cli-replay");
     for name in ["fork", "paper", "two_tasks"] {
         let exp = root.join("configs").join(format!("{name}.toml"));
         let out = d.0.join(name);
@@ -575,7 +555,7 @@ fn the_policy_file_replays_to_the_reported_evaluation() {
 #[test]
 fn bad_policy_files_are_one_line_errors() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let d = Dir::new("badpolicy");
+    let d = Dir::new("cli-badpolicy");
     let fork = root.join("configs/fork.toml");
     let o = Command::new(env!("CARGO_BIN_EXE_lcmdp"))
         .arg("run")
@@ -623,7 +603,7 @@ fn bad_policy_files_are_one_line_errors() {
 #[test]
 fn limits_and_output_folders_are_checked_first() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let d = Dir::new("limits");
+    let d = Dir::new("cli-limits");
     d.write("fork.drn", FORK_DRN);
     let paper = root.join("configs/paper.toml");
     let (code, err) = run_with(&paper, &["--size", "100000,100000", "--out", &d.0.join("big").display().to_string()]);
@@ -653,7 +633,7 @@ fn limits_and_output_folders_are_checked_first() {
 /// lock left by a process that no longer exists is taken over.
 #[test]
 fn outputs_are_published_together_and_locked() {
-    let d = Dir::new("publish");
+    let d = Dir::new("cli-publish");
     d.write("fork.drn", FORK_DRN);
     let t = d.write("exp.toml", FORK_TOML);
     let (code, err) = run(&t);
@@ -692,7 +672,7 @@ fn with_bad_stdout(dir: &Path, args: &[&str], full: bool) -> (i32, String) {
 /// `replay` (with `--out`), `schema`, `tradeoff`, `sweep`. With `--quiet` nothing is printed and nothing fails.
 #[test]
 fn a_full_or_closed_stdout_exits_4_after_the_files() {
-    let d = Dir::new("stdout");
+    let d = Dir::new("cli-stdout");
     d.write("fork.drn", FORK_DRN);
     d.write("exp.toml", FORK_TOML);
     d.write("map.asc", &crate::bad_inputs::map_asc());
@@ -742,7 +722,7 @@ fn entries(dir: &Path) -> Vec<String> {
 /// outside the folder stay. The lists of runs that did not finish are kept until a run commits.
 #[test]
 fn a_run_leaves_only_its_own_files() {
-    let d = Dir::new("stale");
+    let d = Dir::new("cli-stale");
     d.write("fork.drn", FORK_DRN);
     let t = d.write("exp.toml", FORK_TOML);
     let inf = d.write("inf.toml", &FORK_TOML.replace("max = 140.0", "max = 1.6"));
@@ -786,7 +766,7 @@ fn a_run_leaves_only_its_own_files() {
 /// of sizes it does not run, and never reads a report that a failed run left.
 #[test]
 fn a_scaling_run_leaves_only_its_own_runs() {
-    let d = Dir::new("stale-scaling");
+    let d = Dir::new("cli-stale-scaling");
     d.write("map.asc", &crate::bad_inputs::map_asc());
     d.write("terrain.toml", crate::bad_inputs::TERRAIN_TOML);
     let scaling = |sizes: &str| {
@@ -812,7 +792,7 @@ fn a_scaling_run_leaves_only_its_own_runs() {
 #[cfg(unix)]
 #[test]
 fn replay_out_is_never_an_input() {
-    let d = Dir::new("replay-out");
+    let d = Dir::new("cli-replay-out");
     d.write("fork.drn", FORK_DRN);
     let t = d.write("exp.toml", FORK_TOML);
     let (code, err) = run_with(&t, &["--out", &d.0.join("out").display().to_string()]);

@@ -2,10 +2,12 @@
 //! polygons in the map's longitude and latitude) gives paper.toml's report, and the run's regions.geojson and
 //! trajectories.geojson sit where the map's header puts the cells.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 use serde_json::Value;
+
+use crate::common::Dir;
 
 fn run(config: &Path, out: &Path) -> Value {
     let o = Command::new(env!("CARGO_BIN_EXE_lcmdp"))
@@ -45,16 +47,11 @@ fn answer(mut r: Value) -> Value {
     r
 }
 
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("lcmdp-geo-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
 #[test]
 fn polygons_on_the_map_give_the_rectangles_report_and_georeferenced_outputs() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let (a, b) = (temp("rects"), temp("polygons"));
+    let d = Dir::new("geo");
+    let (a, b) = (d.0.join("rects"), d.0.join("polygons"));
     let rects = run(&root.join("configs/paper.toml"), &a);
     let polygons = run(&root.join("configs/paper_geojson.toml"), &b);
     let (polygons, rects) = (answer(polygons), answer(rects));
@@ -125,6 +122,4 @@ fn polygons_on_the_map_give_the_rectangles_report_and_georeferenced_outputs() {
             assert!((p[k].as_f64().unwrap() - q[k].as_f64().unwrap()).abs() < 1e-9, "{p} vs {q}");
         }
     }
-    let _ = std::fs::remove_dir_all(&a);
-    let _ = std::fs::remove_dir_all(&b);
 }

@@ -8,7 +8,7 @@ use std::process::Command;
 use planner::tradeoff::{self, Parameter};
 use planner::{Experiment, PruneMode, Silent, SpecForm};
 
-use crate::common::{PAPER, experiment};
+use crate::common::{Dir, PAPER, experiment};
 use crate::properties::random_model;
 
 /// The exact curve of `key` on `[from, to]` against full, independent `planner::plan` runs at 41 points:
@@ -84,23 +84,6 @@ fn detour() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/detour.toml")
 }
 
-struct Dir(PathBuf);
-
-impl Dir {
-    fn new(name: &str) -> Dir {
-        let d = std::env::temp_dir().join(format!("lcmdp-tradeoff-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Dir(d)
-    }
-}
-
-impl Drop for Dir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
 fn lcmdp(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_lcmdp")).args(args).output().unwrap();
     let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
@@ -116,7 +99,7 @@ fn close(a: f64, b: f64) -> bool {
 /// 0.9; against the length budget one breakpoint at 3.1 (risk 1.35, slopes -1.75 and 0) and the boundary 1.7.
 #[test]
 fn tradeoff_command_finds_the_hand_derived_breakpoints() {
-    let d = Dir::new("cmd");
+    let d = Dir::new("tradeoff-cmd");
     let exp = detour();
     let out = d.0.join("p");
     let args = ["tradeoff", exp.to_str().unwrap(), "--vary", "spec.task.min_probability", "--from", "0", "--to", "1"];
@@ -219,7 +202,7 @@ fn tradeoff_bad_input() {
 /// `lcmdp tradeoff` asks for `--vary`.
 #[test]
 fn tradeoff_table_bad_input() {
-    let d = Dir::new("table");
+    let d = Dir::new("tradeoff-table");
     let base = std::fs::read_to_string(detour()).unwrap();
     let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/models/detour.drn");
     let base = base.replace("models/detour.drn", models.to_str().unwrap());
@@ -249,7 +232,7 @@ fn tradeoff_table_bad_input() {
 /// parallel or a Slurm array would, one `lcmdp run` per line) and `lcmdp collect` give the exact curve's values.
 #[test]
 fn emit_jobs_run_and_collect_round_trip() {
-    let d = Dir::new("jobs");
+    let d = Dir::new("tradeoff-jobs");
     let exp = detour();
     let jobs = d.0.join("jobs");
     let (code, stdout, err) = lcmdp(&[
@@ -325,7 +308,7 @@ fn curve_json(out: &Path) -> serde_json::Value {
 /// in the plot.
 #[test]
 fn huge_budget_ranges_give_the_true_curve() {
-    let d = Dir::new("huge");
+    let d = Dir::new("tradeoff-huge");
     let exp = detour();
     for (k, (from, to)) in [("1", "1e9"), ("1", "1.7e308"), ("-1.7e308", "1.7e308"), ("0", "1e300")].iter().enumerate()
     {
@@ -362,7 +345,7 @@ fn huge_budget_ranges_give_the_true_curve() {
 /// a surface, the collected CSV) quotes the key, so a CSV reader sees the columns as written.
 #[test]
 fn names_with_dots_and_commas_work_in_every_table() {
-    let d = Dir::new("names");
+    let d = Dir::new("tradeoff-names");
     let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/models/detour.drn");
     let drn = std::fs::read_to_string(models).unwrap().replace("risk length", "risk len,gth");
     std::fs::write(d.0.join("d.drn"), drn).unwrap();
@@ -458,7 +441,7 @@ fn names_with_dots_and_commas_work_in_every_table() {
 /// of the earlier one (the folder holds its own run's files only: src/output.rs).
 #[test]
 fn policies_of_an_earlier_curve_do_not_stay() {
-    let d = Dir::new("policies");
+    let d = Dir::new("tradeoff-policies");
     let exp = detour();
     let out = d.0.join("o");
     let run = |from: &str, to: &str| {

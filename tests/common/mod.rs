@@ -1,5 +1,6 @@
 //! Shared helpers of the integration tests: experiments over in-memory models, planned by the planner library.
 
+use std::path::PathBuf;
 use std::sync::Arc;
 
 use lcmdp::{CostId, Lcmdp};
@@ -54,4 +55,30 @@ pub(crate) fn absorbing(m: &Lcmdp) -> bool {
 /// |a - b| <= tol * max(1, |a|, |b|).
 pub(crate) fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * 1f64.max(a.abs()).max(b.abs())
+}
+
+/// A fresh temporary folder for one test, `lcmdp-<name>-<pid>` (names carry their module: `cli-stale`), removed
+/// when dropped.
+pub(crate) struct Dir(pub(crate) PathBuf);
+
+impl Dir {
+    pub(crate) fn new(name: &str) -> Dir {
+        let d = std::env::temp_dir().join(format!("lcmdp-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        Dir(d)
+    }
+
+    /// Writes `text` as `name` in the folder; returns its path.
+    pub(crate) fn write(&self, name: &str, text: &str) -> PathBuf {
+        let p = self.0.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+}
+
+impl Drop for Dir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
 }
