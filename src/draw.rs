@@ -6,6 +6,10 @@
 //! - `policy_0`, `policy_1`, `policy_2` (PNG and SVG): the optimal policy of the memory values (tuples of DFA
 //!   states) that carry the most expected visits, in decreasing order: per cell the most likely move as an
 //!   arrow, the cell shaded by its expected number of visits in that memory (from the exact evaluation).
+//! - `policy.tif`: the policy as a georeferenced GeoTIFF over the map (its cells, corner and CRS), two `f32`
+//!   bands per memory value with positive expected visits, by decreasing visits: the most likely move (1 up,
+//!   2 down, 3 left, 4 right) and the expected visits; NaN (the no-data value) where that memory value never
+//!   visits the cell. Each band's description names the memory value.
 //! - `regions.geojson`, `trajectories.geojson`: the regions (one polygon per rectangle of one letter) and the
 //!   example trajectories (line strings through the cells' centres) in the map's coordinates, for GIS tools.
 //! - `lengths`, `risks` (one histogram per cost of the model, named after it): the distribution of the cost
@@ -50,7 +54,7 @@ pub(crate) fn run_figures(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, Error
         files.push(write_geojson(&terrain::geojson::paths_geojson(layout.elevation(), &paths), dir, "trajectories")?);
     }
     if let (Some(policy), Some(eval)) = (plan.policy(), &plan.evaluation) {
-        files.extend(policy_maps(plan, layout, policy, eval, dir).map_err(err)?);
+        files.extend(policy_maps(plan, layout, policy, eval, dir)?);
     }
     if plan.policy().is_some() {
         files.extend(histograms(plan, dir).map_err(err)?);
@@ -80,7 +84,7 @@ fn policy_maps(
     policy: &Policy,
     eval: &Evaluation,
     dir: &Path,
-) -> Result<Vec<PathBuf>, figures::Error> {
+) -> Result<Vec<PathBuf>, Error> {
     let product = &plan.product;
     let pm = product.model();
     let k = product.num_specs();
@@ -112,13 +116,13 @@ fn policy_maps(
         let (a, b) = (&memories[a], &memories[b]);
         b.visits.total_cmp(&a.visits).then_with(|| a.dfa_states.cmp(&b.dfa_states))
     });
-    order.truncate(MAX_MEMORIES);
 
     // The move index (into terrain::MOVES) of every action name of the model.
     let move_of: Vec<Option<usize>> =
         pm.action_names().iter().map(|a| terrain::MOVES.iter().position(|&(m, _, _)| m == a)).collect();
     let (nr, nc) = (layout.nrows(), layout.ncols());
     let mut files = Vec::new();
+    let mut bands: Vec<(String, Vec<f32>)> = Vec::with_capacity(2 * order.len());
     for (rank, &mi) in order.iter().enumerate() {
         let mem = &memories[mi];
         // Per cell: expected visits and the visit-weighted probability of each move.
@@ -166,9 +170,27 @@ fn policy_maps(
                 format!("{name} in q{q}{what}")
             })
             .collect();
-        let share = if total > 0.0 { 100.0 * mem.visits / total } else { 0.0 };
-        let title = format!("Policy, {}: {share:.0}% of the visits", names.join(", "));
-        files.extend(figures::plot_policy(layout, &title, &cells, &dir.join(format!("policy_{rank}")))?);
+        let memory = names.join(", ");
+        if rank < MAX_MEMORIES {
+            let share = if total > 0.0 { 100.0 * mem.visits / total } else { 0.0 };
+            let title = format!("Policy, {memory}: {share:.0}% of the visits");
+            let figure = figures::plot_policy(layout, &title, &cells, &dir.join(format!("policy_{rank}")));
+            files.extend(
+                figure
+                    .map_err(|e| Error::Write { file: dir.display().to_string(), message: format!("figures: {e}") })?,
+            );
+        }
+        let moves = cells.iter().map(|c| c.map_or(f32::NAN, |(m, _)| (m + 1) as f32)).collect();
+        let visits = cells.iter().map(|c| c.map_or(f32::NAN, |(_, v)| v as f32)).collect();
+        bands.push((format!("move, {memory} (1 up, 2 down, 3 left, 4 right)"), moves));
+        bands.push((format!("expected visits, {memory}"), visits));
+    }
+    let bands: Vec<(&str, &[f32])> = bands.iter().map(|(n, b)| (n.as_str(), b.as_slice())).collect();
+    if !bands.is_empty() {
+        let path = dir.join("policy.tif");
+        terrain::geotiff::write_bands(&path, layout.elevation(), &bands)
+            .map_err(|e| Error::Write { file: path.display().to_string(), message: e.to_string() })?;
+        files.push(path);
     }
     Ok(files)
 }

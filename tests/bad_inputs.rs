@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 // The families added for the trust issue, each in its own file (all share the helpers below).
 mod collect;
 mod geojson;
+mod geotiff;
 mod replay;
 mod run;
 mod tradeoff;
@@ -261,6 +262,7 @@ fn cases() -> Vec<Case> {
     .into_iter()
     .chain(run::cases())
     .chain(geojson::cases())
+    .chain(geotiff::cases())
     .chain(replay::cases())
     .chain(tradeoff::cases())
     .chain(collect::cases())

@@ -1,6 +1,8 @@
-//! Regions as GeoJSON polygons, and the GIS outputs: configs/paper_geojson.toml (the paper's rectangles as
-//! polygons in the map's longitude and latitude) gives paper.toml's report, and the run's regions.geojson and
-//! trajectories.geojson sit where the map's header puts the cells.
+//! Regions as GeoJSON polygons, GeoTIFF maps, places in map coordinates, and the GIS outputs:
+//! configs/paper_geojson.toml (the paper's rectangles as polygons in the map's longitude and latitude) and
+//! configs/paper_geotiff.toml (also the map as a GDAL-written GeoTIFF and the start and goal as longitude and
+//! latitude) give paper.toml's report; the run's regions.geojson, trajectories.geojson and policy.tif sit where
+//! the map's header puts the cells.
 
 use std::path::Path;
 use std::process::Command;
@@ -60,6 +62,19 @@ fn polygons_on_the_map_give_the_rectangles_report_and_georeferenced_outputs() {
     }
     assert_eq!(polygons.as_object().unwrap().len(), rects.as_object().unwrap().len());
     assert!(a.join("regions.geojson").is_file() && b.join("trajectories.geojson").is_file());
+    let c = d.0.join("geotiff");
+    let geotiff = answer(run(&root.join("configs/paper_geotiff.toml"), &c));
+    for (k, v) in rects.as_object().unwrap() {
+        // The model's file is the map's name (.tif for .asc); everything computed from it is the same.
+        if k == "model" {
+            let (mut m, mut n) = (v.clone(), geotiff[k].clone());
+            m.as_object_mut().unwrap().remove("file");
+            n.as_object_mut().unwrap().remove("file");
+            assert_eq!(m, n, "report.json's 'model' differs between paper_geotiff.toml and paper.toml");
+            continue;
+        }
+        assert!(geotiff[k] == *v, "report.json's '{k}' differs between paper_geotiff.toml and paper.toml");
+    }
 
     // The georeference, by hand from maps/jacksboro_fault_dem.asc's header: 403 x 344 cells of 1/1200 degree
     // from (-84.41375, 36.44625), resampled to 51 x 50 cells, so a cell is 403/51/1200 degrees wide and
@@ -113,6 +128,8 @@ fn polygons_on_the_map_give_the_rectangles_report_and_georeferenced_outputs() {
     for (got, want) in [(x0, west), (x1, west + 14.0 * dx), (y0, top - 18.0 * dy), (y1, top)] {
         assert!((got - want).abs() < 1e-9, "{got} vs {want}");
     }
+    policy_tif(&c.join("policy.tif"), west, top, dx, dy, &geotiff);
+
     let shipped: Value =
         serde_json::from_str(&std::fs::read_to_string(root.join("configs/maps/paper_regions.geojson")).unwrap())
             .unwrap();
@@ -122,4 +139,32 @@ fn polygons_on_the_map_give_the_rectangles_report_and_georeferenced_outputs() {
             assert!((p[k].as_f64().unwrap() - q[k].as_f64().unwrap()).abs() < 1e-9, "{p} vs {q}");
         }
     }
+}
+
+/// policy.tif of the GeoTIFF run, decoded with the `tiff` crate: the grid's 51 x 50 cells with the georeference
+/// derived above (north-western corner at (west, top), cells dx x dy degrees), EPSG:4326 in its GeoKeys, and two
+/// bands per memory value (the DFA of (A+B+C)*D(D+C)* has 3 states, all visited). Every step of a run is one
+/// visit to a transient product state, so the visits bands sum to the expected length, 140 (the report's exact
+/// evaluation; f32 samples, so to 1e-4); from the north-eastern start only "down" (2) and "left" (3) exist.
+fn policy_tif(path: &Path, west: f64, top: f64, dx: f64, dy: f64, report: &Value) {
+    use tiff::decoder::{Decoder, DecodingResult};
+    use tiff::tags::Tag;
+    let mut d = Decoder::new(std::io::Cursor::new(std::fs::read(path).unwrap())).unwrap();
+    assert_eq!(d.dimensions().unwrap(), (51, 50));
+    let scale = d.get_tag_f64_vec(Tag::ModelPixelScaleTag).unwrap();
+    assert!((scale[0] - dx).abs() < 1e-15 && (scale[1] - dy).abs() < 1e-15, "{scale:?}");
+    let tie = d.get_tag_f64_vec(Tag::ModelTiepointTag).unwrap();
+    assert!(tie[..3] == [0.0; 3] && (tie[3] - west).abs() < 1e-12 && (tie[4] - top).abs() < 1e-12, "{tie:?}");
+    let keys = d.get_tag_u16_vec(Tag::GeoKeyDirectoryTag).unwrap();
+    let key = |id: u16| keys[4..].chunks(4).find(|k| k[0] == id).map(|k| k[3]);
+    assert_eq!((key(1024), key(2048)), (Some(2), Some(4326)));
+    let DecodingResult::F32(v) = d.read_image().unwrap() else { panic!("f32 samples") };
+    let bands = v.len() / (51 * 50);
+    assert_eq!(bands, 6);
+    let visits: f64 = (0..v.len()).filter(|i| i % bands % 2 == 1 && !v[*i].is_nan()).map(|i| v[i] as f64).sum();
+    let length = report["evaluation"]["costs"]["length"].as_f64().unwrap();
+    assert!((length - 140.0).abs() < 1e-8 && (visits - length).abs() < 1e-4, "{visits} vs {length}");
+    let start = 50 * bands;
+    assert!([2.0, 3.0].contains(&v[start]), "the start's most likely move is {}", v[start]);
+    assert!(v[start + 1] >= 1.0, "the start is visited at least once: {}", v[start + 1]);
 }

@@ -298,27 +298,30 @@ impl Default for FigureSettings {
     }
 }
 
-/// `[terrain]`: a grid world over an ESRI ASCII elevation map (see `terrain::build_world`).
+/// `[terrain]`: a grid world over an elevation map, GeoTIFF or ESRI ASCII grid (see `terrain::build_world`).
 ///
-/// Coordinates (`start`, `goal`, regions) are cells of the FINAL grid: after `window` and `size`, row 0 north,
-/// column 0 west. Ranges are half-open: `rows = [10, 20]` is rows 10 to 19.
+/// Places (`start`, `goal`, regions) are either cells of the FINAL grid, after `window` and `size` (row 0
+/// north, column 0 west; ranges half-open: `rows = [10, 20]` is rows 10 to 19), or in the map's coordinates
+/// (`x` easting or longitude, `y` northing or latitude): a point is the cell that contains it, a range
+/// `x = [x0, x1], y = [y0, y1]` the cells whose centres it contains (bounds included).
 #[derive(Debug, Deserialize, Clone, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct TerrainConfig {
-    /// The elevation map (`.asc`); relative to the experiment file in the file, resolved on load.
+    /// The elevation map (a GeoTIFF or an `.asc`, told apart by its first bytes); relative to the experiment
+    /// file in the file, resolved on load.
     pub map: PathBuf,
     /// A window of the map, in the map's cells, before resampling (default: the whole map).
     pub window: Option<WindowConfig>,
     /// Resample the (windowed) map to this many rows and columns (block mean to shrink, bilinear to grow).
     pub size: Option<SizeConfig>,
-    /// The start cell.
-    pub start: CellConfig,
-    /// The goal: one cell or a rectangle.
+    /// The start: a cell or a point.
+    pub start: PlaceConfig,
+    /// The goal: a cell, a rectangle of cells, a point or a range of map coordinates.
     pub goal: GoalConfig,
     /// The letter of cells in no region.
     #[serde(default = "default_region")]
     pub default_region: char,
-    /// A raster of integer region codes (`.asc`, same size as the final grid); resolved on load.
+    /// A raster of integer region codes (GeoTIFF or `.asc`, same size as the final grid); resolved on load.
     pub label_raster: Option<PathBuf>,
     /// The letter of each raster code, e.g. `{ 1 = "B", 2 = "C" }`.
     #[serde(default)]
@@ -388,14 +391,107 @@ pub struct CellConfig {
     pub col: usize,
 }
 
-/// The goal: a cell `{ row, col }` or a rectangle `{ rows = [a, b], cols = [c, d] }`.
-#[derive(Debug, Deserialize, Clone, PartialEq, Eq)]
-#[serde(untagged)]
+/// A point in the map's coordinates (the map's CRS: easting and northing, or longitude and latitude).
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PointConfig {
+    /// Easting (or longitude).
+    pub x: f64,
+    /// Northing (or latitude).
+    pub y: f64,
+}
+
+/// A place: a cell `{ row, col }` or a point `{ x, y }` in map coordinates (the cell that contains it).
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
+#[serde(try_from = "PlaceTable")]
+pub enum PlaceConfig {
+    /// A cell of the final grid.
+    Cell(CellConfig),
+    /// A point in the map's coordinates.
+    Point(PointConfig),
+}
+
+/// A range of map coordinates, `x = [x0, x1], y = [y0, y1]`: the cells whose centres it contains (bounds
+/// included).
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AreaConfig {
+    /// `[west, east]` (eastings or longitudes).
+    pub x: [f64; 2],
+    /// `[south, north]` (northings or latitudes).
+    pub y: [f64; 2],
+}
+
+/// The goal: a cell `{ row, col }`, a rectangle `{ rows = [a, b], cols = [c, d] }`, a point `{ x, y }` or a
+/// range of map coordinates `{ x = [x0, x1], y = [y0, y1] }`.
+#[derive(Debug, Deserialize, Clone, PartialEq)]
+#[serde(try_from = "PlaceTable")]
 pub enum GoalConfig {
     /// One cell.
     Cell(CellConfig),
     /// A rectangle.
     Rect(RectConfig),
+    /// The cell that contains a point in map coordinates.
+    Point(PointConfig),
+    /// The cells whose centres a range of map coordinates contains.
+    Area(AreaConfig),
+}
+
+/// A coordinate as written: one number, or a `[low, high]` range.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
+#[serde(untagged)]
+enum Coordinate {
+    One(f64),
+    Range([f64; 2]),
+}
+
+/// The table of a place as written (`start`, `goal`): which keys it has decides what it is.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlaceTable {
+    row: Option<usize>,
+    col: Option<usize>,
+    rows: Option<[usize; 2]>,
+    cols: Option<[usize; 2]>,
+    x: Option<Coordinate>,
+    y: Option<Coordinate>,
+}
+
+const GOAL_SHAPES: &str = "expected { row, col } (a cell), { rows = [a, b], cols = [c, d] } (a rectangle of cells), \
+                           { x, y } (a point in map coordinates) or { x = [x0, x1], y = [y0, y1] } (a range of them)";
+
+impl TryFrom<PlaceTable> for GoalConfig {
+    type Error = String;
+    fn try_from(t: PlaceTable) -> Result<Self, String> {
+        use Coordinate::{One, Range};
+        match t {
+            PlaceTable { row: Some(row), col: Some(col), rows: None, cols: None, x: None, y: None } => {
+                Ok(GoalConfig::Cell(CellConfig { row, col }))
+            }
+            PlaceTable { row: None, col: None, rows: Some(rows), cols: Some(cols), x: None, y: None } => {
+                Ok(GoalConfig::Rect(RectConfig { rows, cols }))
+            }
+            PlaceTable { row: None, col: None, rows: None, cols: None, x: Some(One(x)), y: Some(One(y)) } => {
+                Ok(GoalConfig::Point(PointConfig { x, y }))
+            }
+            PlaceTable { row: None, col: None, rows: None, cols: None, x: Some(Range(x)), y: Some(Range(y)) } => {
+                Ok(GoalConfig::Area(AreaConfig { x, y }))
+            }
+            _ => Err(GOAL_SHAPES.into()),
+        }
+    }
+}
+
+impl TryFrom<PlaceTable> for PlaceConfig {
+    type Error = String;
+    fn try_from(t: PlaceTable) -> Result<Self, String> {
+        let shapes = "expected { row, col } (a cell) or { x, y } (a point in map coordinates)";
+        match GoalConfig::try_from(t) {
+            Ok(GoalConfig::Cell(c)) => Ok(PlaceConfig::Cell(c)),
+            Ok(GoalConfig::Point(p)) => Ok(PlaceConfig::Point(p)),
+            _ => Err(shapes.into()),
+        }
+    }
 }
 
 /// A rectangle of cells, half-open ranges.
@@ -408,16 +504,21 @@ pub struct RectConfig {
     pub cols: [usize; 2],
 }
 
-/// A labelled rectangle.
-#[derive(Debug, Deserialize, Clone, PartialEq, Eq)]
+/// A labelled rectangle: of cells (`rows` and `cols`) or of map coordinates (`x` and `y`, the cells whose
+/// centres it contains).
+#[derive(Debug, Deserialize, Clone, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct RegionConfig {
     /// The region letter.
     pub letter: char,
     /// `[first row, last row + 1]`.
-    pub rows: [usize; 2],
+    pub rows: Option<[usize; 2]>,
     /// `[first column, last column + 1]`.
-    pub cols: [usize; 2],
+    pub cols: Option<[usize; 2]>,
+    /// `[west, east]` in map coordinates.
+    pub x: Option<[f64; 2]>,
+    /// `[south, north]` in map coordinates.
+    pub y: Option<[f64; 2]>,
 }
 
 /// `[terrain.risk]`: p_fail = min(p_max, p_min + gain * |elevation difference| / cell length), risk cost =

@@ -12,7 +12,7 @@ use sim::{Evaluation, SimConfig, SimResult};
 use terrain::{Cell, Grid, LabelRaster, Layout, Rect, Region, Regions, RiskModel, WorldConfig};
 
 use crate::attempts::{Attempt, Certified, Outcome};
-use crate::experiment::{GoalConfig, ModelSource, PruneMode};
+use crate::experiment::{GoalConfig, ModelSource, PlaceConfig, PruneMode};
 use crate::task::sure_out_of_reach;
 use crate::{Certificate, Error, Experiment, Observer, Silent, Stage, Task};
 
@@ -449,22 +449,59 @@ fn build_terrain(exp: &Experiment, t: &crate::experiment::TerrainConfig) -> Resu
         let field = Some(field.to_string());
         move |source| Error::Terrain { file, field, source }
     };
-    let mut grid = Grid::read_asc(&t.map).map_err(Error::Map)?;
+    let mut grid = Grid::read(&t.map).map_err(Error::Map)?;
     if let Some(w) = t.window {
         grid = grid.window(w.row, w.col, w.rows, w.cols).map_err(at("terrain.window"))?;
     }
     if let Some(sz) = t.size {
         grid = grid.resample(sz.rows, sz.cols).map_err(at("terrain.size"))?;
     }
+    let place_err = |field: &str, message: String| Error::Field { file: file.clone(), field: field.into(), message };
+    let extent = || {
+        let [w, e, s, n] = grid.extent();
+        format!("the {} x {} grid spans x {w} to {e} and y {s} to {n}", grid.nrows(), grid.ncols())
+    };
+    let point = |field: &str, x: f64, y: f64| {
+        grid.cell_at(x, y)
+            .ok_or_else(|| place_err(field, format!("the point ({x}, {y}) is outside the map: {}", extent())))
+    };
+    let area = |field: &str, x: [f64; 2], y: [f64; 2]| {
+        if !(x[0] <= x[1] && y[0] <= y[1]) {
+            return Err(place_err(field, format!("x = {x:?}, y = {y:?}: expected [low, high] ranges")));
+        }
+        grid.cells_within(x, y)
+            .ok_or_else(|| place_err(field, format!("x = {x:?}, y = {y:?} contains no cell centre: {}", extent())))
+    };
     let rect = |r: &[usize; 2], c: &[usize; 2]| Rect::new(r[0]..r[1], c[0]..c[1]);
+    let start = match t.start {
+        PlaceConfig::Cell(c) => Cell::new(c.row, c.col),
+        PlaceConfig::Point(p) => point("terrain.start", p.x, p.y)?,
+    };
     let goal = match &t.goal {
         GoalConfig::Cell(c) => Rect::cell(Cell::new(c.row, c.col)),
         GoalConfig::Rect(r) => rect(&r.rows, &r.cols),
+        GoalConfig::Point(p) => Rect::cell(point("terrain.goal", p.x, p.y)?),
+        GoalConfig::Area(a) => area("terrain.goal", a.x, a.y)?,
     };
+    let mut rects = Vec::with_capacity(t.region.len());
+    for (k, r) in t.region.iter().enumerate() {
+        let field = format!("terrain.region[{k}]");
+        let rect = match (r.rows, r.cols, r.x, r.y) {
+            (Some(rows), Some(cols), None, None) => rect(&rows, &cols),
+            (None, None, Some(x), Some(y)) => area(&field, x, y)?,
+            _ => {
+                return Err(place_err(
+                    &field,
+                    "expected either `rows` and `cols` (cells) or `x` and `y` (map coordinates)".into(),
+                ));
+            }
+        };
+        rects.push(Region { letter: r.letter, rect });
+    }
     let raster = match &t.label_raster {
         None => None,
         Some(p) => {
-            let grid = Grid::read_asc(p).map_err(Error::Map)?;
+            let grid = Grid::read(p).map_err(Error::Map)?;
             let mut codes = Vec::new();
             for (k, &letter) in &t.label_codes {
                 let code: i64 = k.parse().map_err(|_| Error::Field {
@@ -481,14 +518,9 @@ fn build_terrain(exp: &Experiment, t: &crate::experiment::TerrainConfig) -> Resu
         None => Vec::new(),
         Some(g) => terrain::geojson::read_regions(&g.path, &g.property).map_err(Error::Map)?,
     };
-    let regions = Regions {
-        default_letter: t.default_region,
-        raster,
-        polygons,
-        rects: t.region.iter().map(|r| Region { letter: r.letter, rect: rect(&r.rows, &r.cols) }).collect(),
-    };
+    let regions = Regions { default_letter: t.default_region, raster, polygons, rects };
     let risk = RiskModel { p_min: t.risk.p_min, gain: t.risk.gain, p_max: t.risk.p_max, risk_scale: t.risk.risk_scale };
-    let config = WorldConfig { risk, regions, start: Cell::new(t.start.row, t.start.col), goal, cell_size_m: None };
+    let config = WorldConfig { risk, regions, start, goal, cell_size_m: None };
     config.risk.validate().map_err(at("terrain.risk"))?;
     let world = terrain::build_world(&grid, &config).map_err(at("terrain"))?;
     Ok(world.into_parts())

@@ -5,7 +5,7 @@
 use terrain::{Cell, Rect};
 
 use crate::Error;
-use crate::experiment::{CellConfig, Experiment, GoalConfig, ModelSource, RectConfig, SizeConfig};
+use crate::experiment::{CellConfig, Experiment, GoalConfig, ModelSource, PlaceConfig, RectConfig, SizeConfig};
 
 /// The cell of a `to` = (rows, cols) grid that corresponds to cell `c` of a `from` grid: indices scale
 /// linearly from `0..=n-1` to `0..=m-1` (rounded), so that edge and corner cells stay on the same edge or
@@ -60,28 +60,54 @@ pub fn rescale(exp: &mut Experiment, rows: usize, cols: usize, scale_bounds: boo
         CellConfig { row: r.row, col: r.col }
     };
     let rect = |r: &[usize; 2], c: &[usize; 2]| Rect::new(r[0]..r[1], c[0]..c[1]).rescale(from, to);
+    // Places in map coordinates stay where they are on the ground; the bounds scale with a distance in cells,
+    // so they need the start and the goal in cells.
     let centre = |g: &GoalConfig| match g {
-        GoalConfig::Cell(c) => (c.row as f64, c.col as f64),
-        GoalConfig::Rect(r) => ((r.rows[0] + r.rows[1]) as f64 / 2.0 - 0.5, (r.cols[0] + r.cols[1]) as f64 / 2.0 - 0.5),
+        GoalConfig::Cell(c) => Some((c.row as f64, c.col as f64)),
+        GoalConfig::Rect(r) => {
+            Some(((r.rows[0] + r.rows[1]) as f64 / 2.0 - 0.5, (r.cols[0] + r.cols[1]) as f64 / 2.0 - 0.5))
+        }
+        GoalConfig::Point(_) | GoalConfig::Area(_) => None,
     };
-    let manhattan = |s: CellConfig, g: (f64, f64)| (s.row as f64 - g.0).abs() + (s.col as f64 - g.1).abs();
-    let old_distance = manhattan(t.start, centre(&t.goal));
+    let start_cell = |p: PlaceConfig| match p {
+        PlaceConfig::Cell(c) => Some(c),
+        PlaceConfig::Point(_) => None,
+    };
+    let manhattan = |s: PlaceConfig, g: &GoalConfig| {
+        let (s, g) = (start_cell(s)?, centre(g)?);
+        Some((s.row as f64 - g.0).abs() + (s.col as f64 - g.1).abs())
+    };
+    let old_distance = manhattan(t.start, &t.goal);
+    if scale_bounds && old_distance.is_none() {
+        return bad(
+            "terrain.start",
+            "the cost bounds scale with the start-goal distance in cells, which needs the start and the goal in \
+             cells ({ row, col }), not in map coordinates",
+        );
+    }
     t.size = Some(SizeConfig { rows, cols });
-    t.start = cell(t.start);
+    if let PlaceConfig::Cell(c) = t.start {
+        t.start = PlaceConfig::Cell(cell(c));
+    }
     t.goal = match &t.goal {
         GoalConfig::Cell(c) => GoalConfig::Cell(cell(*c)),
         GoalConfig::Rect(r) => {
             let n = rect(&r.rows, &r.cols);
             GoalConfig::Rect(RectConfig { rows: [n.rows.start, n.rows.end], cols: [n.cols.start, n.cols.end] })
         }
+        g @ (GoalConfig::Point(_) | GoalConfig::Area(_)) => g.clone(),
     };
     for reg in &mut t.region {
-        let n = rect(&reg.rows, &reg.cols);
-        reg.rows = [n.rows.start, n.rows.end];
-        reg.cols = [n.cols.start, n.cols.end];
+        if let (Some(r), Some(c)) = (reg.rows, reg.cols) {
+            let n = rect(&r, &c);
+            reg.rows = Some([n.rows.start, n.rows.end]);
+            reg.cols = Some([n.cols.start, n.cols.end]);
+        }
     }
-    let new_distance = manhattan(t.start, centre(&t.goal));
-    let ratio = if old_distance > 0.0 { new_distance / old_distance } else { 1.0 };
+    let ratio = match (old_distance, manhattan(t.start, &t.goal)) {
+        (Some(old), Some(new)) if old > 0.0 => new / old,
+        _ => 1.0,
+    };
     if scale_bounds {
         for b in &mut exp.bounds {
             b.max *= ratio;
@@ -152,15 +178,15 @@ max = 140.0
         let ratio = rescale(&mut exp, 12, 12, true).unwrap();
         let t = terrain(&exp);
         assert_eq!((t.size.unwrap().rows, t.size.unwrap().cols), (12, 12));
-        assert_eq!((t.start.row, t.start.col), (0, 11));
+        assert_eq!(t.start, PlaceConfig::Cell(CellConfig { row: 0, col: 11 }));
         match &t.goal {
             GoalConfig::Cell(c) => assert_eq!((c.row, c.col), (11, 0)),
-            GoalConfig::Rect(_) => panic!("the goal stays a cell"),
+            _ => panic!("the goal stays a cell"),
         }
         // D rows [5, 10] -> [round(1.2), round(2.4)] = [1, 2]; cols [16, 20] -> [round(3.76), round(4.71)] = [4, 5].
-        assert_eq!((t.region[0].rows, t.region[0].cols), ([1, 2], [4, 5]));
+        assert_eq!((t.region[0].rows, t.region[0].cols), (Some([1, 2]), Some([4, 5])));
         // B [0, 1] x [0, 1] -> [0, round(0.24)] = [0, 0] would be empty: Rect::rescale keeps one cell.
-        assert_eq!((t.region[1].rows, t.region[1].cols), ([0, 1], [0, 1]));
+        assert_eq!((t.region[1].rows, t.region[1].cols), (Some([0, 1]), Some([0, 1])));
         // Manhattan start-goal distance 49 + 50 = 99 -> 11 + 11 = 22; the bound scales by 22 / 99.
         assert!((ratio - 22.0 / 99.0).abs() < 1e-12, "{ratio}");
         assert!((exp.bounds[0].max - 140.0 * 22.0 / 99.0).abs() < 1e-9, "{}", exp.bounds[0].max);
@@ -169,7 +195,7 @@ max = 140.0
         rescale(&mut exp, 300, 300, false).unwrap();
         assert_eq!(exp.bounds[0].max, 140.0, "bounds stay without scale_bounds");
         let t = terrain(&exp);
-        assert_eq!((t.start.row, t.start.col), (0, 299));
+        assert_eq!(t.start, PlaceConfig::Cell(CellConfig { row: 0, col: 299 }));
     }
 
     #[test]

@@ -37,6 +37,15 @@ pub enum Error {
         /// What was wrong, where, and what was expected.
         msg: String,
     },
+    /// A GeoTIFF map cannot be read: not a TIFF, an unsupported layout, no georeference, bad samples (the
+    /// message says what and what was expected).
+    #[error("{file}: {msg}")]
+    GeoTiff {
+        /// The file name.
+        file: String,
+        /// What was wrong and what was expected.
+        msg: String,
+    },
     /// A grid operation was given impossible arguments (a window outside the grid, a size of zero...).
     #[error("grid: {0}")]
     Grid(#[from] GridError),

@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::{Error, GridError};
+use crate::{Cell, Error, GridError, Rect};
 
 /// A raster of values over a regular grid, row-major with row 0 the northern edge (the ESRI ASCII layout).
 ///
@@ -29,6 +29,34 @@ pub struct Grid {
     yll: f64,
     /// The values, row-major: `values[row * ncols + col]`, row 0 north.
     values: Vec<Option<f64>>,
+    /// The coordinate reference system, when the file names it (GeoTIFF); ESRI ASCII grids carry none.
+    crs: Crs,
+}
+
+/// The coordinate reference system of a grid's coordinates, as far as the planner needs it: whether they are
+/// degrees or a length, and the EPSG code to write into outputs.
+///
+/// GeoTIFF maps carry it in their GeoKeys ([`crate::geotiff`]); ESRI ASCII grids do not, and
+/// [`Grid::is_geographic`] guesses from the numbers.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[non_exhaustive]
+pub enum Crs {
+    /// Not stated by the file.
+    #[default]
+    Unknown,
+    /// Longitude and latitude in degrees (GeoTIFF model type 2); `epsg` is the GeographicTypeGeoKey when it is
+    /// an EPSG code (4326 for WGS 84, 4269 for NAD83).
+    Geographic {
+        /// The EPSG code of the geographic CRS, if the file gives one.
+        epsg: Option<u16>,
+    },
+    /// Easting and northing in a projection (GeoTIFF model type 1), in units of `metres_per_unit` metres.
+    Projected {
+        /// The EPSG code of the projected CRS, if the file gives one (32617 for UTM zone 17N).
+        epsg: Option<u16>,
+        /// The length of one map unit in metres (1 for metres, 0.3048 for feet).
+        metres_per_unit: f64,
+    },
 }
 
 /// Header keys of an ESRI ASCII grid, as they are matched (case-insensitively).
@@ -57,7 +85,7 @@ impl Grid {
         if !(cellsize.is_finite() && cellsize > 0.0) {
             return Err(GridError::CellSize { cellsize }.into());
         }
-        Ok(Grid { nrows, ncols, cellsize, cellsize_y: cellsize, xll: 0.0, yll: 0.0, values })
+        Ok(Grid { nrows, ncols, cellsize, cellsize_y: cellsize, xll: 0.0, yll: 0.0, values, crs: Crs::Unknown })
     }
 
     /// A grid from rows of values (`None` = no data), for tests and small examples.
@@ -117,6 +145,82 @@ impl Grid {
         self
     }
 
+    /// The same grid with rows `cellsize_y` map units high (cells `cellsize` wide), for rasters whose cells are
+    /// not square.
+    ///
+    /// # Errors
+    /// [`Error::Grid`] if `cellsize_y` is not a positive finite number.
+    pub fn with_cell_height(mut self, cellsize_y: f64) -> Result<Self, Error> {
+        if !(cellsize_y.is_finite() && cellsize_y > 0.0) {
+            return Err(GridError::CellSize { cellsize: cellsize_y }.into());
+        }
+        self.cellsize_y = cellsize_y;
+        Ok(self)
+    }
+
+    /// The grid's extent in map coordinates: `[west, east, south, north]`.
+    pub fn extent(&self) -> [f64; 4] {
+        [
+            self.xll,
+            self.xll + self.ncols as f64 * self.cellsize,
+            self.yll,
+            self.yll + self.nrows as f64 * self.cellsize_y,
+        ]
+    }
+
+    /// The cell that contains the point (`x`, `y`) of the map's coordinates, `None` outside the grid. A point on
+    /// the edge between two cells is in the one to its east or south (cells are closed on their western and
+    /// northern edges); the grid's eastern and southern edges belong to the last column and row.
+    pub fn cell_at(&self, x: f64, y: f64) -> Option<Cell> {
+        let [w, e, s, n] = self.extent();
+        if !(x >= w && x <= e && y >= s && y <= n) {
+            return None;
+        }
+        let col = (((x - self.xll) / self.cellsize).floor() as usize).min(self.ncols - 1);
+        let row = (((n - y) / self.cellsize_y).floor() as usize).min(self.nrows - 1);
+        Some(Cell::new(row, col))
+    }
+
+    /// The rectangle of cells whose centres lie in `x[0] <= x <= x[1]`, `y[0] <= y <= y[1]` (map coordinates),
+    /// `None` if no centre does.
+    pub fn cells_within(&self, x: [f64; 2], y: [f64; 2]) -> Option<Rect> {
+        let cols: Vec<usize> = (0..self.ncols)
+            .filter(|&c| (x[0]..=x[1]).contains(&(self.xll + (c as f64 + 0.5) * self.cellsize)))
+            .collect();
+        let rows: Vec<usize> = (0..self.nrows)
+            .filter(|&r| (y[0]..=y[1]).contains(&(self.yll + (self.nrows as f64 - (r as f64 + 0.5)) * self.cellsize_y)))
+            .collect();
+        match (cols.first(), cols.last(), rows.first(), rows.last()) {
+            (Some(&c0), Some(&c1), Some(&r0), Some(&r1)) => Some(Rect::new(r0..r1 + 1, c0..c1 + 1)),
+            _ => None,
+        }
+    }
+
+    /// The coordinate reference system the file states ([`Crs::Unknown`] for ESRI ASCII grids).
+    #[inline]
+    pub fn crs(&self) -> Crs {
+        self.crs
+    }
+
+    /// The same grid with its coordinate reference system set.
+    pub fn with_crs(mut self, crs: Crs) -> Self {
+        self.crs = crs;
+        self
+    }
+
+    /// Reads an elevation map, GeoTIFF or ESRI ASCII grid, told apart by the file's first bytes (a TIFF
+    /// header, `II*\0` or `MM\0*`, or text).
+    ///
+    /// # Errors
+    /// As [`Grid::read_asc`] or [`crate::geotiff::read`].
+    pub fn read(path: &Path) -> Result<Self, Error> {
+        let mut head = [0u8; 4];
+        let n = lcmdp::files::open_bounded(path, u64::MAX)
+            .and_then(|mut f| std::io::Read::read(&mut f, &mut head))
+            .map_err(|source| Error::Io { file: path.display().to_string(), source })?;
+        if n == 4 && crate::geotiff::is_tiff(&head) { crate::geotiff::read(path) } else { Grid::read_asc(path) }
+    }
+
     /// The values, row-major: `values()[row * ncols + col]` (see [`Grid::index`]), row 0 north; `None` for no
     /// data.
     #[inline]
@@ -150,9 +254,15 @@ impl Grid {
         })
     }
 
-    /// Whether the coordinates look geographic (degrees): cells smaller than half a degree and a corner within
-    /// longitude -180..360 and latitude -90..90. A heuristic; worlds can override the cell size in metres.
+    /// Whether the coordinates are geographic (degrees): what the file's [`Crs`] says, and for grids without
+    /// one (ESRI ASCII) a guess: cells smaller than half a degree and a corner within longitude -180..360 and
+    /// latitude -90..90. Worlds can override the cell size in metres.
     pub fn is_geographic(&self) -> bool {
+        match self.crs {
+            Crs::Geographic { .. } => return true,
+            Crs::Projected { .. } => return false,
+            Crs::Unknown => {}
+        }
         let top = self.yll + self.nrows as f64 * self.cellsize_y;
         self.cellsize < 0.5
             && self.cellsize_y < 0.5
@@ -166,9 +276,12 @@ impl Grid {
     /// For geographic grids ([`Grid::is_geographic`]) degrees are converted at the latitude of the grid's
     /// centre with the WGS84 series `111132.92 - 559.82 cos 2φ + 1.175 cos 4φ` metres per degree of latitude
     /// and `111412.84 cos φ - 93.5 cos 3φ` per degree of longitude; the shipped Jacksboro map (3 arc-seconds at
-    /// 36.6° N) gets about 74.6 m x 92.5 m. Otherwise the map units are taken to be metres.
+    /// 36.6° N) gets about 74.6 m x 92.5 m. A projected [`Crs`] converts its units to metres; otherwise the
+    /// map units are taken to be metres.
     pub fn cell_metres(&self) -> (f64, f64) {
-        if self.is_geographic() {
+        if let Crs::Projected { metres_per_unit, .. } = self.crs {
+            (self.cellsize * metres_per_unit, self.cellsize_y * metres_per_unit)
+        } else if self.is_geographic() {
             let phi = (self.yll + 0.5 * self.nrows as f64 * self.cellsize_y).to_radians();
             let per_deg_lat = 111_132.92 - 559.82 * (2.0 * phi).cos() + 1.175 * (4.0 * phi).cos();
             let per_deg_lon = 111_412.84 * phi.cos() - 93.5 * (3.0 * phi).cos();
@@ -332,7 +445,7 @@ impl Grid {
                 format!("too few values: expected {expected} ({nrows} rows x {ncols} columns), found {}", values.len()),
             ));
         }
-        Ok(Grid { nrows, ncols, cellsize: cw, cellsize_y: ch, xll, yll, values })
+        Ok(Grid { nrows, ncols, cellsize: cw, cellsize_y: ch, xll, yll, values, crs: Crs::Unknown })
     }
 
     /// The grid as ESRI ASCII text: the header (`cellsize`, or `dx` / `dy` if cells are not square), a
@@ -394,6 +507,7 @@ impl Grid {
             xll: self.xll + col0 as f64 * self.cellsize,
             yll: self.yll + (self.nrows - row0 - nrows) as f64 * self.cellsize_y,
             values,
+            crs: self.crs,
         })
     }
 
@@ -464,6 +578,7 @@ impl Grid {
             xll: self.xll,
             yll: self.yll,
             values,
+            crs: self.crs,
         }
     }
 }
@@ -513,6 +628,29 @@ mod tests {
 
     fn asc_err(text: &str) -> String {
         Grid::parse_asc(text, "map.asc").unwrap_err().to_string()
+    }
+
+    /// A 3 x 4 grid of 10 x 5 cells with its south-west corner at (100, 200): columns span x 100-110, ...,
+    /// 130-140 and rows y 215-210 (row 0), 210-205, 205-200; centres at x 105, 115, 125, 135 and y 212.5,
+    /// 207.5, 202.5.
+    #[test]
+    fn points_and_ranges_in_map_coordinates() {
+        let g = Grid::new(3, 4, 10.0, vec![Some(0.0); 12])
+            .unwrap()
+            .with_cell_height(5.0)
+            .unwrap()
+            .with_corner(100.0, 200.0);
+        assert_eq!(g.extent(), [100.0, 140.0, 200.0, 215.0]);
+        assert_eq!(g.cell_at(105.0, 212.0), Some(Cell::new(0, 0)));
+        assert_eq!(g.cell_at(139.9, 200.1), Some(Cell::new(2, 3)));
+        // Edges: a cell holds its western and northern edges; the grid's east and south edges are in.
+        assert_eq!(g.cell_at(110.0, 210.0), Some(Cell::new(1, 1)));
+        assert_eq!(g.cell_at(140.0, 200.0), Some(Cell::new(2, 3)));
+        assert_eq!(g.cell_at(99.9, 205.0), None);
+        assert_eq!(g.cell_at(120.0, 215.1), None);
+        assert_eq!(g.cells_within([115.0, 125.0], [200.0, 210.0]), Some(Rect::new(1..3, 1..3)));
+        assert_eq!(g.cells_within([0.0, 1000.0], [0.0, 1000.0]), Some(Rect::new(0..3, 0..4)));
+        assert_eq!(g.cells_within([106.0, 114.0], [200.0, 215.0]), None);
     }
 
     #[test]

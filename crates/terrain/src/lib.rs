@@ -42,6 +42,7 @@
 
 mod error;
 pub mod geojson;
+pub mod geotiff;
 mod grid;
 mod regions;
 mod risk;
@@ -49,7 +50,7 @@ mod world;
 
 pub use error::{ConfigError, Error, GridError, LetterSource, RectSource};
 pub use geojson::PolygonRegion;
-pub use grid::Grid;
+pub use grid::{Crs, Grid};
 pub use regions::{Cell, LabelRaster, Rect, Region, Regions};
 pub use risk::RiskModel;
 pub use world::{Layout, MOVES, World, WorldConfig, build_world};
