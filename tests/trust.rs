@@ -92,3 +92,26 @@ fn an_uncertified_answer_exits_5() {
     assert!(text.contains("attempts: lp at tolerance 1e-9: uncertified"), "{text}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// Specs over the names PRISM models use: on firewire (Storm's export, label `node1_root`), the regex form over
+/// the braced or quoted name, `.*{node1_root}.*`, is the LTL spec `F node1_root` (the same language of label
+/// words: some state carries the label), so the DFA, the product and the answer are the LTL run's.
+#[test]
+fn a_spec_over_a_multi_character_label_plans_as_its_ltl_form() {
+    let ltl = planner::plan(&config("firewire.toml")).unwrap();
+    let (l, lr) = (ltl.certificate.as_ref().unwrap(), ltl.report());
+    for text in [".*{node1_root}.*", r#".*"node1_root".*"#, "(?:.*{node1_root})+.*"] {
+        let mut exp = config("firewire.toml");
+        exp.specs[0].form = planner::SpecForm::Regex(text.into());
+        let plan = planner::plan(&exp).unwrap();
+        assert_eq!(plan.outcome(), Outcome::Certified, "{text}");
+        let c = plan.certificate.as_ref().unwrap();
+        assert!((c.objective - l.objective).abs() <= 1e-12 * l.objective, "{text}: {} vs {}", c.objective, l.objective);
+        let r = plan.report();
+        let (a, b) = (&r.automata["node1_root"], &lr.automata["node1_root"]);
+        assert_eq!((a.states, a.accepting), (b.states, b.accepting), "{text}");
+        assert_eq!(r.product.states_built, lr.product.states_built, "{text}");
+        let (p, q) = (&plan.evaluation.as_ref().unwrap(), &ltl.evaluation.as_ref().unwrap());
+        assert!((p.reach_probabilities[0] - q.reach_probabilities[0]).abs() <= 1e-12, "{text}");
+    }
+}

@@ -136,6 +136,48 @@ impl Dfa {
         }
     }
 
+    /// Builds the minimal DFA of a regex- or language-form spec over label NAMES, read over label SETS as
+    /// [`Dfa::from_ltl`] is: `{p1_leader}` or `"quoted label"` names one proposition, a bare letter the
+    /// proposition of that one-letter name (`AB` is `A` then `B`), and an atom matches a letter whose set
+    /// carries it (rules in [`uses_names`](crate::uses_names), which says when a spec is named). The DFA is an
+    /// [`is_ltl`](Dfa::is_ltl) one: its letters are the sets of `alphabet` ([`Dfa::letter_props`]).
+    ///
+    /// ```
+    /// use automaton::{Dfa, SpecSyntax};
+    /// let sets: Vec<Vec<String>> = [&["p1_leader"][..], &["all delivered"], &[], &["goal"]]
+    ///     .iter().map(|s| s.iter().map(|p| p.to_string()).collect()).collect();
+    /// let named = Dfa::from_named(SpecSyntax::Language, r#"({p1_leader}+"all delivered")*{goal}"#, &sets)?;
+    /// // The same table as the spec over letters, with A, B, C, D for the four sets.
+    /// assert_eq!(named.transitions(), Dfa::from_language("(A+B)*D", b"ABCD")?.transitions());
+    /// # Ok::<(), automaton::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::Regex`] / [`Error::Language`] (with the column) if the spec does not parse, [`Error::UnknownProp`]
+    /// for a name no set carries, [`Error::NoPropSets`] for an empty alphabet, [`Error::Build`] if the
+    /// automaton exceeds [`SIZE_LIMIT`] or the names occur in more than 256 combinations.
+    pub fn from_named(syntax: SpecSyntax, text: &str, alphabet: &[Vec<String>]) -> Result<Dfa, Error> {
+        if alphabet.is_empty() {
+            return Err(Error::NoPropSets);
+        }
+        let sets: Vec<Vec<String>> = alphabet
+            .iter()
+            .map(|set| {
+                let mut set = set.clone();
+                set.sort_unstable();
+                set.dedup();
+                set
+            })
+            .collect();
+        let c = crate::named::compile(syntax, text, &sets)?;
+        let (delta, accepting) = explore(&c.hir, &c.letters, text)?;
+        let k = c.letters.len();
+        let (block, _) = minimise(k, &delta, &accepting);
+        let column: Vec<usize> = c.column.iter().map(|&b| usize::from(b)).collect();
+        let (delta, accepting, dead) = quotient(&column, k, &delta, &accepting, &block);
+        Ok(Dfa { alphabet: vec![b'?'; sets.len()], props: sets, delta, accepting, dead })
+    }
+
     /// Builds the minimal DFA of an LTLf formula over named propositions (syntax and semantics in [`ltl`]),
     /// e.g. `F (A & F B)` or `!c U goal`. The alphabet is a list of proposition SETS, one per letter (for a
     /// model: one per label symbol, the set of label names its states carry); `Letter::new(i)` reads

@@ -75,6 +75,17 @@ pub enum Error {
         /// An optional hint (starts with `; `), e.g. that `Fa` is a proposition, not `F a`.
         hint: String,
     },
+    /// A regex- or language-form spec without names writes a multi-character label of the model bare: bare
+    /// letters are one-letter labels in sequence (`AB` is `A` then `B`), so the name must be braced.
+    #[error(
+        "the spec writes `{word}` bare, which the regex and language forms read as one-letter labels in sequence \
+         (AB is A then B), but the model has a label named '{word}': write {{{word}}} to name that label (or \
+         parenthesise the letters)"
+    )]
+    BareName {
+        /// The run of name characters, equal to a label of the model.
+        word: String,
+    },
     /// The alphabet of an LTL spec has no letters.
     #[error("the alphabet is empty; expected at least one proposition set (one per label symbol of the model)")]
     NoPropSets,

@@ -84,7 +84,9 @@ mod error;
 mod ids;
 mod language;
 pub mod ltl;
+mod named;
 
 pub use dfa::{Dfa, MAX_REPETITION, SIZE_LIMIT, SpecSyntax};
 pub use error::Error;
 pub use ids::{DfaState, Letter};
+pub use named::{check_bare_names, uses_names};

@@ -80,6 +80,8 @@ fn mutated(seeds: &'static [&'static str], alphabet: &'static str) -> impl Strat
 
 const REGEX_SEEDS: &[&str] = &["(A|B|C)*D(D|C)*", "A+B?C{2,3}", "[A-C]*D", "(?i)a(b|c)*", "A{3}(B|C){2,}D", "((A))"];
 const LANGUAGE_SEEDS: &[&str] = &["(A+B+C)*D(D+C)*", "A B* + C", "ε+A", "∅*", "((A+B)*C)*"];
+const NAMED_SEEDS: &[&str] =
+    &["({p1}|\"all d\")*{goal}", "(?:.*{p1})+.{2,3}", "({p1}+A)*\"goal\"", "{goal}?A{1,}", "ε+{p1}∅"];
 const LTL_SEEDS: &[&str] = &["F (A & F B)", "!c U goal", "(A | B | C) U (D & G (D | C))", "a -> X b W c", "\"F\" R a"];
 
 /// Runs `f` and checks that it returned (it cannot panic: a panic fails the test) within a bound.
@@ -107,6 +109,17 @@ proptest! {
         prop::collection::vec(any::<u8>(), 0..256).prop_map(|b| String::from_utf8_lossy(&b).into_owned()),
     ]) {
         let _ = bounded(&text, || Dfa::from_language(&text, b"ABCD"));
+    }
+
+    #[test]
+    fn named_never_panics(text in prop_oneof![
+        mutated(NAMED_SEEDS, "Ap1_{}\"()|+*?.,0123 ε∅[\\"),
+        prop::collection::vec(any::<u8>(), 0..128).prop_map(|b| String::from_utf8_lossy(&b).into_owned()),
+    ], regex in any::<bool>()) {
+        let sets = [vec!["p1".to_owned(), "A".to_owned()], vec!["all d".to_owned(), "goal".to_owned()], vec![]];
+        let syntax = if regex { automaton::SpecSyntax::Regex } else { automaton::SpecSyntax::Language };
+        let _ = bounded(&text, || automaton::uses_names(syntax, &text));
+        let _ = bounded(&text, || Dfa::from_named(syntax, &text, &sets));
     }
 
     #[test]

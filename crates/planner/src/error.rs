@@ -40,8 +40,9 @@ pub enum Error {
     /// The model file is malformed (the model crate's error names its line).
     #[error("{0}")]
     Model(#[from] lcmdp::Error),
-    /// The model's labels cannot be read as region letters (regex and language specs need one per state).
-    #[error("{file}: {message}")]
+    /// The model's labels cannot be read as region letters (regex and language specs without names need one
+    /// per state).
+    #[error("{file}: {message} (or name the labels in the spec, {{name}} or \"name\", to read each state's label set)")]
     Letters {
         /// The model file.
         file: String,

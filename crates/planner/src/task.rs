@@ -9,7 +9,7 @@
 
 use std::path::PathBuf;
 
-use automaton::Dfa;
+use automaton::{Dfa, SpecSyntax};
 use lcmdp::{ChoiceId, CostId, StateId};
 use lp_solver::{CostBound, LpProblem, ReachBound, Sense};
 use product::Product;
@@ -397,17 +397,23 @@ fn build_automata(exp: &Experiment, m: &Model) -> Result<Vec<Dfa>, Error> {
         let field = if many { format!("spec[{i}]") } else { "spec".into() };
         let err =
             |source| Error::Spec { file: exp.file_name(), field: field.clone(), source: vanished(exp, m, source) };
+        let sets = || -> Vec<Vec<String>> {
+            model
+                .labels()
+                .symbols()
+                .iter()
+                .map(|set| set.iter().map(|p| model.labels().props()[p.as_usize()].clone()).collect())
+                .collect()
+        };
+        let syntax = if matches!(spec.form, SpecForm::Regex(_)) { SpecSyntax::Regex } else { SpecSyntax::Language };
         let dfa = match &spec.form {
-            SpecForm::Ltl(text) => {
-                let sets: Vec<Vec<String>> = model
-                    .labels()
-                    .symbols()
-                    .iter()
-                    .map(|set| set.iter().map(|p| model.labels().props()[p.as_usize()].clone()).collect())
-                    .collect();
-                Dfa::from_ltl(text, &sets).map_err(err)?
+            SpecForm::Ltl(text) => Dfa::from_ltl(text, &sets()).map_err(err)?,
+            // A spec with `{name}` or `"name"` reads label sets; without, region letters as in the paper.
+            SpecForm::Regex(text) | SpecForm::Language(text) if automaton::uses_names(syntax, text) => {
+                Dfa::from_named(syntax, text, &sets()).map_err(err)?
             }
             SpecForm::Regex(text) | SpecForm::Language(text) => {
+                automaton::check_bare_names(text, model.labels().props()).map_err(err)?;
                 if letters.is_none() {
                     letters = Some(
                         model
