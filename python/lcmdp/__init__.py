@@ -35,6 +35,7 @@ __all__ = [
     "Policy",
     "get_num_threads",
     "model_from_arrays",
+    "from_stormpy",
     "plan",
     "read_drn",
     "run",
@@ -184,6 +185,38 @@ def read_drn(path: Union[str, os.PathLike], goal_label: str = "goal") -> Model:
     return Model.from_drn(os.fspath(path), goal_label)
 
 
+def from_stormpy(
+    model: Any,
+    costs: Optional[Sequence[str]] = None,
+    goal: Optional[str] = None,
+    terminal: str = "goal",
+) -> Model:
+    """A model from a stormpy sparse MDP or DTMC (``stormpy.build_model`` of a PRISM or JANI model), the same
+    ``Model`` that ``read_drn`` gives on Storm's DRN export of it (``stormpy.developer.export_sparse_model_as_drn``).
+
+    - ``costs``: the reward models to take as costs, by name (default: all, in the model's order). Per choice, a
+      cost is the state-action reward plus the state reward of its state plus the expected transition reward
+      ``sum_t P(t | choice) R(choice, t)`` (exact for every expected total the planner computes). An unnamed
+      reward model is named ``rew<i>`` (its column), as the DRN reader names it. Negative rewards are an error.
+    - ``goal``: the label of the goal states (they absorb: their choices are dropped, as in the DRN route).
+    - ``terminal``: what is done with *terminal* states, those whose every choice only loops back to the state
+      itself (Storm gives each deadlock state such a self-loop when it builds a model, and labels it
+      ``deadlock``): ``"goal"`` (default) makes them goal states too, so a trajectory ends there; ``"keep"``
+      leaves them as they are (the DRN route: a terminal state that is not a goal is a trap, which the planner
+      avoids or refuses); ``"error"`` raises ``lcmdp.Error`` naming a terminal state without the goal label.
+      With ``goal=None`` the goal states are the terminal states.
+    - Every label of the model is a label of the model here (``init``, ``deadlock`` and the goal label
+      included); the initial distribution is uniform over stormpy's initial states; action names are the
+      choice labels joined by ``_`` (``__NOLABEL__`` for none), or the choice's index within its state without
+      a choice labeling, as the DRN exporter writes them.
+
+    Exact, parametric, interval, continuous-time and partially observable models are ``lcmdp.Error``s.
+    """
+    from . import _stormpy
+
+    return _stormpy.from_stormpy(model, costs=costs, goal=goal, terminal=terminal)
+
+
 # ---- results out -----------------------------------------------------------------------------------------------
 
 
@@ -328,6 +361,32 @@ class Plan:
         """policy.json as a dict (``None`` unless optimal)."""
         text = self._native.policy_json()
         return None if text is None else json.loads(text)
+
+    def induced_model(self) -> Model:
+        """The Markov chain the optimal policy induces on the product, as a ``Model`` (what ``lcmdp run
+        --export-induced`` writes as induced.drn): one choice per transient state, the costs, the product's
+        labels plus ``accepting_<spec>`` on each spec's accepting states, reachable states only."""
+        return self._native.induced_model()
+
+    def to_stormpy(self):
+        """The plan as a stormpy model, to check it in Storm without files: the DTMC the optimal policy induces
+        on the product of the model with the specs' DFAs (a randomized policy with memory, which a stormpy
+        ``Scheduler`` cannot carry). ``stormpy.model_checking`` of ``storm_properties()`` on it gives every
+        spec's probability and every cost's expected total, to compare with ``evaluation``. Labels:
+        ``accepting_<spec>``, ``goal`` on exactly the goal states, ``init`` on exactly the initial state, and the
+        model's other labels; one reward model per cost (state-action rewards, zero at goal states, which get a
+        self-loop). With several initial states, one more state, the last, is the initial state and moves to
+        them by the initial distribution at zero cost. Needs stormpy."""
+        from . import _stormpy
+
+        return _stormpy.induced_dtmc(self.induced_model())
+
+    def storm_properties(self) -> Dict[str, str]:
+        """``{"spec:<name>": 'P=? [F "accepting_<name>"]', "cost:<name>": 'R{"<name>"}=? [F "goal"]'}``: the
+        formulas whose values on ``to_stormpy()`` are the plan's spec probabilities and expected costs."""
+        from . import _stormpy
+
+        return _stormpy.storm_properties(self._native.spec_names, self.model.cost_names)
 
     def controller(self, seed: int = 0) -> Controller:
         """The policy as a controller over the original model, with its own generator seeded by ``seed``:

@@ -537,6 +537,23 @@ impl Plan {
         })
     }
 
+    /// The Markov chain the optimal policy induces on the product (what `lcmdp run --export-induced` writes as
+    /// `induced.drn`): one choice per transient state, the costs, the product's labels plus
+    /// `accepting_<spec>`, reachable states only. `lcmdp.Error` without an optimal policy.
+    fn induced_model(&self) -> PyResult<Model> {
+        if !self.plan.is_optimal() {
+            return Err(input_error("the plan has no optimal policy, so no induced Markov chain"));
+        }
+        let chain = self.plan.induced_chain().map_err(planner_error)?;
+        Ok(Model { model: Arc::new(chain) })
+    }
+
+    /// The spec names, in the plan's order.
+    #[getter]
+    fn spec_names(&self) -> Vec<String> {
+        self.plan.task.specs().iter().map(|s| s.name().to_string()).collect()
+    }
+
     /// The model planned on.
     #[getter]
     fn model(&self) -> Model {
