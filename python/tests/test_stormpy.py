@@ -265,3 +265,18 @@ def test_several_initial_states_get_one_initial_state_in_the_dtmc():
     row = sorted((int(e.column), float(e.value)) for e in dtmc.transition_matrix.get_row(n))
     assert row == sorted(chain.initial)
     assert all(dtmc.reward_models[c].state_action_rewards[n] == 0 for c in chain.cost_names)
+
+
+def test_a_jani_model_plans_as_its_prism_model():
+    """csma2-2 converted to JANI by stormpy (`to_jani`) and built from it: the states are numbered otherwise, the
+    plan's exact evaluation is the PRISM model's."""
+    program = stormpy.parse_prism_program(os.path.join(FILES, "mdp/csma2-2.nm"))
+    jani, _ = program.to_jani([])
+    settings = dict(objective="time", specs=[("safe", "G !collision_max_backoff", 0.8, "ltl")], simulation={"trajectories": 0})
+    from_jani = lcmdp.plan(lcmdp.from_stormpy(stormpy.build_model(jani), goal="all_delivered"), **settings)
+    from_prism = lcmdp.plan(lcmdp.from_stormpy(stormpy.build_model(program), goal="all_delivered"), **settings)
+    assert from_jani.certified and from_prism.certified
+    assert from_jani.model.num_states == from_prism.model.num_states == 1038
+    a, b = from_jani.evaluation, from_prism.evaluation
+    assert abs(a.costs["time"] - b.costs["time"]) <= 1e-12 * b.costs["time"]
+    assert abs(a.spec_probabilities["safe"] - 0.875) <= 1e-12  # P(F collision_max_backoff) = 1/8 under every policy
