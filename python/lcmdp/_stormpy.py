@@ -89,6 +89,8 @@ def from_stormpy(
     for name in names:
         for s in m.labeling.get_states(name):
             labels[int(s)].append(name)
+    if goal is None and terminal != "goal":
+        raise Error(f"from_stormpy: goal: name the goal label (terminal='{terminal}' leaves no other goal states)")
     goal_mask = np.zeros(n, dtype=bool)
     if goal is not None:
         if goal not in names:

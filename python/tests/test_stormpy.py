@@ -208,6 +208,7 @@ def test_bad_stormpy_models_are_one_line_errors():
         (dict(goal="finished", costs=["time"]), "costs: 'time' is not a reward model of the model (reward models: 'steps')"),
         (dict(goal="finished", terminal="stop"), "terminal='stop' is not one of goal, keep, error"),
         (dict(goal="deadlock", terminal="keep"), "no goal state (no state is labelled 'deadlock')"),
+        (dict(terminal="keep"), "goal: name the goal label (terminal='keep' leaves no other goal states)"),
     ]:
         with pytest.raises(lcmdp.Error) as e:
             lcmdp.from_stormpy(model, **kwargs)
