@@ -83,7 +83,10 @@ pub(crate) fn run(args: RunArgs) -> Result<Outcome, Error> {
     drop(progress);
     let json =
         |name: &str, value: &dyn erased::Json| -> Result<(), Error> { output.write_with(name, |w| value.write(w)) };
-    let policy_files = !args.no_policy && plan.is_optimal();
+    // A policy whose memory holds a budget counter is not written yet: policy.json, replay and the
+    // controllers carry DFA states only (README, Limitations).
+    let counters = !plan.task.counters().is_empty();
+    let policy_files = !args.no_policy && plan.is_optimal() && !counters;
     json("report.json", &plan.report())?;
     if policy_files {
         let policy = plan.policy_file()?;
@@ -121,6 +124,11 @@ pub(crate) fn run(args: RunArgs) -> Result<Outcome, Error> {
         if policy_files {
             let plans = if plan.solution.plans.is_empty() { "" } else { ", plans.json" };
             text.push_str(&format!("policy: {} (and policy.csv{plans})\n", dir.join("policy.json").display()));
+        } else if counters && plan.is_optimal() && !args.no_policy {
+            text.push_str(
+                "policy: not written (its memory holds a budget counter, which policy.json, replay and the \
+                 controllers do not carry yet)\n",
+            );
         }
         text.push_str(&format!("report: {}\n", dir.join("report.json").display()));
         print_stdout(&text);
@@ -167,9 +175,18 @@ fn summary(plan: &Plan) -> String {
     let stats = plan.pruned.stats;
     let full = plan.product.full_size();
     let dfa_sizes: Vec<String> = task.automata().map(|d| d.num_states().to_string()).collect();
+    let counters: String = task
+        .counters()
+        .iter()
+        .map(|c| {
+            let unit = if c.resolution == 1.0 { String::new() } else { format!(" in units of {}", c.resolution) };
+            format!(", {} <= {}{unit} ({} values)", c.cost_name, c.budget, c.budget_units + 2)
+        })
+        .collect();
+    let counters = if counters.is_empty() { counters } else { format!("; budget counters: {}", &counters[2..]) };
     let _ = writeln!(
         out,
-        "model: {} states, {} choices; dfa: {} states; product: {} states built ({} in the full product)",
+        "model: {} states, {} choices; dfa: {} states{counters}; product: {} states built ({} in the full product)",
         model.num_states(),
         model.num_choices(),
         dfa_sizes.join(" x "),
@@ -243,12 +260,40 @@ fn summary(plan: &Plan) -> String {
             let p = &s.satisfaction[j];
             let _ = write!(out, ", simulated {:.4} [{:.4}, {:.4}]", p.p, p.ci95[0], p.ci95[1]);
         }
-        let _ = writeln!(out, " (required >= {})", spec.min_probability());
+        let within = spec.within().map(|i| &task.counters()[i]);
+        let within = within.map(|c| format!(" with {} <= {}", c.cost_name, c.budget)).unwrap_or_default();
+        let _ = writeln!(out, "{within} (required >= {})", spec.min_probability());
+    }
+    for (i, c) in task.chance().iter().enumerate() {
+        let t = task.chance_target(i);
+        let _ = write!(out, "  {:>10}: lp {:.4}", c.name, lp.reach_probabilities[specs.len() + i]);
+        if let Some(e) = eval {
+            let _ = write!(out, ", exact {:.4}", e.reach_probabilities[t]);
+        }
+        if let Some(s) = sim {
+            let p = &s.satisfaction[t];
+            let _ = write!(out, ", simulated {:.4} [{:.4}, {:.4}]", p.p, p.ci95[0], p.ci95[1]);
+        }
+        let counter = &task.counters()[c.counter];
+        let rounded = if counter.rounded_choices > 0 {
+            format!(", {} step costs rounded up to multiples of {}", counter.rounded_choices, counter.resolution)
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            out,
+            " (P({} <= {}) required >= {}{rounded})",
+            counter.cost_name, counter.budget, c.min_probability
+        );
     }
     if let Some(e) = eval {
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * a.abs().max(b.abs()).max(1.0);
+        let k = specs.len();
+        let chance_agree = (0..task.chance().len())
+            .all(|i| close(lp.reach_probabilities[k + i], e.reach_probabilities[task.chance_target(i)]));
         let agree = lp.costs.iter().zip(&e.costs).all(|(&a, &b)| close(a, b))
-            && lp.reach_probabilities.iter().zip(&e.reach_probabilities).all(|(&a, &b)| close(a, b));
+            && lp.reach_probabilities[..k].iter().zip(&e.reach_probabilities).all(|(&a, &b)| close(a, b))
+            && chance_agree;
         if !agree {
             let _ = writeln!(
                 out,
@@ -294,6 +339,9 @@ fn summary(plan: &Plan) -> String {
         let note =
             if spec.is_sure() { " (a bound of 1 is enforced on the product's graph, not in the LP)" } else { "" };
         let _ = writeln!(out, "  dual of {} >= {}: {:.6}{note}", spec.name(), spec.min_probability(), d);
+    }
+    for (c, d) in task.chance().iter().zip(&lp.reach_duals[specs.len()..]) {
+        let _ = writeln!(out, "  dual of {} >= {}: {:.6}", c.name, c.min_probability, d);
     }
     if let Some(s) = sim {
         let parts: Vec<String> = names.iter().zip(&s.costs).map(|(n, c)| format!("mean {n} {:.1}", c.mean)).collect();

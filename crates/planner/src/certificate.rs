@@ -28,6 +28,8 @@ pub struct Certificate {
     pub bound_violations: Vec<f64>,
     /// Per spec: `max(0, min_probability - (Pr - error))` under the exact evaluation.
     pub spec_violations: Vec<f64>,
+    /// Per chance bound: `max(0, min_probability - (Pr(within budget) - error))` under the exact evaluation.
+    pub chance_violations: Vec<f64>,
     /// The tolerance the numbers are checked against (`solver.certificate_tolerance`).
     pub tolerance: f64,
     /// Whether there is a gap, within `[-tolerance, tolerance]`, and every violation is within the tolerance.
@@ -65,11 +67,17 @@ impl Certificate {
             .zip(e.reach_probabilities.iter().zip(&err.reach_probabilities))
             .map(|(s, (&p, &ep))| (s.min_probability() - (p - ep)).max(0.0))
             .collect::<Vec<f64>>();
+        let chance_violations = (0..task.chance().len())
+            .map(|i| {
+                let t = task.chance_target(i);
+                (task.chance()[i].min_probability - (e.reach_probabilities[t] - err.reach_probabilities[t])).max(0.0)
+            })
+            .collect::<Vec<f64>>();
         let tolerance = task.solver().certificate_tolerance;
         // A gap below -tolerance means a policy better than the certified bound: one that breaks a constraint
         // (the violations say by how much) or a bound that is not one. Neither is certified.
         let certified = gap.is_some_and(|g| g <= tolerance && g >= -tolerance)
-            && bound_violations.iter().chain(&spec_violations).all(|&v| v <= tolerance);
+            && bound_violations.iter().chain(&spec_violations).chain(&chance_violations).all(|&v| v <= tolerance);
         Certificate {
             lower_bound,
             upper_bound,
@@ -78,6 +86,7 @@ impl Certificate {
             gap,
             bound_violations,
             spec_violations,
+            chance_violations,
             tolerance,
             certified,
         }
@@ -85,6 +94,11 @@ impl Certificate {
 
     /// The largest bound or spec violation.
     pub fn worst_violation(&self) -> f64 {
-        self.bound_violations.iter().chain(&self.spec_violations).copied().fold(0.0, f64::max)
+        self.bound_violations
+            .iter()
+            .chain(&self.spec_violations)
+            .chain(&self.chance_violations)
+            .copied()
+            .fold(0.0, f64::max)
     }
 }

@@ -19,6 +19,11 @@ pub const MAX_TRAJECTORIES: usize = 100_000_000;
 /// cells, a product of about 75 million states with the paper's spec, which needs most of a 24 GB machine.
 pub const MAX_GRID_CELLS: usize = 25_000_000;
 
+/// The largest budget of a chance bound or a spec's `within`, in units of its resolution (`budget /
+/// resolution`): each unit is one more value of the counter in the product's memory, so the product can grow
+/// by up to this factor (checked before anything is built).
+pub const MAX_BUDGET_UNITS: f64 = 1_048_576.0;
+
 /// The largest experiment file read (bytes): experiment files are a few kilobytes.
 pub const MAX_EXPERIMENT_BYTES: u64 = 1 << 20;
 
@@ -39,6 +44,9 @@ pub struct Experiment {
     pub objective: Objective,
     /// Upper bounds on expected costs, at most one per cost.
     pub bounds: Vec<Bound>,
+    /// Chance bounds: `P(total cost <= budget) >= min_probability`; names are distinct (and distinct from the
+    /// specs').
+    pub chance: Vec<Chance>,
     /// Pruning.
     pub prune: PruneMode,
     /// Solver settings.
@@ -76,6 +84,34 @@ pub struct Spec {
     pub form: SpecForm,
     /// It must hold with at least this probability, in `[0, 1]`.
     pub min_probability: f64,
+    /// The spec must hold with the total of a cost within a budget (`within = { cost, budget }`): `P(spec
+    /// accepted and cost <= budget) >= min_probability`.
+    pub within: Option<Within>,
+}
+
+/// A budget on the total of one cost, up to the goal: a spec's `within = { cost = "length", budget = 150 }`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Within {
+    /// The cost's name.
+    pub cost: String,
+    /// The budget: the total may be at most this (finite, `>= 0`).
+    pub budget: f64,
+    /// The unit the cost is counted in (`None`: 1, and the cost must take integer values). Step costs that
+    /// are not multiples of it are rounded up to one (conservative: the guarantee holds for the true costs).
+    #[serde(default)]
+    pub resolution: Option<f64>,
+}
+
+/// `[[chance]]`: `P(total cost <= budget) >= min_probability`, the total taken up to the goal.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chance {
+    /// Its name in reports (default `<cost><=<budget>`, such as `length<=150`).
+    pub name: String,
+    /// The cost, its budget and resolution.
+    pub budget: Within,
+    /// The probability the total must stay within the budget with, in `[0, 1)`.
+    pub min_probability: f64,
 }
 
 /// The three ways to write a spec.
@@ -110,7 +146,14 @@ impl SpecForm {
 impl Spec {
     /// A spec named `name`.
     pub fn new(name: &str, form: SpecForm, min_probability: f64) -> Self {
-        Spec { name: name.to_string(), form, min_probability }
+        Spec { name: name.to_string(), form, min_probability, within: None }
+    }
+
+    /// This spec, to hold with the total of `cost` at most `budget` (counted in units of 1: the cost must take
+    /// integer values).
+    pub fn within(mut self, cost: &str, budget: f64) -> Self {
+        self.within = Some(Within { cost: cost.to_string(), budget, resolution: None });
+        self
     }
 }
 
@@ -455,6 +498,8 @@ struct ExperimentFile {
     #[serde(default)]
     bound: Vec<Bound>,
     #[serde(default)]
+    chance: Vec<ChanceTable>,
+    #[serde(default)]
     prune: PruneTable,
     #[serde(default)]
     solver: SolverSettings,
@@ -484,6 +529,20 @@ struct SpecTable {
     language: Option<String>,
     ltl: Option<String>,
     min_probability: f64,
+    #[serde(default)]
+    name: Option<String>,
+    #[serde(default)]
+    within: Option<Within>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ChanceTable {
+    cost: String,
+    budget: f64,
+    min_probability: f64,
+    #[serde(default)]
+    resolution: Option<f64>,
     #[serde(default)]
     name: Option<String>,
 }
@@ -576,7 +635,7 @@ impl ExperimentFile {
                 .name
                 .filter(|n| !n.is_empty())
                 .unwrap_or_else(|| if many { format!("spec{}", i + 1) } else { "spec".to_string() });
-            specs.push(Spec { name, form, min_probability: s.min_probability });
+            specs.push(Spec { name, form, min_probability: s.min_probability, within: s.within });
         }
         let objective = match (raw.objective.minimize, raw.objective.maximize) {
             (Some(_), Some(_)) => return Err(field("objective", "give either `minimize` or `maximize`, not both")),
@@ -584,6 +643,15 @@ impl ExperimentFile {
             (Some(c), None) => Objective::Minimize(c),
             (None, Some(c)) => Objective::Maximize(c),
         };
+        let chance = raw
+            .chance
+            .into_iter()
+            .map(|c| Chance {
+                name: c.name.filter(|n| !n.is_empty()).unwrap_or_else(|| format!("{}<={}", c.cost, c.budget)),
+                budget: Within { cost: c.cost, budget: c.budget, resolution: c.resolution },
+                min_probability: c.min_probability,
+            })
+            .collect();
         let exp = Experiment {
             file: path.map(Path::to_path_buf),
             file_hash: None,
@@ -591,6 +659,7 @@ impl ExperimentFile {
             specs,
             objective,
             bounds: raw.bound,
+            chance,
             prune: raw.prune.mode,
             solver: raw.solver,
             simulation: raw.simulation,
@@ -610,6 +679,30 @@ impl<'de> Deserialize<'de> for Experiment {
         let raw = ExperimentFile::deserialize(d)?;
         raw.into_experiment(None, None).map_err(serde::de::Error::custom)
     }
+}
+
+/// Checks a budget (`at` its field, such as `chance[0]`): a finite budget `>= 0`, a finite resolution `> 0`, at
+/// most [`MAX_BUDGET_UNITS`] units. The error is the field and the message.
+fn check_budget(w: &Within, at: &str) -> Result<(), (String, String)> {
+    if !(w.budget.is_finite() && w.budget >= 0.0) {
+        return Err((format!("{at}.budget"), format!("{} is not a finite number >= 0", w.budget)));
+    }
+    let r = w.resolution.unwrap_or(1.0);
+    if !(r.is_finite() && r > 0.0) {
+        return Err((format!("{at}.resolution"), format!("{r} is not a finite number > 0")));
+    }
+    let units = (w.budget / r).floor();
+    if !(units <= MAX_BUDGET_UNITS) {
+        return Err((
+            format!("{at}.budget"),
+            format!(
+                "{} is {units} units of {r}, more than the limit of {MAX_BUDGET_UNITS} (each unit is a value of the \
+                 budget counter in the product's memory); give a coarser `resolution`",
+                w.budget
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// A stable 64-bit FNV-1a hash of `bytes`, written as `fnv1a64:` and 16 hex digits.
@@ -642,6 +735,7 @@ impl Experiment {
             specs: Vec::new(),
             objective,
             bounds: Vec::new(),
+            chance: Vec::new(),
             prune: PruneMode::default(),
             solver: SolverSettings::default(),
             simulation: SimulationSettings::default(),
@@ -659,6 +753,17 @@ impl Experiment {
     /// Adds a bound `E[cost] <= max`.
     pub fn with_bound(mut self, cost: &str, max: f64) -> Self {
         self.bounds.push(Bound { cost: cost.to_string(), max });
+        self
+    }
+
+    /// Adds a chance bound `P(total cost <= budget) >= min_probability`, named `<cost><=<budget>`, the cost
+    /// counted in units of 1 (it must take integer values).
+    pub fn with_chance(mut self, cost: &str, budget: f64, min_probability: f64) -> Self {
+        self.chance.push(Chance {
+            name: format!("{cost}<={budget}"),
+            budget: Within { cost: cost.to_string(), budget, resolution: None },
+            min_probability,
+        });
         self
     }
 
@@ -733,6 +838,33 @@ impl Experiment {
                 return field(
                     &format!("{at}.name"),
                     format!("'{}' names two specs; names must be distinct", spec.name),
+                );
+            }
+            if let Some(w) = &spec.within {
+                check_budget(w, &format!("{at}.within")).or_else(|(f, m)| field(&f, m))?;
+            }
+        }
+        for (i, c) in self.chance.iter().enumerate() {
+            let at = format!("chance[{i}]");
+            if !(0.0..1.0).contains(&c.min_probability) {
+                let hint = if c.min_probability == 1.0 {
+                    "; a budget that must hold surely is a spec's `within` at min_probability = 1 (decided on the graph)"
+                } else {
+                    ""
+                };
+                return field(
+                    &format!("{at}.min_probability"),
+                    format!("{} is not a probability in [0, 1){hint}", c.min_probability),
+                );
+            }
+            check_budget(&c.budget, &at).or_else(|(f, m)| field(&f, m))?;
+            if c.name.is_empty() {
+                return field(&format!("{at}.name"), "expected a non-empty name".into());
+            }
+            if !names.insert(c.name.as_str()) {
+                return field(
+                    &format!("{at}.name"),
+                    format!("'{}' names two specs or chance bounds; names must be distinct", c.name),
                 );
             }
         }

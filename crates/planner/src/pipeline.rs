@@ -235,15 +235,26 @@ impl<'a> Pipeline<'a> {
     /// # Errors
     /// [`Error::Product`] when the product exceeds a size limit.
     pub fn product(&mut self, m: &Model, task: &Task, mode: ProductMode) -> Result<Product, Error> {
-        let sizes: Vec<String> = task.automata().map(|d| d.num_states().to_string()).collect();
+        let sizes: Vec<String> = task
+            .automata()
+            .map(|d| d.num_states().to_string())
+            .chain(task.counters().iter().map(|c| format!("{} budget values", c.budget_units + 2)))
+            .collect();
         let what = format!("building the product ({} x {} states)", m.model.num_states(), sizes.join(" x "));
         self.stage(Stage::Product, &what, || {
             let specs: Vec<SpecAutomaton> = task
-                .automata()
-                .map(|d| SpecAutomaton::new(d, &m.model))
+                .specs()
+                .iter()
+                .map(|s| {
+                    SpecAutomaton::new(s.dfa(), &m.model).map(|a| match s.within() {
+                        Some(i) => a.within(i),
+                        None => a,
+                    })
+                })
                 .collect::<Result<_, _>>()
                 .map_err(|e| Error::Internal { stage: Stage::Product, message: e.to_string() })?;
-            Ok(Product::build(&m.model, &specs, mode)?)
+            let counters: Vec<_> = task.counters().iter().map(|c| c.counter()).collect();
+            Ok(Product::build_with_counters(&m.model, &specs, &counters, mode)?)
         })
     }
 
@@ -339,7 +350,7 @@ impl<'a> Pipeline<'a> {
             n => format!("evaluating {n} policies (the returned one and its mixture's plans)"),
         };
         self.stage(Stage::Evaluate, &what, || {
-            let accepting: Vec<&[bool]> = (0..product.num_specs()).map(|j| product.accepting(j)).collect();
+            let accepting = product.targets();
             policies
                 .par_iter()
                 .map(|policy| {

@@ -257,6 +257,10 @@ pub struct Report {
     pub mixture: Option<MixtureReport>,
     /// The Monte Carlo simulation; `null` without an optimal policy or with `simulation.trajectories = 0`.
     pub simulation: Option<SimulationReport>,
+    /// Per chance bound name (`[[chance]]`): its budget counter and its probability as solved, evaluated
+    /// exactly and simulated; absent without chance bounds.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub chance: BTreeMap<String, ChanceReport>,
     /// Memory of the process.
     pub memory: MemoryReport,
     /// Seconds per stage.
@@ -314,6 +318,48 @@ pub struct SpecReport {
     pub text: String,
     /// The probability it must hold with.
     pub min_probability: f64,
+    /// The budget it must hold within (`within`); absent without one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub within: Option<BudgetReport>,
+}
+
+/// A budget on the total of a cost, as a counter of the product's memory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BudgetReport {
+    /// The cost.
+    pub cost: String,
+    /// The budget as written.
+    pub budget: f64,
+    /// The unit the cost is counted in (1 unless the experiment declares one).
+    pub resolution: f64,
+    /// `floor(budget / resolution)`: the counter takes the values 0 to this, and *over*.
+    pub budget_units: u64,
+    /// Model choices whose cost is not a multiple of the resolution and was rounded up (0: the counter is
+    /// exact; else the guarantee is conservative).
+    pub rounded_choices: u64,
+}
+
+/// One chance bound: `P(total cost <= budget) >= min_probability`, the total taken up to the goal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ChanceReport {
+    /// The budget and its counter.
+    pub budget: BudgetReport,
+    /// The probability the total must stay within the budget with.
+    pub min_probability: f64,
+    /// The solver's prediction; `null` where it has none.
+    pub lp: Option<f64>,
+    /// The price of the bound (objective change per unit of probability), >= 0; `null` where there is none.
+    pub dual: Option<f64>,
+    /// The exact evaluation of the policy; `null` without one.
+    pub exact: Option<f64>,
+    /// The evaluation's error bound on it; `null` without one.
+    pub error_bound: Option<f64>,
+    /// The certificate's shortfall (0 when met); `null` without a certificate.
+    pub violation: Option<f64>,
+    /// How often the simulated runs stayed within the budget; `null` without a simulation.
+    pub simulated: Option<SatisfactionReport>,
 }
 
 /// One cost bound.
@@ -650,6 +696,9 @@ pub struct CertificateReport {
     pub bound_violations: BTreeMap<String, f64>,
     /// Per spec name: how far its probability falls short (0 when met).
     pub spec_violations: BTreeMap<String, f64>,
+    /// Per chance bound name: how far its probability falls short (0 when met); absent without chance bounds.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub chance_violations: BTreeMap<String, f64>,
     /// `solver.certificate_tolerance`.
     pub tolerance: f64,
     /// Whether the gap exists and it and every violation are within the tolerance.
@@ -774,6 +823,7 @@ impl ExperimentReport {
                     syntax: s.form().into(),
                     text: s.form().text().into(),
                     min_probability: s.min_probability(),
+                    within: s.within().map(|i| BudgetReport::new(&task.counters()[i])),
                 })
                 .collect(),
             bounds: task.bounds().iter().map(|b| BoundReport { cost: b.name.clone(), max: b.bound.max }).collect(),
@@ -991,6 +1041,7 @@ impl CertificateReport {
             gap: c.gap,
             bound_violations: keyed(bound_names.iter().copied(), &c.bound_violations, |&v| v),
             spec_violations: keyed(spec_names(task).iter().copied(), &c.spec_violations, |&v| v),
+            chance_violations: keyed(task.chance().iter().map(|c| c.name.as_str()), &c.chance_violations, |&v| v),
             tolerance: c.tolerance,
             certified: c.certified,
         }
@@ -1027,6 +1078,50 @@ impl SimulationReport {
     }
 }
 
+impl BudgetReport {
+    /// The report of counter `c`.
+    pub fn new(c: &crate::task::TaskCounter) -> Self {
+        BudgetReport {
+            cost: c.cost_name.clone(),
+            budget: c.budget,
+            resolution: c.resolution,
+            budget_units: u64::from(c.budget_units),
+            rounded_choices: c.rounded_choices as u64,
+        }
+    }
+}
+
+impl ChanceReport {
+    /// The chance bounds of `plan`, by name.
+    pub fn of(plan: &Plan) -> BTreeMap<String, ChanceReport> {
+        let task = &plan.task;
+        let k = task.specs().len();
+        let sol = &plan.solution;
+        task.chance()
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let t = task.chance_target(i);
+                let r = ChanceReport {
+                    budget: BudgetReport::new(&task.counters()[c.counter]),
+                    min_probability: c.min_probability,
+                    lp: sol.reach_probabilities.get(k + i).copied().and_then(finite),
+                    dual: sol.reach_duals.get(k + i).copied().and_then(finite),
+                    exact: plan.evaluation.as_ref().map(|e| e.reach_probabilities[t]),
+                    error_bound: plan.evaluation.as_ref().map(|e| e.error_bounds.reach_probabilities[t]),
+                    violation: plan.certificate.as_ref().map(|cert| cert.chance_violations[i]),
+                    simulated: plan.simulation.as_ref().map(|s| SatisfactionReport {
+                        satisfied: s.satisfied[t] as u64,
+                        probability: s.satisfaction[t].p,
+                        ci95: s.satisfaction[t].ci95,
+                    }),
+                };
+                (c.name.clone(), r)
+            })
+            .collect()
+    }
+}
+
 fn spec_names(task: &Task) -> Vec<&str> {
     task.specs().iter().map(|s| s.name()).collect()
 }
@@ -1051,6 +1146,7 @@ impl Plan {
             certificate: self.certificate.as_ref().map(|c| CertificateReport::new(c, task)),
             mixture: evaluation.and_then(|e| MixtureReport::new(&self.solution, e, costs, &spec_names(task))),
             simulation: self.simulation.as_ref().map(|s| SimulationReport::new(s, task, costs)),
+            chance: ChanceReport::of(self),
             memory: MemoryReport { peak_rss_mb: peak_rss_mb() },
             timings: self.timings,
         }

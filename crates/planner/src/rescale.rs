@@ -86,6 +86,13 @@ pub fn rescale(exp: &mut Experiment, rows: usize, cols: usize, scale_bounds: boo
         for b in &mut exp.bounds {
             b.max *= ratio;
         }
+        // Budgets of chance bounds and specs move as the expected-cost bounds do.
+        for c in &mut exp.chance {
+            c.budget.budget *= ratio;
+        }
+        for w in exp.specs.iter_mut().filter_map(|s| s.within.as_mut()) {
+            w.budget *= ratio;
+        }
     }
     Ok(ratio)
 }

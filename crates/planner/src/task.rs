@@ -12,10 +12,10 @@ use std::path::PathBuf;
 use automaton::Dfa;
 use lcmdp::{ChoiceId, CostId, StateId};
 use lp_solver::{CostBound, LpProblem, ReachBound, Sense};
-use product::Product;
+use product::{BudgetCounter, Product};
 
 use crate::experiment::{
-    FigureSettings, ModelSource, Objective, PruneMode, SimulationSettings, SolverSettings, SpecForm,
+    FigureSettings, ModelSource, Objective, PruneMode, SimulationSettings, SolverSettings, SpecForm, Within,
 };
 use crate::parameter::{Names, Parameter, Slot};
 use crate::{Error, Experiment, Model};
@@ -40,6 +40,46 @@ pub struct TaskBound {
     pub bound: CostBound,
 }
 
+/// A budget counter of a task: the total of one cost, counted in units of a resolution, up to a budget; one
+/// memory component of the product ([`product::BudgetCounter`]). Chance bounds and specs with the same cost,
+/// budget and resolution share one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskCounter {
+    /// The cost's name.
+    pub cost_name: String,
+    /// The cost.
+    pub cost: CostId,
+    /// The budget as written.
+    pub budget: f64,
+    /// The unit it is counted in (1 unless the experiment gives one).
+    pub resolution: f64,
+    /// The budget in units: `floor(budget / resolution)`.
+    pub budget_units: u32,
+    /// Per model choice, its cost in units: exact where the cost is a multiple of the resolution, else rounded
+    /// up (conservative).
+    pub units: Vec<u32>,
+    /// Choices whose cost was rounded up (0: the counter is exact).
+    pub rounded_choices: usize,
+}
+
+impl TaskCounter {
+    /// The product's counter.
+    pub fn counter(&self) -> BudgetCounter {
+        BudgetCounter::new(self.units.clone(), self.budget_units)
+    }
+}
+
+/// A chance bound of a task: `P(total cost <= budget) >= min_probability`, through its counter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskChance {
+    /// Its name (the key of the report's `chance` maps).
+    pub name: String,
+    /// Which of [`Task::counters`] counts its cost.
+    pub counter: usize,
+    /// The probability bound.
+    pub min_probability: f64,
+}
+
 /// A spec of a task: its formula, its DFA over the model's alphabet and its probability bound.
 #[derive(Debug, Clone)]
 pub struct TaskSpec {
@@ -48,6 +88,7 @@ pub struct TaskSpec {
     dfa: Dfa,
     min_probability: f64,
     cosafe: Option<bool>,
+    within: Option<usize>,
 }
 
 impl TaskSpec {
@@ -69,6 +110,11 @@ impl TaskSpec {
     /// It must hold with at least this probability.
     pub fn min_probability(&self) -> f64 {
         self.min_probability
+    }
+
+    /// The counter ([`Task::counters`]) whose budget the spec must hold within, if any.
+    pub fn within(&self) -> Option<usize> {
+        self.within
     }
 
     /// For an LTL spec, whether the formula is syntactically co-safe; `None` for regex and language specs.
@@ -95,6 +141,8 @@ pub struct Task {
     sense: Sense,
     bounds: Vec<TaskBound>,
     specs: Vec<TaskSpec>,
+    chance: Vec<TaskChance>,
+    counters: Vec<TaskCounter>,
     prune: PruneMode,
     solver: SolverSettings,
     simulation: SimulationSettings,
@@ -134,11 +182,46 @@ impl Experiment {
             })
             .collect::<Result<_, Error>>()?;
         let dfas = build_automata(self, model)?;
+        let mut counters: Vec<TaskCounter> = Vec::new();
+        let mut counter_of = |w: &Within, at: &str| -> Result<usize, Error> {
+            let c = resolve_counter(self, model, w, at, cost_id(&format!("{at}.cost"), &w.cost)?)?;
+            Ok(
+                match counters
+                    .iter()
+                    .position(|o| o.cost == c.cost && o.budget_units == c.budget_units && o.resolution == c.resolution)
+                {
+                    Some(i) => i,
+                    None => {
+                        counters.push(c);
+                        counters.len() - 1
+                    }
+                },
+            )
+        };
+        let many = self.specs.len() > 1;
+        let mut within = Vec::with_capacity(self.specs.len());
+        for (i, s) in self.specs.iter().enumerate() {
+            let at = if many { format!("spec[{i}].within") } else { "spec.within".to_string() };
+            within.push(s.within.as_ref().map(|w| counter_of(w, &at)).transpose()?);
+        }
+        let chance = self
+            .chance
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                Ok(TaskChance {
+                    name: c.name.clone(),
+                    counter: counter_of(&c.budget, &format!("chance[{i}]"))?,
+                    min_probability: c.min_probability,
+                })
+            })
+            .collect::<Result<Vec<_>, Error>>()?;
         let specs = self
             .specs
             .iter()
             .zip(dfas)
-            .map(|(s, dfa)| TaskSpec {
+            .zip(within)
+            .map(|((s, dfa), within)| TaskSpec {
                 name: s.name.clone(),
                 form: s.form.clone(),
                 dfa,
@@ -147,6 +230,7 @@ impl Experiment {
                     SpecForm::Ltl(t) => automaton::ltl::Ltl::parse(t).ok().map(|l| l.is_syntactically_cosafe()),
                     _ => None,
                 },
+                within,
             })
             .collect();
         Ok(Task {
@@ -162,6 +246,8 @@ impl Experiment {
             sense: self.objective.sense(),
             bounds,
             specs,
+            chance,
+            counters,
             prune: self.prune,
             solver: self.solver.clone(),
             simulation: self.simulation.clone(),
@@ -222,6 +308,22 @@ impl Task {
     /// The specs, in the experiment's order.
     pub fn specs(&self) -> &[TaskSpec] {
         &self.specs
+    }
+
+    /// The chance bounds, in the experiment's order.
+    pub fn chance(&self) -> &[TaskChance] {
+        &self.chance
+    }
+
+    /// The budget counters of the product's memory (after the DFAs), in order of first use: specs first.
+    pub fn counters(&self) -> &[TaskCounter] {
+        &self.counters
+    }
+
+    /// The index of chance bound `i`'s probability in an evaluation's `reach_probabilities` (which lists the
+    /// specs, then the counters: [`Product::targets`]).
+    pub fn chance_target(&self, i: usize) -> usize {
+        self.specs.len() + self.chance[i].counter
     }
 
     /// The specs' DFAs, in order.
@@ -339,9 +441,63 @@ impl Task {
                         _ => s.min_probability,
                     },
                 })
+                .chain(self.chance.iter().map(|c| ReachBound {
+                    name: c.name.clone(),
+                    target: product.within(c.counter),
+                    min_probability: c.min_probability,
+                }))
                 .collect(),
         }
     }
+}
+
+/// The counter of budget `w` (field `at`) on cost `cost`: the cost of every model choice in units of the
+/// resolution, exact where it is a multiple of it (within 1e-9 relative), else rounded up, which needs a
+/// declared resolution.
+fn resolve_counter(exp: &Experiment, model: &Model, w: &Within, at: &str, cost: CostId) -> Result<TaskCounter, Error> {
+    let m = &model.model;
+    let r = w.resolution.unwrap_or(1.0);
+    let budget_units = (w.budget / r * (1.0 + 1e-12)).floor();
+    let budget_units = budget_units as u32;
+    let cap = budget_units.saturating_add(1);
+    let mut rounded_choices = 0;
+    let mut units = Vec::with_capacity(m.num_choices());
+    for s in m.states() {
+        for c in m.choices(s) {
+            let v = m.cost(c, cost);
+            let x = v / r;
+            let near = x.round();
+            let u = if (x - near).abs() <= 1e-9 * near.abs().max(1.0) {
+                near
+            } else if w.resolution.is_none() {
+                return Err(Error::Field {
+                    file: exp.file_name(),
+                    field: format!("{at}.cost"),
+                    message: format!(
+                        "cost '{}' is not integer-valued (it is {v} on action '{}' of state {}); give `resolution = R`: \
+                         each step's cost is then counted as the next multiple of R (rounded up, so the guarantee \
+                         holds)",
+                        w.cost,
+                        m.action_name(c),
+                        s.as_usize()
+                    ),
+                });
+            } else {
+                rounded_choices += 1;
+                x.ceil()
+            };
+            units.push(if u >= f64::from(cap) { cap } else { u.max(0.0) as u32 });
+        }
+    }
+    Ok(TaskCounter {
+        cost_name: w.cost.clone(),
+        cost,
+        budget: w.budget,
+        resolution: r,
+        budget_units,
+        units,
+        rounded_choices,
+    })
 }
 
 /// The first spec of `problem` asked surely that its LP still bounds: its accepting states are out of reach

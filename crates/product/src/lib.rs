@@ -78,7 +78,7 @@ pub enum Error {
     /// The product is larger than [`MAX_SIZE`] (its states, counted once for the model state and once per
     /// spec's DFA state, its choices or its transitions), or its full state space is too large for the 64-bit
     /// codes of its states; found before the arrays it would take are allocated.
-    #[error("{}", too_large_message(what, *size, *limit, *model_states, dfa_states))]
+    #[error("{}", too_large_message(what, *size, *limit, *model_states, dfa_states, counter_values))]
     TooLarge {
         /// What is too large: `full product's choices`, `reachable product's transitions`, ...
         what: String,
@@ -90,6 +90,28 @@ pub enum Error {
         model_states: u64,
         /// States of each spec's DFA, in the specs' order.
         dfa_states: Vec<u32>,
+        /// Values of each budget counter (its budget in units, plus 0 and *over*), in order.
+        counter_values: Vec<u32>,
+    },
+    /// A budget counter's units do not cover the model's choices.
+    #[error("budget counter {counter}: {got} units given, expected one per model choice ({expected})")]
+    CounterMap {
+        /// Index of the counter.
+        counter: usize,
+        /// Entries given.
+        got: usize,
+        /// Choices of the model.
+        expected: usize,
+    },
+    /// A spec is read within a budget counter that is not given.
+    #[error("spec {spec}: within budget counter {counter}, but {counters} counters are given")]
+    Within {
+        /// Index of the spec.
+        spec: usize,
+        /// The counter it names.
+        counter: usize,
+        /// Counters given.
+        counters: usize,
     },
     /// The model's region letters could not be read.
     #[error("{0}")]
@@ -113,12 +135,19 @@ fn too_large_message(
     limit: Option<u64>,
     model_states: u64,
     dfa_states: &[u32],
+    counter_values: &[u32],
 ) -> String {
     let size = size.map_or("more than 2^64".to_string(), |n| n.to_string());
     let limit = limit
         .map_or("too many for the 64-bit codes of its states".to_string(), |l| format!("more than the limit of {l}"));
+    let counters = if counter_values.is_empty() {
+        String::new()
+    } else {
+        let v: Vec<String> = counter_values.iter().map(u32::to_string).collect();
+        format!(" x the values of the budget counters ({})", v.join(", "))
+    };
     format!(
-        "the {what} would be {size}, {limit} ({model_states} model states x the DFA states of {})",
+        "the {what} would be {size}, {limit} ({model_states} model states x the DFA states of {}{counters})",
         describe_specs(dfa_states)
     )
 }
@@ -149,6 +178,7 @@ fn describe_specs(dfa_states: &[u32]) -> String {
 pub struct SpecAutomaton<'a> {
     dfa: &'a Dfa,
     letter_of_symbol: Vec<Letter>,
+    within: Option<usize>,
 }
 
 impl<'a> SpecAutomaton<'a> {
@@ -162,17 +192,148 @@ impl<'a> SpecAutomaton<'a> {
         if dfa.num_letters() != n {
             return Err(Error::LetterMap { spec: 0, got: dfa.num_letters(), expected: n });
         }
-        Ok(SpecAutomaton { dfa, letter_of_symbol: (0..n as u32).map(Letter::from_u32).collect() })
+        Ok(SpecAutomaton { dfa, letter_of_symbol: (0..n as u32).map(Letter::from_u32).collect(), within: None })
     }
 
     /// A DFA with an explicit letter for every model symbol.
     pub fn with_letters(dfa: &'a Dfa, letter_of_symbol: Vec<Letter>) -> Self {
-        SpecAutomaton { dfa, letter_of_symbol }
+        SpecAutomaton { dfa, letter_of_symbol, within: None }
+    }
+
+    /// The spec read within budget counter `counter` of [`Product::build_with_counters`]: a goal state accepts
+    /// it only when the DFA accepts and the counter is not *over* its budget.
+    pub fn within(mut self, counter: usize) -> Self {
+        self.within = Some(counter);
+        self
     }
 
     /// The DFA.
     pub fn dfa(&self) -> &Dfa {
         self.dfa
+    }
+}
+
+/// A budget counter: a memory component that counts the units of one cost spent so far, `0..=budget`, or is
+/// *over* (`budget + 1`) once the goal can no longer be reached within the budget. A choice `c` of model state
+/// `s` taken with `v` units spent moves to successor `t` with `v + units[c]` units spent, or *over* when that
+/// plus the fewest units from `t` to a goal ([`min_units_to_goal`]) exceeds the budget; over stays over. A
+/// state that is out of budget is merged into *over* as soon as it is entered (the counter's pruning: every
+/// continuation from it ends over budget, so what it spent no longer matters), exactly as a DFA's states from
+/// which no accepting state is reachable are one dead state. The initial value is 0, or over when the initial
+/// state cannot reach a goal within the budget.
+#[derive(Clone, Debug)]
+pub struct BudgetCounter {
+    units: Vec<u32>,
+    budget: u32,
+}
+
+impl BudgetCounter {
+    /// A counter over `units` (one per model choice, in the model's choice order) with `budget` units.
+    /// Units above `budget + 1` are read as `budget + 1` (any of them goes over at once).
+    pub fn new(units: Vec<u32>, budget: u32) -> Self {
+        let cap = budget.saturating_add(1);
+        BudgetCounter { units: units.into_iter().map(|u| u.min(cap)).collect(), budget }
+    }
+
+    /// The budget, in units.
+    pub fn budget(&self) -> u32 {
+        self.budget
+    }
+
+    /// The value that means *over*: `budget + 1`.
+    pub fn over(&self) -> u32 {
+        self.budget + 1
+    }
+}
+
+/// Per model state, the fewest `units` (one per model choice) a path of positive probability spends to reach a
+/// goal state (0 at a goal; `u32::MAX` where no goal is reachable): Dijkstra's algorithm on the reversed graph.
+pub fn min_units_to_goal(model: &Lcmdp, units: &[u32]) -> Vec<u32> {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    let n = model.num_states();
+    let groups = model.row_groups();
+    // The reversed graph: for every state, the choices that can enter it.
+    let mut count = vec![0u32; n + 1];
+    for c in 0..model.num_choices() {
+        let (ts, ps) = model.successors(ChoiceId::new(c));
+        for (&t, &p) in ts.iter().zip(ps) {
+            if p > 0.0 {
+                count[t as usize + 1] += 1;
+            }
+        }
+    }
+    for i in 0..n {
+        count[i + 1] += count[i];
+    }
+    let mut fill = count.clone();
+    let mut into = vec![0u32; count[n] as usize];
+    for c in 0..model.num_choices() {
+        let (ts, ps) = model.successors(ChoiceId::new(c));
+        for (&t, &p) in ts.iter().zip(ps) {
+            if p > 0.0 {
+                into[fill[t as usize] as usize] = c as u32;
+                fill[t as usize] += 1;
+            }
+        }
+    }
+    let mut owner = vec![0u32; model.num_choices()];
+    for s in 0..n {
+        for c in groups[s]..groups[s + 1] {
+            owner[c as usize] = s as u32;
+        }
+    }
+    let mut dist = vec![u64::MAX; n];
+    let mut heap = BinaryHeap::new();
+    for (s, d) in dist.iter_mut().enumerate() {
+        if model.is_goal(StateId::new(s)) {
+            *d = 0;
+            heap.push(Reverse((0u64, s as u32)));
+        }
+    }
+    while let Some(Reverse((d, t))) = heap.pop() {
+        if d > dist[t as usize] {
+            continue;
+        }
+        for &c in &into[count[t as usize] as usize..count[t as usize + 1] as usize] {
+            let s = owner[c as usize] as usize;
+            if model.is_goal(StateId::new(s)) {
+                continue;
+            }
+            let cand = d + u64::from(units[c as usize]);
+            if cand < dist[s] {
+                dist[s] = cand;
+                heap.push(Reverse((cand, s as u32)));
+            }
+        }
+    }
+    dist.into_iter().map(|d| d.min(u64::from(u32::MAX)) as u32).collect()
+}
+
+/// A budget counter as the product uses it: its units, its budget and the fewest units to a goal per state.
+#[derive(Clone, Debug)]
+struct CounterTable {
+    units: Vec<u32>,
+    budget: u32,
+    to_goal: Vec<u32>,
+}
+
+impl CounterTable {
+    /// The value after choice `c` from value `v` into state `t`.
+    #[inline]
+    fn step(&self, v: u32, c: u32, t: u32) -> u32 {
+        let over = self.budget + 1;
+        if v >= over {
+            return over;
+        }
+        let n = u64::from(v) + u64::from(self.units[c as usize]);
+        if n + u64::from(self.to_goal[t as usize]) > u64::from(self.budget) { over } else { n as u32 }
+    }
+
+    /// The initial value in state `s`.
+    #[inline]
+    fn start(&self, s: u32) -> u32 {
+        if self.to_goal[s as usize] > self.budget { self.budget + 1 } else { 0 }
     }
 }
 
@@ -266,10 +427,16 @@ pub struct Product {
     model: Lcmdp,
     /// Model state of every product state.
     origin: Vec<StateId>,
-    /// DFA states, flat: `dfa_states[x * k + j]`.
+    /// The memory, flat: `dfa_states[x * w + j]`, the `k` DFA states then the counters' values (`w` entries).
     dfa_states: Vec<u32>,
     /// Per spec, per product state: absorbing and accepting.
     accepting: Vec<Vec<bool>>,
+    /// Number of specs (the first `k` memory entries).
+    k: usize,
+    /// The budget counters (the last memory entries).
+    counters: Vec<CounterTable>,
+    /// Per counter, per product state: absorbing and not over budget.
+    within: Vec<Vec<bool>>,
     /// Per spec: `next[j][q * num_symbols + y]`, the DFA step on model symbol `y`.
     next: Vec<Vec<u32>>,
     /// Per spec: the DFA's initial state.
@@ -277,6 +444,8 @@ pub struct Product {
     /// Per spec: number of DFA states (the mixed radix of codes).
     radix: Vec<u32>,
     num_symbols: usize,
+    /// The symbol of every model state (for [`Product::step_memory`]).
+    state_symbols: Vec<SymbolId>,
     model_row_groups: Vec<u32>,
     index: Index,
     full: FullSize,
@@ -288,7 +457,22 @@ impl Product {
     /// # Errors
     /// A letter map that does not fit, or a product too large for u32 ids.
     pub fn build(model: &Lcmdp, specs: &[SpecAutomaton<'_>], mode: ProductMode) -> Result<Self, Error> {
-        Self::build_with(model, specs, mode, false)
+        Self::build_with(model, specs, &[], mode, false)
+    }
+
+    /// Builds the product of `model` with the DFAs of `specs` and the budget counters `counters`: the memory
+    /// of a product state is the DFA states, then the counters' values ([`BudgetCounter`]).
+    ///
+    /// # Errors
+    /// As [`Product::build`]; [`Error::CounterMap`] for a counter without one unit per model choice,
+    /// [`Error::Within`] for a spec within a counter that is not given.
+    pub fn build_with_counters(
+        model: &Lcmdp,
+        specs: &[SpecAutomaton<'_>],
+        counters: &[BudgetCounter],
+        mode: ProductMode,
+    ) -> Result<Self, Error> {
+        Self::build_with(model, specs, counters, mode, false)
     }
 
     /// [`Product::build`]; `force_sequential` numbers reachable states with the sequential reference
@@ -296,10 +480,29 @@ impl Product {
     fn build_with(
         model: &Lcmdp,
         specs: &[SpecAutomaton<'_>],
+        counters: &[BudgetCounter],
         mode: ProductMode,
         force_sequential: bool,
     ) -> Result<Self, Error> {
         let num_symbols = model.labels().symbols().len();
+        for (i, c) in counters.iter().enumerate() {
+            if c.units.len() != model.num_choices() {
+                return Err(Error::CounterMap { counter: i, got: c.units.len(), expected: model.num_choices() });
+            }
+        }
+        if let Some((j, i)) =
+            specs.iter().enumerate().find_map(|(j, s)| s.within.filter(|&i| i >= counters.len()).map(|i| (j, i)))
+        {
+            return Err(Error::Within { spec: j, counter: i, counters: counters.len() });
+        }
+        let counters: Vec<CounterTable> = counters
+            .iter()
+            .map(|c| CounterTable {
+                units: c.units.clone(),
+                budget: c.budget,
+                to_goal: min_units_to_goal(model, &c.units),
+            })
+            .collect();
         let mut next = Vec::with_capacity(specs.len());
         for (j, spec) in specs.iter().enumerate() {
             if spec.letter_of_symbol.len() != num_symbols {
@@ -319,7 +522,9 @@ impl Product {
             }
             next.push(table);
         }
-        let radix: Vec<u32> = specs.iter().map(|s| s.dfa.num_states() as u32).collect();
+        let radix: Vec<u32> =
+            specs.iter().map(|s| s.dfa.num_states() as u32).chain(counters.iter().map(|c| c.budget + 2)).collect();
+        let k = specs.len();
         // The full product's sizes, checked: its states' codes must fit 64 bits, whatever is built.
         let tuples = radix.iter().try_fold(1u64, |acc, &r| acc.checked_mul(r as u64));
         let times = |n: usize| tuples.and_then(|t| t.checked_mul(n as u64));
@@ -331,7 +536,8 @@ impl Product {
                 size: None,
                 limit: None,
                 model_states: model.num_states() as u64,
-                dfa_states: radix,
+                dfa_states: radix[..k].to_vec(),
+                counter_values: radix[k..].to_vec(),
             });
         };
         let full = FullSize { states, choices };
@@ -350,10 +556,14 @@ impl Product {
             origin: Vec::new(),
             dfa_states: Vec::new(),
             accepting: Vec::new(),
+            k,
+            counters,
+            within: Vec::new(),
             next,
             dfa_initial,
             radix,
             num_symbols,
+            state_symbols: model.labels().state_symbols().to_vec(),
             model_row_groups: model.row_groups().to_vec(),
             index: Index::Identity,
             full,
@@ -361,8 +571,8 @@ impl Product {
         match mode {
             ProductMode::Full => {
                 // Every size is known before anything is allocated.
-                let k = specs.len() as u64;
-                let entries = full.states.checked_mul(k + 1);
+                let w = p.radix.len() as u64;
+                let entries = full.states.checked_mul(w + 1);
                 if entries.is_none_or(|e| e > MAX_SIZE) {
                     let what = "full product's state entries (states x (1 + specs))";
                     return Err(p.too_large(model, what, entries, MAX_SIZE));
@@ -374,12 +584,12 @@ impl Product {
                 if transitions.is_none_or(|t| t > MAX_SIZE) {
                     return Err(p.too_large(model, "full product's transitions", transitions, MAX_SIZE));
                 }
-                let k = specs.len();
+                let w = p.radix.len();
                 p.origin = (0..full.states).into_par_iter().map(|x| StateId::from_u32((x / tuples) as u32)).collect();
-                let mut dfa_states = vec![0u32; full.states as usize * k];
-                if k > 0 {
+                let mut dfa_states = vec![0u32; full.states as usize * w];
+                if w > 0 {
                     dfa_states
-                        .par_chunks_mut(k)
+                        .par_chunks_mut(w)
                         .enumerate()
                         .for_each(|(x, out)| p.decode_tuple(x as u64 % tuples, out));
                 }
@@ -388,11 +598,25 @@ impl Product {
             }
             ProductMode::Reachable => p.explore(model, force_sequential)?,
         }
+        let w = p.radix.len();
+        let within_counter = |x: usize, i: usize| p.dfa_states[x * w + k + i] <= p.counters[i].budget;
         p.accepting = (0..specs.len())
             .map(|j| {
                 (0..p.origin.len())
                     .into_par_iter()
-                    .map(|x| model.is_goal(p.origin[x]) && accepting_q[j][p.dfa_states[x * specs.len() + j] as usize])
+                    .map(|x| {
+                        model.is_goal(p.origin[x])
+                            && accepting_q[j][p.dfa_states[x * w + j] as usize]
+                            && specs[j].within.is_none_or(|i| within_counter(x, i))
+                    })
+                    .collect()
+            })
+            .collect();
+        p.within = (0..p.counters.len())
+            .map(|i| {
+                (0..p.origin.len())
+                    .into_par_iter()
+                    .map(|x| model.is_goal(p.origin[x]) && within_counter(x, i))
                     .collect()
             })
             .collect();
@@ -407,7 +631,8 @@ impl Product {
             size,
             limit: Some(limit),
             model_states: model.num_states() as u64,
-            dfa_states: self.radix.clone(),
+            dfa_states: self.radix[..self.k].to_vec(),
+            counter_values: self.radix[self.k..].to_vec(),
         }
     }
 
@@ -428,10 +653,14 @@ impl Product {
         }
     }
 
-    /// DFA states after reading the first symbol from the initial DFA states.
-    fn start_tuple(&self, y: SymbolId, out: &mut [u32]) {
-        for (j, o) in out.iter_mut().enumerate() {
+    /// The memory in initial state `s`: the DFA states after reading its symbol `y` from the initial DFA
+    /// states, then the counters' initial values.
+    fn start_tuple(&self, s: u32, y: SymbolId, out: &mut [u32]) {
+        for (j, o) in out.iter_mut().enumerate().take(self.k) {
             *o = self.next[j][self.dfa_initial[j] as usize * self.num_symbols + y.as_usize()];
+        }
+        for (i, c) in self.counters.iter().enumerate() {
+            out[self.k + i] = c.start(s);
         }
     }
 
@@ -443,12 +672,16 @@ impl Product {
         if dense && !force_sequential { self.explore_dense(model) } else { self.explore_sequential(model, dense) }
     }
 
-    /// The code of the successor `(t, delta(qs, L(t)))` of a state with DFA states `qs`.
+    /// The code of the successor `(t, delta(qs, L(t)), counters)` of a state with memory `qs` by model choice
+    /// `mc` (`y` the symbol of `t`).
     #[inline]
-    fn successor_code(&self, qs: &[u32], t: u32, y: usize) -> u64 {
+    fn successor_code(&self, qs: &[u32], mc: u32, t: u32, y: usize) -> u64 {
         let mut c = t as u64;
-        for (j, &q) in qs.iter().enumerate() {
+        for (j, &q) in qs.iter().enumerate().take(self.k) {
             c = c * self.radix[j] as u64 + self.next[j][q as usize * self.num_symbols + y] as u64;
+        }
+        for (i, counter) in self.counters.iter().enumerate() {
+            c = c * self.radix[self.k + i] as u64 + counter.step(qs[self.k + i], mc, t) as u64;
         }
         c
     }
@@ -472,7 +705,7 @@ impl Product {
         let mut dfa_states: Vec<u32> = Vec::new();
         let mut tuple = vec![0u32; k];
         for &(s, _) in model.initial() {
-            self.start_tuple(model.labels().symbol(s), &mut tuple);
+            self.start_tuple(s.as_u32(), model.labels().symbol(s), &mut tuple);
             let code = self.code(s.as_u32(), &tuple) as usize;
             if index[code].load(Relaxed) == UNSEEN {
                 index[code].store(origin.len() as u32, Relaxed);
@@ -505,9 +738,17 @@ impl Product {
                             continue;
                         }
                         let qs = &dfa_ref[x * k..(x + 1) * k];
+                        // All successors of all choices of `s`, in choice order.
+                        let first = model.choice_range(s).start as u32;
                         let (ts, _) = successors_of_state(model, s);
-                        for &t in ts {
-                            let code = this.successor_code(qs, t, symbols[t as usize].as_usize());
+                        let ptr = model.transitions().symbolic().row_ptr();
+                        let base = ptr[first as usize];
+                        let mut mc = first;
+                        for (i, &t) in ts.iter().enumerate() {
+                            while ptr[mc as usize + 1] - base <= i as u32 {
+                                mc += 1;
+                            }
+                            let code = this.successor_code(qs, mc, t, symbols[t as usize].as_usize());
                             let slot = &index_ref[code as usize];
                             // Final ids and claims of this or a lower chunk are <= claim: nothing to do.
                             if slot.load(Relaxed) > claim && slot.fetch_min(claim, Relaxed) > claim {
@@ -581,7 +822,7 @@ impl Product {
         };
         let mut tuple = vec![0u32; k];
         for &(s, _) in model.initial() {
-            self.start_tuple(model.labels().symbol(s), &mut tuple);
+            self.start_tuple(s.as_u32(), model.labels().symbol(s), &mut tuple);
             insert(self.code(s.as_u32(), &tuple), s.as_u32(), &tuple, &mut origin, &mut dfa_states);
         }
         let mut layer = 0..origin.len();
@@ -597,7 +838,6 @@ impl Product {
                 .par_chunks(1024)
                 .map(|chunk| {
                     let mut out = Vec::new();
-                    let mut q2 = vec![0u32; k];
                     for &x in chunk {
                         let s = origin_ref[x];
                         if model.is_goal(s) {
@@ -608,10 +848,7 @@ impl Product {
                             let (ts, _) = model.successors(ChoiceId::new(c));
                             for &t in ts {
                                 let y = model.labels().symbol(StateId::from_u32(t)).as_usize();
-                                for j in 0..k {
-                                    q2[j] = this.next[j][qs[j] as usize * this.num_symbols + y];
-                                }
-                                out.push(this.code(t, &q2));
+                                out.push(this.successor_code(qs, c as u32, t, y));
                             }
                         }
                     }
@@ -719,10 +956,11 @@ impl Product {
                 for x in state_bounds[ci]..state_bounds[ci + 1] {
                     let qs = &self.dfa_states[x * k..(x + 1) * k];
                     for c in row_groups[x]..row_groups[x + 1] {
-                        let (ts, ps) = model.successors(ChoiceId::from_u32(model_choice[c as usize]));
+                        let mc = model_choice[c as usize];
+                        let (ts, ps) = model.successors(ChoiceId::from_u32(mc));
                         row.clear();
                         row.extend(ts.iter().zip(ps).map(|(&t, &p)| {
-                            let code = self.successor_code(qs, t, symbols[t as usize].as_usize());
+                            let code = self.successor_code(qs, mc, t, symbols[t as usize].as_usize());
                             (self.id_of_code(code).expect("successor of an explored state"), p)
                         }));
                         row.sort_unstable_by_key(|&(t, _)| t);
@@ -757,7 +995,7 @@ impl Product {
             .initial()
             .iter()
             .map(|&(s, p)| {
-                self.start_tuple(model.labels().symbol(s), &mut tuple);
+                self.start_tuple(s.as_u32(), model.labels().symbol(s), &mut tuple);
                 (StateId::from_u32(self.id_of_code(self.code(s.as_u32(), &tuple)).expect("initial state explored")), p)
             })
             .collect();
@@ -784,7 +1022,75 @@ impl Product {
 
     /// Number of specifications (DFAs) in the product.
     pub fn num_specs(&self) -> usize {
+        self.k
+    }
+
+    /// Number of budget counters in the product.
+    pub fn num_counters(&self) -> usize {
+        self.counters.len()
+    }
+
+    /// Entries of a product state's memory: its DFA states, then its counters' values.
+    pub fn memory_width(&self) -> usize {
         self.radix.len()
+    }
+
+    /// The value of counter `i` in product state `x`: units spent, `0..=budget`, or `budget + 1` (*over*).
+    #[inline]
+    pub fn counter_value(&self, x: StateId, i: usize) -> u32 {
+        self.dfa_states[x.as_usize() * self.radix.len() + self.k + i]
+    }
+
+    /// Counter `i`'s budget in units (its *over* value is one more).
+    pub fn counter_budget(&self, i: usize) -> u32 {
+        self.counters[i].budget
+    }
+
+    /// Counter `i`'s units per model choice.
+    pub fn counter_units(&self, i: usize) -> &[u32] {
+        &self.counters[i].units
+    }
+
+    /// For counter `i`, which product states are absorbing and within its budget.
+    pub fn within(&self, i: usize) -> &[bool] {
+        &self.within[i]
+    }
+
+    /// The absorbing states each reach probability of an evaluation counts: every spec's accepting states, then
+    /// every counter's states within its budget.
+    pub fn targets(&self) -> Vec<&[bool]> {
+        self.accepting.iter().chain(&self.within).map(Vec::as_slice).collect()
+    }
+
+    /// The memory of product state `x`: its DFA states, then its counters' values.
+    pub fn memory(&self, x: StateId) -> &[u32] {
+        let w = self.radix.len();
+        &self.dfa_states[x.as_usize() * w..(x.as_usize() + 1) * w]
+    }
+
+    /// Sets `mem` ([`Product::memory_width`] entries) to the memory in initial model state `s`: the DFA states
+    /// after reading its label, the counters at 0 (or over, when `s` cannot reach a goal within the budget).
+    #[inline]
+    pub fn start_memory(&self, s: StateId, mem: &mut [u32]) {
+        self.start_tuple(s.as_u32(), self.model_row_symbol(s), mem)
+    }
+
+    /// Advances `mem` ([`Product::memory_width`] entries) by model choice `mc` into model state `t`: the DFAs
+    /// read `t`'s label, the counters add `mc`'s units.
+    #[inline]
+    pub fn step_memory(&self, mem: &mut [u32], mc: ChoiceId, t: StateId) {
+        let y = self.state_symbols[t.as_usize()];
+        for (i, c) in self.counters.iter().enumerate() {
+            mem[self.k + i] = c.step(mem[self.k + i], mc.as_u32(), t.as_u32());
+        }
+        for (j, q) in mem.iter_mut().enumerate().take(self.k) {
+            *q = self.next[j][*q as usize * self.num_symbols + y.as_usize()];
+        }
+    }
+
+    #[inline]
+    fn model_row_symbol(&self, s: StateId) -> SymbolId {
+        self.state_symbols[s.as_usize()]
     }
 
     /// The model state of product state `x`.
@@ -825,13 +1131,16 @@ impl Product {
     /// Sets `qs` to the DFA states after reading the first symbol `y` (the label of the initial state).
     #[inline]
     pub fn start_dfa_states(&self, y: SymbolId, qs: &mut [u32]) {
-        self.start_tuple(y, qs)
+        for (j, o) in qs.iter_mut().enumerate().take(self.k) {
+            *o = self.next[j][self.dfa_initial[j] as usize * self.num_symbols + y.as_usize()];
+        }
     }
 
-    /// Advances the DFA states `qs` by reading model symbol `y`.
+    /// Advances the DFA states `qs` (the first [`Product::num_specs`] entries) by reading model symbol `y`;
+    /// with budget counters use [`Product::step_memory`].
     #[inline]
     pub fn advance(&self, qs: &mut [u32], y: SymbolId) {
-        for (j, q) in qs.iter_mut().enumerate() {
+        for (j, q) in qs.iter_mut().enumerate().take(self.k) {
             *q = self.next[j][*q as usize * self.num_symbols + y.as_usize()];
         }
     }
@@ -1030,7 +1339,7 @@ mod tests {
             let one = [SpecAutomaton::new(&d1, &m).unwrap()];
             let two = [SpecAutomaton::new(&d1, &m).unwrap(), SpecAutomaton::new(&d2, &m).unwrap()];
             for specs in [&one[..], &two[..]] {
-                let reference = dump(&Product::build_with(&m, specs, ProductMode::Reachable, true).unwrap());
+                let reference = dump(&Product::build_with(&m, specs, &[], ProductMode::Reachable, true).unwrap());
                 for threads in [1, 2, 3] {
                     let p = pool(threads).install(|| Product::build(&m, specs, ProductMode::Reachable).unwrap());
                     assert!(p.model().num_states() > 1000, "seed {seed}: a product worth splitting");

@@ -2,7 +2,7 @@
 
 use std::time::Instant;
 
-use lcmdp::{ChoiceId, Lcmdp, Policy, StateId, SymbolId};
+use lcmdp::{ChoiceId, Lcmdp, Policy, StateId};
 use product::Product;
 use rand::Rng;
 use rand_pcg::Pcg64Mcg;
@@ -46,7 +46,9 @@ pub struct SimResult {
     pub trajectories: usize,
     /// Trajectories that ended in a goal state.
     pub goal_reached: usize,
-    /// Per spec: trajectories that ended in a goal state with that spec's DFA accepting the label word.
+    /// Per spec, then per budget counter of the product ([`Product::targets`]): trajectories that ended in a
+    /// goal state with that spec's DFA accepting the label word (and its budget counter within budget), or
+    /// with that counter's cost within its budget.
     pub satisfied: Vec<usize>,
     /// Trajectories stopped at the step cap.
     pub truncated: usize,
@@ -56,7 +58,7 @@ pub struct SimResult {
     pub costs: Vec<Summary>,
     /// Number of steps of a trajectory.
     pub steps: Summary,
-    /// Per spec: `satisfied / trajectories` with its Wilson interval.
+    /// Per entry of `satisfied`: `satisfied / trajectories` with its Wilson interval.
     pub satisfaction: Vec<Proportion>,
     /// State sequences `s_0 .. s_T` (original-model states) of the first `keep_paths` trajectories.
     pub paths: Vec<Vec<StateId>>,
@@ -132,7 +134,6 @@ struct Sim<'a> {
     model: &'a Lcmdp,
     product: &'a Product,
     policy: &'a Policy,
-    symbol: &'a [SymbolId],
     goal: &'a [bool],
     /// Costs row-major: `costs[c * num_costs + k]`.
     costs: Vec<f64>,
@@ -140,6 +141,8 @@ struct Sim<'a> {
     initial_states: Vec<StateId>,
     initial_probs: Vec<f64>,
     max_steps: usize,
+    /// What `satisfied` counts: [`Product::targets`].
+    targets: Vec<&'a [bool]>,
 }
 
 /// One trajectory in flight: its generator, model state, DFA states, accumulated costs and steps.
@@ -167,7 +170,7 @@ impl Sim<'_> {
         lane.cost.iter_mut().for_each(|c| *c = 0.0);
         lane.steps = 0;
         lane.s = self.initial_states[sample_row(&self.initial_probs, &mut lane.rng)];
-        self.product.start_dfa_states(self.symbol[lane.s.as_usize()], &mut lane.qs);
+        self.product.start_memory(lane.s, &mut lane.qs);
         lane.path = (traj < keep_paths).then(|| vec![lane.s]);
     }
 
@@ -193,7 +196,7 @@ impl Sim<'_> {
         }
         let (ts, ps) = self.model.successors(mc);
         let next = StateId::from_u32(ts[sample_row(ps, &mut lane.rng)]);
-        self.product.advance(&mut lane.qs, self.symbol[next.as_usize()]);
+        self.product.step_memory(&mut lane.qs, mc, next);
         lane.s = next;
         lane.steps += 1;
         if let Some(p) = lane.path.as_mut() {
@@ -204,7 +207,7 @@ impl Sim<'_> {
 
     /// Runs trajectories `range` (up to [`LANES`] at a time, interleaved step by step) and returns their block
     /// statistics, accumulated in trajectory order.
-    fn run_block(&self, range: std::ops::Range<usize>, config: &SimConfig, num_specs: usize) -> Block {
+    fn run_block(&self, range: std::ops::Range<usize>, config: &SimConfig, num_targets: usize) -> Block {
         let num_costs = self.num_costs;
         let len = range.len();
         let mut ends = vec![End::Truncated; len];
@@ -219,7 +222,7 @@ impl Sim<'_> {
                 rng: trajectory_rng(0, 0),
                 s: StateId::new(0),
                 steps: 0,
-                qs: vec![0; num_specs],
+                qs: vec![0; self.product.memory_width()],
                 cost: vec![0.0; num_costs],
                 path: None,
             };
@@ -253,7 +256,7 @@ impl Sim<'_> {
             costs: vec![Moments::default(); num_costs],
             steps: Moments::default(),
             goal_reached: 0,
-            satisfied: vec![0; num_specs],
+            satisfied: vec![0; num_targets],
             truncated: 0,
             off_policy: 0,
             total_steps: 0,
@@ -265,8 +268,8 @@ impl Sim<'_> {
             match ends[slot] {
                 End::Goal(x) => {
                     block.goal_reached += 1;
-                    for (j, sat) in block.satisfied.iter_mut().enumerate() {
-                        *sat += usize::from(self.product.accepting(j)[x.as_usize()]);
+                    for (sat, target) in block.satisfied.iter_mut().zip(&self.targets) {
+                        *sat += usize::from(target[x.as_usize()]);
                     }
                 }
                 End::Truncated => block.truncated += 1,
@@ -383,18 +386,18 @@ pub fn simulate(model: &Lcmdp, product: &Product, policy: &Policy, config: &SimC
         model,
         product,
         policy,
-        symbol: model.labels().state_symbols(),
         goal: model.goal_mask(),
         costs,
         num_costs,
         initial_states: model.initial().iter().map(|&(s, _)| s).collect(),
         initial_probs: model.initial().iter().map(|&(_, p)| p).collect(),
         max_steps: config.max_steps,
+        targets: product.targets(),
     };
     if sim.initial_states.is_empty() {
         return Err(ProductMismatch::NoInitial.into());
     }
-    let k = product.num_specs();
+    let k = sim.targets.len();
     let n_traj = config.trajectories;
     let blocks: Vec<Block> = (0..n_traj.div_ceil(BLOCK))
         .into_par_iter()
@@ -461,7 +464,7 @@ mod tests {
             .map(|i| {
                 let mut rng = trajectory_rng(config.seed, i as u64);
                 let mut s = model.initial()[sample_row(&initial_probs, &mut rng)].0;
-                let mut qs = vec![0u32; product.num_specs()];
+                let mut qs = vec![0u32; product.memory_width()];
                 product.start_dfa_states(symbol[s.as_usize()], &mut qs);
                 let mut cost = vec![0.0; model.cost_names().len()];
                 let mut path = vec![s];
