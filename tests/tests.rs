@@ -3,6 +3,7 @@
 mod common;
 
 mod bad_inputs;
+mod chance;
 mod cli;
 mod collect_properties;
 mod geo;
