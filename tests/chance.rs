@@ -231,3 +231,43 @@ fn chance_bounds_agree_with_a_brute_force_counter_product() {
     // The test must exercise both: answers, and chance bounds that bind.
     assert!(optimal >= 30 && binding >= 5, "optimal {optimal}, binding {binding}");
 }
+
+/// The product's growth with the budget on the paper's terrain (README, "Chance constraints"): the sizes of
+/// the counter product of configs/paper_chance.toml at budgets 100 to 200 (and at 100 x 100 cells, budgets
+/// scaled by the start-goal distance), with the build and pruning times. A measurement, printed; run with
+/// `cargo test --release --test tests chance_product_sizes -- --ignored --nocapture`.
+#[test]
+#[ignore = "a measurement (about a minute), not a check"]
+fn chance_product_sizes() {
+    use std::time::Instant;
+    for (size, budgets) in [((50, 51), vec![100.0, 125.0, 150.0, 175.0, 200.0]), ((100, 100), vec![150.0, 200.0])] {
+        for budget in budgets {
+            let mut exp = config("paper_chance.toml");
+            let ratio = planner::rescale(&mut exp, size.0, size.1, true).unwrap();
+            exp.chance[0].budget.budget = budget * ratio;
+            let mut p = planner::Pipeline::new();
+            let model = p.model(&exp).unwrap();
+            let task = p.resolve(&exp, &model).unwrap();
+            let t = Instant::now();
+            let product = p.product(&model, &task, product::ProductMode::Reachable).unwrap();
+            let built = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let pruned = p.prune(&product, &task, planner::PruneMode::Exact);
+            let prune_s = t.elapsed().as_secs_f64();
+            println!(
+                "{} x {}: budget {:.1} ({} units): product {} states, {} choices, {} transitions ({:.2} s); {} LP variables after pruning ({:.2} s); model {} states",
+                size.0,
+                size.1,
+                budget * ratio,
+                task.counters()[0].budget_units,
+                product.model().num_states(),
+                product.model().num_choices(),
+                product.model().num_transitions(),
+                built,
+                pruned.stats.variables_after,
+                prune_s,
+                model.model.num_states()
+            );
+        }
+    }
+}

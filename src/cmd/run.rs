@@ -343,6 +343,26 @@ fn summary(plan: &Plan) -> String {
     for (c, d) in task.chance().iter().zip(&lp.reach_duals[specs.len()..]) {
         let _ = writeln!(out, "  dual of {} >= {}: {:.6}", c.name, c.min_probability, d);
     }
+    for (name, t) in &plan.tails {
+        let exact = t.exceeds.map(|p| format!("exactly {p:.4}")).unwrap_or_else(|| "exactly: not computed".into());
+        let sim_p = t
+            .simulated_exceeds
+            .as_ref()
+            .map(|f| format!(", simulated {:.4} [{:.4}, {:.4}]", f.fraction, f.ci95[0], f.ci95[1]))
+            .unwrap_or_default();
+        let q: Vec<String> = t
+            .quantiles
+            .iter()
+            .map(|(l, v)| match v {
+                Some(v) => format!("q{l} {v}"),
+                None => match t.simulated_quantiles.get(l) {
+                    Some(v) => format!("q{l} {v} (simulated)"),
+                    None => format!("q{l} > {}", 2.0 * t.bound),
+                },
+            })
+            .collect();
+        let _ = writeln!(out, "  tail of {name}: P({} > {}) {exact}{sim_p}; {}", t.cost, t.bound, q.join(", "));
+    }
     if let Some(s) = sim {
         let parts: Vec<String> = names.iter().zip(&s.costs).map(|(n, c)| format!("mean {n} {:.1}", c.mean)).collect();
         let sat: Vec<String> = specs.iter().zip(&s.satisfied).map(|(sp, k)| format!("{} {k}", sp.name())).collect();

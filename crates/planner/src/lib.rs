@@ -75,6 +75,7 @@ pub mod report;
 mod rescale;
 pub mod study;
 pub mod sweep;
+pub mod tail;
 mod task;
 pub mod tradeoff;
 

@@ -93,6 +93,9 @@ pub struct Plan {
     pub attempts: Vec<Attempt>,
     /// The Monte Carlo simulation on the original model (with a policy and `simulation.trajectories > 0`).
     pub simulation: Option<SimResult>,
+    /// Per bounded cost (every expectation bound, by cost name, then every chance bound, by its name): its tail
+    /// under the returned policy ([`crate::tail::tail`]); empty without an optimal policy.
+    pub tails: Vec<(String, crate::tail::TailReport)>,
     /// Seconds per stage.
     pub timings: Timings,
 }
@@ -189,6 +192,30 @@ impl<'a> Pipeline<'a> {
         {
             simulation = Some(self.simulate(&task, &model, &product, policy)?);
         }
+        let mut tails = Vec::new();
+        if let Some(policy) = solution.policy.as_ref().filter(|_| solution.status == LpStatus::Optimal) {
+            let totals = |k: lcmdp::CostId| simulation.as_ref().map(|s: &SimResult| s.totals[k.as_usize()].as_slice());
+            let names = model.model.cost_names();
+            let wanted: Vec<(String, lcmdp::CostId, f64)> = task
+                .bounds()
+                .iter()
+                .map(|b| (b.name.clone(), b.bound.cost, b.bound.max))
+                .chain(task.chance().iter().map(|c| {
+                    let counter = &task.counters()[c.counter];
+                    (c.name.clone(), counter.cost, counter.budget)
+                }))
+                .collect();
+            tails = self.stage(Stage::Evaluate, "the tails of the bounded costs", || {
+                wanted
+                    .par_iter()
+                    .map(|(name, cost, bound)| {
+                        let t =
+                            crate::tail::tail(&product, policy, *cost, &names[cost.as_usize()], *bound, totals(*cost));
+                        (name.clone(), t)
+                    })
+                    .collect()
+            });
+        }
         Ok(Plan {
             task,
             model,
@@ -199,6 +226,7 @@ impl<'a> Pipeline<'a> {
             certificate,
             attempts,
             simulation,
+            tails,
             timings: self.timings,
         })
     }

@@ -261,6 +261,12 @@ pub struct Report {
     /// exactly and simulated; absent without chance bounds.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub chance: BTreeMap<String, ChanceReport>,
+    /// Per bounded cost (an expectation bound by its cost's name, a chance bound by its name): under the returned
+    /// policy, the probability that the total exceeds the bound and a few quantiles, exact on a budget counter
+    /// over the product where the cost is integer-valued and that product small enough, and from the simulation;
+    /// absent without a bound or an optimal policy.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub tails: BTreeMap<String, crate::tail::TailReport>,
     /// Memory of the process.
     pub memory: MemoryReport,
     /// Seconds per stage.
@@ -1147,6 +1153,7 @@ impl Plan {
             mixture: evaluation.and_then(|e| MixtureReport::new(&self.solution, e, costs, &spec_names(task))),
             simulation: self.simulation.as_ref().map(|s| SimulationReport::new(s, task, costs)),
             chance: ChanceReport::of(self),
+            tails: self.tails.iter().cloned().collect(),
             memory: MemoryReport { peak_rss_mb: peak_rss_mb() },
             timings: self.timings,
         }
