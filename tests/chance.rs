@@ -117,6 +117,9 @@ fn random_model(seed: u64) -> Lcmdp {
     testkit::random_model(seed, &options)
 }
 
+/// A choice of the brute-force product: its action, successors (index, probability) and costs.
+type BruteChoice = (String, Vec<(usize, f64)>, Vec<f64>);
+
 /// The counter product enumerated plainly: states (s, seen C, spent) with spent in 0..=budget or budget + 1
 /// (over), no merging of the states that cannot make it; from the initial state, breadth-first. Returns the
 /// product, its goal states where C was seen, and its goal states within the budget.
@@ -130,7 +133,7 @@ fn brute_product(m: &Lcmdp, len: CostId, budget: u32) -> (Lcmdp, Vec<bool>, Vec<
     let start = (s0.as_usize(), is_c(s0), 0);
     id.insert(start, 0);
     states.push(start);
-    let mut rows: Vec<Vec<(String, Vec<(usize, f64)>, Vec<f64>)>> = Vec::new();
+    let mut rows: Vec<Vec<BruteChoice>> = Vec::new();
     let mut i = 0;
     while i < states.len() {
         let (s, c, v) = states[i];
@@ -269,5 +272,20 @@ fn chance_product_sizes() {
                 model.model.num_states()
             );
         }
+    }
+}
+
+/// The fraction of configs/paper.toml's runs (expected length <= 140) over the chance budget 150 of
+/// configs/paper_chance.toml, exactly and simulated (docs/results.md). A measurement, printed; run with
+/// `cargo test --release --test tests paper_length_over_150 -- --ignored --nocapture`.
+#[test]
+#[ignore = "a measurement, not a check"]
+fn paper_length_over_150() {
+    let plan = planner::plan(&config("paper.toml")).unwrap();
+    let length = plan.model.model.cost_id("length").unwrap();
+    let totals = plan.simulation.as_ref().map(|s| s.totals[length.as_usize()].as_slice());
+    for bound in [140.0, 150.0] {
+        let t = planner::tail::tail(&plan.product, plan.policy().unwrap(), length, "length", bound, totals);
+        println!("paper.toml: P(length > {bound}) exactly {:?}, simulated {:?}", t.exceeds, t.simulated_exceeds);
     }
 }

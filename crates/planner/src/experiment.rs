@@ -692,7 +692,7 @@ fn check_budget(w: &Within, at: &str) -> Result<(), (String, String)> {
         return Err((format!("{at}.resolution"), format!("{r} is not a finite number > 0")));
     }
     let units = (w.budget / r).floor();
-    if !(units <= MAX_BUDGET_UNITS) {
+    if units.is_nan() || units > MAX_BUDGET_UNITS {
         return Err((
             format!("{at}.budget"),
             format!(
