@@ -93,6 +93,9 @@ pub struct Plan {
     pub attempts: Vec<Attempt>,
     /// The Monte Carlo simulation on the original model (with a policy and `simulation.trajectories > 0`).
     pub simulation: Option<SimResult>,
+    /// Per bounded cost (every expectation bound, by cost name, then every chance bound, by its name): its tail
+    /// under the returned policy ([`crate::tail::tail`]); empty without an optimal policy.
+    pub tails: Vec<(String, crate::tail::TailReport)>,
     /// Seconds per stage.
     pub timings: Timings,
 }
@@ -189,6 +192,30 @@ impl<'a> Pipeline<'a> {
         {
             simulation = Some(self.simulate(&task, &model, &product, policy)?);
         }
+        let mut tails = Vec::new();
+        if let Some(policy) = solution.policy.as_ref().filter(|_| solution.status == LpStatus::Optimal) {
+            let totals = |k: lcmdp::CostId| simulation.as_ref().map(|s: &SimResult| s.totals[k.as_usize()].as_slice());
+            let names = model.model.cost_names();
+            let wanted: Vec<(String, lcmdp::CostId, f64)> = task
+                .bounds()
+                .iter()
+                .map(|b| (b.name.clone(), b.bound.cost, b.bound.max))
+                .chain(task.chance().iter().map(|c| {
+                    let counter = &task.counters()[c.counter];
+                    (c.name.clone(), counter.cost, counter.budget)
+                }))
+                .collect();
+            tails = self.stage(Stage::Evaluate, "the tails of the bounded costs", || {
+                wanted
+                    .par_iter()
+                    .map(|(name, cost, bound)| {
+                        let t =
+                            crate::tail::tail(&product, policy, *cost, &names[cost.as_usize()], *bound, totals(*cost));
+                        (name.clone(), t)
+                    })
+                    .collect()
+            });
+        }
         Ok(Plan {
             task,
             model,
@@ -199,6 +226,7 @@ impl<'a> Pipeline<'a> {
             certificate,
             attempts,
             simulation,
+            tails,
             timings: self.timings,
         })
     }
@@ -235,15 +263,26 @@ impl<'a> Pipeline<'a> {
     /// # Errors
     /// [`Error::Product`] when the product exceeds a size limit.
     pub fn product(&mut self, m: &Model, task: &Task, mode: ProductMode) -> Result<Product, Error> {
-        let sizes: Vec<String> = task.automata().map(|d| d.num_states().to_string()).collect();
+        let sizes: Vec<String> = task
+            .automata()
+            .map(|d| d.num_states().to_string())
+            .chain(task.counters().iter().map(|c| format!("{} budget values", c.budget_units + 2)))
+            .collect();
         let what = format!("building the product ({} x {} states)", m.model.num_states(), sizes.join(" x "));
         self.stage(Stage::Product, &what, || {
             let specs: Vec<SpecAutomaton> = task
-                .automata()
-                .map(|d| SpecAutomaton::new(d, &m.model))
+                .specs()
+                .iter()
+                .map(|s| {
+                    SpecAutomaton::new(s.dfa(), &m.model).map(|a| match s.within() {
+                        Some(i) => a.within(i),
+                        None => a,
+                    })
+                })
                 .collect::<Result<_, _>>()
                 .map_err(|e| Error::Internal { stage: Stage::Product, message: e.to_string() })?;
-            Ok(Product::build(&m.model, &specs, mode)?)
+            let counters: Vec<_> = task.counters().iter().map(|c| c.counter()).collect();
+            Ok(Product::build_with_counters(&m.model, &specs, &counters, mode)?)
         })
     }
 
@@ -339,7 +378,7 @@ impl<'a> Pipeline<'a> {
             n => format!("evaluating {n} policies (the returned one and its mixture's plans)"),
         };
         self.stage(Stage::Evaluate, &what, || {
-            let accepting: Vec<&[bool]> = (0..product.num_specs()).map(|j| product.accepting(j)).collect();
+            let accepting = product.targets();
             policies
                 .par_iter()
                 .map(|policy| {
