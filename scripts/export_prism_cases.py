@@ -114,16 +114,22 @@ trajectories = 0
 }
 
 
-def export(name, case, out):
-    source = os.path.join(out, f"{name}.nm")
-    with open(source, "w") as f:
-        f.write(case["program"]())
+def build_full(source):
+    """The PRISM program at `source` and its model, built by Storm with every label, reward model and choice
+    label kept (what the planner's DRN reader needs)."""
     program = stormpy.parse_prism_program(source, prism_compatibility=True)
     options = stormpy.BuilderOptions(build_full=True)
     options.set_build_choice_labels(True)
     options.set_build_all_labels()
     options.set_build_all_reward_models(True)
-    model = stormpy.build_model(program, options=options)
+    return program, stormpy.build_model(program, options=options)
+
+
+def export(name, case, out):
+    source = os.path.join(out, f"{name}.nm")
+    with open(source, "w") as f:
+        f.write(case["program"]())
+    program, model = build_full(source)
     drn = os.path.join(out, f"{name}.drn")
     dev.export_sparse_model_as_drn(model, drn, dev.DirectEncodingExporterOptions())
     props = stormpy.parse_properties(case["query"], program)

@@ -31,6 +31,8 @@ import stormpy
 import stormpy.developer as dev
 import stormpy.examples.files as files
 
+from export_prism_cases import build_full  # this folder is on sys.path when the script runs
+
 MDP = os.path.join(files.testfile_dir, "mdp")
 
 
@@ -104,13 +106,11 @@ def main():
         program_text, goal, objective, bounds, specs = CASES[name]
         source = os.path.join(args.out, f"{name}.nm")
         open(source, "w").write(program_text())
-        program = stormpy.parse_prism_program(source, prism_compatibility=True)
-        options = stormpy.BuilderOptions(build_full=True)
-        options.set_build_choice_labels(True)
-        options.set_build_all_labels()
-        options.set_build_all_reward_models(True)
-        model = stormpy.build_model(program, options=options)
-        dev.export_sparse_model_as_drn(model, os.path.join(args.out, f"{name}.drn"), dev.DirectEncodingExporterOptions())
+        program, model = build_full(source)
+        # 17 significant digits: Storm's default of 10 rounds the probabilities (by up to about 1e-10).
+        drn_options = dev.DirectEncodingExporterOptions()
+        drn_options.output_precision = 17
+        dev.export_sparse_model_as_drn(model, os.path.join(args.out, f"{name}.drn"), drn_options)
         exp = os.path.join(args.out, f"{name}.toml")
         open(exp, "w").write(toml(name, goal, objective, bounds, specs))
         # lcmdp.

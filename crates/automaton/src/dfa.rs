@@ -160,15 +160,7 @@ impl Dfa {
         if alphabet.is_empty() {
             return Err(Error::NoPropSets);
         }
-        let sets: Vec<Vec<String>> = alphabet
-            .iter()
-            .map(|set| {
-                let mut set = set.clone();
-                set.sort_unstable();
-                set.dedup();
-                set
-            })
-            .collect();
+        let sets = sorted_sets(alphabet);
         let c = crate::named::compile(syntax, text, &sets)?;
         let (delta, accepting) = explore(&c.hir, &c.letters, text)?;
         let k = c.letters.len();
@@ -218,15 +210,7 @@ impl Dfa {
         if alphabet.is_empty() {
             return Err(Error::NoPropSets);
         }
-        let sets: Vec<Vec<String>> = alphabet
-            .iter()
-            .map(|set| {
-                let mut set = set.clone();
-                set.sort_unstable();
-                set.dedup();
-                set
-            })
-            .collect();
+        let sets = sorted_sets(alphabet);
         let mut model: Vec<&str> = sets.iter().flatten().map(String::as_str).collect();
         model.sort_unstable();
         model.dedup();
@@ -834,6 +818,19 @@ fn find_dead(table: &[DfaState], n: usize, accepting: &[bool]) -> Option<DfaStat
     let first = dead.next();
     debug_assert!(dead.next().is_none(), "a minimal dfa has at most one dead state");
     first.map(DfaState::new)
+}
+
+/// Each proposition set of `alphabet` sorted and without repeats (how a DFA stores its letters' sets).
+fn sorted_sets(alphabet: &[Vec<String>]) -> Vec<Vec<String>> {
+    alphabet
+        .iter()
+        .map(|set| {
+            let mut set = set.clone();
+            set.sort_unstable();
+            set.dedup();
+            set
+        })
+        .collect()
 }
 
 #[cfg(test)]
