@@ -32,13 +32,9 @@ import lcmdp
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def build(path):
-    program = stormpy.parse_prism_program(path, prism_compatibility=True)
-    options = stormpy.BuilderOptions(build_full=True)
-    options.set_build_choice_labels(True)
-    options.set_build_all_labels()
-    options.set_build_all_reward_models(True)
-    return program, stormpy.build_model(program, options=options)
+# The PRISM program and its model built with every label, reward model and choice label (this folder is on
+# sys.path when the script runs).
+from export_prism_cases import build_full as build  # noqa: E402
 
 
 def shipped(name, tmp):
