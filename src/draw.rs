@@ -13,7 +13,8 @@
 //! - `regions.geojson`, `trajectories.geojson`: the regions (one polygon per rectangle of one letter) and the
 //!   example trajectories (line strings through the cells' centres) in the map's coordinates, for GIS tools.
 //! - `lengths`, `risks` (one histogram per cost of the model, named after it): the distribution of the cost
-//!   over the simulated trajectories, with its mean and the experiment's bound on it.
+//!   over the simulated trajectories, with its mean, the experiment's bound on it and the budgets of its
+//!   chance bounds.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -195,7 +196,8 @@ fn policy_maps(
     Ok(files)
 }
 
-/// One histogram per cost of the model over the simulated trajectories, with the experiment's bound on it.
+/// One histogram per cost of the model over the simulated trajectories, with the experiment's bound on it and
+/// the budgets of its chance bounds.
 fn histograms(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, figures::Error> {
     let Some(sim) = &plan.simulation else { return Ok(Vec::new()) };
     let mut files = Vec::new();
@@ -215,9 +217,26 @@ fn histograms(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, figures::Error> {
             title.push_str(&format!(" ({} stopped early)", sim.truncated + sim.off_policy));
         }
         let stem: String = name.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
-        files.extend(figures::plot_histograms(
+        // The chance bounds on this cost: their budgets, with the exact probability of staying within.
+        let budgets: Vec<figures::Budget> = plan
+            .task
+            .chance()
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| plan.task.counters()[c.counter].cost_name == *name)
+            .map(|(i, c)| {
+                let budget = plan.task.counters()[c.counter].budget;
+                let exact = plan.evaluation.as_ref().map(|e| e.reach_probabilities[plan.task.chance_target(i)]);
+                let exact = exact.map_or_else(String::new, |p| format!(": exactly {p:.4}"));
+                let shown = if budget.fract() == 0.0 { format!("{budget}") } else { format!("{budget:.2}") };
+                let label = format!("P({name} <= {shown}) >= {}{exact}", c.min_probability);
+                figures::Budget { at: budget, label }
+            })
+            .collect();
+        files.extend(figures::plot_histograms_with_budgets(
             &title,
             &[(name.as_str(), samples.as_slice(), bound)],
+            &[&budgets],
             &dir.join(format!("{stem}s")),
         )?);
     }

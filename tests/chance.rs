@@ -289,3 +289,160 @@ fn paper_length_over_150() {
         println!("paper.toml: P(length > {bound}) exactly {:?}, simulated {:?}", t.exceeds, t.simulated_exceeds);
     }
 }
+
+/// The policy of a chance run is written, read back and run (issue 25, "The policy"): on seeded random models
+/// with a chance bound and a spec read within a second budget, the policy file (version 3) carries both
+/// counters; loaded from disk, the controller evaluates on the product to the plan's own evaluation (costs, the
+/// spec, both targets, 1e-9); and run step by step, at every goal it says "within" exactly when the cost summed
+/// along the trajectory by this test is within the budget (the counter's merging of out-of-budget values into
+/// *over* must never change that), and the spec holds exactly when C was seen and the total is within its
+/// budget. The plans file of a decomposition run is checked the same way (its mixture's exact value).
+#[test]
+fn chance_policies_are_written_loaded_and_run() {
+    use planner::controller::{Controller, MixtureController};
+    use rand::{Rng, SeedableRng};
+    let (mut checked, mut mixtures) = (0, 0);
+    for seed in 0..60u64 {
+        let m = random_model(seed);
+        if !m.labels().props().iter().any(|p| p == "C") {
+            continue;
+        }
+        let budget = 1 + (seed % 5) as u32;
+        let len = m.cost_id("len").unwrap();
+        let spec = Spec::new("c", SpecForm::Regex(".*C.*".into()), 0.1).within("len", f64::from(budget + 2));
+        let mut exp = Experiment::new(ModelSource::Given(Arc::new(m.clone())), Objective::Minimize("risk".into()))
+            .with_spec(spec)
+            .with_chance("len", f64::from(budget), 0.2);
+        exp.solver.method = if seed % 2 == 0 { Method::Lp } else { Method::Decomposition };
+        exp.simulation.trajectories = 0;
+        let plan = planner::plan(&exp).unwrap();
+        if plan.outcome() != Outcome::Certified {
+            continue;
+        }
+        let ctx = format!("seed {seed}, budget {budget}");
+        let file = plan.policy_file().unwrap();
+        assert_eq!(file.version, 3, "{ctx}");
+        assert_eq!(file.counters.len(), 2, "{ctx}: the chance bound's counter and the spec's");
+        let chance_counter = plan.task.chance()[0].counter;
+        let spec_counter = 1 - chance_counter;
+        assert_eq!(file.specs[0].within, Some(spec_counter as u32), "{ctx}");
+        let path = std::env::temp_dir().join(format!("lcmdp-chance-policy-{}-{seed}.json", std::process::id()));
+        std::fs::write(&path, serde_json::to_string(&file).unwrap()).unwrap();
+        let loaded = Controller::load(&path, &m).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(loaded.counters(), file.counters.as_slice(), "{ctx}");
+        let ours = plan.evaluation.as_ref().unwrap();
+        let theirs = loaded.evaluate(&plan.product, &plan.task).unwrap();
+        for (a, b) in
+            ours.costs.iter().zip(&theirs.costs).chain(ours.reach_probabilities.iter().zip(&theirs.reach_probabilities))
+        {
+            assert!((a - b).abs() < 1e-9, "{ctx}: plan {ours:?}, controller {theirs:?}");
+        }
+        // Step by step, with the totals summed here.
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+        let is_c = |s: StateId| {
+            m.labels().symbols()[m.labels().symbol(s).as_usize()]
+                .iter()
+                .any(|p| m.labels().props()[p.as_usize()] == "C")
+        };
+        for _ in 0..300 {
+            let mut state = m.initial()[0].0;
+            let mut memory = loaded.start(state);
+            let (mut total, mut seen) = (0.0, is_c(state));
+            while let Some(a) = loaded.act(state, &memory, &mut rng) {
+                total += m.cost(a.choice, len);
+                let (ts, ps) = m.successors(a.choice);
+                let u: f64 = rng.random();
+                let mut acc = 0.0;
+                let k = ps
+                    .iter()
+                    .position(|p| {
+                        acc += p;
+                        u < acc
+                    })
+                    .unwrap_or(ps.len() - 1);
+                state = StateId::from_u32(ts[k]);
+                seen |= is_c(state);
+                loaded.observe(a.choice, state, &mut memory);
+            }
+            assert!(m.is_goal(state), "{ctx}: the controller stopped off a goal");
+            let (chance, spec) = (loaded.within(&memory, chance_counter), loaded.within(&memory, spec_counter));
+            assert_eq!(chance, total <= f64::from(budget), "{ctx}: total {total}, memory {memory:?}");
+            assert_eq!(spec, total <= f64::from(budget + 2), "{ctx}: total {total}, memory {memory:?}");
+            assert_eq!(loaded.accepting(&memory, 0), seen && total <= f64::from(budget + 2), "{ctx}");
+        }
+        if let Some(plans) = plan.plans_file() {
+            assert_eq!(plans.version, 3, "{ctx}");
+            let mix = MixtureController::new(&plans, &m).unwrap();
+            let mut value = [0.0; 3];
+            for (w, c) in mix.plans() {
+                let e = c.evaluate(&plan.product, &plan.task).unwrap();
+                value[0] += w * e.costs[m.cost_id("risk").unwrap().as_usize()];
+                value[1] += w * e.reach_probabilities[0];
+                value[2] += w * e.reach_probabilities[plan.task.chance_target(0)];
+            }
+            let chance = ours.reach_probabilities[plan.task.chance_target(0)];
+            let want = [ours.costs[m.cost_id("risk").unwrap().as_usize()], ours.reach_probabilities[0], chance];
+            for (a, b) in value.iter().zip(want) {
+                assert!((a - b).abs() < 1e-7, "{ctx}: mixture {value:?}, policy {want:?}");
+            }
+            mixtures += 1;
+        }
+        // A counter that is not the model's is refused, naming it.
+        let mut bad = file.clone();
+        bad.counters[0].to_goal[0] = bad.counters[0].to_goal[0].wrapping_add(1);
+        let e = Controller::new(bad, &m).unwrap_err().to_string();
+        assert!(e.contains("counters[0].to_goal") && e.contains("entry 0"), "{ctx}: {e}");
+        let mut old = file.clone();
+        old.version = 2;
+        let e = Controller::new(old, &m).unwrap_err().to_string();
+        assert!(e.contains("counters") && e.contains("version 3 adds them"), "{ctx}: {e}");
+        checked += 1;
+    }
+    assert!(checked >= 10 && mixtures >= 3, "checked {checked}, mixtures {mixtures}");
+}
+
+/// `lcmdp run` on a chance experiment writes the policy (version 3, with its counter), `lcmdp replay` reads it
+/// back and prints the chance bound's exact probability, and `--export-induced` labels the goal states within
+/// the budget `within_<name>`: on configs/detour.toml with `P(length <= 2) >= 0.5` in place of its length
+/// bound the optimum is by hand (see `detour_chance_curve_by_hand`) risk 1.35 + 3.5 * 0.2 = 2.05 with the
+/// bound binding at 0.5 (short and long, the ways of length at most 2, get weights 0.3 and 0.2); in the
+/// induced chain only goal states carry the label.
+#[test]
+fn chance_runs_write_their_policy_and_replay_it() {
+    use std::process::Command;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("lcmdp-chance-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let detour = std::fs::read_to_string(root.join("configs/detour.toml")).unwrap();
+    let drn = root.join("configs/models/detour.drn");
+    let toml = detour.replace("models/detour.drn", &drn.display().to_string()).replace(
+        "[[bound]]\ncost = \"length\"\nmax = 1.9",
+        "[[chance]]\ncost = \"length\"\nbudget = 2\nmin_probability = 0.5",
+    );
+    let toml = toml.split("[tradeoff]").next().unwrap().to_string();
+    assert!(toml.contains("[[chance]]"), "the detour's length bound is where this test expects it");
+    let exp = dir.join("detour_chance.toml");
+    std::fs::write(&exp, toml).unwrap();
+    let out = dir.join("run");
+    let bin = env!("CARGO_BIN_EXE_lcmdp");
+    let o = Command::new(bin).arg("run").arg(&exp).arg("--out").arg(&out).arg("--export-induced").output().unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout.contains("policy: ") && stdout.contains("policy.json"), "{stdout}");
+    let policy: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("policy.json")).unwrap()).unwrap();
+    assert_eq!(policy["version"], 3);
+    assert_eq!(policy["counters"][0]["name"], "length<=2");
+    let o = Command::new(bin).arg("replay").arg(&exp).arg(out.join("policy.json")).output().unwrap();
+    let replay = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{replay}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(replay.contains("exact P(length<=2) 0.500000"), "{replay}");
+    assert!(replay.contains("risk: exact 2.050000"), "{replay}");
+    // The induced chain: the goal states within the budget carry the label, the others do not.
+    let drn = std::fs::read_to_string(out.join("induced.drn")).unwrap();
+    let states: Vec<&str> = drn.lines().filter(|l| l.starts_with("state ")).collect();
+    let within = states.iter().filter(|l| l.contains(" within_length_le_2")).count();
+    assert!(within >= 1 && states.iter().all(|l| !l.contains("within_") || l.ends_with(" goal")), "{drn}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -574,9 +574,9 @@ fn bad_policy_files_are_one_line_errors() {
         ("truncated", good[..good.len() / 2].to_string(), &fork, &["truncated.json:1:", "EOF"]),
         (
             "version",
-            good.replace("\"version\":2", "\"version\":3"),
+            good.replace("\"version\":2", "\"version\":4"),
             &fork,
-            &["version 3 is not supported", "versions 1 and 2"],
+            &["version 4 is not supported", "versions 1 to 3"],
         ),
         ("format", good.replace("lcmdp-policy", "prism-strategy"), &fork, &["format.json", "not a policy file"]),
         (

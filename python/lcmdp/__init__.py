@@ -224,7 +224,8 @@ def from_stormpy(
 class Policy:
     """The optimal policy over the ORIGINAL model, one row per (state, memory, action): the controller's rules.
 
-    ``memory`` is ``(rows, specs)``: the DFA state of each spec (``spec_names``) when the robot is in ``state``.
+    ``memory`` is ``(rows, len(memory_names))``: the DFA state of each spec (``spec_names``), then the value of
+    each budget counter of a chance bound (units spent, or budget + 1 once over), when the robot is in ``state``.
     ``fallback`` marks rules of states the optimal plan never reaches (they carry the move toward a goal).
     """
 
@@ -234,17 +235,18 @@ class Policy:
     probability: np.ndarray
     fallback: np.ndarray
     spec_names: List[str]
+    memory_names: List[str]
 
     def __len__(self) -> int:
         return int(self.state.shape[0])
 
     def frame(self):
-        """The policy as a pandas DataFrame: columns ``state``, one ``memory.<spec>`` column per spec, ``action``,
-        ``probability``, ``fallback`` (needs pandas)."""
+        """The policy as a pandas DataFrame: columns ``state``, one ``memory.<name>`` column per spec and budget
+        counter (``memory_names``), ``action``, ``probability``, ``fallback`` (needs pandas)."""
         import pandas as pd
 
         cols: Dict[str, Any] = {"state": self.state}
-        for j, name in enumerate(self.spec_names):
+        for j, name in enumerate(self.memory_names):
             cols[f"memory.{name}"] = self.memory[:, j]
         cols.update(action=self.action, probability=self.probability, fallback=self.fallback)
         return pd.DataFrame(cols)
@@ -341,14 +343,15 @@ class Plan:
             cols = self._native.policy_columns()
             if cols is None:
                 return None
-            state, memory, action, prob, fallback, specs = cols
+            state, memory, action, prob, fallback, specs, names = cols
             self._policy = Policy(
                 state=np.asarray(state, dtype=np.int64),
-                memory=np.asarray(memory, dtype=np.int64).reshape(len(state), len(specs)),
+                memory=np.asarray(memory, dtype=np.int64).reshape(len(state), len(names)),
                 action=np.asarray(action, dtype=object),
                 probability=np.asarray(prob, dtype=np.float64),
                 fallback=np.asarray(fallback, dtype=bool),
                 spec_names=list(specs),
+                memory_names=list(names),
             )
         return self._policy
 
@@ -382,11 +385,13 @@ class Plan:
         return _stormpy.induced_dtmc(self.induced_model())
 
     def storm_properties(self) -> Dict[str, str]:
-        """``{"spec:<name>": 'P=? [F "accepting_<name>"]', "cost:<name>": 'R{"<name>"}=? [F "goal"]'}``: the
-        formulas whose values on ``to_stormpy()`` are the plan's spec probabilities and expected costs."""
+        """``{"spec:<name>": 'P=? [F "accepting_<name>"]', "cost:<name>": 'R{"<name>"}=? [F "goal"]',
+        "chance:<name>": 'P=? [F "within_<name>"]'}``: the formulas whose values on ``to_stormpy()`` are the plan's
+        spec probabilities, expected costs and chance bounds' probabilities (the label of a chance bound is its
+        name made an identifier: ``within_length_le_150`` for ``length<=150``)."""
         from . import _stormpy
 
-        return _stormpy.storm_properties(self._native.spec_names, self.model.cost_names)
+        return _stormpy.storm_properties(self._native.spec_names, self.model.cost_names, self._native.chance_labels)
 
     def controller(self, seed: int = 0) -> Controller:
         """The policy as a controller over the original model, with its own generator seeded by ``seed``:
@@ -413,6 +418,17 @@ def _spec_table(spec: Any, i: int) -> Dict[str, Any]:
     )
 
 
+def _chance_table(c: Any, i: int) -> Dict[str, Any]:
+    if isinstance(c, Mapping):
+        return dict(c)
+    if isinstance(c, (tuple, list)) and len(c) == 3:
+        return {"cost": str(c[0]), "budget": float(c[1]), "min_probability": float(c[2])}
+    raise Error(
+        f"chance[{i}]: expected (cost, budget, min_probability) or a dict like "
+        "{'cost': ..., 'budget': ..., 'min_probability': ...[, 'resolution': ..., 'name': ...]}"
+    )
+
+
 def _plain(x: Any) -> Any:
     """numpy scalars and arrays to plain Python values, None entries of tables dropped."""
     if isinstance(x, Mapping):
@@ -436,6 +452,7 @@ def _config(
     prune: Any,
     solver: Optional[Mapping[str, Any]],
     simulation: Optional[Mapping[str, Any]],
+    chance: Any = None,
 ) -> Dict[str, Any]:
     table: Dict[str, Any] = dict(config or {})
     if sum(x is not None for x in (objective, minimize, maximize)) > 1:
@@ -459,6 +476,10 @@ def _config(
             table["bound"] = [{"cost": str(c), "max": float(m)} for c, m in bounds.items()]
         else:
             table["bound"] = [dict(b) for b in bounds]
+    if chance is not None:
+        if isinstance(chance, Mapping) or (isinstance(chance, tuple) and len(chance) == 3 and isinstance(chance[0], str)):
+            chance = [chance]
+        table["chance"] = [_chance_table(c, i) for i, c in enumerate(chance)]
     if prune is not None:
         table["prune"] = {"mode": prune} if isinstance(prune, str) else dict(prune)
     for key, value in (("solver", solver), ("simulation", simulation)):
@@ -479,6 +500,7 @@ def plan(
     prune: Any = None,
     solver: Optional[Mapping[str, Any]] = None,
     simulation: Optional[Mapping[str, Any]] = None,
+    chance: Any = None,
 ) -> Plan:
     """Plans on ``model`` (from ``model_from_arrays`` or ``read_drn``). The GIL is released while it runs.
 
@@ -490,6 +512,8 @@ def plan(
       4-tuple ending in ``"regex"`` or ``"ltl"``, or dicts ``{"name", "language" | "regex" | "ltl",
       "min_probability"}``;
     - ``bounds``: ``{cost: max}`` or ``[{"cost", "max"}]``;
+    - ``chance``: chance bounds ``P(total cost <= budget) >= min_probability``, ``[(cost, budget,
+      min_probability)]`` or dicts of the file's ``[[chance]]`` keys (``resolution``, ``name``);
     - ``prune``: ``"exact"``, ``"paper"`` or ``"none"``; ``solver``, ``simulation``: dicts of the file's keys
       (``{"method": "lp"}``, ``{"trajectories": 0}``).
 
@@ -497,7 +521,7 @@ def plan(
     """
     if not isinstance(model, Model):
         raise TypeError("plan: the first argument is a model (lcmdp.model_from_arrays or lcmdp.read_drn)")
-    table = _config(config, objective, minimize, maximize, specs, bounds, prune, solver, simulation)
+    table = _config(config, objective, minimize, maximize, specs, bounds, prune, solver, simulation, chance)
     return Plan(_lcmdp.plan(model, table))
 
 

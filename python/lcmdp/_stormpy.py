@@ -6,7 +6,7 @@ package works without it.
 
 from __future__ import annotations
 
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -226,8 +226,12 @@ def induced_dtmc(chain: _lcmdp.Model) -> Any:
     return mo.SparseDtmc[float](components)
 
 
-def storm_properties(spec_names: Sequence[str], cost_names: Sequence[str]) -> Dict[str, str]:
-    """The PCTL formulas that give, on the induced DTMC, each spec's probability and each cost's expectation."""
+def storm_properties(
+    spec_names: Sequence[str], cost_names: Sequence[str], chance_labels: Sequence[Tuple[str, str]] = ()
+) -> Dict[str, str]:
+    """The PCTL formulas that give, on the induced DTMC, each spec's probability, each cost's expectation and
+    each chance bound's probability (``chance_labels``: its name and its label)."""
     out = {f"spec:{s}": f'P=? [F "accepting_{s}"]' for s in spec_names}
     out.update({f"cost:{c}": f'R{{"{c}"}}=? [F "goal"]' for c in cost_names})
+    out.update({f"chance:{name}": f'P=? [F "{label}"]' for name, label in chance_labels})
     return out

@@ -468,7 +468,7 @@ struct Plan {
 }
 
 /// The policy as flat columns: one row per (rule, action).
-type PolicyColumns = (Vec<u64>, Vec<Vec<u32>>, Vec<String>, Vec<f64>, Vec<bool>, Vec<String>);
+type PolicyColumns = (Vec<u64>, Vec<Vec<u32>>, Vec<String>, Vec<f64>, Vec<bool>, Vec<String>, Vec<String>);
 
 #[pymethods]
 impl Plan {
@@ -492,8 +492,9 @@ impl Plan {
         serde_json::to_string(&file).map(Some).map_err(|e| PyRuntimeError::new_err(e.to_string()))
     }
 
-    /// The policy as columns `(state, memory, action, probability, fallback, spec_names)`, one row per
-    /// action of each rule of policy.json (`None` without an optimal policy).
+    /// The policy as columns `(state, memory, action, probability, fallback, spec_names, memory_names)`, one
+    /// row per action of each rule of policy.json (`None` without an optimal policy); the memory is the specs'
+    /// DFA states, then the budget counters' values (`memory_names`: the spec names, then the counter names).
     fn policy_columns(&self) -> PyResult<Option<PolicyColumns>> {
         if !self.plan.is_optimal() {
             return Ok(None);
@@ -507,6 +508,7 @@ impl Plan {
             Vec::with_capacity(rows),
             Vec::with_capacity(rows),
             file.specs.iter().map(|s| s.name.clone()).collect(),
+            file.specs.iter().map(|s| s.name.clone()).chain(file.counters.iter().map(|c| c.name.clone())).collect(),
         );
         for r in &file.rules {
             for a in &r.actions {
@@ -525,6 +527,7 @@ impl Plan {
     fn controller(&self, seed: u64) -> PyResult<Controller> {
         let file = self.plan.policy_file().map_err(planner_error)?;
         let specs = file.specs.iter().map(|s| s.name.clone()).collect();
+        let counters = file.counters.iter().map(|c| c.name.clone()).collect();
         let controller = RustController::new(file, &self.model).map_err(planner_error)?;
         Ok(Controller {
             controller,
@@ -534,6 +537,7 @@ impl Plan {
             memory: None,
             last: None,
             specs,
+            counters,
         })
     }
 
@@ -554,6 +558,13 @@ impl Plan {
         self.plan.task.specs().iter().map(|s| s.name().to_string()).collect()
     }
 
+    /// Per chance bound: its name and the label of the induced chain's goal states within its budget
+    /// (`within_length_le_150`).
+    #[getter]
+    fn chance_labels(&self) -> Vec<(String, String)> {
+        self.plan.task.chance().iter().map(|c| (c.name.clone(), planner::within_label(&c.name))).collect()
+    }
+
     /// The model planned on.
     #[getter]
     fn model(&self) -> Model {
@@ -571,6 +582,8 @@ struct Controller {
     memory: Option<Memory>,
     last: Option<ChoiceId>,
     specs: Vec<String>,
+    /// The budget counters' names (`length<=150`), in memory order after the specs.
+    counters: Vec<String>,
 }
 
 impl Controller {
@@ -629,11 +642,22 @@ impl Controller {
         Ok(action.map(|a| a.0))
     }
 
-    /// Tells the controller the state the robot entered (advances the memory by its label).
+    /// Tells the controller the state the robot entered after the last action `act` drew (advances the memory:
+    /// the DFAs by the state's label, the budget counters by the action's units).
     fn observe(&mut self, state: i64) -> PyResult<()> {
         let s = self.check_state(state)?;
+        let taken = match self.last {
+            Some(c) => c,
+            // Without counters the action does not change the memory (the DFAs read labels only).
+            None if self.counters.is_empty() => ChoiceId::new(0),
+            None => {
+                return Err(PyRuntimeError::new_err(
+                    "call act() before observe(): the memory's budget counters add the units of the action taken",
+                ));
+            }
+        };
         let memory = self.memory.as_mut().ok_or_else(|| PyRuntimeError::new_err("call start() first"))?;
-        self.controller.observe(s, memory);
+        self.controller.observe(taken, s, memory);
         self.state = Some(s);
         self.last = None;
         Ok(())
@@ -663,7 +687,7 @@ impl Controller {
         self.state.map(StateId::as_usize)
     }
 
-    /// The memory: one DFA state per spec.
+    /// The memory: one DFA state per spec, then one value per budget counter (`memory_names`).
     #[getter]
     fn memory(&self) -> Option<Vec<u32>> {
         self.memory.as_ref().map(|m| m.states().to_vec())
@@ -691,6 +715,25 @@ impl Controller {
     #[getter]
     fn spec_names(&self) -> Vec<String> {
         self.specs.clone()
+    }
+
+    /// The names of the memory's entries: the spec names, then the budget counters' (`length<=150`).
+    #[getter]
+    fn memory_names(&self) -> Vec<String> {
+        self.specs.iter().chain(&self.counters).cloned().collect()
+    }
+
+    /// Per budget counter (by name): whether it is within its budget with the current memory (at a goal: whether
+    /// the cost's total stayed within the budget).
+    #[getter]
+    fn within(&self) -> PyResult<Vec<(String, bool)>> {
+        let (_, memory) = self.current()?;
+        Ok(self
+            .counters
+            .iter()
+            .enumerate()
+            .map(|(i, name)| (name.clone(), self.controller.within(memory, i)))
+            .collect())
     }
 }
 

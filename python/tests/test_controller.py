@@ -74,3 +74,31 @@ def test_misuse_raises(plan):
         c.observe(9)
     with pytest.raises(RuntimeError, match="call act"):
         c.step()
+
+
+def test_a_chance_plan_runs_with_its_budget_counter():
+    """The fork with P(length <= 1) >= 0.25 in place of its length bound (tests/chance.rs derives it by hand:
+    risk 3.8, short (length 1) at 0.3). The policy's memory is the task's DFA state then the counter
+    (``memory_names``); at every goal the controller says "within" exactly when the run took one move, and the
+    frequency of that is within its interval of the exact chance probability."""
+    settings = dict(FORK_SETTINGS, bounds={}, chance=[("length", 1, 0.25)])
+    plan = lcmdp.plan(lcmdp.model_from_arrays(**fork_arrays()), **settings)
+    assert plan.is_optimal and plan.certified
+    assert plan.objective == pytest.approx(3.8, abs=1e-7)
+    chance = plan.report["chance"]["length<=1"]
+    assert chance["exact"] == pytest.approx(0.3, abs=1e-6)
+    assert plan.policy.memory_names == ["task", "length<=1"] and plan.policy.memory.shape[1] == 2
+    assert plan.storm_properties()["chance:length<=1"] == 'P=? [F "within_length_le_1"]'
+    c = plan.controller(seed=5)
+    assert c.memory_names == ["task", "length<=1"]
+    n, inside = 2000, 0
+    for _ in range(n):
+        actions, _ = episode(c)
+        ok = dict(c.within)["length<=1"]
+        assert ok == (len(actions) == 1), actions
+        inside += ok
+    assert within(inside, n, chance["exact"]), inside
+    # The counter adds the units of the action taken: observe() needs act() first.
+    c.start(0)
+    with pytest.raises(RuntimeError, match="call act"):
+        c.observe(1)

@@ -83,6 +83,13 @@ pub(crate) fn run(args: ReplayArgs) -> Result<Outcome, Error> {
             }
             text.push('\n');
         }
+        for (name, c) in &r.chance {
+            let _ = write!(text, "  {name:>10}: exact P({}) {:.6}", c.counter, c.exact);
+            if let Some(p) = r.simulation.as_ref().and_then(|s| s.within.get(&c.counter)) {
+                let _ = write!(text, ", simulated {:.4} [{:.4}, {:.4}]", p.probability, p.ci95[0], p.ci95[1]);
+            }
+            text.push('\n');
+        }
         if let Some(s) = &r.simulation {
             let _ = writeln!(
                 text,

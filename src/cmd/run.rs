@@ -83,10 +83,7 @@ pub(crate) fn run(args: RunArgs) -> Result<Outcome, Error> {
     drop(progress);
     let json =
         |name: &str, value: &dyn erased::Json| -> Result<(), Error> { output.write_with(name, |w| value.write(w)) };
-    // A policy whose memory holds a budget counter is not written yet: policy.json, replay and the
-    // controllers carry DFA states only (README, Limitations).
-    let counters = !plan.task.counters().is_empty();
-    let policy_files = !args.no_policy && plan.is_optimal() && !counters;
+    let policy_files = !args.no_policy && plan.is_optimal();
     json("report.json", &plan.report())?;
     if policy_files {
         let policy = plan.policy_file()?;
@@ -124,11 +121,6 @@ pub(crate) fn run(args: RunArgs) -> Result<Outcome, Error> {
         if policy_files {
             let plans = if plan.solution.plans.is_empty() { "" } else { ", plans.json" };
             text.push_str(&format!("policy: {} (and policy.csv{plans})\n", dir.join("policy.json").display()));
-        } else if counters && plan.is_optimal() && !args.no_policy {
-            text.push_str(
-                "policy: not written (its memory holds a budget counter, which policy.json, replay and the \
-                 controllers do not carry yet)\n",
-            );
         }
         text.push_str(&format!("report: {}\n", dir.join("report.json").display()));
         print_stdout(&text);

@@ -235,10 +235,10 @@ pub(super) fn cases() -> Vec<Case> {
             &["p.json: specs[0]", "not a complete table over 4 symbols"],
         ),
         p(
-            "version_3",
-            text(&header("lcmdp-policy", 3, "fnv1a64:ae5abf4355c3dcfe", ALPHABET, "\"rules\":[]")),
+            "version_4",
+            text(&header("lcmdp-policy", 4, "fnv1a64:ae5abf4355c3dcfe", ALPHABET, "\"rules\":[]")),
             2,
-            &["p.json", "version 3 is not supported"],
+            &["p.json", "version 4 is not supported"],
         ),
         p(
             "unknown_key",

@@ -1,4 +1,5 @@
-//! Histograms of samples (a cost per simulated trajectory), one panel per series, with the mean and a bound.
+//! Histograms of samples (a cost per simulated trajectory), one panel per series, with the mean, a bound on
+//! the mean and the budgets of chance bounds.
 
 use std::path::{Path, PathBuf};
 
@@ -17,7 +18,19 @@ pub(crate) struct HistPanel<'a> {
     counts: Vec<usize>,
     mean: f64,
     bound: Option<f64>,
+    /// Chance budgets: where, and the legend.
+    budgets: Vec<(f64, String)>,
     samples: usize,
+}
+
+/// A chance bound's budget drawn on a histogram ([`plot_histograms_with_budgets`]): a vertical line at `at`
+/// with `label` in the legend.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Budget {
+    /// The budget, on the samples' axis.
+    pub at: f64,
+    /// Its legend, for example `P(length <= 150) >= 0.9: exactly 0.9000`.
+    pub label: String,
 }
 
 /// Bins `samples` (finite, not empty): integer-valued samples get integer bins centred on integers; others
@@ -71,8 +84,8 @@ impl Figure for Histograms<'_> {
         for (area, p) in areas.iter().zip(&self.panels) {
             let end = p.start + p.width * p.counts.len() as f64;
             let (mut x0, mut x1) = (p.start, end);
-            if let Some(b) = p.bound {
-                (x0, x1) = (x0.min(b), x1.max(b));
+            for b in p.bound.iter().chain(p.budgets.iter().map(|(b, _)| b)) {
+                (x0, x1) = (x0.min(*b), x1.max(*b));
             }
             let pad = 0.04 * (x1 - x0).max(1e-9);
             let top = *p.counts.iter().max().unwrap_or(&1) as f64 * 1.45;
@@ -111,6 +124,13 @@ impl Figure for Histograms<'_> {
                     .draw_series(LineSeries::new(vec![(b, 0.0), (b, top)], red.stroke_width(4)))?
                     .label(format!("bound on the mean {}", short(b)))
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(3)));
+            }
+            let orange = RGBColor(235, 130, 0);
+            for (b, label) in &p.budgets {
+                chart
+                    .draw_series(DashedLineSeries::new(vec![(*b, 0.0), (*b, top)], 14, 5, orange.stroke_width(4)))?
+                    .label(label.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], orange.stroke_width(3)));
             }
             // The mean over the bound (dashes, so that both stay visible where they coincide), with a marker on
             // top.
@@ -154,12 +174,42 @@ pub fn plot_histograms(
     series: &[(&str, &[f64], Option<f64>)],
     stem: &Path,
 ) -> Result<Vec<PathBuf>, Error> {
+    let none: Vec<&[Budget]> = vec![&[]; series.len()];
+    plot_histograms_with_budgets(title, series, &none, stem)
+}
+
+/// [`plot_histograms`] with the budgets of chance bounds on each series (`budgets[i]` for series `i`), drawn as
+/// orange dashed lines with their legends.
+///
+/// # Errors
+/// As [`plot_histograms`]; a budget that is not finite or beyond `1e300` in magnitude, or a `budgets` of
+/// another length than `series`.
+pub fn plot_histograms_with_budgets(
+    title: &str,
+    series: &[(&str, &[f64], Option<f64>)],
+    budgets: &[&[Budget]],
+    stem: &Path,
+) -> Result<Vec<PathBuf>, Error> {
     let bad = |msg: String| Error::Plot { file: with_ext(stem, "png").display().to_string(), msg };
     if series.is_empty() {
         return Err(bad("no series to plot, expected at least one".into()));
     }
+    if budgets.len() != series.len() {
+        return Err(bad(format!(
+            "{} lists of budgets for {} series, expected one per series",
+            budgets.len(),
+            series.len()
+        )));
+    }
     let mut panels = Vec::with_capacity(series.len());
-    for &(name, samples, bound) in series {
+    for (&(name, samples, bound), budgets) in series.iter().zip(budgets) {
+        if let Some(b) = budgets.iter().find(|b| !(b.at.is_finite() && b.at.abs() <= MAX_HIST_VALUE)) {
+            return Err(bad(format!(
+                "series '{name}' has budget {:e}, expected a finite number of at most 1e300",
+                b.at
+            )));
+        }
+        let budgets: Vec<(f64, String)> = budgets.iter().map(|b| (b.at, b.label.clone())).collect();
         if samples.is_empty() {
             return Err(bad(format!("series '{name}' has no sample, expected at least one")));
         }
@@ -182,7 +232,7 @@ pub fn plot_histograms(
         }
         let (start, width, counts) = bin(samples);
         let mean = samples.iter().sum::<f64>() / samples.len() as f64;
-        panels.push(HistPanel { name, start, width, counts, mean, bound, samples: samples.len() });
+        panels.push(HistPanel { name, start, width, counts, mean, bound, budgets, samples: samples.len() });
     }
     let fig = Histograms { title, panels };
     render(&fig, (960, 50 + HIST_PANEL_HEIGHT * series.len() as u32), stem)
@@ -204,6 +254,15 @@ mod tests {
         assert_eq!(files.len(), 2);
         let svg = std::fs::read_to_string(&files[1]).unwrap();
         assert!(svg.contains("bound on the mean 140") && svg.contains("mean "), "legend");
+        // A chance budget: its line and legend; one list per series.
+        let budget = [Budget { at: 150.0, label: "chance budget 150".into() }];
+        let none: [Budget; 0] = [];
+        let series = [("length", lengths.as_slice(), Some(140.0)), ("risk", risks.as_slice(), None)];
+        let files = plot_histograms_with_budgets("t", &series, &[&budget, &none], &dir.join("hb")).unwrap();
+        let svg = std::fs::read_to_string(&files[1]).unwrap();
+        assert!(svg.contains("chance budget 150"), "the budget's legend");
+        let err = plot_histograms_with_budgets("t", &series, &[&budget], &dir.join("e")).unwrap_err().to_string();
+        assert!(err.contains("1 lists of budgets for 2 series"), "{err}");
         let (start, width, counts) = bin(&lengths);
         assert_eq!(width % 2.0, 0.0, "width {width}");
         assert_eq!(counts.iter().sum::<usize>(), 1000);

@@ -40,7 +40,7 @@ mod testutil;
 
 pub use curves::{CurvePlot, HeatmapPlot, Polyline, plot_curve, plot_heatmap};
 pub use error::Error;
-pub use histograms::plot_histograms;
+pub use histograms::{Budget, plot_histograms, plot_histograms_with_budgets};
 pub use loglog::plot_loglog;
 pub use maps::{plot_regions, plot_risk, plot_terrain, plot_trajectories};
 pub use policy::{MAX_ARROWS_PER_SIDE, POLICY_VISIT_FLOOR, plot_policy};

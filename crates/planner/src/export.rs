@@ -13,7 +13,8 @@ fn internal(stage: Stage) -> impl Fn(lcmdp::Error) -> Error {
 
 impl Plan {
     /// The product model with one extra proposition per spec, `accepting_<name>`, on the states accepting for
-    /// that spec: what `--export-product` writes as DRN, so that Storm can check the LP on the very same product.
+    /// that spec, and one per chance bound, [`within_label`], on the goal states within its budget: what
+    /// `--export-product` writes as DRN, so that Storm can check the LP on the very same product.
     pub fn product_for_export(&self) -> Result<Lcmdp, Error> {
         let model = self.product.model();
         let labels = self.export_labels(0..model.num_states() as u32)?;
@@ -30,10 +31,10 @@ impl Plan {
     /// kept transient state `x` has exactly one choice (action `policy`) with the transition probabilities
     /// `sum_c pi(c|x) P(y|c)` and, for every cost `k` of the model, the cost `sum_c pi(c|x) C_k(c)`; goal
     /// states stay goal states. Labels are the product's plus `accepting_<spec name>` on each spec's accepting
-    /// states (as in [`Plan::product_for_export`]); the initial distribution is the product's. When the policy
-    /// reaches no accepting state of some spec, one more goal state, unreachable, carries that spec's
-    /// `accepting_<name>` label, so that every spec's label exists in the chain (Storm refuses a formula over a
-    /// label no state has).
+    /// states and `within_<chance bound>` (as in [`Plan::product_for_export`]); the initial distribution is the
+    /// product's. When the policy reaches no accepting state of some spec (or no state within a chance bound's
+    /// budget), one more goal state, unreachable, carries that label, so that every label exists in the chain
+    /// (Storm refuses a formula over a label no state has).
     ///
     /// # Errors
     /// [`Error::Internal`] when the plan has no optimal policy, or the chain fails the model's invariants (a
@@ -135,9 +136,9 @@ impl Plan {
         // A spec whose accepting states the policy never reaches would have no `accepting_<name>` label in the
         // chain, and Storm refuses a formula over an unknown label: one more goal state, unreachable, carries the
         // labels of those specs (it changes no value).
-        let unreached: Vec<usize> = (0..self.product.num_specs())
-            .filter(|&j| !order.iter().any(|&x| self.product.accepting(j)[x as usize]))
-            .collect();
+        let targets = self.export_targets();
+        let unreached: Vec<usize> =
+            (0..targets.len()).filter(|&j| !order.iter().any(|&x| targets[j].1[x as usize])).collect();
         let mut goal = goal;
         let mut labels = self.export_labels(order.iter().copied())?;
         if !unreached.is_empty() {
@@ -161,10 +162,20 @@ impl Plan {
         Lcmdp::from_parts(parts).map_err(internal(stage))
     }
 
-    /// `labels` of `states` states with one more state (the last), which carries `accepting_<name>` for the specs `unreached`.
+    /// The labels an export adds, with their states: `accepting_<name>` for every spec, then
+    /// [`within_label`] for every chance bound (absorbing and within its budget).
+    fn export_targets(&self) -> Vec<(String, &[bool])> {
+        let specs = self.task.specs().iter().enumerate().map(|(j, s)| (format!("accepting_{}", s.name()), j));
+        let specs = specs.map(|(name, j)| (name, self.product.accepting(j)));
+        let chance = self.task.chance().iter().map(|c| (within_label(&c.name), self.product.within(c.counter)));
+        specs.chain(chance).collect()
+    }
+
+    /// `labels` of `states` states with one more state (the last), which carries the added labels
+    /// ([`Plan::export_targets`]) `unreached`.
     fn declare_accepting(&self, labels: Labels, states: usize, unreached: &[usize]) -> Result<Labels, Error> {
         let props = labels.props().to_vec();
-        let first_acc = props.len() - self.task.specs().len();
+        let first_acc = props.len() - self.export_targets().len();
         let mut symbols = labels.symbols().to_vec();
         let mut state_symbol: Vec<SymbolId> = (0..states).map(|s| labels.symbol(StateId::new(s))).collect();
         symbols.push(unreached.iter().map(|&j| PropId::new(first_acc + j)).collect());
@@ -173,16 +184,18 @@ impl Plan {
     }
 
     /// The labels of the product states `states` (in that order, as states 0, 1, ... of an exported model):
-    /// each state's product labels plus `accepting_<name>` for every spec that accepts there. Symbols are
-    /// interned by (product symbol, accepting specs) with one reused key buffer, so no allocation is made per
+    /// each state's product labels plus `accepting_<name>` for every spec that accepts there and
+    /// `within_<name>` for every chance bound within its budget there ([`Plan::export_targets`]). Symbols are
+    /// interned by (product symbol, added labels) with one reused key buffer, so no allocation is made per
     /// state.
     fn export_labels(&self, states: impl Iterator<Item = u32>) -> Result<Labels, Error> {
         let labels = self.product.model().labels();
-        let num_specs = self.task.specs().len();
+        let targets = self.export_targets();
+        let num_specs = targets.len();
         let mut props = labels.props().to_vec();
         let first_acc = props.len();
-        props.extend(self.task.specs().iter().map(|s| format!("accepting_{}", s.name())));
-        let accepting: Vec<&[bool]> = (0..num_specs).map(|j| self.product.accepting(j)).collect();
+        props.extend(targets.iter().map(|(name, _)| name.clone()));
+        let accepting: Vec<&[bool]> = targets.iter().map(|&(_, mask)| mask).collect();
         let mut symbols: Vec<Vec<PropId>> = Vec::new();
         let mut index: HashMap<Vec<u32>, SymbolId> = HashMap::new();
         let mut key: Vec<u32> = Vec::with_capacity(num_specs + 1);
@@ -207,6 +220,15 @@ impl Plan {
         }
         Labels::from_parts(props, symbols, state_symbol).map_err(internal(Stage::Product))
     }
+}
+
+/// The label of a chance bound's goal states within its budget: `within_<name>` with the name made an
+/// identifier, as Storm's property parser needs (`<=` becomes `_le_`, any other character that is not a letter,
+/// a digit or `_` becomes `_`): `within_length_le_150` for the bound `length<=150`.
+pub fn within_label(name: &str) -> String {
+    let name = name.replace("<=", "_le_");
+    let name: String = name.chars().map(|ch| if ch.is_ascii_alphanumeric() || ch == '_' { ch } else { '_' }).collect();
+    format!("within_{name}")
 }
 
 #[cfg(test)]

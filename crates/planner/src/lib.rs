@@ -83,6 +83,7 @@ pub use attempts::{Attempt, Certified, LP_RETRY_MAX_VARIABLES, MIN_LP_TOLERANCE,
 pub use certificate::Certificate;
 pub use error::Error;
 pub use experiment::{Bound, Experiment, Method, ModelSource, Objective, PruneMode, Spec, SpecForm};
+pub use export::within_label;
 pub use observer::{Observer, Silent, Stage};
 pub use parameter::{Parameter, Slot};
 pub use pipeline::{Model, Pipeline, Plan, Timings, plan, product_mode};

@@ -185,9 +185,10 @@ fn the_controller_is_the_plan_on_the_model() {
     let long = (0..4000).filter(|_| c.act(s(0), &m, &mut rng).unwrap().name == "long").count();
     // 4000 draws of a 0.7 coin: 2800 +- 4.5 sd (sd = 29).
     assert!((long as f64 - 2800.0).abs() < 4.5 * 29.0, "{long}");
-    c.observe(s(2), &mut m);
-    assert_eq!(c.act(s(2), &m, &mut rng).unwrap().name, "go");
-    c.observe(s(3), &mut m);
+    c.observe(lcmdp::ChoiceId::new(1), s(2), &mut m);
+    let go = c.act(s(2), &m, &mut rng).unwrap();
+    assert_eq!(go.name, "go");
+    c.observe(go.choice, s(3), &mut m);
     assert!(c.act(s(3), &m, &mut rng).is_none() && c.accepting(&m, 0), "goal D after A C: the task holds");
     // The CSV has one line per action of a rule: 0 long, 0 short, 2 go.
     assert_eq!(file.to_csv().lines().count(), 1 + 3);

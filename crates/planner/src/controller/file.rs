@@ -12,13 +12,18 @@ use crate::{Error, Plan, Stage};
 
 /// The `format` of a policy file.
 pub const POLICY_FORMAT: &str = "lcmdp-policy";
-/// The `version` of the policy file's layout that this planner writes. Version 2 numbers each action's choice
-/// within its state ([`ActionProbability::choice`]): a DRN model may give two choices of one state the same
-/// name. Version 1 files (names only) are still read where the names are unambiguous.
-pub const POLICY_VERSION: u32 = 2;
+/// The newest `version` of the policy file's layout, which this planner writes for a policy whose memory holds
+/// budget counters ([`PolicyFile::counters`], [`SpecMachine::within`]); a policy without them is written as
+/// version 2, which readers of version 2 read unchanged. Version 2 numbers each action's choice within its
+/// state ([`ActionProbability::choice`]): a DRN model may give two choices of one state the same name. Version
+/// 1 files (names only) are still read where the names are unambiguous.
+pub const POLICY_VERSION: u32 = 3;
+
+/// The version written for a policy without budget counters.
+pub(super) const VERSION_WITHOUT_COUNTERS: u32 = 2;
 
 /// The versions of the policy file's layout this planner reads.
-pub(super) const READ_VERSIONS: [u32; 2] = [1, 2];
+pub(super) const READ_VERSIONS: [u32; 3] = [1, 2, 3];
 /// The largest policy file read (bytes): about 10 million rules.
 pub const MAX_POLICY_BYTES: u64 = 4 << 30;
 
@@ -34,10 +39,55 @@ pub struct PolicyFile {
     pub model: ModelFingerprint,
     /// The model's label alphabet: the distinct sets of propositions states carry, by symbol index.
     pub alphabet: Vec<Vec<String>>,
-    /// The specs, with their DFAs over the alphabet; the memory is one DFA state per spec, in this order.
+    /// The specs, with their DFAs over the alphabet; the memory is one DFA state per spec, in this order, then
+    /// one value per budget counter.
     pub specs: Vec<SpecMachine>,
+    /// The budget counters of the memory, after the DFA states (version 3; none in earlier versions).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub counters: Vec<CounterMachine>,
     /// One rule per reachable non-goal (state, memory) of the product.
     pub rules: Vec<Rule>,
+}
+
+/// A budget counter of the memory (version 3): the units of one cost spent so far, `0..=budget`, or
+/// `budget + 1` (*over*) once no goal can be reached within the budget. It starts at 0 in model state `s`, or
+/// over when `to_goal[s] > budget`. After choice `c` into state `t` a value `v` becomes over when it was over
+/// or when `v + units[c] + to_goal[t] > budget`, else `v + units[c]`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CounterMachine {
+    /// The counter's name: the cost and its budget, `length<=150`.
+    pub name: String,
+    /// The model's cost it counts.
+    pub cost: String,
+    /// The budget, in units.
+    pub budget: u32,
+    /// Per model choice, in the model's choice order: its cost in units (at most `budget + 1`).
+    pub units: Vec<u32>,
+    /// Per model state: the fewest units a path of positive probability spends to reach a goal (4294967295
+    /// where none is reachable).
+    pub to_goal: Vec<u32>,
+}
+
+impl CounterMachine {
+    /// The value meaning *over*: `budget + 1`.
+    pub fn over(&self) -> u32 {
+        self.budget.saturating_add(1)
+    }
+
+    /// The value at the start, in model state `s`.
+    pub fn start(&self, s: StateId) -> u32 {
+        if self.to_goal[s.as_usize()] > self.budget { self.over() } else { 0 }
+    }
+
+    /// The value after `c` into `t` from `v`.
+    pub fn step(&self, v: u32, c: ChoiceId, t: StateId) -> u32 {
+        if v >= self.over() {
+            return self.over();
+        }
+        let n = u64::from(v) + u64::from(self.units[c.as_usize()]);
+        if n + u64::from(self.to_goal[t.as_usize()]) > u64::from(self.budget) { self.over() } else { n as u32 }
+    }
 }
 
 /// What ties a policy to its model.
@@ -72,6 +122,10 @@ pub struct SpecMachine {
     pub accepting: Vec<bool>,
     /// `next[q][y]`: the DFA state after reading symbol `y` of the alphabet in state `q`.
     pub next: Vec<Vec<u32>>,
+    /// The budget counter ([`PolicyFile::counters`]) the spec is read within (version 3): at a goal it holds
+    /// when the DFA accepts and that counter is not over.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub within: Option<u32>,
 }
 
 /// What to do in one model state with one memory.
@@ -80,7 +134,7 @@ pub struct SpecMachine {
 pub struct Rule {
     /// The model state.
     pub state: u64,
-    /// The memory: one DFA state per spec.
+    /// The memory: one DFA state per spec, then one value per budget counter.
     pub memory: Vec<u32>,
     /// The distribution over the state's named actions.
     pub actions: Vec<ActionProbability>,
@@ -100,6 +154,11 @@ pub struct ActionProbability {
     pub choice: Option<u32>,
     /// Its probability.
     pub probability: f64,
+}
+
+/// The version a file with these counters is written as: 3 with counters, else 2.
+fn version_for(counters: &[CounterMachine]) -> u32 {
+    if counters.is_empty() { VERSION_WITHOUT_COUNTERS } else { POLICY_VERSION }
 }
 
 /// A stable 64-bit FNV-1a hash of everything that defines a model: states, choices with their action names,
@@ -190,8 +249,34 @@ fn machines(plan: &Plan) -> Vec<SpecMachine> {
                     (0..nsym).map(|y| d.next(automaton::DfaState::new(q), automaton::Letter::new(y)).as_u32()).collect()
                 })
                 .collect(),
+            within: s.within().map(|i| i as u32),
         })
         .collect()
+}
+
+/// The budget counters of a plan's product, as the file holds them.
+fn counter_machines(plan: &Plan) -> Vec<CounterMachine> {
+    let model = &plan.model.model;
+    plan.task
+        .counters()
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let units = plan.product.counter_units(i).to_vec();
+            CounterMachine {
+                name: counter_name(c),
+                cost: c.cost_name.clone(),
+                budget: plan.product.counter_budget(i),
+                to_goal: product::min_units_to_goal(model, &units),
+                units,
+            }
+        })
+        .collect()
+}
+
+/// A counter's name: `cost<=budget`.
+pub(crate) fn counter_name(c: &crate::task::TaskCounter) -> String {
+    format!("{}<={}", c.cost_name, c.budget)
 }
 
 impl Plan {
@@ -203,21 +288,23 @@ impl Plan {
         let policy = self
             .policy()
             .ok_or_else(|| Error::Internal { stage: Stage::Solve, message: "the plan has no optimal policy".into() })?;
-        let (model, alphabet, specs) = self.header();
+        let (model, alphabet, specs, counters) = self.header();
         Ok(PolicyFile {
             format: POLICY_FORMAT.into(),
-            version: POLICY_VERSION,
+            version: version_for(&counters),
             model,
             alphabet,
             specs,
+            counters,
             rules: self.rules(policy),
         })
     }
 }
 
 impl Plan {
-    /// What policy and plans files share: the model's fingerprint, its label alphabet, the specs' DFAs.
-    fn header(&self) -> (ModelFingerprint, Vec<Vec<String>>, Vec<SpecMachine>) {
+    /// What policy and plans files share: the model's fingerprint, its label alphabet, the specs' DFAs, the
+    /// budget counters.
+    fn header(&self) -> (ModelFingerprint, Vec<Vec<String>>, Vec<SpecMachine>, Vec<CounterMachine>) {
         let model = &self.model.model;
         let labels = model.labels();
         let alphabet = labels
@@ -225,7 +312,7 @@ impl Plan {
             .iter()
             .map(|set| set.iter().map(|p| labels.props()[p.as_usize()].clone()).collect())
             .collect();
-        (fingerprint(model), alphabet, machines(self))
+        (fingerprint(model), alphabet, machines(self), counter_machines(self))
     }
 
     /// One rule per non-goal product state that has an action under `policy`.
@@ -245,7 +332,7 @@ impl Plan {
             }
             rules.push(Rule {
                 state: self.product.origin(xid).as_usize() as u64,
-                memory: (0..self.product.num_specs()).map(|j| self.product.dfa_state(xid, j).as_u32()).collect(),
+                memory: self.product.memory(xid).to_vec(),
                 actions: choices
                     .iter()
                     .zip(probs)
@@ -274,8 +361,9 @@ impl Plan {
         }
         let plans =
             self.solution.plans.iter().map(|(w, p)| WeightedPlan { weight: *w, rules: self.rules(p) }).collect();
-        let (model, alphabet, specs) = self.header();
-        Some(PlansFile { format: PLANS_FORMAT.into(), version: POLICY_VERSION, model, alphabet, specs, plans })
+        let (model, alphabet, specs, counters) = self.header();
+        let version = version_for(&counters);
+        Some(PlansFile { format: PLANS_FORMAT.into(), version, model, alphabet, specs, counters, plans })
     }
 }
 
@@ -298,6 +386,9 @@ pub struct PlansFile {
     pub alphabet: Vec<Vec<String>>,
     /// The specs and their DFAs (the memory).
     pub specs: Vec<SpecMachine>,
+    /// The budget counters of the memory, after the DFA states (version 3).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub counters: Vec<CounterMachine>,
     /// The plans.
     pub plans: Vec<WeightedPlan>,
 }
@@ -321,6 +412,7 @@ impl PlansFile {
             model: self.model.clone(),
             alphabet: self.alphabet.clone(),
             specs: self.specs.clone(),
+            counters: self.counters.clone(),
             rules: self.plans.get(i)?.rules.clone(),
         })
     }
@@ -328,8 +420,8 @@ impl PlansFile {
 
 impl PolicyFile {
     /// The flat table: `state,memory,action,choice,probability,fallback`, one line per action of a rule; the
-    /// memory is the DFA states joined by `;`, `choice` the action's index among the state's choices (empty for a
-    /// version 1 file). Fields that hold a comma, a quote or a line break are quoted (RFC 4180).
+    /// memory is the DFA states (then the counters' values) joined by `;`, `choice` the action's index among
+    /// the state's choices (empty for a version 1 file). Fields that hold a comma, a quote or a line break are quoted (RFC 4180).
     pub fn to_csv(&self) -> String {
         let mut out = Vec::new();
         // Writing to a Vec cannot fail, and the fields are UTF-8.
@@ -453,7 +545,7 @@ impl<'a> Reader<'a> {
             v => Err(self.syntax(
                 None,
                 format!(
-                    "{name} file version {} is not supported; this planner reads versions 1 and {POLICY_VERSION}",
+                    "{name} file version {} is not supported; this planner reads versions 1 to {POLICY_VERSION}",
                     v.map_or("(none)".into(), |v| v.to_string())
                 ),
             )),
@@ -521,7 +613,7 @@ pub fn read_file(path: &Path) -> Result<Written, Error> {
 /// What a policy or plans file says besides its rules: the model it is for, its alphabet and its specs.
 #[derive(Debug, Clone, PartialEq)]
 pub(super) struct Header {
-    /// The layout's version (1 or 2).
+    /// The layout's version (1 to 3).
     pub(super) version: u32,
     /// The model's fingerprint.
     pub(super) model: ModelFingerprint,
@@ -529,6 +621,8 @@ pub(super) struct Header {
     pub(super) alphabet: Vec<Vec<String>>,
     /// The specs and their DFAs.
     pub(super) specs: Vec<SpecMachine>,
+    /// The budget counters.
+    pub(super) counters: Vec<CounterMachine>,
 }
 
 /// One action of a [`RuleTable`].
@@ -802,6 +896,8 @@ pub(super) fn read_document(path: &Path) -> Result<Document, Error> {
         model: ModelFingerprint,
         alphabet: Vec<Vec<String>>,
         specs: Vec<SpecMachine>,
+        #[serde(default)]
+        counters: Vec<CounterMachine>,
         rules: RuleTable,
     }
     #[derive(Deserialize)]
@@ -813,6 +909,8 @@ pub(super) fn read_document(path: &Path) -> Result<Document, Error> {
         model: ModelFingerprint,
         alphabet: Vec<Vec<String>>,
         specs: Vec<SpecMachine>,
+        #[serde(default)]
+        counters: Vec<CounterMachine>,
         plans: Vec<PlanDoc>,
     }
     #[derive(Deserialize)]
@@ -830,13 +928,25 @@ pub(super) fn read_document(path: &Path) -> Result<Document, Error> {
         Kind::Policy => {
             let d: PolicyDoc = serde_json::from_reader(reader).map_err(|e| r.json_err(e))?;
             changed(d.version).map_or(Ok(()), Err)?;
-            let header = Header { version: d.version, model: d.model, alphabet: d.alphabet, specs: d.specs };
+            let header = Header {
+                version: d.version,
+                model: d.model,
+                alphabet: d.alphabet,
+                specs: d.specs,
+                counters: d.counters,
+            };
             Ok(Document::Policy(header, d.rules))
         }
         Kind::Plans => {
             let d: PlansDoc = serde_json::from_reader(reader).map_err(|e| r.json_err(e))?;
             changed(d.version).map_or(Ok(()), Err)?;
-            let header = Header { version: d.version, model: d.model, alphabet: d.alphabet, specs: d.specs };
+            let header = Header {
+                version: d.version,
+                model: d.model,
+                alphabet: d.alphabet,
+                specs: d.specs,
+                counters: d.counters,
+            };
             Ok(Document::Plans(header, d.plans.into_iter().map(|p| (p.weight, p.rules)).collect()))
         }
     }

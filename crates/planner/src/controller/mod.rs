@@ -1,9 +1,12 @@
 //! The plan as a robot runs it: a finite-memory controller over the ORIGINAL model, written to and read from
-//! `policy.json` (format `lcmdp-policy`, version 2; [`PolicyFile`]) and `policy.csv`.
+//! `policy.json` (format `lcmdp-policy`, version 2, or 3 with budget counters; [`PolicyFile`]) and
+//! `policy.csv`.
 //!
-//! The controller's memory is the tuple of DFA states, one per spec. It starts at each DFA's initial state
-//! advanced by the label of the initial model state ([`Controller::start`]); after each move it advances
-//! every DFA by the label of the state just entered ([`Controller::observe`]); in a model state with a memory
+//! The controller's memory is the tuple of DFA states, one per spec, then the value of each budget counter
+//! (the units of a cost spent so far, for chance bounds: [`CounterMachine`]). It starts at each DFA's initial
+//! state advanced by the label of the initial model state, the counters at 0 ([`Controller::start`]); after
+//! each move it advances every DFA by the label of the state just entered and every counter by the units of
+//! the action taken ([`Controller::observe`]); in a model state with a memory
 //! it draws one of the state's named actions from the plan's distribution ([`Controller::act`]). The file
 //! holds the DFAs' tables over the model's label alphabet and one rule per reachable non-goal (state, memory)
 //! of the product; rules whose state the optimal occupation measure never reaches carry the documented
@@ -46,7 +49,7 @@
 //!         let mut acc = 0.0;
 //!         let k = probs.iter().position(|p| { acc += p; u < acc }).unwrap_or(probs.len() - 1);
 //!         state = StateId::new(next[k] as usize);
-//!         controller.observe(state, &mut memory);
+//!         controller.observe(action.choice, state, &mut memory);
 //!     }
 //!     // At a goal: did the task hold?
 //!     let _ = controller.accepting(&memory, 0);
@@ -60,8 +63,8 @@ mod replay;
 mod run;
 
 pub use file::{
-    ActionProbability, MAX_POLICY_BYTES, ModelFingerprint, PLANS_FORMAT, POLICY_FORMAT, POLICY_VERSION, PlansFile,
-    PolicyFile, Rule, SpecMachine, WeightedPlan, Written, model_hash, read_file,
+    ActionProbability, CounterMachine, MAX_POLICY_BYTES, ModelFingerprint, PLANS_FORMAT, POLICY_FORMAT, POLICY_VERSION,
+    PlansFile, PolicyFile, Rule, SpecMachine, WeightedPlan, Written, model_hash, read_file,
 };
-pub use replay::{ReplayReport, ReplaySimulation, replay, simulate, simulate_mixture};
+pub use replay::{ReplayChance, ReplayReport, ReplaySimulation, replay, simulate, simulate_mixture};
 pub use run::{Action, Controller, Loaded, Memory, MixtureController, load};

@@ -7,7 +7,7 @@ use rand::Rng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::file::SpecMachine;
+use super::file::{CounterMachine, SpecMachine};
 use super::run::{Controller, Loaded, MixtureController, load};
 use crate::Error;
 
@@ -21,9 +21,23 @@ pub struct ReplayReport {
     pub rules: u64,
     /// The controller evaluated exactly on the product of the experiment's model with the file's DFAs.
     pub evaluation: crate::report::EvaluationReport,
+    /// Per chance bound of the experiment (by name): its counter and the exact probability that its cost stays
+    /// within its budget; absent without chance bounds.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub chance: std::collections::BTreeMap<String, ReplayChance>,
     /// The controller run step by step on the model (its own seeded loop, not `sim`); `null` with no
     /// trajectories.
     pub simulation: Option<ReplaySimulation>,
+}
+
+/// A chance bound as replayed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ReplayChance {
+    /// The name of the file's budget counter that counts its cost (the key of [`ReplaySimulation::within`]).
+    pub counter: String,
+    /// The exact probability that the cost's total at the goal is within the budget.
+    pub exact: f64,
 }
 
 /// The controller's own simulation.
@@ -42,6 +56,10 @@ pub struct ReplaySimulation {
     pub costs: std::collections::BTreeMap<String, crate::report::MeanReport>,
     /// Per spec name: how often it held.
     pub specs: std::collections::BTreeMap<String, crate::report::SatisfactionReport>,
+    /// Per budget counter of the file (by its name, `length<=150`): how often the trajectory reached a goal
+    /// within the budget; absent without counters.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub within: std::collections::BTreeMap<String, crate::report::SatisfactionReport>,
 }
 
 /// Runs `trajectories` trajectories of `controller` on `model`, each with its own generator
@@ -53,7 +71,8 @@ pub fn simulate(
     seed: u64,
     max_steps: usize,
 ) -> ReplaySimulation {
-    simulate_with(model, controller.specs(), &|_| controller, trajectories, seed, max_steps)
+    let memory = (controller.specs(), controller.counters());
+    simulate_with(model, memory, &|_| controller, trajectories, seed, max_steps)
 }
 
 /// Like [`simulate`], with a mixture of plans: each trajectory first draws its plan.
@@ -64,14 +83,15 @@ pub fn simulate_mixture(
     seed: u64,
     max_steps: usize,
 ) -> ReplaySimulation {
-    simulate_with(model, mixture.specs(), &|rng| mixture.draw(rng), trajectories, seed, max_steps)
+    let memory = (mixture.specs(), mixture.counters());
+    simulate_with(model, memory, &|rng| mixture.draw(rng), trajectories, seed, max_steps)
 }
 
 type Pick<'c> = dyn Fn(&mut rand_pcg::Pcg64Mcg) -> &'c Controller + 'c;
 
 fn simulate_with<'c>(
     model: &Lcmdp,
-    specs: &[SpecMachine],
+    (specs, counters): (&[SpecMachine], &[CounterMachine]),
     pick: &Pick<'c>,
     trajectories: usize,
     seed: u64,
@@ -81,6 +101,7 @@ fn simulate_with<'c>(
     let nspec = specs.len();
     let mut totals: Vec<Vec<f64>> = vec![Vec::with_capacity(trajectories.min(1 << 20)); nk];
     let mut satisfied = vec![0usize; nspec];
+    let mut within = vec![0usize; counters.len()];
     let (mut truncated, mut off_policy) = (0u64, 0u64);
     for t in 0..trajectories {
         let mut rng = sim::trajectory_rng(seed, t as u64);
@@ -108,6 +129,9 @@ fn simulate_with<'c>(
                 for (j, k) in satisfied.iter_mut().enumerate() {
                     *k += usize::from(controller.accepting(&memory, j));
                 }
+                for (i, k) in within.iter_mut().enumerate() {
+                    *k += usize::from(controller.within(&memory, i));
+                }
                 break;
             }
             if steps >= max_steps {
@@ -124,7 +148,7 @@ fn simulate_with<'c>(
             let (ts, ps) = model.successors(action.choice);
             let k = draw(&mut rng, &mut ps.iter().copied().enumerate());
             state = StateId::new(ts[k] as usize);
-            controller.observe(state, &mut memory);
+            controller.observe(action.choice, state, &mut memory);
             steps += 1;
         }
         for (v, c) in totals.iter_mut().zip(cost) {
@@ -147,15 +171,13 @@ fn simulate_with<'c>(
             (name.clone(), mean)
         })
         .collect();
-    let specs = specs
-        .iter()
-        .zip(&satisfied)
-        .map(|(s, &k)| {
-            let p = sim::Proportion::wilson(k, n);
-            (s.name.clone(), crate::report::SatisfactionReport { satisfied: k as u64, probability: p.p, ci95: p.ci95 })
-        })
-        .collect();
-    ReplaySimulation { trajectories: trajectories as u64, seed, truncated, off_policy, costs, specs }
+    let share = |k: usize| {
+        let p = sim::Proportion::wilson(k, n);
+        crate::report::SatisfactionReport { satisfied: k as u64, probability: p.p, ci95: p.ci95 }
+    };
+    let specs = specs.iter().zip(&satisfied).map(|(s, &k)| (s.name.clone(), share(k))).collect();
+    let within = counters.iter().zip(&within).map(|(c, &k)| (c.name.clone(), share(k))).collect();
+    ReplaySimulation { trajectories: trajectories as u64, seed, truncated, off_policy, costs, specs, within }
 }
 
 /// Replays the policy file `policy` on the experiment's model without solving anything: builds the model,
@@ -235,9 +257,19 @@ pub fn replay(exp: &crate::Experiment, policy: &Path, trajectories: usize) -> Re
             }
         }
     }
+    let chance = task
+        .chance()
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let counter = super::file::counter_name(&task.counters()[c.counter]);
+            (c.name.clone(), ReplayChance { counter, exact: evaluation.reach_probabilities[task.chance_target(i)] })
+        })
+        .collect();
     Ok(ReplayReport {
         model_hash: hash,
         rules,
+        chance,
         evaluation: crate::report::EvaluationReport::new(&evaluation, m.model.cost_names(), &names),
         simulation,
     })

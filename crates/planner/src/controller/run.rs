@@ -7,8 +7,8 @@ use product::Product;
 use rand::Rng;
 
 use super::file::{
-    Document, Header, ModelFingerprint, PlansFile, PolicyFile, RuleTable, SpecMachine, choice_message, fingerprint,
-    read_document,
+    CounterMachine, Document, Header, ModelFingerprint, PlansFile, PolicyFile, RuleTable, SpecMachine, choice_message,
+    fingerprint, read_document,
 };
 use crate::{Error, Stage};
 
@@ -35,6 +35,7 @@ impl MixtureController {
             model: file.model.clone(),
             alphabet: file.alphabet.clone(),
             specs: file.specs.clone(),
+            counters: file.counters.clone(),
         };
         let source = PLANS_NAME;
         let plans = file.plans.iter().map(|p| Ok((p.weight, RuleTable::of(&p.rules)?)));
@@ -107,6 +108,11 @@ impl MixtureController {
     pub fn specs(&self) -> &[SpecMachine] {
         self.plans[0].specs() // `build` refuses an empty mixture
     }
+
+    /// The budget counters of the memory, as the file has them (every plan has the same).
+    pub fn counters(&self) -> &[CounterMachine] {
+        self.plans[0].counters()
+    }
 }
 
 /// A policy or a plans file read and checked against a model ([`load`]).
@@ -144,17 +150,17 @@ pub struct Action<'a> {
     pub choice: ChoiceId,
 }
 
-/// The controller's memory: one DFA state per spec.
+/// The controller's memory: one DFA state per spec, then one value per budget counter.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Memory(Vec<u32>);
 
 impl Memory {
-    /// A memory of these DFA states, one per spec.
+    /// A memory of these entries: one DFA state per spec, then one value per budget counter.
     pub fn from_states(states: Vec<u32>) -> Self {
         Memory(states)
     }
 
-    /// The DFA states, one per spec.
+    /// The entries: the DFA states, one per spec, then the counters' values.
     pub fn states(&self) -> &[u32] {
         &self.0
     }
@@ -180,9 +186,12 @@ pub struct Controller {
     prefix: String,
     model: ModelFingerprint,
     specs: Vec<SpecMachine>,
+    /// The budget counters (checked against the model: see [`check_counters`]).
+    counters: Vec<CounterMachine>,
     /// The alphabet symbol of every model state.
     symbol: Vec<u32>,
-    /// Per spec: its number of DFA states (the mixed radix of memory codes).
+    /// Per spec its number of DFA states, then per counter its number of values (the mixed radix of memory
+    /// codes).
     radix: Vec<u64>,
     /// Memory codes: the product of `radix`.
     code_space: u64,
@@ -217,12 +226,13 @@ impl Controller {
     ///
     /// # Errors
     /// [`Error::Field`] naming the part of the file that does not fit: `model.hash` for another model,
-    /// `alphabet`, `specs[j]`, a rule's state (not a state of the model, or a goal state), memory, action or
-    /// probabilities, a second rule for one (state, memory), an action without its `choice` in a version 2
-    /// file.
+    /// `alphabet`, `specs[j]`, `counters[i]` (units, fewest units to a goal or budget that are not the
+    /// model's, or counters in a file older than version 3), a rule's state (not a state of the model, or a
+    /// goal state), memory, action or probabilities, a second rule for one (state, memory), an action without
+    /// its `choice` in a version 2 file.
     pub fn new(file: PolicyFile, model: &Lcmdp) -> Result<Controller, Error> {
-        let PolicyFile { version, model: fp, alphabet, specs, rules, .. } = file;
-        let header = Header { version, model: fp, alphabet, specs };
+        let PolicyFile { version, model: fp, alphabet, specs, counters, rules, .. } = file;
+        let header = Header { version, model: fp, alphabet, specs, counters };
         let mut table = RuleTable::default();
         // Rule by rule, each dropped once in the table.
         for r in rules {
@@ -286,11 +296,36 @@ impl Controller {
                     format!("the DFA of '{}' is not a complete table over {nsym} symbols", s.name),
                 );
             }
+            if let Some(i) = s.within.filter(|&i| i as usize >= header.counters.len()) {
+                return bad(
+                    format!("specs[{j}].within"),
+                    format!("counter {i}, but the file has {} counters", header.counters.len()),
+                );
+            }
             code_space = match code_space.checked_mul(nq as u64) {
                 Some(c) if c.checked_mul(here.states.max(1)).is_some() => c,
                 _ => return bad("specs".into(), "too many DFA states in all".into()),
             };
             radix.push(nq as u64);
+        }
+        let uses_counters = !header.counters.is_empty() || header.specs.iter().any(|s| s.within.is_some());
+        if uses_counters && header.version < 3 {
+            return bad(
+                "counters".into(),
+                format!("budget counters in a version {} file (version 3 adds them)", header.version),
+            );
+        }
+        check_counters(&header.counters, model).map_err(|(field, message)| Error::Field {
+            file: source.into(),
+            field,
+            message,
+        })?;
+        for c in &header.counters {
+            code_space = match code_space.checked_mul(u64::from(c.budget) + 2) {
+                Some(v) if v.checked_mul(here.states.max(1)).is_some() => v,
+                _ => return bad("counters".into(), "too many memory values in all".into()),
+            };
+            radix.push(u64::from(c.budget) + 2);
         }
         let version = header.version;
         let mut table = table;
@@ -310,7 +345,12 @@ impl Controller {
                 return bad(at(), format!("state {state} is a goal state, which has no rule (a run ends there)"));
             }
             if memory.len() != radix.len() || memory.iter().zip(&radix).any(|(&q, &n)| u64::from(q) >= n) {
-                return bad(at(), format!("memory {memory:?} is not a tuple of DFA states"));
+                let what = if header.counters.is_empty() {
+                    "a tuple of DFA states"
+                } else {
+                    "a tuple of DFA states then counter values"
+                };
+                return bad(at(), format!("memory {memory:?} is not {what}"));
             }
             let range = model.choice_range(sid);
             let first = picks.len();
@@ -393,6 +433,7 @@ impl Controller {
             prefix: prefix.to_string(),
             model: header.model,
             specs: header.specs,
+            counters: header.counters,
             symbol,
             radix,
             code_space,
@@ -418,22 +459,34 @@ impl Controller {
         &self.specs
     }
 
+    /// The budget counters of the memory, after the DFA states, as the file has them.
+    pub fn counters(&self) -> &[CounterMachine] {
+        &self.counters
+    }
+
     /// Rules.
     pub fn num_rules(&self) -> usize {
         self.pick_end.len()
     }
 
-    /// The memory at the start, in model state `initial`: each DFA's initial state advanced by its label.
+    /// The memory at the start, in model state `initial`: each DFA's initial state advanced by its label, then
+    /// each counter's start value (0, or over when no goal is reachable within its budget).
     pub fn start(&self, initial: StateId) -> Memory {
         let y = self.symbol[initial.as_usize()] as usize;
-        Memory(self.specs.iter().map(|s| s.next[s.initial as usize][y]).collect())
+        let dfas = self.specs.iter().map(|s| s.next[s.initial as usize][y]);
+        Memory(dfas.chain(self.counters.iter().map(|c| c.start(initial))).collect())
     }
 
-    /// Advances the memory by the label of the state just entered.
-    pub fn observe(&self, next: StateId, memory: &mut Memory) {
+    /// Advances the memory after the action `taken` (the choice [`Controller::act`] drew) led to `next`: the
+    /// DFAs read `next`'s label, the counters add the choice's units.
+    pub fn observe(&self, taken: ChoiceId, next: StateId, memory: &mut Memory) {
         let y = self.symbol[next.as_usize()] as usize;
-        for (q, s) in memory.0.iter_mut().zip(&self.specs) {
+        let (dfas, counters) = memory.0.split_at_mut(self.specs.len());
+        for (q, s) in dfas.iter_mut().zip(&self.specs) {
             *q = s.next[*q as usize][y];
+        }
+        for (v, c) in counters.iter_mut().zip(&self.counters) {
+            *v = c.step(*v, taken, next);
         }
     }
 
@@ -468,9 +521,17 @@ impl Controller {
         Some(Action { name: &self.names[list[k].name as usize], choice: list[k].choice })
     }
 
-    /// Whether spec `j` accepts with this memory (read it at a goal state: the spec holds on the trajectory).
+    /// Whether spec `j` accepts with this memory (read it at a goal state: the spec holds on the trajectory);
+    /// a spec read within a counter also needs that counter not over.
     pub fn accepting(&self, memory: &Memory, j: usize) -> bool {
         self.specs[j].accepting[memory.0[j] as usize]
+            && self.specs[j].within.is_none_or(|i| self.within(memory, i as usize))
+    }
+
+    /// Whether counter `i` is within its budget with this memory (read it at a goal state: the cost's total
+    /// stayed within the budget).
+    pub fn within(&self, memory: &Memory, i: usize) -> bool {
+        memory.0[self.specs.len() + i] <= self.counters[i].budget
     }
 
     fn field(&self, field: &str, message: String) -> Error {
@@ -510,19 +571,34 @@ impl Controller {
                 ));
             }
         }
+        if product.num_counters() != self.counters.len() {
+            return Err(self.field(
+                "counters",
+                format!("{} budget counters, the experiment has {}", self.counters.len(), product.num_counters()),
+            ));
+        }
+        for (i, c) in self.counters.iter().enumerate() {
+            if c.budget != product.counter_budget(i) || c.units.as_slice() != product.counter_units(i) {
+                return Err(self.field(
+                    &format!("counters[{i}]"),
+                    format!(
+                        "the counter '{}' is not the experiment's counter {i}: plan and replay with the same chance \
+                         bounds",
+                        c.name
+                    ),
+                ));
+            }
+        }
         let pm = product.model();
         let mut lists: Vec<Vec<(ChoiceId, f64)>> = vec![Vec::new(); pm.num_states()];
-        let mut memory = vec![0u32; product.num_specs()];
         for (x, list) in lists.iter_mut().enumerate() {
             let xid = StateId::new(x);
             if pm.is_goal(xid) {
                 continue;
             }
-            for (j, q) in memory.iter_mut().enumerate() {
-                *q = product.dfa_state(xid, j).as_u32();
-            }
+            let memory = product.memory(xid);
             let s = product.origin(xid);
-            let Some(i) = self.rule_of(s, &memory) else {
+            let Some(i) = self.rule_of(s, memory) else {
                 return Err(self.field("rules", format!("no rule for state {} with memory {memory:?}", s.as_usize())));
             };
             let mut prev = 0.0;
@@ -547,12 +623,11 @@ impl Controller {
     /// [`Error::Internal`] when the evaluation fails numerically.
     pub fn evaluate(&self, product: &Product, task: &crate::Task) -> Result<sim::Evaluation, Error> {
         let policy = self.product_policy(product, task)?;
-        let accepting: Vec<&[bool]> = (0..product.num_specs()).map(|j| product.accepting(j)).collect();
-        sim::evaluate(product.model(), &policy, &accepting).map_err(|e| match e {
+        sim::evaluate(product.model(), &policy, &product.targets()).map_err(|e| match e {
             sim::Error::Improper { state } => {
                 let x = StateId::new(state as usize);
                 let s = product.origin(x);
-                let memory: Vec<u32> = (0..product.num_specs()).map(|j| product.dfa_state(x, j).as_u32()).collect();
+                let memory = product.memory(x).to_vec();
                 let rule = self.rule_of(s, &memory).map_or("rules".to_string(), |i| format!("rules[{i}]"));
                 self.field(
                     &rule,
@@ -574,4 +649,38 @@ impl Controller {
 /// The mixed-radix code of a memory tuple.
 fn code(memory: &[u32], radix: &[u64]) -> u64 {
     memory.iter().zip(radix).fold(0u64, |acc, (&q, &n)| acc * n + u64::from(q))
+}
+
+/// Checks a file's budget counters against `model`: one unit count per choice, each at most `budget + 1`, a
+/// budget of at most [`crate::experiment::MAX_BUDGET_UNITS`] units, and the fewest units to a goal that the
+/// model gives (recomputed here). The error is the field and the message.
+fn check_counters(counters: &[CounterMachine], model: &Lcmdp) -> Result<(), (String, String)> {
+    for (i, c) in counters.iter().enumerate() {
+        let field = |f: &str| format!("counters[{i}]{f}");
+        if f64::from(c.budget) > crate::experiment::MAX_BUDGET_UNITS {
+            let message = format!("{} units, more than the limit of {}", c.budget, crate::experiment::MAX_BUDGET_UNITS);
+            return Err((field(".budget"), message));
+        }
+        if c.units.len() != model.num_choices() {
+            let message = format!("{} entries, expected one per model choice ({})", c.units.len(), model.num_choices());
+            return Err((field(".units"), message));
+        }
+        if let Some(k) = c.units.iter().position(|&u| u > c.over()) {
+            let message = format!("entry {k} is {}, more than budget + 1 ({})", c.units[k], c.over());
+            return Err((field(".units"), message));
+        }
+        if c.to_goal.len() != model.num_states() {
+            let message = format!("{} entries, expected one per model state ({})", c.to_goal.len(), model.num_states());
+            return Err((field(".to_goal"), message));
+        }
+        let ours = product::min_units_to_goal(model, &c.units);
+        if let Some(s) = (0..ours.len()).find(|&s| ours[s] != c.to_goal[s]) {
+            let message = format!(
+                "entry {s} is {}, but the fewest units to a goal from state {s} are {} in this model",
+                c.to_goal[s], ours[s]
+            );
+            return Err((field(".to_goal"), message));
+        }
+    }
+    Ok(())
 }
