@@ -335,5 +335,87 @@ pub(super) fn cases() -> Vec<Case> {
             2,
             &["fork_out/policy.json", "its COMPLETE does not list it"],
         ),
+        // Budget counters (version 3), replayed on the fork with P(length <= 1) >= 0.25: the hand-written file
+        // is accepted; counters that are not the model's or the experiment's, in a version 2 file, or memory
+        // values past *over* are refused naming the field.
+        chance("chance_policy_is_accepted", chance_policy(3, COUNTER, CHANCE_RULES), 0, &[]),
+        chance(
+            "counters_in_a_version_2_file",
+            chance_policy(2, COUNTER, CHANCE_RULES),
+            2,
+            &["p.json: counters", "budget counters in a version 2 file (version 3 adds them)"],
+        ),
+        chance(
+            "counter_units_not_one_per_choice",
+            chance_policy(3, &COUNTER.replace("\"units\":[1,1,1]", "\"units\":[1,1]"), CHANCE_RULES),
+            2,
+            &["p.json: counters[0].units", "2 entries, expected one per model choice (3)"],
+        ),
+        chance(
+            "counter_to_goal_not_the_models",
+            chance_policy(3, &COUNTER.replace("[1,0,1,0]", "[1,0,2,0]"), CHANCE_RULES),
+            2,
+            &["p.json: counters[0].to_goal", "entry 2 is 2, but the fewest units to a goal from state 2 are 1"],
+        ),
+        chance(
+            "counter_budget_above_the_limit",
+            chance_policy(3, &COUNTER.replace("\"budget\":1", "\"budget\":4000000"), CHANCE_RULES),
+            2,
+            &["p.json: counters[0].budget", "4000000 units, more than the limit of 1048576"],
+        ),
+        chance(
+            "counter_not_the_experiments",
+            chance_policy(3, &COUNTER.replace("\"budget\":1", "\"budget\":2"), &CHANCE_RULES.replace("[0,2]", "[0,1]")),
+            2,
+            &["p.json: counters[0]", "is not the experiment's counter 0", "same chance bounds"],
+        ),
+        chance(
+            "counter_value_past_over",
+            chance_policy(3, COUNTER, &CHANCE_RULES.replace("[0,2]", "[0,3]")),
+            2,
+            &["p.json: rules[1]", "memory [0, 3] is not a tuple of DFA states then counter values"],
+        ),
+        chance(
+            "spec_within_a_missing_counter",
+            text(&chance_doc(3, COUNTER, CHANCE_RULES).replacen("[2,2,2,2]]}", "[2,2,2,2]],\"within\":1}", 1)),
+            2,
+            &["p.json: specs[0].within", "counter 1, but the file has 1 counters"],
+        ),
     ]
+}
+
+/// The fork with `P(length <= 1) >= 0.25` in place of its length bound.
+fn chance_exp() -> Vec<u8> {
+    super::fork(
+        "[[bound]]\ncost = \"length\"\nmax = 140.0",
+        "[[chance]]\ncost = \"length\"\nbudget = 1\nmin_probability = 0.25",
+    )
+}
+
+/// A policy file `p.json` replayed on [`chance_exp`].
+fn chance(name: &'static str, doc: Vec<u8>, exit: i32, words: &'static [&'static str]) -> Case {
+    let files = vec![("exp.toml", chance_exp()), ("p.json", doc)];
+    case("replay", name, files, args(&["replay", "exp.toml", "p.json", "--quiet", "--trajectories", "10"]), exit, words)
+}
+
+/// The fork's length counter with budget 1: every choice is one unit; from states 0 and 2 one move reaches a
+/// goal.
+const COUNTER: &str = r#"{"name":"length<=1","cost":"length","budget":1,"units":[1,1,1],"to_goal":[1,0,1,0]}"#;
+
+/// The fork's plan under the chance bound: state 0 with the counter at 0, state 2 after `long` with the counter
+/// over (1 unit spent, 1 more needed: 2 > 1).
+const CHANCE_RULES: &str = r#"[{"state":0,"memory":[0,0],"actions":[{"action":"short","choice":0,"probability":0.3},{"action":"long","choice":1,"probability":0.7}],"fallback":false},{"state":2,"memory":[0,2],"actions":[{"action":"go","choice":0,"probability":1.0}],"fallback":false}]"#;
+
+fn chance_doc(version: u32, counter: &str, rules: &str) -> String {
+    header(
+        "lcmdp-policy",
+        version,
+        "fnv1a64:ae5abf4355c3dcfe",
+        ALPHABET,
+        &format!("\"counters\":[{counter}],\"rules\":{rules}"),
+    )
+}
+
+fn chance_policy(version: u32, counter: &str, rules: &str) -> Vec<u8> {
+    text(&chance_doc(version, counter, rules))
 }
