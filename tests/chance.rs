@@ -124,6 +124,16 @@ type BruteChoice = (String, Vec<(usize, f64)>, Vec<f64>);
 /// (over), no merging of the states that cannot make it; from the initial state, breadth-first. Returns the
 /// product, its goal states where C was seen, and its goal states within the budget.
 fn brute_product(m: &Lcmdp, len: CostId, budget: u32) -> (Lcmdp, Vec<bool>, Vec<bool>) {
+    brute_product_with(m, len, budget, &|v| v.round() as u32)
+}
+
+/// [`brute_product`] with the units of a cost value given by `units`.
+fn brute_product_with(
+    m: &Lcmdp,
+    len: CostId,
+    budget: u32,
+    units: &dyn Fn(f64) -> u32,
+) -> (Lcmdp, Vec<bool>, Vec<bool>) {
     let labels = m.labels();
     let is_c =
         |s: StateId| labels.symbols()[labels.symbol(s).as_usize()].iter().any(|p| labels.props()[p.as_usize()] == "C");
@@ -141,7 +151,7 @@ fn brute_product(m: &Lcmdp, len: CostId, budget: u32) -> (Lcmdp, Vec<bool>, Vec<
         let mut choices = Vec::new();
         if !m.is_goal(sid) {
             for ch in m.choices(sid) {
-                let u = m.cost(ch, len).round() as u32;
+                let u = units(m.cost(ch, len)).min(budget + 1);
                 let v2 = (v + u).min(budget + 1);
                 let (ts, ps) = m.successors(ch);
                 let mut succ = Vec::new();
@@ -446,3 +456,55 @@ fn chance_runs_write_their_policy_and_replay_it() {
     assert!(within >= 1 && states.iter().all(|l| !l.contains("within_") || l.ends_with(" goal")), "{drn}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Rounding (issue 25): a chance bound on the real-valued risk with `resolution = 0.5` counts each step's risk
+/// rounded up (the guarantee holds); the report's rounding bound is the optimum with the risks rounded down.
+/// On seeded random models: that relaxation's value equals the LP over a plain counter product enumerated here
+/// with `floor(risk / 0.5)` units (1e-6), the sandwich holds (bound <= objective), and a resolution that makes
+/// every risk exact (0.01, the models' step) reports no rounding.
+#[test]
+fn the_rounding_gap_is_the_rounded_down_optimum() {
+    let (mut checked, mut positive) = (0, 0);
+    for seed in 0..80u64 {
+        let m = random_model(seed);
+        let risk = m.cost_id("risk").unwrap();
+        let budget = 2.0 + (seed % 5) as f64;
+        let q = 0.3 + (seed % 4) as f64 * 0.15;
+        let build = |resolution: f64| {
+            let mut exp = Experiment::new(ModelSource::Given(Arc::new(m.clone())), Objective::Minimize("len".into()))
+                .with_spec(Spec::new("any", SpecForm::Regex(".*".into()), 0.0))
+                .with_chance("risk", budget, q);
+            exp.chance[0].budget.resolution = Some(resolution);
+            exp.solver.method = Method::Lp;
+            exp.simulation.trajectories = 0;
+            exp
+        };
+        let plan = planner::plan(&build(0.5)).unwrap();
+        let Some(r) = &plan.rounding else {
+            assert!(plan.certificate.is_none_or(|c| !c.certified) || plan.task.counters()[0].rounded_choices == 0);
+            continue;
+        };
+        let ctx = format!("seed {seed}, budget {budget}, q {q}: {r:?}");
+        let (bm, _, within) = brute_product_with(&m, risk, (budget / 0.5) as u32, &|v| (v / 0.5 + 1e-9).floor() as u32);
+        let problem = LpProblem {
+            model: &bm,
+            keep_choice: None,
+            objective: m.cost_id("len").unwrap(),
+            sense: Sense::Minimize,
+            bounds: Vec::new(),
+            reach: vec![ReachBound { name: "chance".into(), target: &within, min_probability: q }],
+        };
+        let brute = lp_solver::solve(&problem, &LpSettings::default()).unwrap();
+        assert_eq!(brute.status, LpStatus::Optimal, "{ctx}");
+        let objective = plan.certificate.as_ref().unwrap().objective;
+        assert!(close(r.rounded_down_objective.unwrap(), brute.objective, 1e-6), "{ctx}: brute {}", brute.objective);
+        let bound = r.bound.unwrap();
+        assert!(bound <= objective + 1e-7 && bound <= brute.objective + 1e-6, "{ctx}: objective {objective}");
+        assert!((r.gap.unwrap() - (objective - bound).max(0.0)).abs() < 1e-12, "{ctx}");
+        positive += usize::from(r.gap.unwrap() > 1e-4);
+        checked += 1;
+        assert!(planner::plan(&build(0.01)).unwrap().rounding.is_none(), "{ctx}: 0.01 is exact");
+    }
+    assert!(checked >= 20 && positive >= 3, "checked {checked}, with a positive gap {positive}");
+}
+

@@ -355,6 +355,16 @@ fn summary(plan: &Plan) -> String {
             .collect();
         let _ = writeln!(out, "  tail of {name}: P({} > {}) {exact}{sim_p}; {}", t.cost, t.bound, q.join(", "));
     }
+    if let Some(r) = &plan.rounding {
+        let rounded: usize = plan.task.counters().iter().map(|c| c.rounded_choices).sum();
+        let text = match (r.bound, r.gap) {
+            (Some(b), Some(g)) => {
+                format!("the optimum with them rounded down is bounded by {b:.6}: the rounding costs at most {g:.3e}")
+            }
+            _ => format!("the relaxation with them rounded down gave no bound ({})", r.status.as_str()),
+        };
+        let _ = writeln!(out, "  rounding: costs rounded up to the resolution on {rounded} choices; {text}");
+    }
     if let Some(s) = sim {
         let parts: Vec<String> = names.iter().zip(&s.costs).map(|(n, c)| format!("mean {n} {:.1}", c.mean)).collect();
         let sat: Vec<String> = specs.iter().zip(&s.satisfied).map(|(sp, k)| format!("{} {k}", sp.name())).collect();

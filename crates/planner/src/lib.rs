@@ -86,7 +86,7 @@ pub use experiment::{Bound, Experiment, Method, ModelSource, Objective, PruneMod
 pub use export::within_label;
 pub use observer::{Observer, Silent, Stage};
 pub use parameter::{Parameter, Slot};
-pub use pipeline::{Model, Pipeline, Plan, Timings, plan, product_mode};
+pub use pipeline::{Model, Pipeline, Plan, Rounding, Timings, plan, product_mode};
 pub use report::Report;
 pub use rescale::{rescale, rescale_cell};
 pub use study::{Study, StudyFlags, TradeoffSettings};

@@ -71,6 +71,21 @@ pub struct Model {
     pub file: String,
 }
 
+/// What rounding a counter's costs up can cost (issue 25): the optimum of the true (real-valued) chance bounds
+/// lies between the optimum with costs rounded down and the returned policy's objective (costs rounded up).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rounding {
+    /// The relaxation's solve status.
+    pub status: LpStatus,
+    /// The objective of the relaxation's policy, evaluated exactly (`None` unless it solved).
+    pub rounded_down_objective: Option<f64>,
+    /// The relaxation's certified bound on its optimum: lower when minimising, upper when maximising.
+    pub bound: Option<f64>,
+    /// How much better the true optimum can be than the returned policy: `objective - bound` when minimising,
+    /// `bound - objective` when maximising, at least 0.
+    pub gap: Option<f64>,
+}
+
 /// Everything a run produced: the typed answer of [`Pipeline::run`] (and [`crate::plan`]).
 #[derive(Debug)]
 pub struct Plan {
@@ -96,6 +111,9 @@ pub struct Plan {
     /// Per bounded cost (every expectation bound, by cost name, then every chance bound, by its name): its tail
     /// under the returned policy ([`crate::tail::tail`]); empty without an optimal policy.
     pub tails: Vec<(String, crate::tail::TailReport)>,
+    /// What rounding the counters' costs up can cost: the certified bound of the same task with the costs
+    /// rounded down ([`Task::rounded_down`]); `None` when no counter rounds or the plan is not certified.
+    pub rounding: Option<Rounding>,
     /// Seconds per stage.
     pub timings: Timings,
 }
@@ -216,6 +234,10 @@ impl<'a> Pipeline<'a> {
                     .collect()
             });
         }
+        let rounding = match (task.rounded_down(), &certificate) {
+            (Some(down), Some(c)) if c.certified => Some(self.rounding(&model, &down, c.objective)?),
+            _ => None,
+        };
         Ok(Plan {
             task,
             model,
@@ -227,8 +249,24 @@ impl<'a> Pipeline<'a> {
             attempts,
             simulation,
             tails,
+            rounding,
             timings: self.timings,
         })
+    }
+
+    /// Solves `down` (the task with its counters' costs rounded down) for [`Plan::rounding`]; `objective` is the
+    /// returned policy's exact objective.
+    fn rounding(&mut self, model: &Model, down: &Task, objective: f64) -> Result<Rounding, Error> {
+        let product = self.product(model, down, product_mode(down.prune_mode()))?;
+        let pruned = self.prune(&product, down, down.prune_mode());
+        let c = self.solve_certified(down, &product, &pruned, None)?;
+        let minimize = down.sense() == lp_solver::Sense::Minimize;
+        let status = c.solution.status;
+        // The relaxation's certified bound on its optimum (none when it is infeasible: then so is the true
+        // problem, which the returned policy contradicts, so that cannot happen here).
+        let bound = c.certificate.as_ref().and_then(|cert| if minimize { cert.lower_bound } else { cert.upper_bound });
+        let gap = bound.map(|b| if minimize { objective - b } else { b - objective }.max(0.0));
+        Ok(Rounding { status, rounded_down_objective: c.certificate.map(|cert| cert.objective), bound, gap })
     }
 
     /// The model stage: checks the experiment ([`Experiment::check`]), reads the DRN file, builds the terrain

@@ -267,6 +267,10 @@ pub struct Report {
     /// absent without a bound or an optimal policy.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub tails: BTreeMap<String, crate::tail::TailReport>,
+    /// What rounding the budget counters' costs up (a `resolution` that is not exact) can cost: the certified
+    /// bound of the task with those costs rounded down; absent when no counter rounds or without a certificate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rounding: Option<RoundingReport>,
     /// Memory of the process.
     pub memory: MemoryReport,
     /// Seconds per stage.
@@ -344,6 +348,20 @@ pub struct BudgetReport {
     /// Model choices whose cost is not a multiple of the resolution and was rounded up (0: the counter is
     /// exact; else the guarantee is conservative).
     pub rounded_choices: u64,
+}
+
+/// The relaxation of [`crate::Rounding`]: the true optimum lies between its bound and the returned objective.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RoundingReport {
+    /// The relaxation's solve status.
+    pub status: Status,
+    /// The objective of the relaxation's policy, evaluated exactly; `null` unless it solved.
+    pub rounded_down_objective: Option<f64>,
+    /// Its certified bound on its optimum (lower when minimising, upper when maximising); `null` without one.
+    pub bound: Option<f64>,
+    /// The most the true optimum can improve on the returned objective; `null` without a bound.
+    pub gap: Option<f64>,
 }
 
 /// One chance bound: `P(total cost <= budget) >= min_probability`, the total taken up to the goal.
@@ -1154,6 +1172,12 @@ impl Plan {
             simulation: self.simulation.as_ref().map(|s| SimulationReport::new(s, task, costs)),
             chance: ChanceReport::of(self),
             tails: self.tails.iter().cloned().collect(),
+            rounding: self.rounding.as_ref().map(|r| RoundingReport {
+                status: r.status.into(),
+                rounded_down_objective: r.rounded_down_objective,
+                bound: r.bound,
+                gap: r.gap,
+            }),
             memory: MemoryReport { peak_rss_mb: peak_rss_mb() },
             timings: self.timings,
         }

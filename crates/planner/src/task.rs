@@ -60,6 +60,9 @@ pub struct TaskCounter {
     pub units: Vec<u32>,
     /// Choices whose cost was rounded up (0: the counter is exact).
     pub rounded_choices: usize,
+    /// Per model choice, its cost in units rounded down (equal to `units` where exact): the counter of the
+    /// relaxation whose optimum bounds what the rounding up costs ([`Task::rounded_down`]).
+    pub units_down: Vec<u32>,
 }
 
 impl TaskCounter {
@@ -320,6 +323,22 @@ impl Task {
         &self.counters
     }
 
+    /// The task with every counter's costs rounded down instead of up (`None` when no counter rounds): its
+    /// chance bounds and specs within a budget are looser than the true ones (a total rounded down is at most
+    /// the true total), so its optimum bounds the true optimum from the other side than this task's, and the
+    /// difference of the two bounds what the rounding costs.
+    pub fn rounded_down(&self) -> Option<Task> {
+        if self.counters.iter().all(|c| c.rounded_choices == 0) {
+            return None;
+        }
+        let mut down = self.clone();
+        for c in &mut down.counters {
+            c.units = c.units_down.clone();
+            c.rounded_choices = 0;
+        }
+        Some(down)
+    }
+
     /// The index of chance bound `i`'s probability in an evaluation's `reach_probabilities` (which lists the
     /// specs, then the counters: [`Product::targets`]).
     pub fn chance_target(&self, i: usize) -> usize {
@@ -462,12 +481,14 @@ fn resolve_counter(exp: &Experiment, model: &Model, w: &Within, at: &str, cost: 
     let cap = budget_units.saturating_add(1);
     let mut rounded_choices = 0;
     let mut units = Vec::with_capacity(m.num_choices());
+    let mut units_down = Vec::with_capacity(m.num_choices());
     for s in m.states() {
         for c in m.choices(s) {
             let v = m.cost(c, cost);
             let x = v / r;
             let near = x.round();
-            let u = if (x - near).abs() <= 1e-9 * near.abs().max(1.0) {
+            let exact = (x - near).abs() <= 1e-9 * near.abs().max(1.0);
+            let u = if exact {
                 near
             } else if w.resolution.is_none() {
                 return Err(Error::Field {
@@ -486,7 +507,10 @@ fn resolve_counter(exp: &Experiment, model: &Model, w: &Within, at: &str, cost: 
                 rounded_choices += 1;
                 x.ceil()
             };
-            units.push(if u >= f64::from(cap) { cap } else { u.max(0.0) as u32 });
+            let down = if exact { near } else { x.floor() };
+            let to_units = |u: f64| if u >= f64::from(cap) { cap } else { u.max(0.0) as u32 };
+            units.push(to_units(u));
+            units_down.push(to_units(down));
         }
     }
     Ok(TaskCounter {
@@ -497,6 +521,7 @@ fn resolve_counter(exp: &Experiment, model: &Model, w: &Within, at: &str, cost: 
         budget_units,
         units,
         rounded_choices,
+        units_down,
     })
 }
 
