@@ -61,7 +61,10 @@ impl Pricer {
 
     /// Renumbers the transient slots (see [`Ssp::permuted`]: new slot `k` is old slot `order[k]`), with the
     /// warm-start values and the last occupation measure.
+    ///
+    /// In block mode the order is first sorted by component ([`Ssp::block_sorted`]), so the SSP stays in it.
     pub(crate) fn renumber(&mut self, order: &[u32]) {
+        let order = &self.ssp.block_sorted(order)[..];
         let (ssp, _) = self.ssp.permuted(order);
         self.ssp = ssp;
         if let Some(w) = self.warm.as_mut() {

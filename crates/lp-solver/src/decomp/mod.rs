@@ -159,6 +159,9 @@ struct Ctx<'a> {
     /// A bounded cost that every choice pays (`(bound index, smallest cost)`): adding a little of it to a
     /// pricing cost that is zero somewhere keeps the pricing problem well posed (see [`Ctx::regularize`]).
     reg: Option<(usize, f64)>,
+    /// Without such a bounded cost, the smallest objective cost of any choice, if positive: phase 1 then adds a
+    /// little of the objective to its pricing costs where they are zero somewhere (see [`Ctx::generate`]).
+    obj_reg: Option<f64>,
     /// The warm start's clock (this solve's number), for the columns' recency.
     clock: u64,
     /// Told after every iteration.
@@ -313,6 +316,14 @@ impl<'a> Ctx<'a> {
         // Divides the pricing tolerance after every iteration whose certified bound did not improve (below).
         let mut shrink = 1.0f64;
         let mut tightened = false;
+        // Phase 1 without a regularizing bound (a problem whose only constraints are specs and chance bounds):
+        // its pricing costs are all zero, and the pricing problem (a largest probability, zero-cost ties
+        // everywhere) crawls. A little of the objective cost (`eta`, relative 1e-7 as in [`Ctx::regularize`])
+        // makes every pricing cost positive. That is not a multiplier shift, so such a pricing solve certifies
+        // no lower bound on the violation: it only proposes columns, and phase 1 stops through the master
+        // (a feasible mixture). When such a solve proposes no new column, the regularization is dropped and
+        // the pricing goes on exact, which certifies (infeasibility too).
+        let mut obj_reg = if phase1 { self.obj_reg } else { None };
         let mut out = CgOutcome {
             master: None,
             lower_bound: best_lb,
@@ -380,11 +391,19 @@ impl<'a> Ctx<'a> {
             for (b, bound) in self.problem.bounds.iter().enumerate() {
                 price[b] += cost_w[bound.cost.as_usize()] - before[b];
             }
+            let mut certifies = true;
+            if let Some(min_cost) = obj_reg
+                && !Ssp::positive_costs(&self.pricer.ssp.combined_cost(&cost_w))
+            {
+                let scale = reach_w.iter().map(|w| w.abs()).sum::<f64>().max(1.0);
+                cost_w[self.problem.objective.as_usize()] += 1e-7 * scale / min_cost;
+                certifies = false;
+            }
             let priced = self.price(&cost_w, &reach_w, vi_tol, true);
-            let lb = priced.certified + constant;
+            let lb = if certifies { priced.certified + constant } else { f64::NEG_INFINITY };
             if lb > best_lb {
                 out.certified_price = Some(price);
-            } else {
+            } else if certifies {
                 // The certificate's looseness is about the pricing tolerance times the expected number of steps
                 // (`Ssp::dual_feasible_value`); with `vi_tol` proportional to the gap alone, on long paths
                 // (2,800 steps at 1000 x 1000 cells) the gap then holds itself up: every pricing policy is new,
@@ -422,6 +441,11 @@ impl<'a> Ctx<'a> {
                 continue;
             }
             if Self::known(columns, &priced.pick) {
+                if !certifies {
+                    // The regularized pricing found nothing new: go on with the exact one.
+                    obj_reg = None;
+                    continue;
+                }
                 // No new column at this accuracy: solve the pricing problem to the finest tolerance once.
                 if !tightened {
                     tightened = true;
@@ -504,7 +528,15 @@ impl<'a> Session<'a> {
         pricer.warm = None;
         pricer.max_sweeps = settings.max_sweeps;
         let reg = regularizer(problem, &pricer.ssp);
-        let ctx = Ctx { problem, pricer, settings, start, reg, clock, progress: None, profile: Profile::default() };
+        let obj_reg = if reg.is_some() {
+            None
+        } else {
+            let k = problem.objective.as_usize();
+            let m = (0..pricer.ssp.num_choices()).map(|c| pricer.ssp.cost(c, k)).fold(f64::INFINITY, f64::min);
+            (m > 0.0 && m.is_finite()).then_some(m)
+        };
+        let ctx =
+            Ctx { problem, pricer, settings, start, reg, obj_reg, clock, progress: None, profile: Profile::default() };
         (Session { ctx, columns, seeds, key }, warm)
     }
 

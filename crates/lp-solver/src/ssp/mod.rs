@@ -12,6 +12,16 @@
 //! - `dual`: the dual violation of a value vector and the certified (dual-feasible) value;
 //! - `order`: the slot orders (the Dijkstra-like estimate, the value order) and renumbering.
 //!
+//! # Blocks
+//! When no strongly connected component of the transient slots holds more than half of them (a model with
+//! much transient structure: a product with a budget counter, whose every step lowers the counter, is acyclic
+//! but for its "over" copy), the SSP is in *block mode*: its slots are kept sorted by component, successors
+//! first (a reverse topological order), and value iteration solves one component after the other, each from
+//! its successors' final values (topological value iteration). A component of one slot is then solved
+//! exactly in one update; a cyclic one iterates on its own. Renumberings keep the components contiguous and
+//! in that order. Otherwise (a grid, where one component holds almost everything) the whole SSP is swept at
+//! once, as before. The choice depends on the graph alone.
+//!
 //! # Slots
 //! Values live in one array of `n + goals + 1` slots: the `n` transient states of the solve (numbered in
 //! breadth-first order of their hop distance to a terminal, closest first), one slot per goal state of the
@@ -95,6 +105,11 @@ pub(crate) struct Ssp {
     /// Initial mass on transient states in the LP from which no terminal can be reached (the LP is then
     /// infeasible).
     pub(crate) stuck_initial: f64,
+    /// Block mode (see the module doc): the topological rank of each transient slot's strongly connected
+    /// component (successors first), and the `blocks + 1` slot offsets of the components, whose slots are
+    /// contiguous and in rank order. Empty when the SSP is not in block mode.
+    block: Vec<u32>,
+    blocks: Vec<u32>,
 }
 
 impl Ssp {
@@ -161,6 +176,8 @@ impl Ssp {
             beta: vec![0.0; n],
             beta_goal: Vec::new(),
             stuck_initial: 0.0,
+            block: Vec::new(),
+            blocks: Vec::new(),
         };
         ssp.ch_ptr.push(0);
         for i in 0..n {
@@ -199,7 +216,32 @@ impl Ssp {
             }
         }
         ssp.rev = Reverse::new(ssp.graph());
+        // Block mode when no component holds more than half of the slots: sort the slots by component.
+        let comp = prune::scc(ssp.graph(), |_| true);
+        let mut size = vec![0u32; n];
+        comp.iter().for_each(|&k| size[k as usize] += 1);
+        if n >= 2 && size.iter().all(|&s| 2 * s as usize <= n) {
+            // `prune::scc` numbers the components in the order they complete: a component's successors first.
+            ssp.block = comp;
+            let order = ssp.block_sorted(&(0..n as u32).collect::<Vec<_>>());
+            ssp = ssp.permuted(&order).0;
+        }
         ssp
+    }
+
+    /// Whether the SSP is in block mode (see the module doc).
+    pub(crate) fn block_mode(&self) -> bool {
+        !self.blocks.is_empty()
+    }
+
+    /// `order` (a renumbering of the transient slots, see [`Ssp::permuted`]) stably sorted by component in
+    /// block mode, so that the components stay contiguous and in their order; `order` itself otherwise.
+    pub(crate) fn block_sorted(&self, order: &[u32]) -> Vec<u32> {
+        let mut out = order.to_vec();
+        if !self.block.is_empty() {
+            out.sort_by_key(|&i| self.block[i as usize]);
+        }
+        out
     }
 
     /// Number of value slots (`n + goals + 1`).

@@ -18,6 +18,26 @@ struct Inflow<'a> {
 }
 
 impl Inflow<'_> {
+    /// One Gauss-Seidel pass over the unknowns `range` in decreasing order, in place in `x` (all unknowns).
+    /// Returns the largest change and the largest value (at least 1), as [`Inflow::sweep_block`].
+    fn sweep_rows(&self, range: Range<usize>, x: &mut [f64]) -> (f64, f64) {
+        let (mut change, mut scale) = (0.0f64, 1.0f64);
+        for i in range.rev() {
+            let mut inflow = self.beta[i];
+            for k in self.ptr[i] as usize..self.ptr[i + 1] as usize {
+                inflow += self.prob[k] * x[self.from[k] as usize];
+            }
+            let xi = inflow * self.stay[i];
+            if !xi.is_finite() {
+                return (f64::INFINITY, scale);
+            }
+            change = change.max((xi - x[i]).abs());
+            scale = scale.max(xi);
+            x[i] = xi;
+        }
+        (change, scale)
+    }
+
     /// One Gauss-Seidel pass over the unknowns `range` in decreasing order, updating `own` (the unknowns
     /// `range`) in place and reading every other unknown from `prev`. Returns the largest change and the largest
     /// value (at least 1); a change that is not finite means the policy is not proper.
@@ -62,7 +82,8 @@ impl Ssp {
     /// value vector that `pick` is greedy for, [`Ssp::value_order`]: the policy flows from high values to low,
     /// and the sweep then follows it), or in decreasing slot order without one (slots are numbered by
     /// increasing value of the first seed's values, so this follows the flow of policies like it). The system
-    /// is stored in the sweep's order, so the sweep reads it in sequence either way.
+    /// is stored in the sweep's order, so the sweep reads it in sequence either way. In block mode, with an
+    /// order that keeps the components in theirs, the components are solved one after the other (below).
     pub(crate) fn occupation(
         &self,
         pick: &[u32],
@@ -127,6 +148,46 @@ impl Ssp {
         }
         let sys = Inflow { ptr, from, prob, stay, beta: in_rows(&self.beta, order) };
         let mut x = start.map_or_else(|| vec![0.0f64; n], |s| in_rows(s, order).into_owned());
+        // Back to slot order.
+        let to_slots = |x: Vec<f64>| match order {
+            Some(o) => {
+                let mut out = vec![0.0; n];
+                o.iter().zip(&x).for_each(|(&i, &v)| out[i as usize] = v);
+                out
+            }
+            None => x,
+        };
+        // Block mode, with the rows in component order (as [`Ssp::value_order`] gives them): the components
+        // from the last (the sources of the flow) to the first, each solved from its predecessors' final
+        // values: one pass for a component of one slot (exact), sweeps until converged for a cyclic one (see
+        // [`Ssp::value_iteration`]). The sweeps returned are slot updates divided by `n`, rounded up.
+        let rank = |k: usize| self.block.get(slot(k)).copied();
+        if self.block_mode() && (1..n).all(|k| rank(k - 1) <= rank(k)) {
+            let mut ptr = vec![0usize];
+            ptr.extend((1..n).filter(|&k| rank(k) != rank(k - 1)));
+            ptr.push(n);
+            let (mut updates, mut scale) = (0usize, 1.0f64);
+            for b in (0..ptr.len() - 1).rev() {
+                let range = ptr[b]..ptr[b + 1];
+                let mut sweeps = 0;
+                loop {
+                    if sweeps >= max_sweeps {
+                        return None;
+                    }
+                    sweeps += 1;
+                    updates += range.len();
+                    let (change, s) = sys.sweep_rows(range.clone(), &mut x);
+                    if !change.is_finite() {
+                        return None;
+                    }
+                    scale = scale.max(s);
+                    if range.len() == 1 || change <= tol * scale {
+                        break;
+                    }
+                }
+            }
+            return Some((to_slots(x), updates.div_ceil(n.max(1))));
+        }
         // Large problems sweep two halves at once (see [`PARALLEL_SLOTS`]), each reading the other's values
         // from the start of the sweep.
         let mid = if n >= PARALLEL_SLOTS { n / 2 } else { 0 };
@@ -147,13 +208,7 @@ impl Ssp {
                 return None;
             }
             if change <= tol * scale {
-                // Back to slot order.
-                if let Some(o) = order {
-                    let mut out = vec![0.0; n];
-                    o.iter().zip(&x).for_each(|(&i, &v)| out[i as usize] = v);
-                    x = out;
-                }
-                return Some((x, sweep));
+                return Some((to_slots(x), sweep));
             }
         }
         None

@@ -93,17 +93,19 @@ impl Ssp {
 
     /// The transient slots sorted by increasing `v` (ties by slot, so the order is deterministic): the direction
     /// in which a policy that is greedy for `v` flows, and hence a good Gauss-Seidel order (see [`Ssp::permuted`]).
+    ///
+    /// In block mode the slots are sorted by component first (see [`Ssp::block_sorted`]), by value within each.
     pub(crate) fn value_order(&self, v: &[f64]) -> Vec<u32> {
         let mut keyed: Vec<(f64, u32)> = (0..self.n as u32).map(|i| (v[i as usize], i)).collect();
         keyed.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        keyed.into_iter().map(|(_, i)| i).collect()
+        self.block_sorted(&keyed.into_iter().map(|(_, i)| i).collect::<Vec<_>>())
     }
 
     /// The same SSP with its transient slots renumbered: new slot `k` is old slot `order[k]` (terminal slots keep
     /// their numbers). Value iteration sweeps slots in increasing order and reads them sequentially, so storing
     /// the states in the order of increasing value (the way the optimal policy flows) makes every sweep carry
     /// information much farther at the same memory speed. Returns the SSP and the new number of every old local
-    /// choice.
+    /// choice. In block mode pass an order from [`Ssp::block_sorted`] (any other leaves block mode).
     pub(crate) fn permuted(&self, order: &[u32]) -> (Ssp, Vec<u32>) {
         let n = self.n;
         let mut new_of = vec![0u32; n];
@@ -136,7 +138,28 @@ impl Ssp {
             beta: order.iter().map(|&i| self.beta[i as usize]).collect(),
             beta_goal: self.beta_goal.clone(),
             stuck_initial: self.stuck_initial,
+            block: if self.block.is_empty() {
+                Vec::new()
+            } else {
+                order.iter().map(|&i| self.block[i as usize]).collect()
+            },
+            blocks: Vec::new(),
         };
+        // Block mode survives an order that keeps the components contiguous and in their order (as
+        // [`Ssp::block_sorted`] makes it); any other order leaves it.
+        if out.block.windows(2).all(|w| w[0] <= w[1]) {
+            if !out.block.is_empty() {
+                out.blocks.push(0);
+                for k in 1..n {
+                    if out.block[k] != out.block[k - 1] {
+                        out.blocks.push(k as u32);
+                    }
+                }
+                out.blocks.push(n as u32);
+            }
+        } else {
+            out.block.clear();
+        }
         out.ch_ptr.push(0);
         out.tr_ptr.push(0);
         for &i in order {

@@ -1,6 +1,6 @@
 //! Greedy proper policies from a value vector, and which slots a deterministic policy makes proper.
 
-use super::Ssp;
+use super::{PURE_LOOP, Ssp};
 use crate::index::NONE;
 
 impl Ssp {
@@ -33,24 +33,61 @@ impl Ssp {
             .collect();
         if !Self::positive_costs(cc) {
             // Expected steps to a terminal over the near-optimal choices, by value iteration from below.
-            let unit: Vec<f64> = near.iter().map(|&x| if x { 1.0 } else { f64::INFINITY }).collect();
-            let mut t = vec![0.0; self.slots()];
-            for _ in 0..max_sweeps {
-                let mut change = 0.0f64;
-                let mut scale = 1.0f64;
-                for i in 0..n {
-                    let mut b = f64::INFINITY;
-                    for c in self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize {
-                        b = b.min(self.q_solved(&unit, &t, c));
-                    }
-                    if b.is_finite() {
-                        change = change.max(b - t[i]);
-                        scale = scale.max(b);
-                        t[i] = b;
+            // In block mode one component after the other, successors first (see [`Ssp::value_iteration`]): a
+            // component of one slot is exact in one update.
+            //
+            // Only over the slots where some policy of near-optimal choices reaches a terminal almost surely (the
+            // greatest fixed point below), and only over the choices that stay among them: elsewhere (the values
+            // `v` are a little off the fixed point, and the near-optimal choices there only cycle) the expected
+            // steps are infinite, and value iteration from below would climb by a step per sweep until
+            // `max_sweeps`. Those slots keep the infinite value and get their choice from the attractor below.
+            let mut ok: Vec<bool> = near.iter().zip(&self.self_p).map(|(&x, &sp)| x && sp < PURE_LOOP).collect();
+            let mut alive = vec![true; n];
+            loop {
+                for c in 0..self.num_choices() {
+                    if ok[c] {
+                        let range = self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize;
+                        ok[c] = range.clone().all(|e| self.tr_to[e] as usize >= n || alive[self.tr_to[e] as usize]);
                     }
                 }
-                if change <= 1e-9 * scale {
+                let exits = |i: usize| {
+                    (self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize).any(|c| {
+                        ok[c]
+                            && (self.tr_ptr[c] as usize..self.tr_ptr[c + 1] as usize)
+                                .any(|e| self.tr_to[e] as usize >= n)
+                    })
+                };
+                let reached = prune::backward_reach(&self.rev, exits, |c| ok[c]);
+                if reached == alive {
                     break;
+                }
+                alive = reached;
+            }
+            let unit: Vec<f64> = ok.iter().map(|&x| if x { 1.0 } else { f64::INFINITY }).collect();
+            let mut t: Vec<f64> =
+                (0..self.slots()).map(|i| if i < n && !alive[i] { f64::INFINITY } else { 0.0 }).collect();
+            let whole = [0, n as u32];
+            let blocks: &[u32] = if self.block_mode() { &self.blocks } else { &whole };
+            let mut scale = 1.0f64;
+            for b in 0..blocks.len() - 1 {
+                let range = blocks[b] as usize..blocks[b + 1] as usize;
+                let sweeps = if range.len() == 1 { 1 } else { max_sweeps };
+                for _ in 0..sweeps {
+                    let mut change = 0.0f64;
+                    for i in range.clone() {
+                        let mut b = f64::INFINITY;
+                        for c in self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize {
+                            b = b.min(self.q_solved(&unit, &t, c));
+                        }
+                        if b.is_finite() && alive[i] {
+                            change = change.max(b - t[i]);
+                            scale = scale.max(b);
+                            t[i] = b;
+                        }
+                    }
+                    if change <= 1e-9 * scale {
+                        break;
+                    }
                 }
             }
             for i in 0..n {

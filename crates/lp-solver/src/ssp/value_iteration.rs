@@ -102,6 +102,8 @@ impl Ssp {
     ///
     /// With every cost positive each Bellman sweep is followed by [`POLICY_SWEEPS`] sweeps of its greedy policy
     /// alone (modified policy iteration, always in slot order); the count returned includes them.
+    ///
+    /// In block mode the components are solved one after the other instead ([`Ssp::value_iteration_blocks`]).
     pub(crate) fn value_iteration(
         &self,
         cc: &[f64],
@@ -110,6 +112,9 @@ impl Ssp {
         max_sweeps: usize,
         mecs: Option<&Mecs>,
     ) -> Option<usize> {
+        if self.block_mode() {
+            return self.value_iteration_blocks(cc, v, tol, max_sweeps, mecs);
+        }
         if let Some(m) = mecs {
             return self.value_iteration_mecs(cc, v, tol, max_sweeps, m);
         }
@@ -239,6 +244,93 @@ impl Ssp {
             range.for_each(&mut row);
         }
         (change, scale)
+    }
+
+    /// [`Ssp::value_iteration`] in block mode (see the module doc of `ssp`): the components in their order
+    /// (successors first), each from its successors' final values. A component of one slot takes one update,
+    /// which is exact (its self-loop is solved out and every successor is final); a cyclic one is swept forward
+    /// and backward in turn until a sweep changes none of its values by more than `tol` times the largest
+    /// magnitude so far (at least 1), or the same rounding-floor rule as [`Ssp::value_iteration`] ends it;
+    /// `None` if one takes more than `max_sweeps` sweeps. Zero-cost end components (`mecs`, each inside one
+    /// component) are updated as one state, as in [`Ssp::value_iteration_mecs`]. Started below the fixed
+    /// point, the iterate stays below it and `v <= T v` holds at the end, as there.
+    ///
+    /// Returns the work in sweeps of the whole SSP (slot updates divided by `n`, rounded up).
+    fn value_iteration_blocks(
+        &self,
+        cc: &[f64],
+        v: &mut [f64],
+        tol: f64,
+        max_sweeps: usize,
+        mecs: Option<&Mecs>,
+    ) -> Option<usize> {
+        let mut updates = 0usize;
+        let mut scale = 1.0f64;
+        // The sweep stamp of each end component: updated once per sweep of its block.
+        let mut seen = mecs.map(|m| vec![usize::MAX; m.first.len()]).unwrap_or_default();
+        let mut stamp = 0usize;
+        let row = |i: usize, v: &[f64]| {
+            let mut best = f64::INFINITY;
+            for c in self.ch_ptr[i] as usize..self.ch_ptr[i + 1] as usize {
+                best = best.min(self.q_solved(cc, v, c));
+            }
+            best
+        };
+        for b in 0..self.blocks.len() - 1 {
+            let range = self.blocks[b] as usize..self.blocks[b + 1] as usize;
+            if range.len() == 1 {
+                let i = range.start;
+                v[i] = row(i, v);
+                scale = scale.max(v[i].abs());
+                updates += 1;
+                continue;
+            }
+            let mut stop = Convergence::new(tol);
+            let mut sweeps = 0usize;
+            loop {
+                if sweeps >= max_sweeps {
+                    return None;
+                }
+                sweeps += 1;
+                stamp += 1;
+                let mut change = 0.0f64;
+                let mut block_scale = scale;
+                let mut update = |i: usize, v: &mut [f64]| {
+                    let best = match mecs.map(|m| m.class[i]).filter(|&k| k != NONE) {
+                        Some(k) => {
+                            let m = mecs.expect("a class");
+                            let k = k as usize;
+                            if seen[k] == stamp {
+                                return;
+                            }
+                            seen[k] = stamp;
+                            let best = m.best_exit(self, cc, v, k);
+                            for &j in m.members(k) {
+                                change = change.max((best - v[j as usize]).abs());
+                                v[j as usize] = best;
+                            }
+                            block_scale = block_scale.max(best.abs());
+                            return;
+                        }
+                        None => row(i, v),
+                    };
+                    change = change.max((best - v[i]).abs());
+                    block_scale = block_scale.max(best.abs());
+                    v[i] = best;
+                };
+                if sweeps % 2 == 0 {
+                    range.clone().rev().for_each(|i| update(i, v));
+                } else {
+                    range.clone().for_each(|i| update(i, v));
+                }
+                updates += range.len();
+                if stop.done(change, block_scale) {
+                    scale = block_scale;
+                    break;
+                }
+            }
+        }
+        Some(updates.div_ceil(self.n.max(1)))
     }
 
     /// [`Ssp::value_iteration`] with zero-cost end components, each updated as one state (full sweeps).
