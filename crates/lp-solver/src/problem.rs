@@ -77,7 +77,10 @@ pub enum Method {
     /// by value iteration on the product. Minimisation only.
     Decomposition,
     /// [`Method::Decomposition`] when minimising with more than [`AUTO_DECOMPOSITION_VARIABLES`] LP
-    /// variables, [`Method::Lp`] otherwise.
+    /// variables, [`Method::Lp`] otherwise. The decomposition then runs on a budget of Gauss-Seidel sweeps
+    /// that depends on the number of LP variables alone (`10 * variables^0.8`, at least 10,000): a solve that
+    /// spends it without an answer (a long-horizon model, such as a random walk thousands of steps long) or
+    /// whose value iteration does not converge within it is solved by the LP instead.
     Auto,
 }
 

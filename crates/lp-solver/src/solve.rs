@@ -127,11 +127,37 @@ pub fn solve_with(
         return Ok(solution);
     }
     match method(problem, settings, &index) {
+        Method::Decomposition if settings.method == Method::Auto => {
+            // `auto`'s decomposition runs on a budget of sweeps; past it (a long-horizon model, where every
+            // value iteration takes about the expected number of steps in sweeps) the LP solves the problem.
+            let budget = sweep_budget(index.num_vars());
+            let warm = options.warm.map(|w| &mut w.inner);
+            match crate::decomp::solve(problem, settings, index.clone(), warm, options.progress, Some(budget)) {
+                Ok(s) if s.status.is_optimal() || !over_budget(&s, budget) => Ok(s),
+                Ok(_) | Err(Error::NotConverged { .. }) => crate::lp::solve(problem, settings, index),
+                Err(e) => Err(e),
+            }
+        }
         Method::Decomposition => {
-            crate::decomp::solve(problem, settings, index, options.warm.map(|w| &mut w.inner), options.progress)
+            crate::decomp::solve(problem, settings, index, options.warm.map(|w| &mut w.inner), options.progress, None)
         }
         _ => crate::lp::solve(problem, settings, index),
     }
+}
+
+/// The sweeps that [`Method::Auto`]'s decomposition may spend on a problem with `variables` LP variables before
+/// the LP takes over: `10 * variables^0.8`, at least 10,000. The LP's time grows about as `variables^1.8`
+/// (docs/benchmarks.md) and a sweep's as `variables`, so this is about a tenth of the sweeps that the LP's time
+/// would buy at 83,000 variables (25 s against about 0.17 ms a sweep), on every size; the paper's grids need
+/// far fewer (about 1,000 at 50 x 51, 15,000 at 1000 x 1000, where the budget is over a million). It depends
+/// on the size alone, so the method chosen does not depend on the machine.
+pub(crate) fn sweep_budget(variables: usize) -> usize {
+    ((10.0 * (variables as f64).powf(0.8)) as usize).max(10_000)
+}
+
+/// Whether the decomposition's answer `s` stopped on the sweep budget.
+fn over_budget(s: &LpSolution, budget: usize) -> bool {
+    matches!(s.stats, MethodStats::Decomposition { sweeps, .. } if sweeps > budget)
 }
 
 /// A cost bound whose budget is more than this many times the largest one-step cost of its cost (over the LP's

@@ -168,6 +168,9 @@ struct Ctx<'a> {
     progress: Option<&'a dyn Fn(&crate::Iteration)>,
     /// Where this solve's sweeps and time went.
     profile: Profile,
+    /// The most sweeps column generation may spend in all (`auto`'s budget, see [`crate::solve`]): past it,
+    /// it stops before the next master solve.
+    sweep_budget: Option<usize>,
 }
 
 /// A constrained problem in weight form: minimise `sum_k obj_cost[k] E[C_k] - sum_j obj_reach[j] P_j` under the
@@ -334,7 +337,9 @@ impl<'a> Ctx<'a> {
         };
         let limit = self.settings.max_iter.max(1);
         while out.iterations < limit {
-            if self.start.elapsed().as_secs_f64() > self.settings.time_limit {
+            if self.start.elapsed().as_secs_f64() > self.settings.time_limit
+                || self.sweep_budget.is_some_and(|b| self.pricer.sweeps > b)
+            {
                 break;
             }
             out.iterations += 1;
@@ -471,7 +476,9 @@ impl<'a> Ctx<'a> {
     }
 }
 
-/// Solves `problem` (whose LP is `index`) by column generation (see the module doc). Minimisation only.
+/// Solves `problem` (whose LP is `index`) by column generation (see the module doc). Minimisation only. With
+/// `sweep_budget`, column generation stops once it has spent that many sweeps (and no value iteration takes
+/// more), with a not-solved status.
 ///
 /// With `warm`, a [`Warm`] left there by an earlier solve of a problem with the same [`fingerprint`] is
 /// reused (its pricer, columns and seeds; see [`crate::WarmStart`]), and this solve's is left there.
@@ -481,6 +488,7 @@ pub(crate) fn solve(
     index: LpIndex,
     warm: Option<&mut Option<Warm>>,
     progress: Option<&dyn Fn(&crate::Iteration)>,
+    sweep_budget: Option<usize>,
 ) -> Result<LpSolution, Error> {
     let start = Instant::now();
     if problem.sense == Sense::Maximize {
@@ -488,6 +496,10 @@ pub(crate) fn solve(
     }
     let (mut session, warm) = Session::open(problem, settings, &index, start, warm);
     session.ctx.progress = progress;
+    if let Some(b) = sweep_budget {
+        session.ctx.sweep_budget = Some(b);
+        session.ctx.pricer.max_sweeps = session.ctx.pricer.max_sweeps.min(b.max(1));
+    }
     let out = generate_columns(&mut session);
     // A failed solve (a pricing policy that did not converge) still leaves its columns for the next one.
     session.close(warm);
@@ -535,8 +547,18 @@ impl<'a> Session<'a> {
             let m = (0..pricer.ssp.num_choices()).map(|c| pricer.ssp.cost(c, k)).fold(f64::INFINITY, f64::min);
             (m > 0.0 && m.is_finite()).then_some(m)
         };
-        let ctx =
-            Ctx { problem, pricer, settings, start, reg, obj_reg, clock, progress: None, profile: Profile::default() };
+        let ctx = Ctx {
+            problem,
+            pricer,
+            settings,
+            start,
+            reg,
+            obj_reg,
+            clock,
+            progress: None,
+            profile: Profile::default(),
+            sweep_budget: None,
+        };
         (Session { ctx, columns, seeds, key }, warm)
     }
 

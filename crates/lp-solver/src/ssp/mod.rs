@@ -13,14 +13,15 @@
 //! - `order`: the slot orders (the Dijkstra-like estimate, the value order) and renumbering.
 //!
 //! # Blocks
-//! When no strongly connected component of the transient slots holds more than half of them (a model with
-//! much transient structure: a product with a budget counter, whose every step lowers the counter, is acyclic
-//! but for its "over" copy), the SSP is in *block mode*: its slots are kept sorted by component, successors
+//! When at least half of the transient slots lie on no cycle (their strongly connected component is the slot
+//! alone: a model with much transient structure, such as a product with a budget counter, whose every step
+//! lowers the counter, acyclic but for its "over" copy), the SSP is in *block mode*: its slots are kept sorted by component, successors
 //! first (a reverse topological order), and value iteration solves one component after the other, each from
 //! its successors' final values (topological value iteration). A component of one slot is then solved
 //! exactly in one update; a cyclic one iterates on its own. Renumberings keep the components contiguous and
-//! in that order. Otherwise (a grid, where one component holds almost everything) the whole SSP is swept at
-//! once, as before. The choice depends on the graph alone.
+//! in that order. Otherwise (a grid, where a few components hold almost everything) the whole SSP is swept at
+//! once, with the policy sweeps and the two halves in parallel that block mode does not have. The choice
+//! depends on the graph alone.
 //!
 //! # Slots
 //! Values live in one array of `n + goals + 1` slots: the `n` transient states of the solve (numbered in
@@ -216,11 +217,13 @@ impl Ssp {
             }
         }
         ssp.rev = Reverse::new(ssp.graph());
-        // Block mode when no component holds more than half of the slots: sort the slots by component.
+        // Block mode when at least half of the slots lie on no cycle (components of one slot): sort the slots
+        // by component.
         let comp = prune::scc(ssp.graph(), |_| true);
         let mut size = vec![0u32; n];
         comp.iter().for_each(|&k| size[k as usize] += 1);
-        if n >= 2 && size.iter().all(|&s| 2 * s as usize <= n) {
+        let acyclic = comp.iter().filter(|&&k| size[k as usize] == 1).count();
+        if n >= 2 && 2 * acyclic >= n {
             // `prune::scc` numbers the components in the order they complete: a component's successors first.
             ssp.block = comp;
             let order = ssp.block_sorted(&(0..n as u32).collect::<Vec<_>>());
