@@ -251,7 +251,7 @@ impl<'a> Ctx<'a> {
         // Started from the last column's occupation (the policies share most of their routes).
         let start = self.pricer.last_occupation.take();
         let (x, sweeps) =
-            self.pricer.ssp.occupation(&local, 1e-11, self.settings.max_sweeps, start.as_deref(), order.as_deref())?;
+            self.pricer.ssp.occupation(&local, 1e-11, self.pricer.max_sweeps, start.as_deref(), order.as_deref())?;
         self.pricer.sweeps += sweeps;
         self.profile.columns.add(sweeps, timer.elapsed());
         let values = self.pricer.plan_values(&local, &x);
@@ -709,6 +709,9 @@ fn seed(ctx: &mut Ctx<'_>, columns: &mut Vec<Column>, goal: &Goal) -> Result<See
     let mut min_costs = Vec::new();
     let mut reward = 1.0f64;
     for i in 0..1 + nb + nr {
+        if ctx.sweep_budget.is_some_and(|b| ctx.pricer.sweeps > b) {
+            return Err(Error::NotConverged { policy: "the initial policies", max_sweeps: ctx.pricer.max_sweeps });
+        }
         let (mut cw, rw) = if i == 0 {
             (goal.obj_cost.clone(), goal.obj_reach.clone())
         } else if i <= nb {
