@@ -484,17 +484,13 @@ fn a_long_chain_is_solved_by_halves_identically_on_one_and_two_threads() {
     // goes to the goal from anywhere (risk 1, length 1). The start is N - 1. A deterministic policy either
     // walks to the end (risk 0, length N) or flies at some point (risk 1, length >= 1), so with length <= B the
     // optimum mixes "walk all" with "fly at once": w N + (1 - w) = B, risk 1 - w = (N - B) / (N - 1), and the
-    // price of the budget is 1 / (N - 1).
+    // price of the budget is 1 / (N - 1). `back` (to i + 1, risk 0, length 1) only adds length, so it changes
+    // nothing of that, but it makes the chain one cycle: the SSP is not in block mode, and the halves run.
     const N: usize = 120_000;
     let b_max = 60_000.0;
-    let mut b = LcmdpBuilder::new(N + 1, &["risk", "length"]);
-    for i in 0..N {
-        let next = if i == 0 { N } else { i - 1 };
-        b.add_choice(StateId::new(i), "walk", &[(StateId::new(next), 1.0)], &[0.0, 1.0]);
-        b.add_choice(StateId::new(i), "fly", &[(StateId::new(N), 1.0)], &[1.0, 1.0]);
-    }
-    b.set_goal(StateId::new(N)).set_initial(&[(StateId::new(N - 1), 1.0)]);
-    let m = b.build().unwrap();
+    let m = walk_or_fly(N, true);
+    let index = crate::index::LpIndex::new(&m, None);
+    assert!(!crate::ssp::Ssp::new(&m, &index).block_mode());
     let p = min_risk_with_length(&m, b_max);
     let solve_on = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
@@ -510,6 +506,40 @@ fn a_long_chain_is_solved_by_halves_identically_on_one_and_two_threads() {
     assert_eq!(one.objective.to_bits(), two.objective.to_bits());
     assert_eq!(one.lower_bound.to_bits(), two.lower_bound.to_bits());
     assert_eq!(one.occupation, two.occupation);
+}
+
+/// The chain of [`a_long_chain_is_solved_by_halves_identically_on_one_and_two_threads`] with `n` transient
+/// states, with its `back` moves or without (then acyclic).
+fn walk_or_fly(n: usize, back: bool) -> Lcmdp {
+    let mut b = LcmdpBuilder::new(n + 1, &["risk", "length"]);
+    for i in 0..n {
+        let next = if i == 0 { n } else { i - 1 };
+        b.add_choice(StateId::new(i), "walk", &[(StateId::new(next), 1.0)], &[0.0, 1.0]);
+        b.add_choice(StateId::new(i), "fly", &[(StateId::new(n), 1.0)], &[1.0, 1.0]);
+        if back && i + 1 < n {
+            b.add_choice(StateId::new(i), "back", &[(StateId::new(i + 1), 1.0)], &[0.0, 1.0]);
+        }
+    }
+    b.set_goal(StateId::new(n)).set_initial(&[(StateId::new(n - 1), 1.0)]);
+    b.build().unwrap()
+}
+
+#[test]
+fn an_acyclic_chain_is_solved_in_block_mode() {
+    // The chain without `back`: no state lies on a cycle, so the SSP is in block mode, and the answer is the
+    // hand-derived one of the test above, risk (N - B) / (N - 1) at length B, price 1 / (N - 1).
+    const N: usize = 3_000;
+    let b_max = 1_000.0;
+    let m = walk_or_fly(N, false);
+    let index = crate::index::LpIndex::new(&m, None);
+    assert!(crate::ssp::Ssp::new(&m, &index).block_mode());
+    let sol = cg(&min_risk_with_length(&m, b_max));
+    let n = N as f64;
+    assert_eq!(sol.status, LpStatus::Optimal);
+    assert_close(sol.objective, (n - b_max) / (n - 1.0), 1e-9);
+    assert_close(sol.costs[1], b_max, 1e-9);
+    assert_close(sol.bound_duals[0], 1.0 / (n - 1.0), 1e-6);
+    assert!(sol.lower_bound <= sol.objective + 1e-12 && sol.objective - sol.lower_bound <= 1e-7);
 }
 
 /// Deterministic policies with their costs and reach probability, as `all_deterministic` gives them.
