@@ -159,12 +159,18 @@ struct Ctx<'a> {
     /// A bounded cost that every choice pays (`(bound index, smallest cost)`): adding a little of it to a
     /// pricing cost that is zero somewhere keeps the pricing problem well posed (see [`Ctx::regularize`]).
     reg: Option<(usize, f64)>,
+    /// Without such a bounded cost, the smallest objective cost of any choice, if positive: phase 1 then adds a
+    /// little of the objective to its pricing costs where they are zero somewhere (see [`Ctx::generate`]).
+    obj_reg: Option<f64>,
     /// The warm start's clock (this solve's number), for the columns' recency.
     clock: u64,
     /// Told after every iteration.
     progress: Option<&'a dyn Fn(&crate::Iteration)>,
     /// Where this solve's sweeps and time went.
     profile: Profile,
+    /// The most sweeps column generation may spend in all (`auto`'s budget, see [`crate::solve`]): past it,
+    /// it stops before the next master solve.
+    sweep_budget: Option<usize>,
 }
 
 /// A constrained problem in weight form: minimise `sum_k obj_cost[k] E[C_k] - sum_j obj_reach[j] P_j` under the
@@ -245,7 +251,7 @@ impl<'a> Ctx<'a> {
         // Started from the last column's occupation (the policies share most of their routes).
         let start = self.pricer.last_occupation.take();
         let (x, sweeps) =
-            self.pricer.ssp.occupation(&local, 1e-11, self.settings.max_sweeps, start.as_deref(), order.as_deref())?;
+            self.pricer.ssp.occupation(&local, 1e-11, self.pricer.max_sweeps, start.as_deref(), order.as_deref())?;
         self.pricer.sweeps += sweeps;
         self.profile.columns.add(sweeps, timer.elapsed());
         let values = self.pricer.plan_values(&local, &x);
@@ -313,6 +319,14 @@ impl<'a> Ctx<'a> {
         // Divides the pricing tolerance after every iteration whose certified bound did not improve (below).
         let mut shrink = 1.0f64;
         let mut tightened = false;
+        // Phase 1 without a regularizing bound (a problem whose only constraints are specs and chance bounds):
+        // its pricing costs are all zero, and the pricing problem (a largest probability, zero-cost ties
+        // everywhere) crawls. A little of the objective cost (`eta`, relative 1e-7 as in [`Ctx::regularize`])
+        // makes every pricing cost positive. That is not a multiplier shift, so such a pricing solve certifies
+        // no lower bound on the violation: it only proposes columns, and phase 1 stops through the master
+        // (a feasible mixture). When such a solve proposes no new column, the regularization is dropped and
+        // the pricing goes on exact, which certifies (infeasibility too).
+        let mut obj_reg = if phase1 { self.obj_reg } else { None };
         let mut out = CgOutcome {
             master: None,
             lower_bound: best_lb,
@@ -323,7 +337,9 @@ impl<'a> Ctx<'a> {
         };
         let limit = self.settings.max_iter.max(1);
         while out.iterations < limit {
-            if self.start.elapsed().as_secs_f64() > self.settings.time_limit {
+            if self.start.elapsed().as_secs_f64() > self.settings.time_limit
+                || self.sweep_budget.is_some_and(|b| self.pricer.sweeps > b)
+            {
                 break;
             }
             out.iterations += 1;
@@ -380,11 +396,19 @@ impl<'a> Ctx<'a> {
             for (b, bound) in self.problem.bounds.iter().enumerate() {
                 price[b] += cost_w[bound.cost.as_usize()] - before[b];
             }
+            let mut certifies = true;
+            if let Some(min_cost) = obj_reg
+                && !Ssp::positive_costs(&self.pricer.ssp.combined_cost(&cost_w))
+            {
+                let scale = reach_w.iter().map(|w| w.abs()).sum::<f64>().max(1.0);
+                cost_w[self.problem.objective.as_usize()] += 1e-7 * scale / min_cost;
+                certifies = false;
+            }
             let priced = self.price(&cost_w, &reach_w, vi_tol, true);
-            let lb = priced.certified + constant;
+            let lb = if certifies { priced.certified + constant } else { f64::NEG_INFINITY };
             if lb > best_lb {
                 out.certified_price = Some(price);
-            } else {
+            } else if certifies {
                 // The certificate's looseness is about the pricing tolerance times the expected number of steps
                 // (`Ssp::dual_feasible_value`); with `vi_tol` proportional to the gap alone, on long paths
                 // (2,800 steps at 1000 x 1000 cells) the gap then holds itself up: every pricing policy is new,
@@ -422,6 +446,11 @@ impl<'a> Ctx<'a> {
                 continue;
             }
             if Self::known(columns, &priced.pick) {
+                if !certifies {
+                    // The regularized pricing found nothing new: go on with the exact one.
+                    obj_reg = None;
+                    continue;
+                }
                 // No new column at this accuracy: solve the pricing problem to the finest tolerance once.
                 if !tightened {
                     tightened = true;
@@ -447,7 +476,9 @@ impl<'a> Ctx<'a> {
     }
 }
 
-/// Solves `problem` (whose LP is `index`) by column generation (see the module doc). Minimisation only.
+/// Solves `problem` (whose LP is `index`) by column generation (see the module doc). Minimisation only. With
+/// `sweep_budget`, column generation stops once it has spent that many sweeps (and no value iteration takes
+/// more), with a not-solved status.
 ///
 /// With `warm`, a [`Warm`] left there by an earlier solve of a problem with the same [`fingerprint`] is
 /// reused (its pricer, columns and seeds; see [`crate::WarmStart`]), and this solve's is left there.
@@ -457,6 +488,7 @@ pub(crate) fn solve(
     index: LpIndex,
     warm: Option<&mut Option<Warm>>,
     progress: Option<&dyn Fn(&crate::Iteration)>,
+    sweep_budget: Option<usize>,
 ) -> Result<LpSolution, Error> {
     let start = Instant::now();
     if problem.sense == Sense::Maximize {
@@ -464,6 +496,10 @@ pub(crate) fn solve(
     }
     let (mut session, warm) = Session::open(problem, settings, &index, start, warm);
     session.ctx.progress = progress;
+    if let Some(b) = sweep_budget {
+        session.ctx.sweep_budget = Some(b);
+        session.ctx.pricer.max_sweeps = session.ctx.pricer.max_sweeps.min(b.max(1));
+    }
     let out = generate_columns(&mut session);
     // A failed solve (a pricing policy that did not converge) still leaves its columns for the next one.
     session.close(warm);
@@ -504,7 +540,25 @@ impl<'a> Session<'a> {
         pricer.warm = None;
         pricer.max_sweeps = settings.max_sweeps;
         let reg = regularizer(problem, &pricer.ssp);
-        let ctx = Ctx { problem, pricer, settings, start, reg, clock, progress: None, profile: Profile::default() };
+        let obj_reg = if reg.is_some() {
+            None
+        } else {
+            let k = problem.objective.as_usize();
+            let m = (0..pricer.ssp.num_choices()).map(|c| pricer.ssp.cost(c, k)).fold(f64::INFINITY, f64::min);
+            (m > 0.0 && m.is_finite()).then_some(m)
+        };
+        let ctx = Ctx {
+            problem,
+            pricer,
+            settings,
+            start,
+            reg,
+            obj_reg,
+            clock,
+            progress: None,
+            profile: Profile::default(),
+            sweep_budget: None,
+        };
         (Session { ctx, columns, seeds, key }, warm)
     }
 
@@ -655,6 +709,9 @@ fn seed(ctx: &mut Ctx<'_>, columns: &mut Vec<Column>, goal: &Goal) -> Result<See
     let mut min_costs = Vec::new();
     let mut reward = 1.0f64;
     for i in 0..1 + nb + nr {
+        if ctx.sweep_budget.is_some_and(|b| ctx.pricer.sweeps > b) {
+            return Err(Error::NotConverged { policy: "the initial policies", max_sweeps: ctx.pricer.max_sweeps });
+        }
         let (mut cw, rw) = if i == 0 {
             (goal.obj_cost.clone(), goal.obj_reach.clone())
         } else if i <= nb {
