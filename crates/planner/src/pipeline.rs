@@ -231,8 +231,19 @@ impl<'a> Pipeline<'a> {
                             crate::tail::tail(&product, policy, *cost, &names[cost.as_usize()], *bound, totals(*cost));
                         (name.clone(), t)
                     })
-                    .collect()
+                    .collect::<Vec<_>>()
             });
+            // A chance bound's exceedance is its counter's complement, which the exact evaluation has already
+            // (where the counter is exact: a rounded-up counter's complement only bounds it from above).
+            let nb = task.bounds().len();
+            for (i, c) in task.chance().iter().enumerate() {
+                let exact = task.counters()[c.counter].rounded_choices == 0;
+                if let (Some(e), Some((_, t)), true) = (&evaluation, tails.get_mut(nb + i), exact)
+                    && t.exceeds.is_none()
+                {
+                    t.exceeds = Some((1.0 - e.reach_probabilities[task.chance_target(i)]).max(0.0));
+                }
+            }
         }
         let rounding = match (task.rounded_down(), &certificate) {
             (Some(down), Some(c)) if c.certified => Some(self.rounding(&model, &down, c.objective)?),

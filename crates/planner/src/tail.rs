@@ -69,10 +69,12 @@ pub struct TailReport {
     /// The bound: an expectation bound's `max` or a chance bound's budget.
     pub bound: f64,
     /// The exact probability, under the returned policy, that the total exceeds the bound; `null` where it was
-    /// not computed (a cost that is not integer-valued, or a counter product above `MAX_TAIL_STATES` states).
+    /// not computed (a cost that is not integer-valued, or a counter product above `MAX_TAIL_STATES` states). For
+    /// a chance bound whose counter is exact it is the complement of the bound's exact probability, whatever
+    /// the size.
     pub exceeds: Option<f64>,
     /// Per level (`0.5`, `0.9`, `0.95`, `0.99`): the exact quantile of the total; `null` above twice the bound
-    /// (the counter's range) or where `exceeds` is `null`.
+    /// (the counter's range) or where the exact distribution was not computed.
     pub quantiles: BTreeMap<String, Option<f64>>,
     /// The fraction of simulated runs whose total exceeds the bound, with Wilson's 95% interval; `null` without
     /// a simulation.
