@@ -216,6 +216,11 @@ impl WarmStart {
     pub fn clear(&mut self) {
         self.inner = None;
     }
+
+    /// The decomposition's part (for [`crate::parametric_curve`]).
+    pub(crate) fn decomposition(&mut self) -> &mut Option<crate::decomp::Warm> {
+        &mut self.inner
+    }
 }
 
 impl std::fmt::Debug for WarmStart {

@@ -111,3 +111,335 @@ pub(crate) fn solve_master(obj: &[f64], rows: &[Row]) -> Result<Option<MasterSol
     let objective = w.iter().zip(obj).map(|(w, o)| w * o).sum();
     Ok(Some(MasterSolution { w, slack, price, objective }))
 }
+
+/// Reduced costs above `-OPT_TOL` (the master scaled to entries and costs of size 1) count as non-negative.
+const OPT_TOL: f64 = 1e-12;
+
+/// Basic values above `-FEAS_TOL` (scaled) count as non-negative; pivots smaller than it are not taken.
+const FEAS_TOL: f64 = 1e-12;
+
+/// The most pivots of one [`Simplex::primal`] or [`Simplex::advance`] call.
+const MAX_PIVOTS: usize = 10_000;
+
+/// The master LP solved exactly by a dense revised simplex, for vertices with their basis and the ranging of one
+/// row's right-hand side.
+///
+/// Equality form, scaled as [`solve_master`] scales: rows are the convexity row, then each coupling row as
+/// `sum_i a_i w_i - e_k + u_k = rhs` (a `>=` row negated first); variables are, per coupling row, its elastic
+/// slack `e_k` (cost `slack_cost`) and its inequality slack `u_k` (cost 0), then the columns in order (so that
+/// pushing a column keeps every variable's number). The basis has `1 + r` variables; `B^-1` is recomputed by
+/// Gauss-Jordan after every pivot (it is at most a few rows).
+#[derive(Debug, Clone)]
+pub(crate) struct Simplex {
+    r: usize,
+    /// Per variable, its `1 + r` scaled entries.
+    cols: Vec<Vec<f64>>,
+    /// Per variable, its scaled cost.
+    cost: Vec<f64>,
+    /// Scaled right-hand sides.
+    b: Vec<f64>,
+    /// Per coupling row: the scaled row is `sign * scale` times the original one.
+    row_scale: Vec<f64>,
+    /// Per coupling row: `1` for `<=`, `-1` for `>=`.
+    sign: Vec<f64>,
+    obj_scale: f64,
+    /// The basic variable of every row position.
+    basis: Vec<usize>,
+    /// `B^-1`, row-major.
+    binv: Vec<f64>,
+    /// Pivots so far.
+    pub(crate) pivots: usize,
+}
+
+/// The first variable of column `i` (the elastic and inequality slacks come first).
+fn first_column(r: usize) -> usize {
+    2 * r
+}
+
+impl Simplex {
+    /// The master of `obj` (per column) and `rows`, at its starting basis: column 0 (there must be one) and per
+    /// row the inequality slack where column 0 meets the row, the elastic slack where it does not.
+    pub(crate) fn new(obj: &[f64], rows: &[Row]) -> Simplex {
+        let r = rows.len();
+        let scale: Vec<f64> = rows
+            .iter()
+            .map(|row| row.a.iter().fold(row.rhs.abs(), |s, &a| s.max(a.abs())).max(1e-300).recip().min(1.0))
+            .collect();
+        let sign: Vec<f64> = rows.iter().map(|row| if row.ge { -1.0 } else { 1.0 }).collect();
+        let row_scale: Vec<f64> = (0..r).map(|k| sign[k] * scale[k]).collect();
+        let obj_scale = obj.iter().fold(1.0f64, |s, &o| s.max(o.abs()));
+        let mut s = Simplex {
+            r,
+            cols: Vec::new(),
+            cost: Vec::new(),
+            b: std::iter::once(1.0).chain((0..r).map(|k| row_scale[k] * rows[k].rhs)).collect(),
+            row_scale,
+            sign,
+            obj_scale,
+            basis: Vec::new(),
+            binv: Vec::new(),
+            pivots: 0,
+        };
+        for (k, row) in rows.iter().enumerate() {
+            for unit in [-1.0, 1.0] {
+                let mut col = vec![0.0; 1 + r];
+                col[1 + k] = unit;
+                s.cols.push(col);
+                s.cost.push(if unit < 0.0 { row.slack_cost / scale[k] / obj_scale } else { 0.0 });
+            }
+        }
+        for (i, &o) in obj.iter().enumerate() {
+            let a: Vec<f64> = rows.iter().map(|row| row.a[i]).collect();
+            s.push_column(o, &a);
+        }
+        s.reset_basis();
+        s
+    }
+
+    /// Columns (policies) held.
+    pub(crate) fn num_columns(&self) -> usize {
+        self.cols.len() - first_column(self.r)
+    }
+
+    /// Adds a column with objective `obj` and row values `a` (original units); it starts nonbasic.
+    pub(crate) fn push_column(&mut self, obj: f64, a: &[f64]) {
+        let mut col = vec![1.0];
+        col.extend((0..self.r).map(|k| self.row_scale[k] * a[k]));
+        self.cols.push(col);
+        self.cost.push(obj / self.obj_scale);
+    }
+
+    /// Sets coupling row `k`'s right-hand side (original units). The basis is kept; it may become infeasible.
+    pub(crate) fn set_rhs(&mut self, k: usize, rhs: f64) {
+        self.b[1 + k] = self.row_scale[k] * rhs;
+    }
+
+    /// Sets coupling row `k`'s slack cost (per unit of the original row's violation).
+    pub(crate) fn set_slack_cost(&mut self, k: usize, cost: f64) {
+        self.cost[2 * k] = cost / self.row_scale[k].abs() / self.obj_scale;
+    }
+
+    /// Back to the starting basis of [`Simplex::new`] at the current right-hand sides.
+    fn reset_basis(&mut self) {
+        let c0 = first_column(self.r);
+        self.basis = vec![c0];
+        for k in 0..self.r {
+            let meets = self.cols[c0][1 + k] <= self.b[1 + k];
+            self.basis.push(2 * k + usize::from(meets));
+        }
+        self.refactor().expect("the starting basis is triangular with unit pivots");
+    }
+
+    /// Recomputes `B^-1`; `None` when the basis is singular.
+    fn refactor(&mut self) -> Option<()> {
+        let p = 1 + self.r;
+        // [B | I] -> [I | B^-1] by Gauss-Jordan with partial pivoting.
+        let w = 2 * p;
+        let mut m = vec![0.0; p * w];
+        for (pos, &j) in self.basis.iter().enumerate() {
+            for i in 0..p {
+                m[i * w + pos] = self.cols[j][i];
+            }
+        }
+        for i in 0..p {
+            m[i * w + p + i] = 1.0;
+        }
+        for c in 0..p {
+            let piv = (c..p).max_by(|&x, &y| m[x * w + c].abs().total_cmp(&m[y * w + c].abs()))?;
+            if m[piv * w + c].abs() < 1e-14 {
+                return None;
+            }
+            for k in 0..w {
+                m.swap(c * w + k, piv * w + k);
+            }
+            let d = m[c * w + c];
+            for k in 0..w {
+                m[c * w + k] /= d;
+            }
+            for i in 0..p {
+                if i != c {
+                    let f = m[i * w + c];
+                    if f != 0.0 {
+                        for k in 0..w {
+                            m[i * w + k] -= f * m[c * w + k];
+                        }
+                    }
+                }
+            }
+        }
+        self.binv = (0..p).flat_map(|i| m[i * w + p..i * w + w].to_vec()).collect();
+        Some(())
+    }
+
+    /// `B^-1 v`.
+    fn solve_b(&self, v: &[f64]) -> Vec<f64> {
+        let p = 1 + self.r;
+        (0..p).map(|i| (0..p).map(|k| self.binv[i * p + k] * v[k]).sum()).collect()
+    }
+
+    /// The basic values `B^-1 b`.
+    fn xb(&self) -> Vec<f64> {
+        self.solve_b(&self.b)
+    }
+
+    /// The scaled duals `y = c_B B^-1` (one per row).
+    fn y(&self) -> Vec<f64> {
+        let p = 1 + self.r;
+        (0..p).map(|k| (0..p).map(|i| self.cost[self.basis[i]] * self.binv[i * p + k]).sum()).collect()
+    }
+
+    fn reduced(&self, y: &[f64], j: usize) -> f64 {
+        self.cost[j] - self.cols[j].iter().zip(y).map(|(a, y)| a * y).sum::<f64>()
+    }
+
+    /// Primal simplex from the current basis (which must be primal feasible; if it is not, from the starting
+    /// basis) to an optimal vertex: Dantzig's rule, Bland's after 50 pivots without progress. `false` when the
+    /// pivot limit or a singular basis stopped it.
+    pub(crate) fn primal(&mut self) -> bool {
+        if self.xb().iter().any(|&x| x < -FEAS_TOL) {
+            self.reset_basis();
+        }
+        let mut stalled = 0;
+        for _ in 0..MAX_PIVOTS {
+            let y = self.y();
+            let nonbasic = (0..self.cols.len()).filter(|j| !self.basis.contains(j));
+            let entering = if stalled > 50 {
+                nonbasic.map(|j| (j, self.reduced(&y, j))).find(|&(_, d)| d < -OPT_TOL)
+            } else {
+                nonbasic
+                    .map(|j| (j, self.reduced(&y, j)))
+                    .filter(|&(_, d)| d < -OPT_TOL)
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+            };
+            let Some((j, _)) = entering else { return true };
+            let d = self.solve_b(&self.cols[j]);
+            let x = self.xb();
+            let leaving = (0..d.len())
+                .filter(|&i| d[i] > FEAS_TOL)
+                .map(|i| (i, x[i].max(0.0) / d[i]))
+                .min_by(|a, b| a.1.total_cmp(&b.1).then(self.basis[a.0].cmp(&self.basis[b.0])));
+            // Unbounded cannot happen (every slack costs something, the weights are bounded): stop.
+            let Some((i, t)) = leaving else { return false };
+            stalled = if t <= FEAS_TOL { stalled + 1 } else { 0 };
+            self.basis[i] = j;
+            self.pivots += 1;
+            if self.refactor().is_none() {
+                return false;
+            }
+        }
+        false
+    }
+
+    /// How far row `k`'s right-hand side (original units) can rise with the basis staying feasible, and the
+    /// basis position that then leaves (`None`: it can rise without end).
+    pub(crate) fn ray(&self, k: usize) -> (f64, Option<usize>) {
+        let x = self.xb();
+        let p = 1 + self.r;
+        let rs = self.row_scale[k];
+        let mut best = (f64::INFINITY, None);
+        for i in 0..p {
+            let d = self.binv[i * p + 1 + k] * rs;
+            if d < -FEAS_TOL * rs.abs() {
+                // A basic value within the tolerance of 0 is degenerate: the step is 0.
+                let t = if x[i] <= FEAS_TOL { 0.0 } else { x[i] / -d };
+                if t < best.0 || (t == best.0 && best.1.is_some_and(|l: usize| self.basis[i] < self.basis[l])) {
+                    best = (t, Some(i));
+                }
+            }
+        }
+        best
+    }
+
+    /// The dual simplex pivot that lets basis position `i` leave (its value about to turn negative as row
+    /// `k`'s right-hand side rises): the entering variable keeps every reduced cost non-negative. `false` when
+    /// none can enter (no vertex beyond: the rows cannot be met, not even with slack).
+    pub(crate) fn leave(&mut self, i: usize) -> bool {
+        let p = 1 + self.r;
+        let y = self.y();
+        let row: Vec<f64> = self.binv[i * p..(i + 1) * p].to_vec();
+        let entering = (0..self.cols.len())
+            .filter(|j| !self.basis.contains(j))
+            .filter_map(|j| {
+                let alpha: f64 = row.iter().zip(&self.cols[j]).map(|(a, b)| a * b).sum();
+                (alpha < -FEAS_TOL).then(|| (j, self.reduced(&y, j).max(0.0) / -alpha))
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        let Some((j, _)) = entering else { return false };
+        self.basis[i] = j;
+        self.pivots += 1;
+        self.refactor().is_some()
+    }
+
+    /// Moves row `k`'s right-hand side to `rhs`, keeping the basis optimal: for a rise, a dual simplex pivot at
+    /// every breakpoint passed (a fall re-solves with the primal simplex). `false` when a pivot failed.
+    pub(crate) fn advance(&mut self, k: usize, rhs: f64) -> bool {
+        let now = self.b[1 + k] / self.row_scale[k];
+        if rhs < now {
+            self.set_rhs(k, rhs);
+            return self.primal();
+        }
+        let mut at = now;
+        for _ in 0..MAX_PIVOTS {
+            let (step, leaving) = self.ray(k);
+            if at + step >= rhs || leaving.is_none() {
+                self.set_rhs(k, rhs);
+                return true;
+            }
+            at += step;
+            self.set_rhs(k, at);
+            if !self.leave(leaving.expect("checked")) {
+                return false;
+            }
+        }
+        false
+    }
+
+    /// Makes the basis optimal on the right of the current right-hand side of row `k` (a vertex at a breakpoint
+    /// may be the left piece's): dual pivots while the basis cannot move right at all. `false` when a pivot
+    /// failed.
+    pub(crate) fn face_right(&mut self, k: usize) -> bool {
+        for _ in 0..MAX_PIVOTS {
+            let (step, leaving) = self.ray(k);
+            match leaving {
+                Some(i) if step == 0.0 => {
+                    if !self.leave(i) {
+                        return false;
+                    }
+                }
+                _ => return true,
+            }
+        }
+        false
+    }
+
+    /// Whether an elastic slack is positive, or is basic and grows as row `k`'s right-hand side rises: the
+    /// vertex violates a row, or will just right of here.
+    pub(crate) fn violating(&self, k: usize) -> bool {
+        let x = self.xb();
+        let p = 1 + self.r;
+        let rs = self.row_scale[k];
+        self.basis.iter().enumerate().any(|(i, &j)| {
+            j < first_column(self.r) && j % 2 == 0 && (x[i] > FEAS_TOL || self.binv[i * p + 1 + k] * rs > FEAS_TOL)
+        })
+    }
+
+    /// The current vertex: weights, slacks, prices (original units) and objective (slack costs excluded).
+    pub(crate) fn vertex(&self) -> MasterSolution {
+        let x = self.xb();
+        let c0 = first_column(self.r);
+        let mut w = vec![0.0; self.num_columns()];
+        let mut slack = vec![0.0; self.r];
+        for (pos, &j) in self.basis.iter().enumerate() {
+            if j >= c0 {
+                w[j - c0] = x[pos].max(0.0);
+            } else if j % 2 == 0 {
+                slack[j / 2] = x[pos].max(0.0) / self.row_scale[j / 2].abs();
+            }
+        }
+        let y = self.y();
+        let price =
+            (0..self.r).map(|k| (-self.obj_scale * self.row_scale[k] * self.sign[k] * y[1 + k]).max(0.0)).collect();
+        let objective = (0..w.len()).map(|i| w[i] * self.cost[c0 + i] * self.obj_scale).sum();
+        MasterSolution { w, slack, price, objective }
+    }
+}

@@ -14,6 +14,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod master;
+pub(crate) mod parametric;
 #[cfg(test)]
 mod tests;
 
