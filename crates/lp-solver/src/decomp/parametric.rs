@@ -96,8 +96,8 @@ const MAX_PRICING_PER_PIECE: u32 = 200;
 /// As [`crate::solve`]; a row out of range or a bad interval is [`Error::Settings`] with the field `curve`.
 ///
 /// # Example
-/// The crate example (`safe`: risk 0, length 4; `fast`: risk 1, length 2 in expectation): risk `2 - B / 2` for a
-/// length budget `B` in `[2, 4]`, 0 beyond.
+/// The crate example (`safe`: risk 0, length 4; `fast`: risk 2, length 2 in expectation): risk `4 - B` for a length
+/// budget `B` in `[2, 4]`, 0 beyond.
 /// ```
 /// use lcmdp::{CostId, LcmdpBuilder, StateId};
 /// use lp_solver::{CostBound, CurveRow, LpProblem, LpSettings, WarmStart, parametric_curve};
@@ -111,8 +111,8 @@ const MAX_PRICING_PER_PIECE: u32 = 200;
 /// problem.bounds.push(CostBound { cost: CostId::new(1), max: 3.0 });
 /// let c = parametric_curve(&problem, &LpSettings::default(), CurveRow::Bound(0), 2.5, 6.0, &mut WarmStart::new())?;
 /// assert_eq!(c.pieces.len(), 2);
-/// assert!((c.pieces[0].slope + 0.5).abs() < 1e-12 && (c.pieces[0].to - 4.0).abs() < 1e-12);
-/// assert!((c.pieces[0].value_from - 0.75).abs() < 1e-12);
+/// assert!((c.pieces[0].slope + 1.0).abs() < 1e-12 && (c.pieces[0].to - 4.0).abs() < 1e-12);
+/// assert!((c.pieces[0].value_from - 1.5).abs() < 1e-12);
 /// assert_eq!((c.pieces[1].slope, c.pieces[1].value_to), (0.0, 0.0));
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
