@@ -776,6 +776,51 @@ pub fn curve(
     curve_in(&mut session, &first.parameter, first.slot, &[], first.from, first.to, progress)
 }
 
+/// The exact curve of `parameter` on `[from, to]` by the decomposition's walk over its master's bases
+/// ([`lp_solver::parametric_curve`]): a list of pieces, each certified to the solver's gap tolerance, with the
+/// breakpoints where the master's basis changes and the slopes its duals. Model, product and pruning are built
+/// once, as for [`curve`]. A budget whose `from` is infeasible starts at the feasibility boundary (the least
+/// expected cost under the other constraints, an LP of its own); a probability's curve ends where the bounds
+/// cannot be met ([`lp_solver::ParametricCurve::reached`]). Minimisation with the decomposition only; a
+/// probability of 1 (a sure spec) is not part of the walk.
+///
+/// # Errors
+/// As [`curve`]; a maximising task is [`lp_solver::Error::DecompositionCannotMaximize`].
+pub fn exact_curve(
+    exp: &Experiment,
+    parameter: &Parameter,
+    from: f64,
+    to: f64,
+    observer: &dyn Observer,
+) -> Result<lp_solver::ParametricCurve, Error> {
+    let flags = StudyFlags { vary: Some(parameter.clone()), from: Some(from), to: Some(to), ..StudyFlags::default() };
+    let study = exp.study(&flags)?;
+    let mut session = Session::new(exp, study.warm_starts, observer)?;
+    let first = &study.first;
+    let (slot, mut from, to) = (first.slot, first.from, first.to);
+    let row = match slot {
+        Slot::Bound(i) => lp_solver::CurveRow::Bound(i),
+        Slot::Spec(j) => lp_solver::CurveRow::Reach(j),
+    };
+    if let Slot::Bound(i) = slot
+        && let Some(min) = session.min_cost(i, &[])?
+    {
+        from = from.max(min);
+    }
+    let mut task = session.assigned(&[(slot, from)]);
+    if let Slot::Spec(j) = slot {
+        task.set_slot(Slot::Spec(j), from.min(1.0 - 1e-12));
+    }
+    let settings = task.solver().lp_settings();
+    let file = task.file_name();
+    let to = to.max(from);
+    session.run_lp(&task, |_, product, pruned, warm| {
+        let problem = task.problem(product, Some(&pruned.keep_choice));
+        lp_solver::parametric_curve(&problem, &settings, row, from, to, warm)
+            .map_err(|source| Error::Solver { file, source })
+    })
+}
+
 /// What a study computes: its curve, or its surface (one curve per value of the second parameter).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Computed {

@@ -296,11 +296,22 @@ impl Simplex {
     /// basis) to an optimal vertex: Dantzig's rule, Bland's after 50 pivots without progress. `false` when the
     /// pivot limit or a singular basis stopped it.
     pub(crate) fn primal(&mut self) -> bool {
+        // A basis that round-off left slightly infeasible (a steep basis at a breakpoint) would make the ratio
+        // test take negative steps and cycle: start such a one, or a run that cycles anyway, from the starting
+        // basis, which is exactly feasible.
         if self.xb().iter().any(|&x| x < -FEAS_TOL) {
             self.reset_basis();
         }
+        if self.primal_from_here(MAX_PIVOTS / 10) {
+            return true;
+        }
+        self.reset_basis();
+        self.primal_from_here(MAX_PIVOTS)
+    }
+
+    fn primal_from_here(&mut self, max_pivots: usize) -> bool {
         let mut stalled = 0;
-        for _ in 0..MAX_PIVOTS {
+        for _ in 0..max_pivots {
             let y = self.y();
             let nonbasic = (0..self.cols.len()).filter(|j| !self.basis.contains(j));
             let entering = if stalled > 50 {
@@ -336,12 +347,15 @@ impl Simplex {
         let x = self.xb();
         let p = 1 + self.r;
         let rs = self.row_scale[k];
+        let here = (self.b[1 + k] / rs).abs().max(1.0);
         let mut best = (f64::INFINITY, None);
         for i in 0..p {
             let d = self.binv[i * p + 1 + k] * rs;
             if d < -FEAS_TOL * rs.abs() {
-                // A basic value within the tolerance of 0 is degenerate: the step is 0.
-                let t = if x[i] <= FEAS_TOL { 0.0 } else { x[i] / -d };
+                // A step within round-off of the right-hand side (a basic value that is 0 up to the round-off of
+                // a steep basis) is degenerate: 0.
+                let t = x[i] / -d;
+                let t = if t <= 1e-12 * here { 0.0 } else { t };
                 if t < best.0 || (t == best.0 && best.1.is_some_and(|l: usize| self.basis[i] < self.basis[l])) {
                     best = (t, Some(i));
                 }

@@ -309,11 +309,58 @@ fn walk(session: &mut Session<'_>, k: usize, from: f64, to: f64) -> Result<Param
         tight = false;
         vi_tol = 1e-9;
     }
-    out.pieces = merge(raw, SLOPE_TOLERANCE);
-    out.pivots = simplex.pivots;
+    // The pieces above were certified with the columns of their time; a later column can lower the master's
+    // value on an earlier piece (within its gap). One more walk over the final master, without pricing, gives
+    // the curve of the final columns, whose neighbours agree by construction; each of its pieces keeps the
+    // largest gap certified on its interval (the final master is below the first walk's, the bounds stay).
+    let obj: Vec<f64> = columns.iter().map(|c| Ctx::objective_of(&goal, c)).collect();
+    let mut last = Simplex::new(&obj, &ctx.rows(columns, &goal, penalty));
+    let reached = out.reached;
+    let pieces = if last.primal() { master_walk(&mut last, k, slope_sign, from, reached, &raw) } else { Vec::new() };
+    out.reached = pieces.last().map_or(from, |p| p.to);
+    out.pieces = merge(pieces, SLOPE_TOLERANCE);
+    out.pivots = simplex.pivots + last.pivots;
     out.columns = simplex.num_columns();
     out.sweeps = ctx.pricer.sweeps;
     Ok(out)
+}
+
+/// The master's pieces on `[from, to]` from its optimal basis at `from`, with the gaps of `certified` (the
+/// largest on each piece's interval; `+inf` where none covers it).
+fn master_walk(
+    s: &mut Simplex,
+    k: usize,
+    slope_sign: f64,
+    from: f64,
+    to: f64,
+    certified: &[CurvePiece],
+) -> Vec<CurvePiece> {
+    let mut out = Vec::new();
+    let mut t = from;
+    while t < to {
+        if !s.face_right(k) || s.violating(k) {
+            break;
+        }
+        let ms = s.vertex();
+        let end = (t + s.ray(k).0).min(to);
+        let slope = slope_sign * ms.price[k];
+        let gap =
+            certified.iter().filter(|c| c.from < end && c.to > t).map(|c| c.gap).fold(f64::NEG_INFINITY, f64::max);
+        out.push(CurvePiece {
+            from: t,
+            to: end,
+            value_from: ms.objective,
+            value_to: ms.objective + slope * (end - t),
+            slope,
+            gap: if gap.is_finite() { gap } else { f64::INFINITY },
+            merged: 0,
+        });
+        if end >= to || !s.advance(k, end) {
+            break;
+        }
+        t = end;
+    }
+    out
 }
 
 /// Merges neighbouring pieces whose slopes agree within `tol * max(1, |s|)` (and pieces of zero width) into
