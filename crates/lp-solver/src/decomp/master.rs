@@ -115,6 +115,11 @@ pub(crate) fn solve_master(obj: &[f64], rows: &[Row]) -> Result<Option<MasterSol
 /// Reduced costs above `-OPT_TOL` (the master scaled to entries and costs of size 1) count as non-negative.
 const OPT_TOL: f64 = 1e-12;
 
+/// The looser [`OPT_TOL`] of a second try when the simplex cycled: round-off on near-collinear columns (the steep
+/// bases next to a feasibility boundary) can make reduced costs of `-1e-11` flip back and forth. A vertex optimal
+/// to it is within `1e-10` of the objective's scale of the optimum; the pricing's certificate covers the rest.
+const LOOSE_OPT_TOL: f64 = 1e-10;
+
 /// Basic values above `-FEAS_TOL` (scaled) count as non-negative; pivots smaller than it are not taken.
 const FEAS_TOL: f64 = 1e-12;
 
@@ -302,24 +307,24 @@ impl Simplex {
         if self.xb().iter().any(|&x| x < -FEAS_TOL) {
             self.reset_basis();
         }
-        if self.primal_from_here(MAX_PIVOTS / 10) {
+        if self.primal_from_here(MAX_PIVOTS / 10, OPT_TOL) {
             return true;
         }
         self.reset_basis();
-        self.primal_from_here(MAX_PIVOTS)
+        self.primal_from_here(MAX_PIVOTS, LOOSE_OPT_TOL)
     }
 
-    fn primal_from_here(&mut self, max_pivots: usize) -> bool {
+    fn primal_from_here(&mut self, max_pivots: usize, opt_tol: f64) -> bool {
         let mut stalled = 0;
         for _ in 0..max_pivots {
             let y = self.y();
             let nonbasic = (0..self.cols.len()).filter(|j| !self.basis.contains(j));
             let entering = if stalled > 50 {
-                nonbasic.map(|j| (j, self.reduced(&y, j))).find(|&(_, d)| d < -OPT_TOL)
+                nonbasic.map(|j| (j, self.reduced(&y, j))).find(|&(_, d)| d < -opt_tol)
             } else {
                 nonbasic
                     .map(|j| (j, self.reduced(&y, j)))
-                    .filter(|&(_, d)| d < -OPT_TOL)
+                    .filter(|&(_, d)| d < -opt_tol)
                     .min_by(|a, b| a.1.total_cmp(&b.1))
             };
             let Some((j, _)) = entering else { return true };

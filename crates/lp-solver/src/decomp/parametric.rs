@@ -346,13 +346,26 @@ fn master_walk(
         let slope = slope_sign * ms.price[k];
         let gap =
             certified.iter().filter(|c| c.from < end && c.to > t).map(|c| c.gap).fold(f64::NEG_INFINITY, f64::max);
+        // The inherited gaps hold only where this walk is at or below the first one (it is, when both are
+        // optimal): checked at both ends, since both are linear on the piece's intersection with each first piece.
+        let value_to = ms.objective + slope * (end - t);
+        let above = |x: f64, v: f64| {
+            certified.iter().filter(|c| c.from <= x && x <= c.to).any(|c| {
+                let first = c.value_from + c.slope * (x - c.from);
+                v > first + 1e-9 * first.abs().max(1.0)
+            })
+        };
+        let inner = certified.iter().flat_map(|c| [c.from, c.to]).filter(|&x| x > t && x < end);
+        let below = !above(t, ms.objective)
+            && !above(end, value_to)
+            && inner.clone().all(|x| !above(x, ms.objective + slope * (x - t)));
         out.push(CurvePiece {
             from: t,
             to: end,
             value_from: ms.objective,
-            value_to: ms.objective + slope * (end - t),
+            value_to,
             slope,
-            gap: if gap.is_finite() { gap } else { f64::INFINITY },
+            gap: if gap.is_finite() && below { gap } else { f64::INFINITY },
             merged: 0,
         });
         if end >= to || !s.advance(k, end) {
