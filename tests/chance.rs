@@ -507,4 +507,3 @@ fn the_rounding_gap_is_the_rounded_down_optimum() {
     }
     assert!(checked >= 20 && positive >= 3, "checked {checked}, with a positive gap {positive}");
 }
-

@@ -206,7 +206,7 @@ fn edit_json(file: &Path, f: impl FnOnce(&mut Value)) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 5), ..ProptestConfig::default() })]
 
     /// jobs.json with one to three random edits (a field replaced, removed or added anywhere, or in a point;
     /// a point dropped or repeated; two points' fields exchanged, or their whole entries): refused naming the

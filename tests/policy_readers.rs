@@ -377,7 +377,7 @@ fn mutate_rule(doc: &mut Value, m: &Mutation, model: &Lcmdp) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 384, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 384, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 4), ..ProptestConfig::default() })]
 
     /// Mutated policy and plans files: one to three mutations of a planned file.
     #[test]

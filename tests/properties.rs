@@ -35,7 +35,7 @@ fn describe(seed: u64, m: &Lcmdp) -> String {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 1), ..ProptestConfig::default() })]
 
     /// Exact pruning never changes the optimum: the pruned LP on the reachable product and the unpruned LP on
     /// the full product agree on status and objective; and the LP's prediction equals the exact evaluation of
@@ -77,7 +77,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 16, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 16, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 2), ..ProptestConfig::default() })]
 
     /// The simulation on the original model (DFA as monitor) lands near the exact evaluation on the product:
     /// within 4.5 standard errors, not 1.96, so that 16 random cases x 3 quantities stay far from flaky (a
@@ -108,7 +108,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 3), ..ProptestConfig::default() })]
 
     /// With two specs (the paper's, and "B occurs somewhere") on the iterated product, exact pruning on the
     /// reachable product and no pruning on the full product give the same status and optimum, and the LP's

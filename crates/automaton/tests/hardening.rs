@@ -93,7 +93,7 @@ fn bounded<T>(what: &str, f: impl FnOnce() -> T) -> T {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(ProptestConfig { cases: 256, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 8), ..ProptestConfig::default() })]
 
     #[test]
     fn regex_never_panics(text in prop_oneof![

@@ -648,7 +648,7 @@ fn assert_same_model(a: &Lcmdp, b: &Lcmdp) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 128, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 11), ..ProptestConfig::default() })]
 
     /// write -> parse gives back the same arrays (bit-identical numbers) on random valid models.
     #[test]
@@ -691,7 +691,7 @@ const SNIPPETS: [&str; 22] = [
 ];
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 512, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 12), ..ProptestConfig::default() })]
 
     /// Random text never panics.
     #[test]

@@ -88,7 +88,7 @@ fn mutated() -> impl Strategy<Value = String> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(ProptestConfig { cases: 256, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 13), ..ProptestConfig::default() })]
 
     /// Random bytes and mutated valid files: the parser returns (Ok or Err) without panicking, quickly.
     #[test]

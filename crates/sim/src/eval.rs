@@ -1155,7 +1155,7 @@ mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig { cases: 200, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 9), ..ProptestConfig::default() })]
 
         /// The sparse LU evaluation agrees with a dense Gaussian elimination written in the test, on random
         /// models and random policies; improper policies are reported with a state that really is stuck.
@@ -1191,7 +1191,7 @@ mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig { cases: 200, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 10), ..ProptestConfig::default() })]
 
         /// The sweeps agree with the LU to 1e-9 on random models and random policies, and both methods'
         /// bounds cover their distance to an independent dense elimination, also when the sweeps stop early at

@@ -819,7 +819,7 @@ mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(64))]
+        #![proptest_config(ProptestConfig { cases: 64, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 20), ..ProptestConfig::default() })]
         /// Shrinking preserves the mean of a hole-free grid when the factors divide exactly, and never leaves
         /// the old range; growing stays within the old range too.
         #[test]

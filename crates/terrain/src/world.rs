@@ -596,7 +596,7 @@ mod tests {
     }
 
     proptest::proptest! {
-        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 48, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0100), ..proptest::prelude::ProptestConfig::default() })]
         /// On random terrains with random obstacles: every choice's probabilities sum to 1; its successors are
         /// exactly the usable 4-neighbours of its cell; the intended target gets 1 - p + p/k with p recovered
         /// from the risk cost; and no obstacle is a state.

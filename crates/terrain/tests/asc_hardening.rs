@@ -99,7 +99,7 @@ fn mutated() -> impl Strategy<Value = String> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(ProptestConfig { cases: 256, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 21), ..ProptestConfig::default() })]
 
     /// Random bytes and mutated valid files: the parser returns (Ok or Err), quickly, and a grid it returns
     /// keeps its invariants.

@@ -367,7 +367,7 @@ fn all_words(k: usize, len: usize) -> Vec<Vec<Letter>> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(ProptestConfig { cases: 256, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 7), ..ProptestConfig::default() })]
 
     /// `accepts` agrees with a direct full match by regex-automata's own regex engine (unanchored search of
     /// `^(?:p)$`, a different code path) and with an independent tree matcher; the language form of the same

@@ -456,7 +456,7 @@ fn subset(mask: u8) -> Vec<String> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(ProptestConfig { cases: 256, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 6), ..ProptestConfig::default() })]
 
     /// The DFA accepts every prefix of a random word exactly when the direct evaluator says the formula holds
     /// at position 0 of that prefix; and the DFA is complete, BFS-numbered, minimal, with the right dead state.

@@ -574,7 +574,7 @@ mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 40, ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig { cases: 40, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 17), ..ProptestConfig::default() })]
         #[test]
         fn random_curves_agree_with_brute_force_and_with_the_lp(seed in 0u64..10_000) {
             let m = random_model(seed);

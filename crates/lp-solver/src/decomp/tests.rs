@@ -190,7 +190,7 @@ fn the_lp_answer_is_certified_too() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 192, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 192, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 14), ..ProptestConfig::default() })]
 
     /// The decomposition and the LP agree on status and objective; the decomposition's policy, evaluated
     /// exactly, has the reported numbers and meets the bounds; both certified lower bounds are below the LP's
@@ -582,7 +582,7 @@ fn brute_max_reach(det: &Plans, budget: f64) -> Option<f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 96, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 15), ..ProptestConfig::default() })]
 
     /// A warm-started sequence of solves (budgets up and down, then a reach bound, then another objective)
     /// gives the cold solves' status and objective, each certified.
@@ -716,7 +716,7 @@ fn risk_reaching<'a>(m: &'a Lcmdp, target: &'a [bool]) -> LpProblem<'a> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 16), ..ProptestConfig::default() })]
 
     /// `pricing::warm_start` raises the values of one pricing solve above the fixed point of another (random
     /// positive weights and reach rewards, up or down): its documented bound, checked against the second solve

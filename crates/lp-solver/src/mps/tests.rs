@@ -346,7 +346,7 @@ fn random_model(seed: u64, edge_cases: bool) -> Lcmdp {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 128, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 19), ..ProptestConfig::default() })]
 
     /// The parsed export equals the LP built from its definition, entry by entry (to 1e-15: the export
     /// computes `1 - P` for self-loops exactly as the definition does), on random models with random masks.

@@ -699,7 +699,7 @@ pub(crate) fn all_deterministic(m: &Lcmdp, keep: &[bool], target: &[bool]) -> Ve
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1CD3_0000 + 18), ..ProptestConfig::default() })]
 
     #[test]
     fn lp_matches_brute_force_over_deterministic_policies(
