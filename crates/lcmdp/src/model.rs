@@ -384,6 +384,17 @@ impl Lcmdp {
     /// The predecessor graph at state level, as CSR: for each state `t`, the states with some choice that
     /// moves to `t` with positive probability (with repeats, one per such transition).
     pub fn reverse_state_graph(&self) -> (Vec<u32>, Vec<u32>) {
+        self.reverse_graph(|s, _| s.as_u32())
+    }
+
+    /// The predecessor graph at choice level, as CSR: for each state `t`, the choices that move to `t` with
+    /// positive probability (with repeats, one per such transition).
+    pub fn reverse_choice_graph(&self) -> (Vec<u32>, Vec<u32>) {
+        self.reverse_graph(|_, c| c.as_u32())
+    }
+
+    /// The reversed transitions as CSR, each entry `label(s, c)` of the choice `c` of state `s` it comes from.
+    fn reverse_graph(&self, label: impl Fn(StateId, ChoiceId) -> u32) -> (Vec<u32>, Vec<u32>) {
         let n = self.num_states();
         let cols = self.transitions.symbolic().col_idx();
         let vals = self.transitions.val();
@@ -403,7 +414,7 @@ impl Lcmdp {
                 let (ts, ps) = self.successors(c);
                 for (&t, &p) in ts.iter().zip(ps) {
                     if p > 0.0 {
-                        src[fill[t as usize] as usize] = s.as_u32();
+                        src[fill[t as usize] as usize] = label(s, c);
                         fill[t as usize] += 1;
                     }
                 }

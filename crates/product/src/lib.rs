@@ -254,29 +254,7 @@ pub fn min_units_to_goal(model: &Lcmdp, units: &[u32]) -> Vec<u32> {
     let n = model.num_states();
     let groups = model.row_groups();
     // The reversed graph: for every state, the choices that can enter it.
-    let mut count = vec![0u32; n + 1];
-    for c in 0..model.num_choices() {
-        let (ts, ps) = model.successors(ChoiceId::new(c));
-        for (&t, &p) in ts.iter().zip(ps) {
-            if p > 0.0 {
-                count[t as usize + 1] += 1;
-            }
-        }
-    }
-    for i in 0..n {
-        count[i + 1] += count[i];
-    }
-    let mut fill = count.clone();
-    let mut into = vec![0u32; count[n] as usize];
-    for c in 0..model.num_choices() {
-        let (ts, ps) = model.successors(ChoiceId::new(c));
-        for (&t, &p) in ts.iter().zip(ps) {
-            if p > 0.0 {
-                into[fill[t as usize] as usize] = c as u32;
-                fill[t as usize] += 1;
-            }
-        }
-    }
+    let (count, into) = model.reverse_choice_graph();
     let mut owner = vec![0u32; model.num_choices()];
     for s in 0..n {
         for c in groups[s]..groups[s + 1] {
