@@ -3,7 +3,7 @@
 checking (stormpy 2.0, outside CI).
 
 Usage:
-    python3 scripts/storm_chance.py EXPERIMENT.toml [--lcmdp PATH] [--out DIR] [--method lp]
+    python3 scripts/storm_chance.py EXPERIMENT.toml [--lcmdp PATH] [--out DIR] [--method lp] [--counter-product]
 
 Runs `lcmdp run EXPERIMENT.toml` (which counts the budgets in its own product: the budget counters), then the
 same experiment with its `[[chance]]` tables and `within` budgets removed and `--export-product` (the product
@@ -19,6 +19,15 @@ product, with Storm's own treatment of reward bounds:
 (the accepting states are goal states, which absorb, so "reach an accepting state with the cost at most the
 budget" is "the spec holds and the total is within the budget"). Prints both optima and their relative
 difference; exit 0 when they agree to 1e-4 (Storm's default precision), 1 otherwise, 2 when Storm fails.
+
+With `--counter-product`, Storm gets lcmdp's own product instead (`--export-product` of the experiment as it is,
+budget counters included: goal states within a chance bound's budget are labelled `within_<name>`, and a spec
+within a budget is accepted only within it), with the chance bounds as plain reachability:
+
+    multi(R{"<objective>"}min=? [F "goal"], ..., P>=p [F "accepting_<spec>"] ..., P>=q [F "within_<name>"] ...)
+
+That checks the LP's optimum on the counter product with Storm's multi-objective engine (not the counter's
+construction, which the reward-bounded query checks), and it answers where the reward-bounded query does not.
 """
 import argparse
 import json
@@ -54,16 +63,20 @@ def main():
     ap.add_argument("--lcmdp", default="target/release/lcmdp")
     ap.add_argument("--out", default=None)
     ap.add_argument("--method", default=None)
+    ap.add_argument("--counter-product", action="store_true")
     args = ap.parse_args()
     import stormpy
 
     out = args.out or tempfile.mkdtemp(prefix="storm-chance-")
     extra = ["--method", args.method] if args.method else []
     chance_dir = os.path.join(out, "chance")
+    export = ["--export-product"] if args.counter_product else []
     subprocess.run([args.lcmdp, "run", args.experiment, "--quiet", "--no-figures", "--no-policy", "--out", chance_dir]
-                   + extra, check=False)
+                   + extra + export, check=False)
     report = json.load(open(os.path.join(chance_dir, "report.json")))
     exp = report["experiment"]
+    if args.counter_product:
+        return ask(stormpy, os.path.join(chance_dir, "product.drn"), report, exp, counters=True)
     plain_toml = os.path.join(os.path.dirname(os.path.abspath(args.experiment)), ".storm_chance_plain.toml")
     with open(args.experiment) as f:
         text = f.read()
@@ -75,20 +88,35 @@ def main():
                         "--out", plain_dir] + extra, check=False)
     finally:
         os.remove(plain_toml)
-    product = stormpy.build_model_from_drn(os.path.join(plain_dir, "product.drn"))
+    return ask(stormpy, os.path.join(plain_dir, "product.drn"), report, exp, counters=False)
+
+
+def within_label(name):
+    """planner::within_label: the chance bound's name made an identifier (`length<=150` -> `within_length_le_150`)."""
+    s = name.replace("<=", "_le_")
+    return "within_" + "".join(ch if (ch.isascii() and ch.isalnum()) or ch == "_" else "_" for ch in s)
+
+
+def ask(stormpy, drn, report, exp, counters):
+    """Storm's multi-objective check of the experiment's query on the product `drn`; prints and exits."""
+    product = stormpy.build_model_from_drn(drn)
     init = product.initial_states[0]
     sense = "min" if exp["objective"]["sense"] == "minimize" else "max"
     parts = [f'R{{"{exp["objective"]["cost"]}"}}{sense}=? [F "goal"]']
     parts += [f'R{{"{b["cost"]}"}}<={b["max"]} [C]' for b in exp["bounds"]]
     for s in exp["specs"]:
         w = s.get("within")
-        bound = f'{{"{w["cost"]}"}}<={w["budget"]}' if w else ""
+        bound = f'{{"{w["cost"]}"}}<={w["budget"]}' if w and not counters else ""
         parts.append(f'P>={s["min_probability"]} [F{bound} "accepting_{s["name"]}"]')
-    for c in report.get("chance", {}).values():
+    for name, c in report.get("chance", {}).items():
         b = c["budget"]
-        parts.append(f'P>={c["min_probability"]} [F{{"{b["cost"]}"}}<={b["budget"]} "goal"]')
+        if counters:
+            parts.append(f'P>={c["min_probability"]} [F "{within_label(name)}"]')
+        else:
+            parts.append(f'P>={c["min_probability"]} [F{{"{b["cost"]}"}}<={b["budget"]} "goal"]')
     query = "multi(" + ", ".join(parts) + ")"
-    print(f"product without the counters: {product.nr_states} states, {product.nr_choices} choices")
+    what = "with" if counters else "without"
+    print(f"product {what} the counters: {product.nr_states} states, {product.nr_choices} choices")
     print(f"query: {query}")
     t = time.time()
     try:

@@ -111,7 +111,8 @@ mod tests {
             (&["tradeoff", "x", "--steps", "many"], "--steps: 'many': invalid digit found in string"),
             (
                 &["tradeoff", "x", "--vary", "length"],
-                "--vary: 'length': expected bound.<cost> or spec.<name>.min_probability",
+                "--vary: 'length': expected bound.<cost>, spec.<name>.min_probability, chance.<name>.min_probability \
+                 or chance.<name>.budget",
             ),
             (&["run"], "the following required arguments were not provided: <EXPERIMENT> (see 'lcmdp run --help')"),
             (

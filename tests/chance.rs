@@ -507,3 +507,108 @@ fn the_rounding_gap_is_the_rounded_down_optimum() {
     }
     assert!(checked >= 20 && positive >= 3, "checked {checked}, with a positive gap {positive}");
 }
+
+/// The trade-off curves of a chance bound, by hand on the detour (see [`detour_chance_curve_by_hand`] for the
+/// plans). Its probability at budget 2: V(q) = 1.35 up to q = 0.3, then 1.35 + 3.5 (q - 0.3) up to q = 1 (3.8, a
+/// sure chance bound: the safe way goes over budget and is pruned, short and long stay): one breakpoint at 0.3
+/// with slopes 0 and 3.5. Its budget at q = 0.9: below 2 nothing but short (which the task caps at 0.3) is
+/// within, infeasible; on [2, 4) short and long are: s + l >= 0.9 leaves f <= 0.1, so f = 0.1, l = 0.6, s =
+/// 0.3, risk 0.3 + 3 + 0.15 = 3.45; from 4 on every plan is: 1.35. A staircase with one jump, of -2.1 at 4.
+#[test]
+fn chance_tradeoffs_by_hand() {
+    use planner::tradeoff::{self, Parameter};
+    let exp = detour(2.0, 0.9);
+    let name = exp.chance[0].name.clone();
+    let q = Parameter::parse(&format!("chance.{name}.min_probability")).unwrap();
+    let c = tradeoff::curve(&exp, &q, 0.0, 1.0, &planner::Silent, &mut |_| {}).unwrap();
+    assert!(!c.steps && c.breakpoints.len() == 1, "{c:#?}");
+    let b = &c.breakpoints[0];
+    assert!(close(b.x, 0.3, 1e-6) && b.left_slope.abs() < 1e-6 && close(b.right_slope, 3.5, 1e-6), "{b:?}");
+    for (x, v) in [(0.0, 1.35), (0.3, 1.35), (0.5, 2.05), (0.9, 3.45), (1.0, 3.8)] {
+        let got = c.value_at(x).unwrap();
+        assert!(close(got, v, 1e-6), "V({x}) = {got}, by hand {v}");
+    }
+    assert!(c.warnings.is_empty() && c.unsolved.is_empty(), "{:?}", c.warnings);
+
+    let budget = Parameter::parse(&format!("chance.{name}.budget")).unwrap();
+    let c = tradeoff::curve(&exp, &budget, 0.0, 6.0, &planner::Silent, &mut |_| {}).unwrap();
+    assert!(c.steps, "{c:#?}");
+    assert_eq!(c.infeasible.len(), 1, "{:?}", c.infeasible);
+    assert!(c.infeasible[0] == [0.0, 2.0] && c.boundary.as_ref().is_some_and(|b| b.at == 2.0), "{c:#?}");
+    assert_eq!(c.breakpoints.len(), 1, "{:?}", c.breakpoints);
+    let b = &c.breakpoints[0];
+    assert!(b.x == 4.0 && close(b.value, 1.35, 1e-7) && close(b.jump.unwrap(), -2.1, 1e-7), "{b:?}");
+    for (x, v) in [(2.0, Some(3.45)), (3.99, Some(3.45)), (4.0, Some(1.35)), (6.0, Some(1.35)), (1.5, None)] {
+        let got = c.value_at(x);
+        assert_eq!(got.is_some(), v.is_some(), "V({x}) = {got:?}, by hand {v:?}");
+        if let (Some(g), Some(v)) = (got, v) {
+            assert!(close(g, v, 1e-7), "V({x}) = {g}, by hand {v}");
+        }
+    }
+    // Bisection over the units 0..=6: the ends, 3, then 1 and 2 (the boundary), 4 and 5 are one value with 6
+    // only when 4 is solved: at most 7 solves, fewer than one per unit when the ends of a stretch agree.
+    assert!(c.stats.solves <= 7, "{}", c.stats.solves);
+    assert!(close(c.base_value.unwrap(), 3.45, 1e-7));
+}
+
+/// A chance bound at probability 1 is decided on the graph, as a sure spec: by hand on the detour (above), at
+/// budget 2 short and long are within and the task's 0.7 goes to long: risk 0.3 + 3.5 = 3.8; at budget 4 every
+/// plan is within (1.35); at budget 1 only short is, and the task cannot be met: infeasible, with a diagnosis.
+#[test]
+fn sure_chance_bounds_by_hand() {
+    let (v, _, task, chance) = solve(&detour(2.0, 1.0));
+    assert!(close(v, 3.8, 1e-7) && task >= 0.7 - 1e-7 && chance >= 1.0 - 1e-9, "{v} {task} {chance}");
+    let (v, _, _, chance) = solve(&detour(4.0, 1.0));
+    assert!(close(v, 1.35, 1e-7) && chance >= 1.0 - 1e-9, "{v} {chance}");
+    let plan = planner::plan(&detour(1.0, 1.0)).unwrap();
+    assert_eq!(plan.solution.status, LpStatus::Infeasible);
+    assert!(plan.solution.diagnosis.is_some());
+}
+
+/// The staircase of a chance bound's budget against a plan at every budget on its own, on seeded random models
+/// with integer costs: the bisection may skip budgets only where the value cannot change (it is monotone in the
+/// budget), so the two must agree at every unit.
+#[test]
+fn budget_staircases_agree_with_a_plan_per_budget() {
+    use planner::tradeoff::{self, Parameter};
+    let mut jumps = 0;
+    let mut checked = 0;
+    for seed in 0..24u64 {
+        let m = random_model(seed);
+        if !m.labels().props().iter().any(|p| p == "C") {
+            continue;
+        }
+        let q = 0.3 + (seed % 5) as f64 / 10.0;
+        let mut exp = Experiment::new(ModelSource::Given(Arc::new(m)), Objective::Minimize("risk".into()))
+            .with_spec(Spec::new("c", SpecForm::Regex(".*C.*".into()), 0.2))
+            .with_chance("len", 3.0, q);
+        exp.solver.method = Method::Lp;
+        exp.simulation.trajectories = 0;
+        let name = exp.chance[0].name.clone();
+        let p = Parameter::parse(&format!("chance.{name}.budget")).unwrap();
+        let c = tradeoff::curve(&exp, &p, 0.0, 8.0, &planner::Silent, &mut |_| {}).unwrap();
+        assert!(c.warnings.is_empty(), "seed {seed}: {:?}", c.warnings);
+        jumps += c.breakpoints.len();
+        for u in 0..=8 {
+            let mut e = exp.clone();
+            e.set_value(planner::Slot::ChanceBudget(0), f64::from(u));
+            let plan = planner::plan(&e).unwrap();
+            let at = c.value_at(f64::from(u));
+            let ctx = format!(
+                "seed {seed}, budget {u}: staircase {at:?}, plan {:?} {}",
+                plan.solution.status, plan.solution.objective
+            );
+            match plan.solution.status {
+                LpStatus::Optimal => {
+                    assert_eq!(plan.outcome(), Outcome::Certified, "{ctx}");
+                    assert!(close(at.expect(&ctx), plan.solution.objective, 1e-6), "{ctx}");
+                    checked += 1;
+                }
+                LpStatus::Infeasible => assert!(at.is_none(), "{ctx}"),
+                other => panic!("{ctx}: {other}"),
+            }
+        }
+    }
+    // The test must see staircases that move, and many budgets with answers.
+    assert!(jumps >= 5 && checked >= 60, "jumps {jumps}, checked {checked}");
+}

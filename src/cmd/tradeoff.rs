@@ -229,7 +229,7 @@ fn curve_rows(c: &Curve, prefix: Option<f64>, t: &mut Table) {
     rows.extend(c.breakpoints.iter().map(|b| {
         let fields = [
             b.x.to_string(),
-            "breakpoint".into(),
+            if b.jump.is_some() { "jump" } else { "breakpoint" }.into(),
             "optimal".into(),
             b.value.to_string(),
             b.left_slope.to_string(),
@@ -267,8 +267,8 @@ fn surface_csv(s: &Surface, xs: &[f64]) -> Result<Vec<u8>, Error> {
 
 fn curve_summary(c: &Curve) -> String {
     let mut t = format!(
-        "tradeoff of {} ({}) over {} in [{}, {}]: {} solves ({}), {} breakpoints, {:.3} s (setup {:.3} s, once; \
-         the solver alone {:.3} s, {} sweeps)\n",
+        "tradeoff of {} ({}) over {} in [{}, {}]: {} solves ({}), {} {}, {:.3} s (setup {:.3} s, {}; the solver \
+         alone {:.3} s, {} sweeps)\n",
         c.objective,
         c.sense,
         c.key,
@@ -277,8 +277,10 @@ fn curve_summary(c: &Curve) -> String {
         c.stats.solves,
         if c.stats.warm_starts { "warm started" } else { "cold" },
         c.stats.breakpoints,
+        if c.steps { "jumps (a staircase: the budget counts whole units)" } else { "breakpoints" },
         c.stats.seconds,
         c.stats.setup_seconds,
+        if c.steps { "per solve: each budget its own product" } else { "once" },
         c.stats.solve_seconds,
         c.stats.sweeps
     );
@@ -309,6 +311,18 @@ fn curve_summary(c: &Curve) -> String {
         let _ = writeln!(t, "  end {}: {} {}", short(v[0]), c.objective, short(v[1]));
     }
     for b in &c.breakpoints {
+        if let Some(jump) = b.jump {
+            let _ = writeln!(
+                t,
+                "  step at {}: {} {} (jumps by {}){}",
+                short(b.x),
+                c.objective,
+                short(b.value),
+                short(jump),
+                b.gap.map(|g| format!(", gap {g:.1e}")).unwrap_or_default()
+            );
+            continue;
+        }
         let _ = writeln!(
             t,
             "  breakpoint {}: {} {}, slope {} left, {} right{}",

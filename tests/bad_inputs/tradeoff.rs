@@ -125,7 +125,27 @@ pub(super) fn cases() -> Vec<Case> {
             "not_a_parameter",
             tradeoff(&["--vary", "length", "--from", "1", "--to", "2"]),
             2,
-            &["--vary", "expected bound.<cost> or spec.<name>.min_probability"],
+            &["--vary", "expected bound.<cost>, spec.<name>.min_probability, chance.<name>.min_probability"],
+        ),
+        t(
+            "unknown_chance_bound",
+            tradeoff(&["--vary", "chance.length<=3.budget", "--from", "1", "--to", "2"]),
+            2,
+            &["--vary chance.length<=3.budget", "no chance bound named 'length<=3'", "chance bounds: none"],
+        ),
+        case(
+            "tradeoff",
+            "chance_probability_outside_0_1",
+            vec![(
+                "exp.toml",
+                fork(
+                    "[simulation]",
+                    "[[chance]]\ncost = \"length\"\nbudget = 2\nmin_probability = 0.2\n\n[simulation]",
+                ),
+            )],
+            tradeoff(&["--vary", "chance.length<=2", "--from", "0.5", "--to", "2"]),
+            2,
+            &["--from 0.5 --to 2", "chance.length<=2.min_probability is a probability"],
         ),
         t(
             "vary2_same",

@@ -110,7 +110,8 @@ pub struct Chance {
     pub name: String,
     /// The cost, its budget and resolution.
     pub budget: Within,
-    /// The probability the total must stay within the budget with, in `[0, 1)`.
+    /// The probability the total must stay within the budget with, in `[0, 1]` (1: surely, decided on the
+    /// product's graph as for a sure spec).
     pub min_probability: f64,
 }
 
@@ -947,15 +948,10 @@ impl Experiment {
         }
         for (i, c) in self.chance.iter().enumerate() {
             let at = format!("chance[{i}]");
-            if !(0.0..1.0).contains(&c.min_probability) {
-                let hint = if c.min_probability == 1.0 {
-                    "; a budget that must hold surely is a spec's `within` at min_probability = 1 (decided on the graph)"
-                } else {
-                    ""
-                };
+            if !(0.0..=1.0).contains(&c.min_probability) {
                 return field(
                     &format!("{at}.min_probability"),
-                    format!("{} is not a probability in [0, 1){hint}", c.min_probability),
+                    format!("{} is not a probability in [0, 1]", c.min_probability),
                 );
             }
             check_budget(&c.budget, &at).or_else(|(f, m)| field(&f, m))?;
@@ -1028,7 +1024,8 @@ impl Experiment {
     pub fn with_names<T>(&self, f: impl FnOnce(Names<'_>) -> T) -> T {
         let bounds: Vec<&str> = self.bounds.iter().map(|b| b.cost.as_str()).collect();
         let specs: Vec<&str> = self.specs.iter().map(|s| s.name.as_str()).collect();
-        f(Names { bounds: &bounds, specs: &specs })
+        let chance: Vec<&str> = self.chance.iter().map(|c| c.name.as_str()).collect();
+        f(Names { bounds: &bounds, specs: &specs, chance: &chance })
     }
 
     /// Which bound or spec of this experiment `p` is.
@@ -1047,6 +1044,8 @@ impl Experiment {
         match slot {
             Slot::Bound(i) => self.bounds[i].max,
             Slot::Spec(j) => self.specs[j].min_probability,
+            Slot::Chance(k) => self.chance[k].min_probability,
+            Slot::ChanceBudget(k) => self.chance[k].budget.budget,
         }
     }
 
@@ -1059,6 +1058,8 @@ impl Experiment {
         match slot {
             Slot::Bound(i) => self.bounds[i].max = x,
             Slot::Spec(j) => self.specs[j].min_probability = x,
+            Slot::Chance(k) => self.chance[k].min_probability = x,
+            Slot::ChanceBudget(k) => self.chance[k].budget.budget = x,
         }
     }
 

@@ -476,8 +476,9 @@ fn prune_base(product: &Product, mode: PruneMode) -> Pruned {
     prune::prune(product.model(), Some(&accepting), mode)
 }
 
-/// `pruned` restricted to what a policy that reaches the accepting states of every spec in `sure` with
-/// probability 1 can use (Prob1E of their intersection); `pruned` itself when `sure` is empty, or when no
+/// `pruned` restricted to what a policy that reaches every target in `sure` (indices into [`Product::targets`]:
+/// a sure spec's accepting states, a sure chance bound's states within budget) with probability 1 can use
+/// (Prob1E of their intersection); `pruned` itself when `sure` is empty, or when no
 /// policy meets them surely (the LP then keeps their bounds and [`Pipeline::solve`] proves it infeasible).
 /// The one place where a probability bound of 1 changes the pruning.
 pub(crate) fn sure_pruning(product: &Product, pruned: Pruned, sure: &[usize]) -> Pruned {
@@ -485,7 +486,8 @@ pub(crate) fn sure_pruning(product: &Product, pruned: Pruned, sure: &[usize]) ->
         return pruned;
     }
     let pm = product.model();
-    let target: Vec<bool> = (0..pm.num_states()).map(|s| sure.iter().all(|&j| product.accepting(j)[s])).collect();
+    let targets = product.targets();
+    let target: Vec<bool> = (0..pm.num_states()).map(|s| sure.iter().all(|&j| targets[j][s])).collect();
     let almost = prune::almost_sure(pm, &target);
     if !almost.keeps_initial(pm) {
         return pruned;

@@ -373,7 +373,7 @@ fn axis(
     // Every table and job file names the parameter by its key: it must name this bound or spec alone.
     let named = Parameter::parse(&parameter.key()).ok().and_then(|k| k.resolve(names).ok());
     if named != Some(slot) {
-        let what = if parameter.is_probability() { "spec" } else { "the bound on" };
+        let what = parameter.what();
         let m = match named {
             Some(other) => format!(
                 "the key {} of {what} '{}' names '{}' instead: rename one of them",
@@ -438,13 +438,13 @@ mod tests {
 
     fn err(t: Option<&TradeoffSettings>, f: &StudyFlags) -> String {
         let (b, s) = names();
-        Study::new(t, f, Names { bounds: &b, specs: &s }, "x.toml").unwrap_err().to_string()
+        Study::new(t, f, Names { bounds: &b, specs: &s, chance: &[] }, "x.toml").unwrap_err().to_string()
     }
 
     #[test]
     fn flags_override_the_table_and_messages_name_their_origin() {
         let (b, s) = names();
-        let n = Names { bounds: &b, specs: &s };
+        let n = Names { bounds: &b, specs: &s, chance: &[] };
         let t = table("bound.length", 1.0, 2.0);
         let s0 = Study::new(Some(&t), &StudyFlags::default(), n, "x.toml").unwrap();
         assert_eq!((s0.first.slot, s0.first.from, s0.first.to, s0.steps), (Slot::Bound(0), 1.0, 2.0, 41));
@@ -502,7 +502,7 @@ mod tests {
     #[test]
     fn job_files_and_grids_are_bounded() {
         let (b, s) = names();
-        let n = Names { bounds: &b, specs: &s };
+        let n = Names { bounds: &b, specs: &s, chance: &[] };
         let t = table("bound.length", 1.0, 2.0);
         let surface = |steps, steps2, jobs| StudyFlags {
             vary2: Some(Parameter::parse("spec.task").unwrap()),
@@ -551,7 +551,7 @@ mod tests {
     fn parameters_whose_key_names_another_are_refused() {
         let bounds = vec!["length"];
         let specs = vec!["t", "t.min_probability", "a.b,c"];
-        let n = Names { bounds: &bounds, specs: &specs };
+        let n = Names { bounds: &bounds, specs: &specs, chance: &[] };
         let flags = |key: &str| StudyFlags {
             vary: Some(Parameter::parse(key).unwrap()),
             from: Some(0.0),

@@ -79,8 +79,16 @@ pub struct TaskChance {
     pub name: String,
     /// Which of [`Task::counters`] counts its cost.
     pub counter: usize,
-    /// The probability bound.
+    /// The probability bound; 1 asks for the budget to hold surely (as a sure spec, [`TaskSpec::is_sure`]).
     pub min_probability: f64,
+}
+
+impl TaskChance {
+    /// Whether the budget must hold surely (`min_probability = 1`), decided on the product's graph as for a
+    /// sure spec ([`TaskSpec::is_sure`]).
+    pub fn is_sure(&self) -> bool {
+        self.min_probability >= 1.0
+    }
 }
 
 /// A spec of a task: its formula, its DFA over the model's alphabet and its probability bound.
@@ -350,9 +358,17 @@ impl Task {
         self.specs.iter().map(|s| &s.dfa)
     }
 
-    /// The indices of the specs that must hold surely ([`TaskSpec::is_sure`]), increasing.
+    /// The targets that must be reached surely, as indices into [`Product::targets`] (the specs' accepting
+    /// states, then the counters' states within budget), increasing: the sure specs ([`TaskSpec::is_sure`]),
+    /// then the counters of the sure chance bounds ([`TaskChance::is_sure`]).
     pub fn sure(&self) -> Vec<usize> {
-        (0..self.specs.len()).filter(|&j| self.specs[j].is_sure()).collect()
+        let n = self.specs.len();
+        let mut sure: Vec<usize> = (0..n).filter(|&j| self.specs[j].is_sure()).collect();
+        let mut counters: Vec<usize> = self.chance.iter().filter(|c| c.is_sure()).map(|c| n + c.counter).collect();
+        counters.sort_unstable();
+        counters.dedup();
+        sure.extend(counters);
+        sure
     }
 
     /// `[prune] mode`.
@@ -379,7 +395,8 @@ impl Task {
     pub fn with_names<T>(&self, f: impl FnOnce(Names<'_>) -> T) -> T {
         let bounds: Vec<&str> = self.bounds.iter().map(|b| b.name.as_str()).collect();
         let specs: Vec<&str> = self.specs.iter().map(|s| s.name.as_str()).collect();
-        f(Names { bounds: &bounds, specs: &specs })
+        let chance: Vec<&str> = self.chance.iter().map(|c| c.name.as_str()).collect();
+        f(Names { bounds: &bounds, specs: &specs, chance: &chance })
     }
 
     /// Which bound or spec `p` is.
@@ -398,17 +415,28 @@ impl Task {
         match slot {
             Slot::Bound(i) => self.bounds[i].bound.max,
             Slot::Spec(j) => self.specs[j].min_probability,
+            Slot::Chance(k) => self.chance[k].min_probability,
+            Slot::ChanceBudget(k) => self.counters[self.chance[k].counter].budget,
         }
     }
 
     /// Moves the right-hand side `p` to `x`: a budget to any finite number, a probability bound within
-    /// `[0, 1]`.
+    /// `[0, 1]`. A chance bound's budget is the product's (its counter): move it on the experiment
+    /// ([`Experiment::set_value`](crate::Experiment::set_value)) and resolve the task again.
     ///
     /// # Errors
-    /// [`Error::Field`] naming the parameter: it is not one of the task's, or `x` is outside its domain.
+    /// [`Error::Field`] naming the parameter: it is not one of the task's, `x` is outside its domain, or it is a
+    /// chance bound's budget.
     pub fn set(&mut self, p: &Parameter, x: f64) -> Result<(), Error> {
         let field = |message: String| Error::Field { file: self.file_name(), field: p.key(), message };
         let slot = self.slot(p).map_err(field)?;
+        if let Slot::ChanceBudget(_) = slot {
+            return Err(field(
+                "a chance bound's budget is part of the product (its counter): set it on the experiment and \
+                 resolve the task again"
+                    .into(),
+            ));
+        }
         let (lo, hi) = p.domain();
         if !(x.is_finite() && x >= lo && x <= hi) {
             return Err(field(format!("{x} is outside [{lo}, {hi}]")));
@@ -419,18 +447,23 @@ impl Task {
 
     /// Moves the right-hand side `slot` to `x`, unchecked (the trade-off session's inner loop; `x` is in the
     /// slot's domain there).
+    /// A chance bound's budget is the product's: the trade-off session builds a product per budget and never
+    /// moves one here.
     pub(crate) fn set_slot(&mut self, slot: Slot, x: f64) {
         match slot {
             Slot::Bound(i) => self.bounds[i].bound.max = x,
             Slot::Spec(j) => self.specs[j].min_probability = x,
+            Slot::Chance(k) => self.chance[k].min_probability = x,
+            Slot::ChanceBudget(_) => debug_assert!(false, "a chance budget is moved on the experiment"),
         }
     }
 
-    /// The task with every sure spec asked at probability 0 (what the trade-off session prunes for before it
-    /// restricts each set of sure specs on its own).
+    /// The task with every sure spec and chance bound asked at probability 0 (what the trade-off session prunes
+    /// for before it restricts each set of sure targets on its own).
     pub(crate) fn without_sure(&self) -> Task {
         let mut t = self.clone();
         t.specs.iter_mut().filter(|s| s.is_sure()).for_each(|s| s.min_probability = 0.0);
+        t.chance.iter_mut().filter(|c| c.is_sure()).for_each(|c| c.min_probability = 0.0);
         t
     }
 
@@ -456,14 +489,17 @@ impl Task {
                     name: s.name.clone(),
                     target: product.accepting(j),
                     min_probability: match keep {
-                        Some(keep) if s.is_sure() && surely_accepted(product, j, keep) => 0.0,
+                        Some(keep) if s.is_sure() && surely_reached(product, product.accepting(j), keep) => 0.0,
                         _ => s.min_probability,
                     },
                 })
                 .chain(self.chance.iter().map(|c| ReachBound {
                     name: c.name.clone(),
                     target: product.within(c.counter),
-                    min_probability: c.min_probability,
+                    min_probability: match keep {
+                        Some(keep) if c.is_sure() && surely_reached(product, product.within(c.counter), keep) => 0.0,
+                        _ => c.min_probability,
+                    },
                 }))
                 .collect(),
         }
@@ -531,12 +567,11 @@ pub(crate) fn sure_out_of_reach(problem: &LpProblem<'_>) -> Option<usize> {
     problem.reach.iter().position(|r| r.min_probability >= 1.0)
 }
 
-/// Whether every occupation measure over the kept choices ends in an accepting state of spec `j`: no kept
-/// choice moves to a goal state that does not accept, and every initial state is either an accepting goal or
-/// has a kept choice.
-fn surely_accepted(product: &Product, j: usize, keep: &[bool]) -> bool {
+/// Whether every occupation measure over the kept choices ends in a state of `acc` (a spec's accepting states,
+/// a counter's states within budget): no kept choice moves to a goal state outside it, and every initial state
+/// is either a goal in it or has a kept choice.
+fn surely_reached(product: &Product, acc: &[bool], keep: &[bool]) -> bool {
     let pm = product.model();
-    let acc = product.accepting(j);
     let bad = |t: usize| pm.is_goal(StateId::new(t)) && !acc[t];
     let initial_ok =
         pm.initial().iter().all(|&(s, _)| (pm.is_goal(s) && acc[s.as_usize()]) || pm.choice_range(s).any(|c| keep[c]));

@@ -100,6 +100,10 @@ pub struct Breakpoint {
     pub gap: Option<f64>,
     /// Whether that solve's certificate holds.
     pub certified: bool,
+    /// On a staircase ([`Curve::steps`]): how much the value changes at `x`, `V(x) - V(x-)` (both slopes are
+    /// 0); `null` on a piecewise-linear curve.
+    #[serde(default)]
+    pub jump: Option<f64>,
 }
 
 /// Where the problem stops being feasible.
@@ -189,14 +193,24 @@ pub struct Curve {
     pub warnings: Vec<String>,
     /// Counters and timings.
     pub stats: CurveStats,
+    /// A staircase rather than a piecewise-linear curve: `V` is constant from each vertex up to the next one and
+    /// jumps there (a chance bound's budget, counted in whole units of its resolution: [`budget_steps`]).
+    #[serde(default)]
+    pub steps: bool,
 }
 
 impl Curve {
-    /// `V(x)` read off the curve (linear interpolation between the vertices); `None` outside the feasible
-    /// part.
+    /// `V(x)` read off the curve (linear interpolation between the vertices, or the last vertex at or left of
+    /// `x` on a staircase); `None` outside the feasible part.
     pub fn value_at(&self, x: f64) -> Option<f64> {
         let v = &self.vertices;
         let [lo, hi] = self.feasible?;
+        if self.steps {
+            if v.is_empty() || x < lo || x > hi || self.unsolved.iter().any(|u| x > u[0] && x < u[1]) {
+                return None;
+            }
+            return v.iter().rev().find(|p| p[0] <= x).map(|p| p[1]);
+        }
         if v.is_empty() || x < lo - 1e-12 * lo.abs().max(1.0) || x > hi + 1e-12 * hi.abs().max(1.0) {
             return None;
         }
@@ -480,11 +494,13 @@ impl Session {
         Ok(Some(solution).filter(|s| s.status.is_optimal()).map(|s| s.objective))
     }
 
-    /// The largest probability of spec `j` under the other constraints (of `assign`): an LP of its own
-    /// ([`lp_solver::max_reach_probability`]). `None` when those constraints are infeasible or the solve fails.
-    fn max_probability(&mut self, j: usize, assign: &[(Slot, f64)]) -> Result<Option<f64>, Error> {
+    /// The largest probability of the spec or chance bound `slot` under the other constraints (of `assign`):
+    /// an LP of its own ([`lp_solver::max_reach_probability`]). `None` when those constraints are infeasible or
+    /// the solve fails, or `slot` is a budget.
+    fn max_probability(&mut self, slot: Slot, assign: &[(Slot, f64)]) -> Result<Option<f64>, Error> {
+        let Some(j) = slot.reach_row(self.base.specs().len()) else { return Ok(None) };
         let mut task = self.assigned(assign);
-        task.set_slot(Slot::Spec(j), 0.0);
+        task.set_slot(slot, 0.0);
         let settings = task.solver().lp_settings();
         let file = task.file_name();
         let best = self.run_lp(&task, |_, product, pruned, warm| {
@@ -596,11 +612,13 @@ impl Builder<'_> {
             // At probability 1 the solve ran on the policies that meet the spec surely, without the bound (see
             // [`Session::solve`]), so it has no dual; the feasible set ends there and `V` rises without bound to
             // its right: the one-sided slope is infinite.
-            Slot::Spec(_) if x >= 1.0 => self.sign * f64::INFINITY,
-            Slot::Spec(j) => {
-                let d = s.solution.reach_duals[j];
+            Slot::Spec(_) | Slot::Chance(_) if x >= 1.0 => self.sign * f64::INFINITY,
+            Slot::Spec(_) | Slot::Chance(_) => {
+                let d = self.slot.reach_row(self.session.base.specs().len()).map_or(0.0, |j| s.solution.reach_duals[j]);
                 if sense_min { d } else { -d }
             }
+            // A staircase: flat between the budgets where it jumps ([`budget_steps`]).
+            Slot::ChanceBudget(_) => 0.0,
         });
         let value = optimal.then_some(s.solution.objective);
         let point = CurvePoint {
@@ -665,9 +683,31 @@ impl Builder<'_> {
     }
 
     fn key(&self) -> String {
-        match self.slot {
-            Slot::Bound(i) => format!("bound.{}", self.session.base.bounds()[i].name),
-            Slot::Spec(j) => format!("spec.{}.min_probability", self.session.base.specs()[j].name()),
+        self.session.base.with_names(|n| Parameter::of(self.slot, n)).key()
+    }
+
+    /// The feasibility boundary by an LP of its own, with the varied budget at `x` (a probability's is not
+    /// used): the least expected cost of a budget, the largest probability of a spec or chance bound, and the
+    /// method's name. `None` when that LP is infeasible or its solver gives up (a warning: the bisection is
+    /// the fallback).
+    fn boundary_lp(&mut self, x: f64) -> Result<Option<(f64, &'static str)>, Error> {
+        let found = match self.slot {
+            Slot::Bound(i) => {
+                let mut assign = self.fixed.clone();
+                assign.push((self.slot, x));
+                self.session.min_cost(i, &assign).map(|v| v.map(|v| (v, "min_cost")))
+            }
+            slot => self.session.max_probability(slot, &self.fixed).map(|v| v.map(|v| (v, "max_probability"))),
+        };
+        match found {
+            Err(Error::Solver { source, .. }) => {
+                self.warnings.push(format!(
+                    "{}: the feasibility boundary's own LP failed ({source}); found by bisection instead",
+                    self.key()
+                ));
+                Ok(None)
+            }
+            other => other,
         }
     }
 
@@ -745,6 +785,7 @@ impl Builder<'_> {
                     right_slope: self.sign * c.s,
                     gap,
                     certified,
+                    jump: None,
                 });
                 continue;
             }
@@ -757,7 +798,8 @@ impl Builder<'_> {
 
 /// The exact curve of `parameter` on `[from, to]` for `exp`, with the other right-hand sides as in `exp`
 /// (warm started unless the experiment's `[tradeoff]` table turns `warm_starts` off). `observer` hears the
-/// setup stages; `progress` is told of each solve.
+/// setup stages; `progress` is told of each solve. A chance bound's budget gives a staircase
+/// ([`Curve::steps`], [`budget_steps`]).
 ///
 /// # Errors
 /// Bad input: an unknown parameter, an interval outside the parameter's domain or empty; as [`crate::plan`].
@@ -771,8 +813,11 @@ pub fn curve(
 ) -> Result<Curve, Error> {
     let flags = StudyFlags { vary: Some(parameter.clone()), from: Some(from), to: Some(to), ..StudyFlags::default() };
     let study = exp.study(&flags)?;
-    let mut session = Session::new(exp, study.warm_starts, observer)?;
     let first = &study.first;
+    if let Slot::ChanceBudget(k) = first.slot {
+        return budget_steps(exp, &first.parameter, k, &[], first.from, first.to, observer, progress);
+    }
+    let mut session = Session::new(exp, study.warm_starts, observer)?;
     curve_in(&mut session, &first.parameter, first.slot, &[], first.from, first.to, progress)
 }
 
@@ -800,7 +845,16 @@ pub fn exact_curve(
     let (slot, mut from, to) = (first.slot, first.from, first.to);
     let row = match slot {
         Slot::Bound(i) => lp_solver::CurveRow::Bound(i),
-        Slot::Spec(j) => lp_solver::CurveRow::Reach(j),
+        Slot::Spec(_) | Slot::Chance(_) => {
+            lp_solver::CurveRow::Reach(slot.reach_row(session.base.specs().len()).unwrap_or_default())
+        }
+        Slot::ChanceBudget(_) => {
+            return Err(Error::Field {
+                file: exp.file_name(),
+                field: parameter.key(),
+                message: "a chance bound's budget gives a staircase, not a piecewise-linear curve: use `curve`".into(),
+            });
+        }
     };
     if let Slot::Bound(i) = slot
         && let Some(min) = session.min_cost(i, &[])?
@@ -808,8 +862,8 @@ pub fn exact_curve(
         from = from.max(min);
     }
     let mut task = session.assigned(&[(slot, from)]);
-    if let Slot::Spec(j) = slot {
-        task.set_slot(Slot::Spec(j), from.min(1.0 - 1e-12));
+    if slot.is_probability() {
+        task.set_slot(slot, from.min(1.0 - 1e-12));
     }
     let settings = task.solver().lp_settings();
     let file = task.file_name();
@@ -841,26 +895,308 @@ pub fn study(
     progress: &mut dyn FnMut(&CurvePoint),
 ) -> Result<Computed, Error> {
     let t0 = Instant::now();
-    let mut session = Session::new(exp, study.warm_starts, observer)?;
     let first = &study.first;
     let Some((second, _)) = &study.second else {
-        return curve_in(&mut session, &first.parameter, first.slot, &[], first.from, first.to, progress)
-            .map(|c| Computed::Curve(Box::new(c)));
+        let c = if let Slot::ChanceBudget(k) = first.slot {
+            budget_steps(exp, &first.parameter, k, &[], first.from, first.to, observer, progress)?
+        } else {
+            let mut session = Session::new(exp, study.warm_starts, observer)?;
+            curve_in(&mut session, &first.parameter, first.slot, &[], first.from, first.to, progress)?
+        };
+        return Ok(Computed::Curve(Box::new(c)));
     };
-    let mut rows = Vec::new();
-    for y in study.second_values() {
-        let c =
-            curve_in(&mut session, &first.parameter, first.slot, &[(second.slot, y)], first.from, first.to, progress)?;
-        rows.push(SurfaceRow { y, curve: c });
-    }
+    let rows = surface_rows(exp, study.warm_starts, first, second.slot, &study.second_values(), observer, progress)?;
     Ok(Computed::Surface(Surface {
         parameter: second.parameter.clone(),
         key: second.parameter.key(),
-        base: session.base.value(second.slot),
+        base: exp.value(second.slot),
+        solves: rows.iter().map(|r| r.curve.stats.solves).sum(),
         rows,
-        solves: session.solves,
         seconds: t0.elapsed().as_secs_f64(),
     }))
+}
+
+/// One curve along `first` per value of `second` in `ys`: on one session when neither is a chance bound's
+/// budget (the product built once), else on the experiment with the second budget moved, per row.
+fn surface_rows(
+    exp: &Experiment,
+    warm_starts: bool,
+    first: &crate::study::Axis,
+    second: Slot,
+    ys: &[f64],
+    observer: &dyn Observer,
+    progress: &mut dyn FnMut(&CurvePoint),
+) -> Result<Vec<SurfaceRow>, Error> {
+    let mut rows = Vec::with_capacity(ys.len());
+    let mut shared = None;
+    for &y in ys {
+        let (row_exp, fixed) = match second {
+            Slot::ChanceBudget(_) => {
+                let mut e = exp.clone();
+                e.set_value(second, y);
+                (std::borrow::Cow::Owned(e), Vec::new())
+            }
+            _ => (std::borrow::Cow::Borrowed(exp), vec![(second, y)]),
+        };
+        let curve = if let Slot::ChanceBudget(k) = first.slot {
+            budget_steps(&row_exp, &first.parameter, k, &fixed, first.from, first.to, observer, progress)?
+        } else if let Slot::ChanceBudget(_) = second {
+            let mut session = Session::new(&row_exp, warm_starts, observer)?;
+            curve_in(&mut session, &first.parameter, first.slot, &[], first.from, first.to, progress)?
+        } else {
+            if shared.is_none() {
+                shared = Some(Session::new(exp, warm_starts, observer)?);
+            }
+            let Some(session) = shared.as_mut() else { unreachable!("built above") };
+            curve_in(session, &first.parameter, first.slot, &fixed, first.from, first.to, progress)?
+        };
+        rows.push(SurfaceRow { y, curve });
+    }
+    Ok(rows)
+}
+
+/// What one solve of a staircase found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum StepValue {
+    /// Optimal and certified, with this value.
+    Value(f64),
+    /// Proven infeasible.
+    Infeasible,
+    /// Neither (the solver failed or did not certify).
+    Unknown,
+}
+
+/// The curve of chance bound `k`'s budget on `[from, to]`: a staircase. The budget is counted in whole units
+/// of the chance bound's resolution (`floor(budget / resolution)` of them, exactly as the product counts it),
+/// so `V` is constant between consecutive multiples of the resolution, and monotone in the budget (a larger
+/// budget admits every policy a smaller one does). The staircase is found by bisection over the units: where
+/// the solves at two budgets agree within the certificate tolerance (or both are infeasible), `V` is that
+/// value between them; else the budget in between is solved, down to neighbouring units, where `V` jumps.
+/// A budget changes the product (its counter), so each solve builds model, product and pruning again (a
+/// [`Session`] of its own); `fixed` right-hand sides are set on each. The solves count as cold.
+///
+/// # Errors
+/// As [`curve`]; a budget of more units than [`crate::experiment::MAX_BUDGET_UNITS`] is the experiment's
+/// error on that chance bound's budget.
+#[allow(clippy::too_many_arguments)]
+fn budget_steps(
+    exp: &Experiment,
+    parameter: &Parameter,
+    k: usize,
+    fixed: &[(Slot, f64)],
+    from: f64,
+    to: f64,
+    observer: &dyn Observer,
+    progress: &mut dyn FnMut(&CurvePoint),
+) -> Result<Curve, Error> {
+    let t0 = Instant::now();
+    let slot = Slot::ChanceBudget(k);
+    let resolution = exp.chance[k].budget.resolution.unwrap_or(1.0);
+    let tol = exp.solver.certificate_tolerance;
+    let sense_min = exp.objective.sense() == Sense::Minimize;
+    // As the task counts a budget ([`crate::task`]'s `resolve_counter`): whole units, a budget a hair below a
+    // multiple of the resolution counting as that multiple.
+    let units = |x: f64| (x / resolution * (1.0 + 1e-12)).floor();
+    // Budgets below 0 are no budgets: every total is at least 0 > budget, so they are infeasible.
+    let lo_x = from.max(0.0);
+    let mut infeasible = Vec::new();
+    if from < lo_x {
+        infeasible.push([from, lo_x]);
+    }
+    let mut warnings = Vec::new();
+    let mut points: Vec<CurvePoint> = Vec::new();
+    let (mut solves, mut solve_seconds, mut setup_seconds, mut sweeps) = (0u64, 0.0, 0.0, 0u64);
+    // Per unit count solved: the budget it was solved at and what it found.
+    let mut known: std::collections::BTreeMap<u64, (f64, StepValue)> = std::collections::BTreeMap::new();
+    let mut solve = |u: u64, role: &str, known: &mut std::collections::BTreeMap<u64, (f64, StepValue)>| {
+        let x = (u as f64 * resolution).max(lo_x);
+        let mut e = exp.clone();
+        e.set_value(slot, x);
+        let first = known.is_empty();
+        let silent = crate::Silent;
+        let mut session = Session::new(&e, false, if first { observer } else { &silent })?;
+        let found = match session.solve(fixed) {
+            Ok(s) => Some(s),
+            Err(Error::Solver { source, .. }) => {
+                warnings.push(format!("{} = {x}: the solver failed: {source}", parameter.key()));
+                None
+            }
+            Err(e) => return Err(e),
+        };
+        solves += session.solves;
+        solve_seconds += session.solve_seconds;
+        setup_seconds += session.setup_seconds;
+        sweeps += session.sweeps;
+        let certified =
+            |s: &Solved| s.certificate.as_ref().is_some_and(|c| c.certified && c.gap.is_none_or(|g| g >= -tol));
+        let (value, point) = match &found {
+            Some(s) if s.status == LpStatus::Optimal && certified(s) => (StepValue::Value(s.solution.objective), s),
+            Some(s) if s.status.is_infeasible() => (StepValue::Infeasible, s),
+            Some(s) => {
+                let why = match &s.certificate {
+                    Some(c) => format!("{} ({})", s.status, gap_text(c)),
+                    None => s.status.to_string(),
+                };
+                warnings.push(format!("{} = {x}: the solve ended {why}", parameter.key()));
+                (StepValue::Unknown, s)
+            }
+            None => {
+                let point = CurvePoint {
+                    x,
+                    role: role.to_string(),
+                    status: "solver_error".into(),
+                    value: None,
+                    slope: None,
+                    gap: None,
+                    certified: None,
+                    seconds: 0.0,
+                };
+                progress(&point);
+                points.push(point);
+                known.insert(u, (x, StepValue::Unknown));
+                return Ok(());
+            }
+        };
+        let optimal = matches!(value, StepValue::Value(_));
+        let point = CurvePoint {
+            x,
+            role: role.to_string(),
+            status: point.status.as_str().to_string(),
+            value: optimal.then_some(point.solution.objective),
+            slope: optimal.then_some(0.0),
+            gap: point.certificate.as_ref().and_then(|c| c.gap),
+            certified: point.certificate.as_ref().map(|c| c.certified),
+            seconds: point.seconds,
+        };
+        progress(&point);
+        points.push(point);
+        known.insert(u, (x, value));
+        Ok(())
+    };
+    let same = |a: StepValue, b: StepValue| match (a, b) {
+        (StepValue::Value(v), StepValue::Value(w)) => (v - w).abs() <= tol * v.abs().max(w.abs()).max(1.0),
+        (StepValue::Infeasible, StepValue::Infeasible) => true,
+        _ => false,
+    };
+    if to >= lo_x {
+        let (ua, uc) = (units(lo_x) as u64, units(to) as u64);
+        solve(ua, "end", &mut known)?;
+        if uc > ua {
+            solve(uc, "end", &mut known)?;
+        }
+        let mut stack = vec![(ua, uc)];
+        while let Some((a, c)) = stack.pop() {
+            if c <= a + 1 || same(known[&a].1, known[&c].1) {
+                continue;
+            }
+            let m = a + (c - a) / 2;
+            solve(m, "probe", &mut known)?;
+            stack.push((m, c));
+            stack.push((a, m));
+        }
+    }
+    // The steps: a vertex where the value starts (the first feasible budget) and at every jump; unsolved
+    // between a failed solve and its neighbours.
+    let solved: Vec<(u64, f64, StepValue)> = known.iter().map(|(&u, &(x, v))| (u, x, v)).collect();
+    let mut vertices: Vec<[f64; 2]> = Vec::new();
+    let mut breakpoints = Vec::new();
+    let mut unsolved: Vec<[f64; 2]> = Vec::new();
+    let mut boundary = None;
+    let mut feasible_from = None;
+    let mut last: Option<f64> = None;
+    for (i, &(_, x, v)) in solved.iter().enumerate() {
+        let next_x = solved.get(i + 1).map_or(to, |n| n.1);
+        match v {
+            StepValue::Infeasible => {
+                if feasible_from.is_none() {
+                    infeasible.push([x, if i + 1 < solved.len() { next_x } else { to }]);
+                }
+            }
+            StepValue::Unknown => {
+                let prev_x = if i > 0 { solved[i - 1].1 } else { x };
+                unsolved.push([prev_x, next_x]);
+                last = None;
+            }
+            StepValue::Value(w) => {
+                if feasible_from.is_none() {
+                    feasible_from = Some(x);
+                    if i > 0 {
+                        boundary = Some(Boundary { at: x, method: "steps".into(), solved_at: Some(x) });
+                    }
+                    vertices.push([x, w]);
+                } else if let Some(prev) = last
+                    && !same(StepValue::Value(prev), v)
+                {
+                    // Between neighbouring units the value jumps at the multiple of the resolution.
+                    let (gap, certified) =
+                        points.iter().find(|p| p.x == x).map_or((None, false), |p| (p.gap, p.certified == Some(true)));
+                    breakpoints.push(Breakpoint {
+                        x,
+                        value: w,
+                        left_slope: 0.0,
+                        right_slope: 0.0,
+                        gap,
+                        certified,
+                        jump: Some(w - prev),
+                    });
+                    vertices.push([x, w]);
+                } else if last.is_none() {
+                    vertices.push([x, w]);
+                }
+                last = Some(w);
+            }
+        }
+    }
+    // Merge the infeasible ranges that touch (the solved infeasible budgets below the boundary).
+    infeasible.sort_by(|p, q| p[0].total_cmp(&q[0]));
+    let mut merged: Vec<[f64; 2]> = Vec::new();
+    for r in infeasible {
+        match merged.last_mut() {
+            Some(m) if r[0] <= m[1] => m[1] = m[1].max(r[1]),
+            _ => merged.push(r),
+        }
+    }
+    if let Some(&[_, v]) = vertices.last()
+        && last.is_some()
+        && vertices.last().is_some_and(|p| p[0] < to)
+    {
+        vertices.push([to, v]);
+    }
+    points.sort_by(|p, q| p.x.total_cmp(&q.x));
+    let feasible = feasible_from.map(|a| [a, to]);
+    let mut curve = Curve {
+        key: parameter.key(),
+        parameter: parameter.clone(),
+        objective: exp.objective.cost().to_string(),
+        sense: if sense_min { "minimize" } else { "maximize" }.to_string(),
+        from,
+        to,
+        base: exp.value(slot),
+        base_value: None,
+        feasible,
+        slack: None,
+        unsolved,
+        infeasible: merged,
+        boundary,
+        vertices,
+        stats: CurveStats {
+            solves,
+            breakpoints: breakpoints.len() as u64,
+            seconds: t0.elapsed().as_secs_f64(),
+            solve_seconds,
+            setup_seconds,
+            setup_seconds_saved: 0.0,
+            warm_starts: false,
+            sweeps,
+        },
+        breakpoints,
+        points,
+        tolerance: tol,
+        warnings,
+        steps: true,
+    };
+    curve.base_value = curve.value_at(curve.base);
+    Ok(curve)
 }
 
 /// The curve on a built session, with `fixed` right-hand sides set first.
@@ -898,7 +1234,7 @@ fn curve_in(
     // there.
     let relaxed = match slot {
         Slot::Bound(i) => b.slack(i)?,
-        Slot::Spec(_) => Relaxed::Unknown,
+        Slot::Spec(_) | Slot::Chance(_) | Slot::ChanceBudget(_) => Relaxed::Unknown,
     };
     let flat = match relaxed {
         Relaxed::Slack(t) if t.x < to => Some(t),
@@ -927,14 +1263,7 @@ fn curve_in(
             (Some(a), Some(c)) => Some((a, c)),
             (None, None) if sa.is_infeasible() && sc.is_infeasible() => {
                 // Monotone feasibility: the whole interval is on the infeasible side. Say where the boundary is.
-                let at = match slot {
-                    Slot::Bound(i) => {
-                        let mut assign = b.fixed.clone();
-                        assign.push((slot, to));
-                        b.session.min_cost(i, &assign)?.map(|v| (v, "min_cost"))
-                    }
-                    Slot::Spec(j) => b.session.max_probability(j, &b.fixed)?.map(|v| (v, "max_probability")),
-                };
+                let at = b.boundary_lp(to)?;
                 boundary = at.map(|(at, m)| Boundary { at, method: m.to_string(), solved_at: None });
                 infeasible.push([from, to]);
                 None
@@ -951,14 +1280,8 @@ fn curve_in(
                 // point rather than the flat tangent moved to the interval's end).
                 let far = good;
                 let good = if end.is_some() && good.x == to { flat.unwrap_or(good) } else { good };
-                let (at, method) = match slot {
-                    Slot::Bound(i) => {
-                        let mut assign = b.fixed.clone();
-                        assign.push((slot, good.x));
-                        (b.session.min_cost(i, &assign)?, "min_cost")
-                    }
-                    Slot::Spec(j) => (b.session.max_probability(j, &b.fixed)?, "max_probability"),
-                };
+                let method = if let Slot::Bound(_) = slot { "min_cost" } else { "max_probability" };
+                let at = b.boundary_lp(good.x)?.map(|(v, _)| v);
                 let up = slot.feasible_above();
                 // The boundary must lie between the infeasible end and the feasible one (a boundary solved just
                 // beyond the feasible end, within the tolerance, is that end: the fork's budget goes slack where
@@ -1088,6 +1411,7 @@ fn curve_in(
                     right_slope: right,
                     gap: point.and_then(|p| p.gap),
                     certified: point.is_some_and(|p| p.certified == Some(true)),
+                    jump: None,
                 });
             }
         }
@@ -1137,12 +1461,14 @@ fn curve_in(
         points,
         tolerance: tol,
         warnings,
+        steps: false,
     };
     curve.base_value = curve.value_at(base);
     Ok(curve)
 }
 
-/// One exact curve of `first` on `[from, to]` per value of `second` in `ys` (the product is built once).
+/// One exact curve of `first` on `[from, to]` per value of `second` in `ys` (the product is built once, unless
+/// one of them is a chance bound's budget, which is the product's: then per row, or per solve).
 ///
 /// # Errors
 /// As [`curve`]; a second parameter equal to the first, or a value of `ys` outside its domain.
@@ -1170,18 +1496,13 @@ pub fn surface(
     if let Some(y) = ys.iter().find(|y| !(y.is_finite() && **y >= lo && **y <= hi)) {
         return Err(field(format!("{}: the value {y} is outside [{lo}, {hi}]", second.key())));
     }
-    let mut session = Session::new(exp, study.warm_starts, observer)?;
-    let mut rows = Vec::with_capacity(ys.len());
-    for &y in ys {
-        let c = curve_in(&mut session, &first.parameter, first.slot, &[(slot2, y)], first.from, first.to, progress)?;
-        rows.push(SurfaceRow { y, curve: c });
-    }
+    let rows = surface_rows(exp, study.warm_starts, first, slot2, ys, observer, progress)?;
     Ok(Surface {
-        parameter: session.base.with_names(|n| Parameter::of(slot2, n)),
+        parameter: exp.with_names(|n| Parameter::of(slot2, n)),
         key: second.key(),
-        base: session.base.value(slot2),
+        base: exp.value(slot2),
+        solves: rows.iter().map(|r| r.curve.stats.solves).sum(),
         rows,
-        solves: session.solves,
         seconds: t0.elapsed().as_secs_f64(),
     })
 }
@@ -1270,6 +1591,7 @@ mod tests {
             let dual = match slot {
                 Slot::Bound(i) => -sol.bound_duals[i],
                 Slot::Spec(j) => sol.reach_duals[j],
+                Slot::Chance(_) | Slot::ChanceBudget(_) => unreachable!("the detour has no chance bound"),
             };
             assert!((fd - slope).abs() < 1e-5 && (dual - slope).abs() < 1e-5, "{slot:?} {x}: fd {fd} dual {dual}");
         }

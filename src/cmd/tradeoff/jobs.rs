@@ -110,7 +110,7 @@ pub(super) fn emit(args: &TradeoffArgs, exp: &Experiment, study: &Study, dir: &P
         let mut table = base.clone();
         absolute_paths(&mut table, exp);
         for (slot, &v) in slots.iter().zip(values) {
-            set_in_table(&mut table, *slot, v)?;
+            set_in_table(&mut table, exp, *slot, v)?;
         }
         if let Some(m) = &args.method {
             let solver = table.entry("solver").or_insert_with(|| toml::Value::Table(toml::Table::new()));
@@ -193,11 +193,14 @@ fn absolute_paths(table: &mut toml::Table, exp: &Experiment) {
     }
 }
 
-/// Sets `bound[i].max` or `spec[j].min_probability` in the experiment file's table.
-fn set_in_table(table: &mut toml::Table, slot: Slot, v: f64) -> Result<(), Error> {
+/// Sets `bound[i].max`, `spec[j].min_probability`, `chance[k].min_probability` or `chance[k].budget` in the
+/// experiment file's table. A chance bound keeps its name (the default one spells the budget as written).
+fn set_in_table(table: &mut toml::Table, exp: &Experiment, slot: Slot, v: f64) -> Result<(), Error> {
     let (key, k, field) = match slot {
         Slot::Bound(i) => ("bound", i, "max"),
         Slot::Spec(j) => ("spec", j, "min_probability"),
+        Slot::Chance(k) => ("chance", k, "min_probability"),
+        Slot::ChanceBudget(k) => ("chance", k, "budget"),
     };
     let entry = match table.get_mut(key) {
         Some(toml::Value::Array(a)) => a.get_mut(k).and_then(|v| v.as_table_mut()),
@@ -206,6 +209,11 @@ fn set_in_table(table: &mut toml::Table, slot: Slot, v: f64) -> Result<(), Error
     };
     let entry = entry.ok_or_else(|| input(format!("{key}[{k}]: not found in the experiment file")))?;
     entry.insert(field.into(), toml::Value::Float(v));
+    if let Slot::ChanceBudget(j) = slot
+        && let Some(c) = exp.chance.get(j)
+    {
+        entry.insert("name".into(), toml::Value::String(c.name.clone()));
+    }
     Ok(())
 }
 

@@ -107,7 +107,14 @@ fn clip_ranges(ranges: &[[f64; 2]], (a, b): (f64, f64)) -> Vec<(f64, f64)> {
 pub(super) fn plot_curve(c: &Curve, stem: &Path) -> Result<Vec<PathBuf>, Error> {
     let (range, cut) = shown_range(c);
     let inside = |x: f64| x >= range.0 && x <= range.1;
-    let all: Vec<(f64, f64)> = c.vertices.iter().map(|v| (v[0], v[1])).collect();
+    let mut all: Vec<(f64, f64)> = Vec::with_capacity(2 * c.vertices.len());
+    for v in &c.vertices {
+        // A staircase: flat up to each vertex, then the jump.
+        if let Some(&(_, y)) = all.last().filter(|_| c.steps) {
+            all.push((v[0], y));
+        }
+        all.push((v[0], v[1]));
+    }
     let line = clip_line(&all, range);
     // Labels (the slopes) only where they do not overlap: at least a tenth of the axis apart.
     let mut last = f64::NEG_INFINITY;
@@ -118,7 +125,10 @@ pub(super) fn plot_curve(c: &Curve, stem: &Path) -> Result<Vec<PathBuf>, Error> 
         .map(|b| {
             let label = if b.x - last >= (range.1 - range.0) / 10.0 {
                 last = b.x;
-                format!("{}: slopes {} | {}", short(b.x), short(b.left_slope), short(b.right_slope))
+                match b.jump {
+                    Some(jump) => format!("{}: jumps by {}", short(b.x), short(jump)),
+                    None => format!("{}: slopes {} | {}", short(b.x), short(b.left_slope), short(b.right_slope)),
+                }
             } else {
                 String::new()
             };
@@ -131,8 +141,10 @@ pub(super) fn plot_curve(c: &Curve, stem: &Path) -> Result<Vec<PathBuf>, Error> 
         .filter(|_| inside(c.base))
         .map(|v| (c.base, v, format!("base experiment ({} = {})", c.key, short(c.base))));
     let mut note = String::new();
-    let slopes: Vec<String> = pieces(c).iter().map(|s| short(*s)).collect();
-    if slopes.len() > 6 {
+    let slopes: Vec<String> = if c.steps { Vec::new() } else { pieces(c).iter().map(|s| short(*s)).collect() };
+    if c.steps && !c.vertices.is_empty() {
+        note = format!("a staircase of {} steps: the budget counts whole units", c.breakpoints.len() + 1);
+    } else if slopes.len() > 6 {
         note = format!("{} linear pieces, slopes from {} to {}", slopes.len(), slopes[0], slopes[slopes.len() - 1]);
     } else if !slopes.is_empty() {
         note = format!("slopes of the pieces, left to right: {}", slopes.join(", "));
@@ -150,8 +162,12 @@ pub(super) fn plot_curve(c: &Curve, stem: &Path) -> Result<Vec<PathBuf>, Error> 
     }
     let fig = CurvePlot {
         title: format!(
-            "{} against {}: {} solves, {} breakpoints",
-            c.objective, c.key, c.stats.solves, c.stats.breakpoints
+            "{} against {}: {} solves, {} {}",
+            c.objective,
+            c.key,
+            c.stats.solves,
+            c.stats.breakpoints,
+            if c.steps { "jumps" } else { "breakpoints" }
         ),
         x_label: axis(&c.key),
         y_label: format!("optimal expected {}", c.objective),
