@@ -4,6 +4,7 @@ checking (stormpy 2.0, outside CI).
 
 Usage:
     python3 scripts/storm_chance.py EXPERIMENT.toml [--lcmdp PATH] [--out DIR] [--method lp] [--counter-product]
+                                               [--size ROWS,COLS]
 
 Runs `lcmdp run EXPERIMENT.toml` (which counts the budgets in its own product: the budget counters), then the
 same experiment with its `[[chance]]` tables and `within` budgets removed and `--export-product` (the product
@@ -64,11 +65,16 @@ def main():
     ap.add_argument("--out", default=None)
     ap.add_argument("--method", default=None)
     ap.add_argument("--counter-product", action="store_true")
+    ap.add_argument("--size", default=None, help="passed to lcmdp run (ROWS,COLS): the experiment rescaled")
+    ap.add_argument("--storm-method", default=None,
+                    help="Storm's min-max method (value_iteration, policy_iteration, linear_programming, "
+                         "topological, optimistic_value_iteration, ...): its environment's minmax method")
     args = ap.parse_args()
     import stormpy
 
     out = args.out or tempfile.mkdtemp(prefix="storm-chance-")
     extra = ["--method", args.method] if args.method else []
+    extra += ["--size", args.size] if args.size else []
     chance_dir = os.path.join(out, "chance")
     export = ["--export-product"] if args.counter_product else []
     subprocess.run([args.lcmdp, "run", args.experiment, "--quiet", "--no-figures", "--no-policy", "--out", chance_dir]
@@ -76,7 +82,8 @@ def main():
     report = json.load(open(os.path.join(chance_dir, "report.json")))
     exp = report["experiment"]
     if args.counter_product:
-        return ask(stormpy, os.path.join(chance_dir, "product.drn"), report, exp, counters=True)
+        return ask(stormpy, os.path.join(chance_dir, "product.drn"), report, exp, counters=True,
+                   method=args.storm_method)
     plain_toml = os.path.join(os.path.dirname(os.path.abspath(args.experiment)), ".storm_chance_plain.toml")
     with open(args.experiment) as f:
         text = f.read()
@@ -88,7 +95,8 @@ def main():
                         "--out", plain_dir] + extra, check=False)
     finally:
         os.remove(plain_toml)
-    return ask(stormpy, os.path.join(plain_dir, "product.drn"), report, exp, counters=False)
+    return ask(stormpy, os.path.join(plain_dir, "product.drn"), report, exp, counters=False,
+               method=args.storm_method)
 
 
 def within_label(name):
@@ -97,7 +105,7 @@ def within_label(name):
     return "within_" + "".join(ch if (ch.isascii() and ch.isalnum()) or ch == "_" else "_" for ch in s)
 
 
-def ask(stormpy, drn, report, exp, counters):
+def ask(stormpy, drn, report, exp, counters, method=None):
     """Storm's multi-objective check of the experiment's query on the product `drn`; prints and exits."""
     product = stormpy.build_model_from_drn(drn)
     init = product.initial_states[0]
@@ -120,7 +128,12 @@ def ask(stormpy, drn, report, exp, counters):
     print(f"query: {query}")
     t = time.time()
     try:
-        result = stormpy.model_checking(product, stormpy.parse_properties(query)[0])
+        env = stormpy.Environment()
+        minmax = env.solver().min_max()
+        if method:
+            minmax.method = getattr(type(minmax.method), method)
+        print(f"storm's min-max method: {minmax.method}")
+        result = stormpy.model_checking(product, stormpy.parse_properties(query)[0], environment=env)
     except Exception as e:  # Storm's own errors
         print(f"storm failed: {e}")
         sys.exit(2)

@@ -505,8 +505,20 @@ impl Session {
         let file = task.file_name();
         let best = self.run_lp(&task, |_, product, pruned, warm| {
             let problem = task.problem(product, Some(&pruned.keep_choice));
-            lp_solver::max_reach_probability(&problem, j, &settings, warm)
-                .map_err(|source| Error::Solver { file, source })
+            match lp_solver::max_reach_probability(&problem, j, &settings, warm) {
+                // The decomposition's pricing can crawl where the probability, not a cost, is the objective (every
+                // policy ties on cost): the LP then answers, up to the size where the LP is retried after a failed
+                // decomposition; the boundary it gives is checked by a solve there. Beyond, the bisection.
+                Err(_)
+                    if settings.method != lp_solver::Method::Lp
+                        && pruned.keep_choice.iter().filter(|&&k| k).count() <= crate::LP_RETRY_MAX_VARIABLES =>
+                {
+                    let lp = lp_solver::LpSettings { method: lp_solver::Method::Lp, ..settings.clone() };
+                    lp_solver::max_reach_probability(&problem, j, &lp, &mut WarmStart::new())
+                }
+                other => other,
+            }
+            .map_err(|source| Error::Solver { file, source })
         })?;
         self.sweeps += sweeps_of(&best.stats);
         Ok(Some(best).filter(|b| b.status == LpStatus::Optimal).map(|b| b.probability))
