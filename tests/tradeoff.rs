@@ -185,7 +185,10 @@ fn tradeoff_bad_input() {
             "--vary bound.foo: no bound on cost 'foo' (bounded: length)",
         ),
         (vec!["--vary", "spec.nope", "--from", "0", "--to", "1"], "no spec named 'nope' (specs: task)"),
-        (vec!["--vary", "length", "--from", "0", "--to", "1"], "expected bound.<cost> or spec.<name>.min_probability"),
+        (
+            vec!["--vary", "length", "--from", "0", "--to", "1"],
+            "expected bound.<cost>, spec.<name>.min_probability, chance",
+        ),
         (vec!["--vary", "spec.task", "--from", "0.5", "--to", "1.5"], "expected values in [0, 1]"),
         (vec!["--vary", "bound.length", "--from", "3", "--to", "2"], "--from 3 --to 2: expected finite numbers"),
         // The table's interval belongs to the table's parameter.
