@@ -84,6 +84,22 @@ pub struct CurvePoint {
     pub seconds: f64,
 }
 
+impl CurvePoint {
+    /// A solve at `x` the solver gave up on (status `solver_error`).
+    fn failed(x: f64, role: &str) -> CurvePoint {
+        CurvePoint {
+            x,
+            role: role.to_string(),
+            status: "solver_error".into(),
+            value: None,
+            slope: None,
+            gap: None,
+            certified: None,
+            seconds: 0.0,
+        }
+    }
+}
+
 /// A kink of the curve.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -530,6 +546,11 @@ impl Session {
     }
 }
 
+/// Whether a solve's certificate holds, with a gap no more negative than `tol`.
+fn certified_within(s: &Solved, tol: f64) -> bool {
+    s.certificate.as_ref().is_some_and(|c| c.certified && c.gap.is_none_or(|g| g >= -tol))
+}
+
 /// A certificate's gap and worst violation, for messages.
 fn gap_text(c: &Certificate) -> String {
     let gap = c.gap.map_or("no bound on the optimum".to_string(), |g| format!("gap {g:.1e}"));
@@ -594,16 +615,7 @@ impl Builder<'_> {
                 // The solver gave up on this right-hand side (near the boundary the decomposition's pricing can
                 // fail to converge): an unsolved point, not the end of the curve.
                 self.warnings.push(format!("{} = {x}: the solver failed: {source}", self.key()));
-                let point = CurvePoint {
-                    x,
-                    role: role.to_string(),
-                    status: "solver_error".into(),
-                    value: None,
-                    slope: None,
-                    gap: None,
-                    certified: None,
-                    seconds: 0.0,
-                };
+                let point = CurvePoint::failed(x, role);
                 (self.progress)(&point);
                 self.points.push(point);
                 return Ok((None, LpStatus::NumericalError));
@@ -662,7 +674,7 @@ impl Builder<'_> {
 
     /// Whether a solve's certificate holds, with a gap no more negative than the tolerance.
     fn certified(&self, s: &Solved) -> bool {
-        s.certificate.as_ref().is_some_and(|c| c.certified && c.gap.is_none_or(|g| g >= -self.tol))
+        certified_within(s, self.tol)
     }
 
     /// Where bound `i` goes slack, from a solve without it ([`Session::solve_without`], recorded as a point of
@@ -1039,8 +1051,7 @@ fn budget_steps(
         solve_seconds += session.solve_seconds;
         setup_seconds += session.setup_seconds;
         sweeps += session.sweeps;
-        let certified =
-            |s: &Solved| s.certificate.as_ref().is_some_and(|c| c.certified && c.gap.is_none_or(|g| g >= -tol));
+        let certified = |s: &Solved| certified_within(s, tol);
         let (value, point) = match &found {
             Some(s) if s.status == LpStatus::Optimal && certified(s) => (StepValue::Value(s.solution.objective), s),
             Some(s) if s.status.is_infeasible() => (StepValue::Infeasible, s),
@@ -1053,16 +1064,7 @@ fn budget_steps(
                 (StepValue::Unknown, s)
             }
             None => {
-                let point = CurvePoint {
-                    x,
-                    role: role.to_string(),
-                    status: "solver_error".into(),
-                    value: None,
-                    slope: None,
-                    gap: None,
-                    certified: None,
-                    seconds: 0.0,
-                };
+                let point = CurvePoint::failed(x, role);
                 progress(&point);
                 points.push(point);
                 known.insert(u, (x, StepValue::Unknown));
