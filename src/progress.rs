@@ -89,16 +89,18 @@ impl planner::Observer for Progress {
         }
     }
 
-    /// The decomposition's iterations: phase, iteration, the certified gap and the sweep rate. (No estimate of
-    /// the time left: column generation's iteration count is not known in advance.)
+    /// The decomposition's iterations: phase, iteration, the objective, the certified lower bound and gap, and
+    /// the sweep rate. (No estimate of the time left: column generation's iteration count is not known in
+    /// advance, and extrapolating the gap's decrease was tried and was 30 times too long on the paper's
+    /// experiment at 300 x 300, where the gap shrinks unevenly and then drops at once.)
     fn solver_iteration(&self, it: &lp_solver::Iteration) {
         if let Ok(mut c) = self.current.lock()
             && let Some(phase) = c.as_mut()
         {
             let rate = if it.seconds > 0.0 { it.sweeps as f64 / it.seconds } else { 0.0 };
             phase.detail(&format!(
-                "phase {}, iteration {}, objective {:.6}, certified gap {:.1e}, {} sweeps ({rate:.0}/s)",
-                it.phase, it.iteration, it.objective, it.gap, it.sweeps
+                "phase {}, iteration {}, objective {:.6}, bound {:.6}, certified gap {:.1e}, {} sweeps ({rate:.0}/s)",
+                it.phase, it.iteration, it.objective, it.lower_bound, it.gap, it.sweeps
             ));
         }
     }
