@@ -151,7 +151,7 @@ pub(crate) struct Simplex {
     /// The basic variable of every row position.
     basis: Vec<usize>,
     /// `B^-1`, row-major.
-    binv: Vec<f64>,
+    binv: Vec<Dd>,
     /// Pivots so far.
     pub(crate) pivots: usize,
 }
@@ -235,23 +235,23 @@ impl Simplex {
         self.refactor().expect("the starting basis is triangular with unit pivots");
     }
 
-    /// Recomputes `B^-1`; `None` when the basis is singular.
+    /// Recomputes `B^-1` in double-double arithmetic; `None` when the basis is singular.
     fn refactor(&mut self) -> Option<()> {
         let p = 1 + self.r;
         // [B | I] -> [I | B^-1] by Gauss-Jordan with partial pivoting.
         let w = 2 * p;
-        let mut m = vec![0.0; p * w];
+        let mut m = vec![Dd::ZERO; p * w];
         for (pos, &j) in self.basis.iter().enumerate() {
             for i in 0..p {
-                m[i * w + pos] = self.cols[j][i];
+                m[i * w + pos] = Dd::from(self.cols[j][i]);
             }
         }
         for i in 0..p {
-            m[i * w + p + i] = 1.0;
+            m[i * w + p + i] = Dd::from(1.0);
         }
         for c in 0..p {
-            let piv = (c..p).max_by(|&x, &y| m[x * w + c].abs().total_cmp(&m[y * w + c].abs()))?;
-            if m[piv * w + c].abs() < 1e-14 {
+            let piv = (c..p).max_by(|&x, &y| m[x * w + c].hi.abs().total_cmp(&m[y * w + c].hi.abs()))?;
+            if m[piv * w + c].hi.abs() < 1e-14 {
                 return None;
             }
             for k in 0..w {
@@ -259,14 +259,14 @@ impl Simplex {
             }
             let d = m[c * w + c];
             for k in 0..w {
-                m[c * w + k] /= d;
+                m[c * w + k] = m[c * w + k] / d;
             }
             for i in 0..p {
                 if i != c {
                     let f = m[i * w + c];
-                    if f != 0.0 {
+                    if f.hi != 0.0 {
                         for k in 0..w {
-                            m[i * w + k] -= f * m[c * w + k];
+                            m[i * w + k] = m[i * w + k] - f * m[c * w + k];
                         }
                     }
                 }
@@ -279,7 +279,7 @@ impl Simplex {
     /// `B^-1 v`.
     fn solve_b(&self, v: &[f64]) -> Vec<f64> {
         let p = 1 + self.r;
-        (0..p).map(|i| (0..p).map(|k| self.binv[i * p + k] * v[k]).sum()).collect()
+        (0..p).map(|i| Dd::dot(&self.binv[i * p..(i + 1) * p], v).to_f64()).collect()
     }
 
     /// The basic values `B^-1 b`.
@@ -287,14 +287,19 @@ impl Simplex {
         self.solve_b(&self.b)
     }
 
-    /// The scaled duals `y = c_B B^-1` (one per row).
-    fn y(&self) -> Vec<f64> {
-        let p = 1 + self.r;
-        (0..p).map(|k| (0..p).map(|i| self.cost[self.basis[i]] * self.binv[i * p + k]).sum()).collect()
+    /// Entry `(i, k)` of `B^-1`, rounded.
+    fn binv_at(&self, i: usize, k: usize) -> f64 {
+        self.binv[i * (1 + self.r) + k].to_f64()
     }
 
-    fn reduced(&self, y: &[f64], j: usize) -> f64 {
-        self.cost[j] - self.cols[j].iter().zip(y).map(|(a, y)| a * y).sum::<f64>()
+    /// The scaled duals `y = c_B B^-1` (one per row), in double-double.
+    fn y(&self) -> Vec<Dd> {
+        let p = 1 + self.r;
+        (0..p).map(|k| (0..p).fold(Dd::ZERO, |s, i| s + self.binv[i * p + k] * self.cost[self.basis[i]])).collect()
+    }
+
+    fn reduced(&self, y: &[Dd], j: usize) -> f64 {
+        (Dd::from(self.cost[j]) - Dd::dot(y, &self.cols[j])).to_f64()
     }
 
     /// Primal simplex from the current basis (which must be primal feasible; if it is not, from the starting
@@ -355,7 +360,7 @@ impl Simplex {
         let here = (self.b[1 + k] / rs).abs().max(1.0);
         let mut best = (f64::INFINITY, None);
         for i in 0..p {
-            let d = self.binv[i * p + 1 + k] * rs;
+            let d = self.binv_at(i, 1 + k) * rs;
             if d < -FEAS_TOL * rs.abs() {
                 // A step within round-off of the right-hand side (a basic value that is 0 up to the round-off of
                 // a steep basis) is degenerate: 0.
@@ -375,11 +380,11 @@ impl Simplex {
     pub(crate) fn leave(&mut self, i: usize) -> bool {
         let p = 1 + self.r;
         let y = self.y();
-        let row: Vec<f64> = self.binv[i * p..(i + 1) * p].to_vec();
+        let row = &self.binv[i * p..(i + 1) * p];
         let entering = (0..self.cols.len())
             .filter(|j| !self.basis.contains(j))
             .filter_map(|j| {
-                let alpha: f64 = row.iter().zip(&self.cols[j]).map(|(a, b)| a * b).sum();
+                let alpha = Dd::dot(row, &self.cols[j]).to_f64();
                 (alpha < -FEAS_TOL).then(|| (j, self.reduced(&y, j).max(0.0) / -alpha))
             })
             .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
@@ -435,10 +440,9 @@ impl Simplex {
     /// vertex violates a row, or will just right of here.
     pub(crate) fn violating(&self, k: usize) -> bool {
         let x = self.xb();
-        let p = 1 + self.r;
         let rs = self.row_scale[k];
         self.basis.iter().enumerate().any(|(i, &j)| {
-            j < first_column(self.r) && j % 2 == 0 && (x[i] > FEAS_TOL || self.binv[i * p + 1 + k] * rs > FEAS_TOL)
+            j < first_column(self.r) && j % 2 == 0 && (x[i] > FEAS_TOL || self.binv_at(i, 1 + k) * rs > FEAS_TOL)
         })
     }
 
@@ -456,9 +460,118 @@ impl Simplex {
             }
         }
         let y = self.y();
-        let price =
-            (0..self.r).map(|k| (-self.obj_scale * self.row_scale[k] * self.sign[k] * y[1 + k]).max(0.0)).collect();
-        let objective = (0..w.len()).map(|i| w[i] * self.cost[c0 + i] * self.obj_scale).sum();
+        let price = (0..self.r)
+            .map(|k| (-self.obj_scale * self.row_scale[k] * self.sign[k] * y[1 + k].to_f64()).max(0.0))
+            .collect();
+        // The basis' own objective `c_B x_B`, basic values unclamped: linear in the right-hand side along the
+        // piece even where round-off of the right-hand side's position leaves a basic value at -1e-8 (a basis of
+        // near-collinear columns, `B^-1` of 1e9, moves its values by 1e-5 per 1e-14 of `t`).
+        let objective = self
+            .basis
+            .iter()
+            .zip(&x)
+            .filter(|&(&j, _)| j >= c0)
+            .fold(Dd::ZERO, |s, (&j, &x)| s + Dd::from(self.cost[j]) * x)
+            .to_f64()
+            * self.obj_scale;
         MasterSolution { w, slack, price, objective }
     }
+}
+
+/// A double-double number `hi + lo` (`|lo| <= ulp(hi) / 2`): about 106 bits, so that the simplex's bases of
+/// near-collinear columns (a `B^-1` with entries of 1e7 next to a feasibility boundary) keep their basic values
+/// and reduced costs to 1e-25 instead of 1e-10. The columns' data stay `f64`: they are the problem solved.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Dd {
+    hi: f64,
+    lo: f64,
+}
+
+impl Dd {
+    const ZERO: Dd = Dd { hi: 0.0, lo: 0.0 };
+
+    fn two_sum(a: f64, b: f64) -> Dd {
+        let s = a + b;
+        let bb = s - a;
+        Dd { hi: s, lo: (a - (s - bb)) + (b - bb) }
+    }
+
+    fn quick(hi: f64, lo: f64) -> Dd {
+        let s = hi + lo;
+        Dd { hi: s, lo: lo - (s - hi) }
+    }
+
+    fn to_f64(self) -> f64 {
+        self.hi + self.lo
+    }
+
+    /// `sum a_i b_i`.
+    fn dot(a: &[Dd], b: &[f64]) -> Dd {
+        a.iter().zip(b).fold(Dd::ZERO, |s, (&a, &b)| s + a * b)
+    }
+}
+
+impl From<f64> for Dd {
+    fn from(hi: f64) -> Dd {
+        Dd { hi, lo: 0.0 }
+    }
+}
+
+impl std::ops::Add for Dd {
+    type Output = Dd;
+    fn add(self, o: Dd) -> Dd {
+        let s = Dd::two_sum(self.hi, o.hi);
+        Dd::quick(s.hi, s.lo + self.lo + o.lo)
+    }
+}
+
+impl std::ops::Neg for Dd {
+    type Output = Dd;
+    fn neg(self) -> Dd {
+        Dd { hi: -self.hi, lo: -self.lo }
+    }
+}
+
+impl std::ops::Sub for Dd {
+    type Output = Dd;
+    fn sub(self, o: Dd) -> Dd {
+        self + -o
+    }
+}
+
+impl std::ops::Mul for Dd {
+    type Output = Dd;
+    fn mul(self, o: Dd) -> Dd {
+        let p = self.hi * o.hi;
+        let e = self.hi.mul_add(o.hi, -p);
+        Dd::quick(p, e + self.hi * o.lo + self.lo * o.hi)
+    }
+}
+
+impl std::ops::Mul<f64> for Dd {
+    type Output = Dd;
+    fn mul(self, o: f64) -> Dd {
+        self * Dd::from(o)
+    }
+}
+
+impl std::ops::Div for Dd {
+    type Output = Dd;
+    fn div(self, o: Dd) -> Dd {
+        let q1 = self.hi / o.hi;
+        let r = self - o * q1;
+        let q2 = r.hi / o.hi;
+        let r = r - o * q2;
+        let q3 = r.hi / o.hi;
+        Dd::quick(q1, q2) + Dd::from(q3)
+    }
+}
+
+/// `(1 + 1e-20) - 1` and `(1 / 3) * 3 - 1`, in double-double: for the tests.
+#[cfg(test)]
+pub(crate) fn dd_check() -> (f64, f64) {
+    let one = Dd::from(1.0);
+    let small = ((one + Dd::from(1e-20)) - one).to_f64();
+    let third = one / Dd::from(3.0) * 3.0;
+    (small, (third - one).to_f64())
 }

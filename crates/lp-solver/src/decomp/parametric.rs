@@ -198,11 +198,9 @@ fn walk(session: &mut Session<'_>, k: usize, from: f64, to: f64) -> Result<Param
     }
     let p2 = ctx.generate(columns, &goal, false)?;
     out.first_iterations += p2.iterations;
-    out.status = if p2.converged { LpStatus::Optimal } else { LpStatus::InsufficientProgress };
-    if out.status != LpStatus::Optimal {
-        out.sweeps = ctx.pricer.sweeps;
-        return Ok(out);
-    }
+    // A phase 2 that stalls (the interior-point master on near-collinear columns) leaves its columns to the
+    // walk, whose exact master prices on at `from` until the first piece is certified.
+    out.status = LpStatus::Optimal;
     columns.iter_mut().for_each(|c| c.occupation = None);
 
     let gap_tol = ctx.settings.gap_tolerance;
@@ -225,20 +223,13 @@ fn walk(session: &mut Session<'_>, k: usize, from: f64, to: f64) -> Result<Param
         if !simplex.face_right(k) {
             break;
         }
-        // A violated row (or one about to be): the penalty is below the row's true price (the steep end of a
-        // probability curve), or no mixture of the columns meets the rows beyond here.
-        if simplex.violating(k) {
-            if penalty > 1e12 * scale {
-                break;
-            }
-            penalty *= 100.0;
-            for (r, c) in ctx.rows(&[], &goal, penalty).iter().enumerate() {
-                simplex.set_slack_cost(r, c.slack_cost);
-            }
-            if !simplex.primal() {
-                break;
-            }
-            continue;
+        // A violated row (or one about to be): no mixture of the columns meets the rows beyond here (the steep
+        // end of a probability curve), or the penalty is below the row's true price. The pricing at the vertex's
+        // prices (the penalty's, on the violated row) looks for a column that meets it further first; when it
+        // finds none, the penalty rises.
+        let violating = simplex.violating(k);
+        if violating && penalty > 1e12 * scale {
+            break;
         }
         let ms = simplex.vertex();
         let (step, _) = simplex.ray(k);
@@ -269,8 +260,13 @@ fn walk(session: &mut Session<'_>, k: usize, from: f64, to: f64) -> Result<Param
         tries += 1;
         let lb = priced.certified + constant;
         let gap = ms.objective - lb;
-        let certified = gap <= gap_tol * ms.objective.abs().max(1.0);
-        let known = Ctx::known(columns, &priced.pick);
+        // Two-sided: a bound above the vertex's value by more than the tolerance means the vertex is not
+        // feasible by that much (its columns' probabilities are known to 1e-11, which a price of 1e10 per unit
+        // of probability turns into 0.1 of value, at the steep end of a probability curve): not certified, and
+        // no column can help.
+        let tol_abs = gap_tol * ms.objective.abs().max(1.0);
+        let certified = gap.abs() <= tol_abs;
+        let known = Ctx::known(columns, &priced.pick) || gap < -tol_abs;
         if !certified && !known && tries < MAX_PRICING_PER_PIECE {
             vi_tol = (gap / ms.objective.abs().max(1.0) * 1e-3).clamp(1e-13, 1e-6);
             let Some(mut c) = ctx.column(priced.pick, Some(&priced.values)) else {
@@ -282,6 +278,16 @@ fn walk(session: &mut Session<'_>, k: usize, from: f64, to: f64) -> Result<Param
             columns.push(c);
             if !simplex.primal() {
                 break 'pieces;
+            }
+            continue;
+        }
+        if violating {
+            penalty *= 100.0;
+            for (r, c) in ctx.rows(&[], &goal, penalty).iter().enumerate() {
+                simplex.set_slack_cost(r, c.slack_cost);
+            }
+            if !simplex.primal() {
+                break;
             }
             continue;
         }
@@ -316,6 +322,13 @@ fn walk(session: &mut Session<'_>, k: usize, from: f64, to: f64) -> Result<Param
     let obj: Vec<f64> = columns.iter().map(|c| Ctx::objective_of(&goal, c)).collect();
     let mut last = Simplex::new(&obj, &ctx.rows(columns, &goal, penalty));
     let reached = out.reached;
+    if !p2.converged && raw.first().is_none_or(|p| !p.gap.is_finite()) {
+        out.status = LpStatus::InsufficientProgress;
+        out.reached = from;
+        out.pivots = simplex.pivots;
+        out.sweeps = ctx.pricer.sweeps;
+        return Ok(out);
+    }
     let pieces = if last.primal() { master_walk(&mut last, k, slope_sign, from, reached, &raw) } else { Vec::new() };
     out.reached = pieces.last().map_or(from, |p| p.to);
     out.pieces = merge(pieces, SLOPE_TOLERANCE);
@@ -471,6 +484,47 @@ mod tests {
         assert_eq!(c.pieces[5].slope, 0.0);
         assert!((c.pieces[5].value_from - rs[6]).abs() <= 1e-12 && c.pieces[5].value_to == c.pieces[5].value_from);
         assert_eq!(c.reached, 7.0);
+    }
+
+    #[test]
+    fn breakpoints_a_billionth_apart_on_near_collinear_columns() {
+        // Hull vertices at lengths 2, 2 + 1e-9, 2 + 2e-9 and 3 with slopes -4, -3, -2 between them (risk 10 at
+        // length 1, slope -5 up to 2): the bases of neighbouring vertices are 1e-9 apart in length, so `B^-1`
+        // has entries of 1e9, and in plain f64 their basic values carry 1e-7 of round-off. The pieces, by hand:
+        // [1.5, 2] slope -5, [2, 2 + 1e-9] slope -4, [2 + 1e-9, 2 + 2e-9] slope -3, [2 + 2e-9, 3] slope -2, then
+        // flat at the least risk.
+        let xs = [1.0, 2.0, 2.0 + 1e-9, 2.0 + 2e-9, 3.0];
+        let slopes = [-5.0, -4.0, -3.0, -2.0];
+        let mut pts = vec![(xs[0], 10.0)];
+        for i in 0..slopes.len() {
+            let (x, r) = pts[i];
+            pts.push((xs[i + 1], r + slopes[i] * (xs[i + 1] - x)));
+        }
+        let least = pts[4].1;
+        let m = direct(&pts);
+        let p = min_risk_with_length(&m, 1.5);
+        let c = parametric_curve(&p, &exact(), CurveRow::Bound(0), 1.5, 4.0, &mut WarmStart::new()).unwrap();
+        let got: Vec<(f64, f64)> = c.pieces.iter().map(|q| (q.to, q.slope)).collect();
+        assert_eq!(c.pieces.len(), 5, "{got:?} {:?} {}", c.status, c.reached);
+        // The slopes of the 1e-9 pieces are risk differences of 4e-9 over 1e-9: 1e-7 of f64 round-off in the
+        // data (the points' risks are rounded to 1e-15 of 10), not the simplex's.
+        for (i, (to, slope)) in
+            [(2.0, -5.0), (2.0 + 1e-9, -4.0), (2.0 + 2e-9, -3.0), (3.0, -2.0), (4.0, 0.0)].into_iter().enumerate()
+        {
+            assert!((c.pieces[i].to - to).abs() <= 1e-15, "piece {i}: {got:?}");
+            assert!((c.pieces[i].slope - slope).abs() <= 1e-5, "piece {i}: {got:?}");
+            assert!(c.pieces[i].gap.is_finite(), "piece {i}: {:?}", c.pieces[i]);
+        }
+        assert!((c.pieces[4].value_from - least).abs() <= 1e-12);
+    }
+
+    #[test]
+    fn double_double_keeps_what_f64_drops() {
+        use super::super::master::dd_check;
+        // (1 + 1e-20) - 1 = 1e-20, and 1/3 * 3 = 1 to 1e-30: both lost in f64.
+        let (small, third) = dd_check();
+        assert!((small - 1e-20).abs() <= 1e-35, "{small}");
+        assert!(third.abs() <= 1e-30, "{third}");
     }
 
     #[test]
