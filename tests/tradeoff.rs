@@ -473,3 +473,95 @@ fn policies_of_an_earlier_curve_do_not_stay() {
     // Slack everywhere: two vertices, the same policy at both.
     assert_eq!(run("4", "5"), ["policy-0.json", "policy-1.json"]);
 }
+
+/// The value of an independent solve of `exp` with `slot` at `x`: `planner::plan` with clarabel's LP (not the
+/// decomposition whose master the walk uses); `None` unless optimal.
+fn lp_value(exp: &Experiment, slot: planner::Slot, x: f64) -> Option<f64> {
+    let mut e = exp.clone();
+    e.solver.method = planner::Method::Lp;
+    e.set_value(slot, x);
+    let plan = planner::plan(&e).unwrap();
+    plan.is_optimal().then_some(plan.solution.objective)
+}
+
+/// The basis walk's pieces (`lcmdp tradeoff` of a minimising task by the decomposition) against independent LP
+/// solves on random models: three interior points of every piece lie on its line, and finite differences over
+/// a quarter of each neighbouring piece (just left and just right of a breakpoint) give its two slopes. The
+/// LP's own accuracy (about 1e-8 of the value) bounds what a difference over `h` can tell apart: `4e-8 / h`
+/// relative, so breakpoints with a neighbour narrower than 4e-3 are checked on their values only. At least 8
+/// walked curves and 4 breakpoints' slopes. (On these small models about half the curves fall back to the
+/// sandwich: the budget's boundary LP by the decomposition fails, or the walk stops short; README
+/// "Limitations".)
+#[test]
+fn walk_pieces_agree_with_independent_lp_solves() {
+    let (mut walked, mut slopes_checked, mut fallbacks) = (0, 0, 0);
+    for seed in 0..40u64 {
+        let m = random_model(seed);
+        let (risk, length) = (m.cost_id("risk").unwrap(), m.cost_id("length").unwrap());
+        let lang = SpecForm::Language(PAPER.into());
+        let free = experiment(&m, &[("task", lang.clone(), 0.0)], risk, &[(length, 1e6)], PruneMode::Exact);
+        let Ok(plan) = planner::plan(&free) else { continue };
+        let slack_length = plan.solution.costs[length.as_usize()];
+        if !plan.is_optimal() || slack_length.is_nan() || slack_length <= 1.5 {
+            continue;
+        }
+        let mut exp = experiment(&m, &[("task", lang, 0.2)], risk, &[(length, slack_length)], PruneMode::Exact);
+        exp.solver.method = planner::Method::Decomposition;
+        exp.solver.gap_tolerance = 1e-9;
+        for (key, from, to) in [("bound.length", 0.5, 1.3 * slack_length), ("spec.task.min_probability", 0.0, 1.0)] {
+            // (The probability curve at the free optimum's length: feasible at 0, binding further up.)
+            let what = format!("seed {seed}, {key}");
+            let p = Parameter::parse(key).unwrap();
+            let slot = exp.slot(&p).unwrap();
+            let c = tradeoff::curve(&exp, &p, from, to, &Silent, &mut |_| {}).unwrap();
+            // (The walk falls back to the sandwich where the budget's feasibility boundary is not solved, or where
+            // it stops short, and says so.)
+            if c.method != "basis_walk" {
+                fallbacks += 1;
+                continue;
+            }
+            walked += 1;
+            assert!(c.warnings.is_empty() && c.unsolved.is_empty(), "{what}: {:?} {:?}", c.warnings, c.boundary);
+            let near = |a: f64, b: f64, tol: f64| (a - b).abs() <= tol * a.abs().max(b.abs()).max(1.0);
+            for (i, q) in c.pieces.iter().enumerate() {
+                assert!(q.gap.is_some(), "{what}: piece {i} not certified");
+                for f in [0.25, 0.5, 0.75] {
+                    let x = q.from + f * (q.to - q.from);
+                    let line = q.value_from + q.slope * (x - q.from);
+                    let v = lp_value(&exp, slot, x).unwrap_or_else(|| panic!("{what}: no LP optimum at {x}"));
+                    assert!(near(v, line, 1e-6), "{what}: piece {i} at {x}: LP {v}, line {line}\n{:#?}", c.pieces);
+                }
+            }
+            for w in c.pieces.windows(2) {
+                let (l, r) = (&w[0], &w[1]);
+                let h = 0.25 * (l.to - l.from).min(r.to - r.from);
+                if h < 1e-3 {
+                    continue;
+                }
+                let x = l.to;
+                let at = lp_value(&exp, slot, x).unwrap();
+                let left = (at - lp_value(&exp, slot, x - h).unwrap()) / h;
+                let right = (lp_value(&exp, slot, x + h).unwrap() - at) / h;
+                let tol = 4e-8 * at.abs().max(1.0) / h;
+                assert!(
+                    (left - l.slope).abs() <= tol * 10.0,
+                    "{what}: at {x}: left difference {left}, slope {}",
+                    l.slope
+                );
+                assert!(
+                    (right - r.slope).abs() <= tol * 10.0,
+                    "{what}: at {x}: right difference {right}, slope {}",
+                    r.slope
+                );
+                slopes_checked += 1;
+            }
+        }
+        if walked >= 8 && slopes_checked >= 4 {
+            break;
+        }
+    }
+    assert!(
+        walked >= 8 && slopes_checked >= 4,
+        "{walked} walked curves ({fallbacks} fell back), {slopes_checked} breakpoints' slopes checked"
+    );
+}

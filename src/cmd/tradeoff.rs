@@ -282,6 +282,21 @@ fn curve_summary(c: &Curve) -> String {
         c.stats.solve_seconds,
         c.stats.sweeps
     );
+    if c.method == "basis_walk" {
+        let _ = writeln!(
+            t,
+            "  by the basis walk: {} pieces, {} pricing solves, {} kinks merged (slopes within {:.0e}), values \
+             certified to {:.0e} relative",
+            c.pieces.len(),
+            c.stats.pricing_solves,
+            c.pieces.iter().map(|p| p.merged).sum::<u32>(),
+            c.slope_tolerance.unwrap_or(f64::NAN),
+            c.tolerance
+        );
+    }
+    if let Some(why) = &c.fallback {
+        let _ = writeln!(t, "  {why}");
+    }
     if let Some(b) = &c.boundary {
         let _ = writeln!(t, "  feasibility boundary: {} = {} ({})", c.key, short(b.at), b.method);
     }

@@ -137,6 +137,33 @@ pub struct CurveStats {
     pub warm_starts: bool,
     /// Gauss-Seidel sweeps of the decomposition's solves in all (0 for the LP method).
     pub sweeps: u64,
+    /// Pricing solves (shortest-path problems) of a `basis_walk` curve, its first column generation included;
+    /// 0 for `sandwich`.
+    #[serde(default)]
+    pub pricing_solves: u64,
+}
+
+/// One linear piece of a curve from the decomposition's basis walk ([`Curve::pieces`]): `V` is
+/// `value_from + slope (x - from)` on `[from, to]`, one basis of the master LP being optimal on it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Piece {
+    /// Where the piece starts (the previous piece's end).
+    pub from: f64,
+    /// Where it ends.
+    pub to: f64,
+    /// `V(from)`.
+    pub value_from: f64,
+    /// `V(to)`.
+    pub value_to: f64,
+    /// `dV/dx` on the piece's interior: the varied row's dual in the piece's basis.
+    pub slope: f64,
+    /// The certified gap (absolute): the optimum lies in `[V - gap, V]` on the whole piece; `null` when the
+    /// piece is not certified (it is then part of [`Curve::unsolved`]).
+    pub gap: Option<f64>,
+    /// Kinks inside the piece whose slopes differ by at most [`Curve::slope_tolerance`], merged into it (the
+    /// slope is then the chord's).
+    pub merged: u32,
 }
 
 /// The exact piecewise-linear curve `V(x)` on an interval.
@@ -189,6 +216,26 @@ pub struct Curve {
     pub warnings: Vec<String>,
     /// Counters and timings.
     pub stats: CurveStats,
+    /// How the curve was computed: `basis_walk` (the decomposition's walk over its master's bases: every
+    /// breakpoint a change of basis, every slope a basis' dual, [`Curve::pieces`]) or `sandwich` (tangent
+    /// intersections of solves, the fallback for the LP method, maximising tasks and surfaces).
+    #[serde(default = "sandwich")]
+    pub method: String,
+    /// The pieces of a `basis_walk` curve, contiguous, by increasing `x` (empty for `sandwich`).
+    #[serde(default)]
+    pub pieces: Vec<Piece>,
+    /// Neighbouring pieces of a `basis_walk` curve whose slopes agree within `slope_tolerance * max(1, |s|)` are
+    /// one piece ([`Piece::merged`]); `null` for `sandwich`.
+    #[serde(default)]
+    pub slope_tolerance: Option<f64>,
+    /// Why a one-parameter curve that the basis walk would compute is a `sandwich` (the walk stopped short);
+    /// `null` otherwise.
+    #[serde(default)]
+    pub fallback: Option<String>,
+}
+
+fn sandwich() -> String {
+    "sandwich".into()
 }
 
 impl Curve {
@@ -773,7 +820,27 @@ pub fn curve(
     let study = exp.study(&flags)?;
     let mut session = Session::new(exp, study.warm_starts, observer)?;
     let first = &study.first;
-    curve_in(&mut session, &first.parameter, first.slot, &[], first.from, first.to, progress)
+    one_curve(&mut session, &first.parameter, first.slot, first.from, first.to, progress)
+}
+
+/// A one-parameter curve on a built session: the basis walk ([`walk_curve`]) where it applies, else the
+/// sandwich ([`curve_in`]).
+fn one_curve(
+    session: &mut Session,
+    parameter: &Parameter,
+    slot: Slot,
+    from: f64,
+    to: f64,
+    progress: &mut dyn FnMut(&CurvePoint),
+) -> Result<Curve, Error> {
+    match walk_curve(session, parameter, slot, from, to)? {
+        Ok(c) => Ok(c),
+        Err(why) => {
+            let mut c = curve_in(session, parameter, slot, &[], from, to, progress)?;
+            c.fallback = why;
+            Ok(c)
+        }
+    }
 }
 
 /// The exact curve of `parameter` on `[from, to]` by the decomposition's walk over its master's bases
@@ -821,6 +888,226 @@ pub fn exact_curve(
     })
 }
 
+/// The curve of `slot` on `[from, to]` by the decomposition's basis walk ([`lp_solver::parametric_curve`]),
+/// as a [`Curve`] of method `basis_walk`; `Err(None)` where the walk does not apply (a maximising task, the LP
+/// method, a parameter it does not vary, a budget whose boundary is not solved) or its first solve is not
+/// optimal, `Err(Some(why))` where it stops short: the sandwich is the fallback there. A budget below its
+/// feasibility boundary (the least expected cost, an LP of its own) starts there; a
+/// probability above the largest feasible one ([`lp_solver::max_reach_probability`]) ends there. Pieces the
+/// walk does not certify are [`Curve::unsolved`], with a warning.
+fn walk_curve(
+    session: &mut Session,
+    parameter: &Parameter,
+    slot: Slot,
+    from: f64,
+    to: f64,
+) -> Result<Result<Curve, Option<String>>, Error> {
+    let t0 = Instant::now();
+    let (solves0, sweeps0, solve_seconds0) = (session.solves, session.sweeps, session.solve_seconds);
+    #[allow(unreachable_patterns)]
+    let row = match slot {
+        Slot::Bound(i) => lp_solver::CurveRow::Bound(i),
+        Slot::Spec(j) if from < 1.0 => lp_solver::CurveRow::Reach(j),
+        _ => return Ok(Err(None)),
+    };
+    let task = session.assigned(&[]);
+    let settings = task.solver().lp_settings();
+    let k = session.variant(&task);
+    if !lp_solver::curve_by_decomposition(
+        &task.problem(&session.product, Some(&session.variants[k].1.keep_choice)),
+        &settings,
+    ) {
+        return Ok(Err(None));
+    }
+    let key = parameter.key();
+    let (mut lo, mut hi) = (from, to);
+    let mut boundary = None;
+    let mut infeasible = Vec::new();
+    if let Slot::Bound(i) = slot {
+        match session.min_cost(i, &[])? {
+            Some(min) if min > to => return Ok(Err(None)),
+            Some(min) if min > from => {
+                lo = min;
+                boundary = Some(Boundary { at: min, method: "min_cost".into(), solved_at: Some(min) });
+                infeasible.push([from, min]);
+            }
+            Some(_) => {}
+            None => return Ok(Err(None)),
+        }
+    }
+    let task = session.assigned(&[(slot, lo)]);
+    let file = task.file_name();
+    let pc = session.run_lp(&task, |_, product, pruned, warm| {
+        let problem = task.problem(product, Some(&pruned.keep_choice));
+        lp_solver::parametric_curve(&problem, &settings, row, lo, hi, warm)
+            .map_err(|source| Error::Solver { file, source })
+    })?;
+    if pc.status != LpStatus::Optimal || pc.pieces.is_empty() {
+        return Ok(Err(None));
+    }
+    let mut pieces: Vec<Piece> = pc
+        .pieces
+        .iter()
+        .map(|p| Piece {
+            from: p.from,
+            to: p.to,
+            value_from: p.value_from,
+            value_to: p.value_to,
+            slope: p.slope,
+            gap: Some(p.gap).filter(|g| g.is_finite()),
+            merged: p.merged,
+        })
+        .collect();
+    let mut warnings = Vec::new();
+    let mut unsolved: Vec<[f64; 2]> = Vec::new();
+    if let Slot::Spec(j) = slot {
+        // Where the walk ends, or where its pieces stop being certified, the largest feasible probability
+        // says whether the rest is infeasible.
+        let uncertified_end = pieces.last().is_some_and(|p| p.gap.is_none());
+        if pc.reached < to || uncertified_end {
+            if let Some(max) = session.max_probability(j, &[])?.filter(|&m| m >= lo && m < to) {
+                pieces.retain(|p| p.from < max);
+                if let Some(last) = pieces.last_mut().filter(|p| p.to > max) {
+                    last.value_to = last.value_from + last.slope * (max - last.from);
+                    last.to = max;
+                }
+                hi = max;
+                infeasible.push([max, to]);
+                boundary =
+                    Some(Boundary { at: max, method: "max_probability".into(), solved_at: Some(pc.reached.min(max)) });
+            }
+        }
+    }
+    let reached = pieces.last().map_or(lo, |p| p.to);
+    // The walk's end and the largest probability's solve agree to their own accuracy: the curve ends there.
+    if hi < to && hi - reached <= 1e-9 * hi.abs().max(1.0) {
+        hi = reached;
+    }
+    if reached < hi {
+        return Ok(Err(Some(format!(
+            "the basis walk stopped at {key} = {reached}, short of {hi} (a failed pivot or no certified piece): the \
+             sampled curve instead"
+        ))));
+    }
+    for p in pieces.iter().filter(|p| p.gap.is_none()) {
+        match unsolved.iter_mut().find(|u| u[1] == p.from) {
+            Some(u) => u[1] = p.to,
+            None => unsolved.push([p.from, p.to]),
+        }
+    }
+    unsolved.sort_by(|a, b| a[0].total_cmp(&b[0]));
+    for u in unsolved.iter().filter(|u| u[1] <= reached) {
+        warnings.push(format!(
+            "{key}: the basis walk did not certify ({}, {}) (its gap, two-sided, exceeds the tolerance): the curve is \
+             not known there",
+            u[0], u[1]
+        ));
+    }
+    let rel = |g: Option<f64>, v: f64| g.map(|g| g / v.abs().max(1.0));
+    let mut vertices: Vec<[f64; 2]> = pieces.iter().map(|p| [p.from, p.value_from]).collect();
+    if let Some(last) = pieces.last().filter(|p| p.to > p.from) {
+        vertices.push([last.to, last.value_to]);
+    }
+    let breakpoints: Vec<Breakpoint> = pieces
+        .windows(2)
+        .map(|w| {
+            let gap = match (w[0].gap, w[1].gap) {
+                (Some(a), Some(b)) => Some(a.max(b)),
+                _ => None,
+            };
+            Breakpoint {
+                x: w[0].to,
+                value: w[0].value_to,
+                left_slope: w[0].slope,
+                right_slope: w[1].slope,
+                gap: rel(gap, w[0].value_to),
+                certified: gap.is_some(),
+            }
+        })
+        .collect();
+    let end_point = |x: f64, value: f64, slope: f64, gap: Option<f64>, role: &str| CurvePoint {
+        x,
+        role: role.into(),
+        status: "optimal".into(),
+        value: Some(value),
+        slope: Some(slope),
+        gap: rel(gap, value),
+        certified: Some(gap.is_some()),
+        seconds: 0.0,
+    };
+    let mut points = Vec::new();
+    let infeasible_point = |x: f64| CurvePoint {
+        x,
+        role: "end".into(),
+        status: LpStatus::Infeasible.as_str().into(),
+        value: None,
+        slope: None,
+        gap: None,
+        certified: None,
+        seconds: 0.0,
+    };
+    if lo > from {
+        points.push(infeasible_point(from));
+    }
+    if let (Some(first), Some(last)) = (pieces.first(), pieces.last()) {
+        points.push(end_point(
+            lo,
+            first.value_from,
+            first.slope,
+            first.gap,
+            if lo > from { "boundary" } else { "end" },
+        ));
+        let role = if hi < to { "boundary" } else { "end" };
+        points.push(end_point(last.to, last.value_to, last.slope, last.gap, role));
+    }
+    if hi < to {
+        points.push(infeasible_point(to));
+    }
+    let slack = match (slot, pieces.last()) {
+        (Slot::Bound(_), Some(p)) if p.slope == 0.0 => Some(p.from),
+        _ => None,
+    };
+    let solves = session.solves - solves0;
+    let setup = session.setup_seconds;
+    let mut curve = Curve {
+        parameter: parameter.clone(),
+        key,
+        objective: session.objective_name(),
+        sense: "minimize".into(),
+        from,
+        to,
+        base: session.base.value(slot),
+        base_value: None,
+        feasible: Some([lo, reached]),
+        slack,
+        unsolved,
+        infeasible,
+        boundary,
+        vertices,
+        stats: CurveStats {
+            solves,
+            breakpoints: breakpoints.len() as u64,
+            seconds: t0.elapsed().as_secs_f64(),
+            solve_seconds: session.solve_seconds - solve_seconds0,
+            setup_seconds: setup,
+            setup_seconds_saved: solves.saturating_sub(1) as f64 * setup,
+            warm_starts: true,
+            sweeps: session.sweeps - sweeps0 + pc.sweeps as u64,
+            pricing_solves: u64::from(pc.pricing_solves) + u64::from(pc.first_iterations),
+        },
+        breakpoints,
+        points,
+        tolerance: settings.gap_tolerance,
+        warnings,
+        method: "basis_walk".into(),
+        pieces,
+        slope_tolerance: Some(pc.slope_tolerance),
+        fallback: None,
+    };
+    curve.base_value = curve.value_at(curve.base);
+    Ok(Ok(curve))
+}
+
 /// What a study computes: its curve, or its surface (one curve per value of the second parameter).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Computed {
@@ -844,7 +1131,7 @@ pub fn study(
     let mut session = Session::new(exp, study.warm_starts, observer)?;
     let first = &study.first;
     let Some((second, _)) = &study.second else {
-        return curve_in(&mut session, &first.parameter, first.slot, &[], first.from, first.to, progress)
+        return one_curve(&mut session, &first.parameter, first.slot, first.from, first.to, progress)
             .map(|c| Computed::Curve(Box::new(c)));
     };
     let mut rows = Vec::new();
@@ -1132,11 +1419,16 @@ fn curve_in(
             setup_seconds_saved: solves.saturating_sub(1) as f64 * setup,
             warm_starts: session.warm_starts,
             sweeps: session.sweeps - sweeps0,
+            pricing_solves: 0,
         },
         breakpoints,
         points,
         tolerance: tol,
         warnings,
+        method: sandwich(),
+        pieces: Vec::new(),
+        slope_tolerance: None,
+        fallback: None,
     };
     curve.base_value = curve.value_at(base);
     Ok(curve)

@@ -152,6 +152,20 @@ pub fn parametric_curve(
     Ok(out)
 }
 
+/// Whether [`parametric_curve`] is the method that `settings` gives `problem`: it minimises, and the method is
+/// [`crate::Method::Decomposition`], or [`crate::Method::Auto`] on more than
+/// [`crate::AUTO_DECOMPOSITION_VARIABLES`] LP variables (as [`crate::solve`] picks).
+pub fn curve_by_decomposition(problem: &LpProblem<'_>, settings: &LpSettings) -> bool {
+    problem.sense == Sense::Minimize
+        && match settings.method {
+            crate::Method::Decomposition => true,
+            crate::Method::Auto => {
+                LpIndex::new(problem.model, problem.keep_choice).num_vars() > crate::AUTO_DECOMPOSITION_VARIABLES
+            }
+            _ => false,
+        }
+}
+
 fn set_row(problem: &mut LpProblem<'_>, row: CurveRow, t: f64) {
     match row {
         CurveRow::Bound(i) => problem.bounds[i].max = t,
