@@ -903,14 +903,17 @@ fn one_curve(
     to: f64,
     progress: &mut dyn FnMut(&CurvePoint),
 ) -> Result<Curve, Error> {
-    match walk_curve(session, parameter, slot, from, to)? {
-        Ok(c) => Ok(c),
-        Err(why) => {
-            let mut c = curve_in(session, parameter, slot, &[], from, to, progress)?;
-            c.fallback = why;
-            Ok(c)
-        }
-    }
+    let why = match walk_curve(session, parameter, slot, from, to) {
+        Ok(Ok(c)) => return Ok(c),
+        Ok(Err(why)) => why,
+        // The solver gave up inside the walk (its first solve, a pricing solve, the largest probability's LP):
+        // the sandwich, whose solves fail one by one, instead.
+        Err(Error::Solver { source, .. }) => Some(format!("the basis walk's solver failed: {source}")),
+        Err(e) => return Err(e),
+    };
+    let mut c = curve_in(session, parameter, slot, &[], from, to, progress)?;
+    c.fallback = why;
+    Ok(c)
 }
 
 /// The exact curve of `parameter` on `[from, to]` by the decomposition's walk over its master's bases
