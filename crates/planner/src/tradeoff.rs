@@ -1420,6 +1420,15 @@ fn budget_steps(
             StepValue::Infeasible => {
                 if feasible_from.is_none() {
                     infeasible.push([x, if i + 1 < solved.len() { next_x } else { to }]);
+                } else {
+                    // A larger budget admits every policy of a smaller one: this is the solver's, not the model's.
+                    warnings.push(format!(
+                        "{} = {x}: infeasible, although a smaller budget was feasible (the solver's answer is \
+                         not to be trusted here)",
+                        parameter.key()
+                    ));
+                    unsolved.push([x, next_x]);
+                    last = None;
                 }
             }
             StepValue::Unknown => {
