@@ -568,3 +568,59 @@ fn walk_pieces_agree_with_independent_lp_solves() {
         "{walked} walked curves ({fallbacks} fell back), {slopes_checked} breakpoints' slopes checked"
     );
 }
+
+/// A chance bound's budget through `--emit-jobs` and `lcmdp collect`: the detour without its length bound,
+/// task >= 0.7 and P(length <= budget) >= 0.9 (tests/chance.rs derives it by hand: infeasible below 2, 3.45 on
+/// [2, 4), 1.35 from 4). The job files move the budget and keep the chance bound's name, so that collect finds
+/// it in every report.
+#[test]
+fn chance_budget_jobs_round_trip() {
+    let d = Dir::new("tradeoff-chance-jobs");
+    let drn = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/models/detour.drn");
+    let exp = d.write(
+        "exp.toml",
+        &format!(
+            "[model]\ndrn = {:?}\ngoal_label = \"goal\"\n\n[spec]\nlanguage = \"(A+B+C)*D(D+C)*\"\nmin_probability = \
+             0.7\nname = \"task\"\n\n[objective]\nminimize = \"risk\"\n\n[[chance]]\ncost = \"length\"\nbudget = \
+             2\nmin_probability = 0.9\n\n[solver]\nmethod = \"lp\"\n\n[simulation]\ntrajectories = 0\n",
+            drn.to_str().unwrap()
+        ),
+    );
+    let jobs = d.0.join("jobs");
+    let (code, stdout, err) = lcmdp(&[
+        "tradeoff",
+        exp.to_str().unwrap(),
+        "--vary",
+        "chance.length<=2.budget",
+        "--from",
+        "1",
+        "--to",
+        "4",
+        "--steps",
+        "4",
+        "--emit-jobs",
+        jobs.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    for line in std::fs::read_to_string(jobs.join("jobs.txt")).unwrap().lines() {
+        let status = Command::new("sh")
+            .arg("-c")
+            .arg(line)
+            .current_dir(&jobs)
+            .env("LCMDP", env!("CARGO_BIN_EXE_lcmdp"))
+            .status()
+            .unwrap();
+        assert!(matches!(status.code(), Some(0 | 1)), "{line}: {status}");
+    }
+    let (code, stdout, err) = lcmdp(&["collect", jobs.to_str().unwrap()]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    let csv = std::fs::read_to_string(jobs.join("collected/tradeoff.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 4, "{csv}");
+    for (r, want) in rows.iter().zip([None, Some(3.45), Some(3.45), Some(1.35)]) {
+        match want {
+            Some(v) => assert!(r[2] == "optimal" && close(r[3].parse().unwrap(), v), "{r:?}"),
+            None => assert_eq!(r[2], "infeasible", "{r:?}"),
+        }
+    }
+}

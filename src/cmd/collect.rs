@@ -114,6 +114,8 @@ fn check(r: &Report, m: &Manifest, k: usize, job: &Job, file: &Path) -> Result<(
         let got = match p.kind {
             Kind::Bound => e.bounds.iter().find(|b| b.cost == p.name).map(|b| b.max),
             Kind::Spec => e.specs.iter().find(|s| s.name == p.name).map(|s| s.min_probability),
+            Kind::Chance => r.chance.get(&p.name).map(|c| c.min_probability),
+            Kind::ChanceBudget => r.chance.get(&p.name).map(|c| c.budget.budget),
         };
         match got {
             Some(v) if v == want => {}
@@ -189,6 +191,9 @@ pub(crate) fn run(args: CollectArgs) -> Result<Outcome, Error> {
         let d = match p.kind {
             Kind::Bound => -r.lp.duals.bounds.get(&p.name).copied().flatten()?,
             Kind::Spec => r.lp.duals.specs.get(&p.name).copied().flatten()?,
+            Kind::Chance => r.chance.get(&p.name)?.dual?,
+            // A staircase: flat between the budgets where it jumps, no dual.
+            Kind::ChanceBudget => return None,
         };
         Some(sign * d)
     };

@@ -42,11 +42,12 @@ pub(crate) struct Manifest {
 /// A varied parameter of the jobs: its key and, unambiguously, which bound or spec it is.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub(crate) struct JobParameter {
-    /// `bound.<cost>` or `spec.<name>.min_probability` (the tables' column).
+    /// `bound.<cost>`, `spec.<name>.min_probability`, `chance.<name>.min_probability` or `chance.<name>.budget`
+    /// (the tables' column).
     pub key: String,
-    /// `bound` or `spec`.
+    /// `bound`, `spec`, `chance` or `chance_budget`.
     pub kind: Kind,
-    /// The bounded cost or the spec, exactly as the experiment names it.
+    /// The bounded cost, the spec or the chance bound, exactly as the experiment names it.
     pub name: String,
 }
 
@@ -58,6 +59,10 @@ pub(crate) enum Kind {
     Bound,
     /// A spec's `min_probability`.
     Spec,
+    /// A chance bound's `min_probability`.
+    Chance,
+    /// A chance bound's `budget`.
+    ChanceBudget,
 }
 
 impl JobParameter {
@@ -66,6 +71,8 @@ impl JobParameter {
         match self.kind {
             Kind::Bound => Parameter::Bound(self.name.clone()),
             Kind::Spec => Parameter::Spec(self.name.clone()),
+            Kind::Chance => Parameter::Chance(self.name.clone()),
+            Kind::ChanceBudget => Parameter::ChanceBudget(self.name.clone()),
         }
     }
 }
@@ -151,7 +158,12 @@ pub(super) fn emit(args: &TradeoffArgs, exp: &Experiment, study: &Study, dir: &P
             .iter()
             .map(|p| JobParameter {
                 key: p.key(),
-                kind: if p.is_probability() { Kind::Spec } else { Kind::Bound },
+                kind: match p {
+                    Parameter::Bound(_) => Kind::Bound,
+                    Parameter::Spec(_) => Kind::Spec,
+                    Parameter::Chance(_) => Kind::Chance,
+                    Parameter::ChanceBudget(_) => Kind::ChanceBudget,
+                },
                 name: p.name().to_string(),
             })
             .collect(),
