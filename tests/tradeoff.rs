@@ -90,6 +90,24 @@ fn lcmdp(args: &[&str]) -> (i32, String, String) {
     (out.status.code().unwrap_or(-1), text(&out.stdout), text(&out.stderr))
 }
 
+/// Runs every line of `jobs/jobs.txt` in `jobs` sequentially (as GNU parallel or a Slurm array would), each
+/// ending optimal (0) or infeasible (1), then `lcmdp collect jobs` (exit 0); returns collected/tradeoff.csv.
+fn run_and_collect(jobs: &Path) -> String {
+    for line in std::fs::read_to_string(jobs.join("jobs.txt")).unwrap().lines() {
+        let status = Command::new("sh")
+            .arg("-c")
+            .arg(line)
+            .current_dir(jobs)
+            .env("LCMDP", env!("CARGO_BIN_EXE_lcmdp"))
+            .status()
+            .unwrap();
+        assert!(matches!(status.code(), Some(0 | 1)), "{line}: {status}");
+    }
+    let (code, stdout, err) = lcmdp(&["collect", jobs.to_str().unwrap()]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    std::fs::read_to_string(jobs.join("collected/tradeoff.csv")).unwrap()
+}
+
 fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-6 * a.abs().max(1.0)
 }
@@ -261,20 +279,8 @@ fn emit_jobs_run_and_collect_round_trip() {
     let (code, _, err) = lcmdp(&["collect", jobs.to_str().unwrap(), "--quiet"]);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("6 of 6 points have no finished report"), "{err}");
-    for line in list.lines() {
-        let status = Command::new("sh")
-            .arg("-c")
-            .arg(line)
-            .current_dir(&jobs)
-            .env("LCMDP", env!("CARGO_BIN_EXE_lcmdp"))
-            .status()
-            .unwrap();
-        // 0 optimal, 1 infeasible (p = 1 is above the boundary 0.9).
-        assert!(matches!(status.code(), Some(0 | 1)), "{line}: {status}");
-    }
-    let (code, stdout, err) = lcmdp(&["collect", jobs.to_str().unwrap()]);
-    assert_eq!(code, 0, "{stdout}{err}");
-    let csv = std::fs::read_to_string(jobs.join("collected/tradeoff.csv")).unwrap();
+    // 0 optimal, 1 infeasible (p = 1 is above the boundary 0.9).
+    let csv = run_and_collect(&jobs);
     let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 6, "{csv}");
     // The hand-derived curve at p = 0, 0.2, ..., 1 (length budget 1.9): 1 + 0.5p up to 0.3, 5.75p - 0.575
@@ -602,19 +608,7 @@ fn chance_budget_jobs_round_trip() {
         jobs.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{stdout}{err}");
-    for line in std::fs::read_to_string(jobs.join("jobs.txt")).unwrap().lines() {
-        let status = Command::new("sh")
-            .arg("-c")
-            .arg(line)
-            .current_dir(&jobs)
-            .env("LCMDP", env!("CARGO_BIN_EXE_lcmdp"))
-            .status()
-            .unwrap();
-        assert!(matches!(status.code(), Some(0 | 1)), "{line}: {status}");
-    }
-    let (code, stdout, err) = lcmdp(&["collect", jobs.to_str().unwrap()]);
-    assert_eq!(code, 0, "{stdout}{err}");
-    let csv = std::fs::read_to_string(jobs.join("collected/tradeoff.csv")).unwrap();
+    let csv = run_and_collect(&jobs);
     let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 4, "{csv}");
     for (r, want) in rows.iter().zip([None, Some(3.45), Some(3.45), Some(1.35)]) {
