@@ -21,10 +21,11 @@ const FIREWIRE_STORM: f64 = 239.20000079970234;
 
 /// The LP at clarabel's default tolerance (1e-9) on the coin model: a policy whose certificate fails (it is
 /// 1e-5 from the certified bound and misses the probability bound by 3e-6, beyond the tolerance 1e-6). With
-/// `method = "lp"` that is the answer: uncertified, exit 5. With `auto` the planner retries with a tighter
-/// tolerance and keeps the certified answer, both attempts in the report.
+/// `method = "lp"` that is the answer: uncertified, exit 5. `auto` solves it (3,080 LP variables, more than
+/// [`lp_solver::AUTO_DECOMPOSITION_VARIABLES`]) by the decomposition, whose answer is certified at once and is
+/// Storm's value. (The order of auto's retries after an uncertified LP is unit-tested in `planner::attempts`.)
 #[test]
-fn an_uncertified_lp_answer_is_retried_by_auto_and_never_certified() {
+fn an_uncertified_lp_answer_is_never_certified_and_auto_certifies_its_own() {
     let mut exp = config("coin2_16.toml");
     exp.solver.method = Method::Lp;
     let lp = planner::plan(&exp).unwrap();
@@ -36,11 +37,9 @@ fn an_uncertified_lp_answer_is_retried_by_auto_and_never_certified() {
     exp.solver.method = Method::Auto;
     let auto = planner::plan(&exp).unwrap();
     assert_eq!(auto.outcome(), Outcome::Certified, "{:?}", auto.attempts);
-    assert!(auto.attempts.len() >= 2, "{:?}", auto.attempts);
-    assert_eq!(auto.attempts[0].outcome, Outcome::Uncertified);
-    let kept: Vec<_> = auto.attempts.iter().filter(|a| a.kept).collect();
-    assert_eq!(kept.len(), 1);
-    assert_eq!(kept[0].outcome, Outcome::Certified);
+    assert_eq!(auto.attempts.len(), 1, "{:?}", auto.attempts);
+    assert_eq!(auto.attempts[0].method, lp_solver::Method::Decomposition);
+    assert!(auto.attempts[0].kept);
     let e = auto.evaluation.as_ref().unwrap();
     let c = auto.certificate.as_ref().unwrap();
     // The exact evaluation meets the probability bound within the tolerance, and the value is Storm's.
@@ -89,7 +88,10 @@ fn an_uncertified_answer_exits_5() {
     assert_eq!(report["outcome"], "uncertified");
     let (code, text) = run("auto");
     assert_eq!(code, Some(0), "{text}");
-    assert!(text.contains("attempts: lp at tolerance 1e-9: uncertified"), "{text}");
+    assert!(!text.contains("NOT CERTIFIED"), "{text}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("auto/report.json")).unwrap()).unwrap();
+    assert_eq!(report["outcome"], "certified");
     let _ = std::fs::remove_dir_all(&out);
 }
 

@@ -95,7 +95,7 @@ impl std::fmt::Display for Method {
 }
 
 /// Above this many LP variables, [`Method::Auto`] picks the decomposition (when minimising).
-pub const AUTO_DECOMPOSITION_VARIABLES: usize = 5_000;
+pub const AUTO_DECOMPOSITION_VARIABLES: usize = 1_000;
 
 /// Solver settings. `LpSettings::default()` is what the planner uses.
 #[derive(Clone, Debug, PartialEq)]

@@ -219,3 +219,41 @@ fn followups(first: &LpSettings, ran: Method, sense: Sense, variables: usize) ->
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The retries auto queues, in order (the end-to-end run of them is `tests/trust.rs`): after an uncertified
+    /// LP at 1e-9, the LP at 1e-10 and 1e-11, then (minimising) the decomposition; after an uncertified
+    /// decomposition, the decomposition at a gap 100 times tighter, then the LP while the problem is small enough.
+    #[test]
+    fn retries_tighten_then_switch_method() {
+        let first = LpSettings { tol: 1e-9, gap_tolerance: 1e-7, ..LpSettings::default() };
+        // (Tolerances to one digit: 1e-9 / 10 is not 1e-10 in binary.)
+        let what = |q: &[LpSettings]| {
+            q.iter()
+                .map(|s| (s.method, format!("{:.0e}", s.tol), format!("{:.0e}", s.gap_tolerance)))
+                .collect::<Vec<_>>()
+        };
+        let row = |m: Method, tol: &str, gap: &str| (m, tol.to_string(), gap.to_string());
+        assert_eq!(
+            what(&followups(&first, Method::Lp, Sense::Minimize, 10)),
+            [
+                row(Method::Lp, "1e-10", "1e-7"),
+                row(Method::Lp, "1e-11", "1e-7"),
+                row(Method::Decomposition, "1e-9", "1e-7")
+            ]
+        );
+        assert_eq!(what(&followups(&first, Method::Lp, Sense::Maximize, 10)).len(), 2);
+        assert_eq!(
+            what(&followups(&first, Method::Decomposition, Sense::Minimize, 10)),
+            [row(Method::Decomposition, "1e-9", "1e-9"), row(Method::Lp, "1e-9", "1e-7")]
+        );
+        let big = followups(&first, Method::Decomposition, Sense::Minimize, LP_RETRY_MAX_VARIABLES + 1);
+        assert_eq!(what(&big), [row(Method::Decomposition, "1e-9", "1e-9")]);
+        // The LP's tolerance never goes below the smallest clarabel is asked for.
+        let tight = LpSettings { tol: 1e-11, ..first };
+        assert_eq!(what(&followups(&tight, Method::Lp, Sense::Maximize, 10)), [row(Method::Lp, "1e-12", "1e-7")]);
+    }
+}

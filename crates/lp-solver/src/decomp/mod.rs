@@ -88,8 +88,6 @@ impl Warm {
 struct Seeds {
     objective: lcmdp::CostId,
     bounds: Vec<lcmdp::CostId>,
-    /// The exact minimum of each bounded cost (for the diagnosis).
-    min_costs: Vec<(lcmdp::CostId, f64)>,
 }
 
 /// FNV-1a over 64-bit words.
@@ -610,7 +608,6 @@ fn generate_columns(session: &mut Session<'_>) -> Result<Outcome, Error> {
     if !seeded {
         *seeds = Some(seed(ctx, columns, &goal)?);
     }
-    let min_costs = seeds.as_ref().expect("seeded above").min_costs.clone();
     let stats = |iterations: u32, columns: &[Column], ctx: &Ctx<'_>| stats(iterations, columns.len() - columns0, ctx);
 
     // Phase 1: find a mixture that meets every bound, or prove that none exists.
@@ -618,7 +615,7 @@ fn generate_columns(session: &mut Session<'_>) -> Result<Outcome, Error> {
     let mut iterations = p1.iterations;
     if !p1.converged || p1.total > PHASE1_FEASIBLE {
         let (status, diagnosis) = if p1.lower_bound > PHASE1_FEASIBLE || p1.converged {
-            (LpStatus::Infeasible, diagnose(ctx, columns, min_costs)?)
+            (LpStatus::Infeasible, diagnose(ctx, columns)?)
         } else {
             let status = if p1.iterations >= settings.max_iter {
                 LpStatus::MaxIterations
@@ -697,8 +694,9 @@ fn unit(len: usize, i: usize) -> Vec<f64> {
     (0..len).map(|k| if k == i { 1.0 } else { 0.0 }).collect()
 }
 
-/// The initial columns: the objective alone, each bounded cost alone (their certified values are the exact
-/// minima that the diagnosis of an infeasible problem needs), and for each spec the objective with a large
+/// The initial columns: the objective alone, each bounded cost alone (with a ten-thousandth of the objective
+/// where the cost alone is zero on some choice: a near-cheapest policy; the diagnosis of an infeasible problem
+/// computes the exact minima itself), and for each spec the objective with a large
 /// reward for meeting it (ten times the objective's unconstrained optimum), a policy that meets the spec as well
 /// as it can while paying the objective for every step (a pure reach reward would leave zero-cost ties, whose
 /// slow policies make value iteration crawl). The first seed of a fresh pricer renumbers its states.
@@ -707,7 +705,6 @@ fn seed(ctx: &mut Ctx<'_>, columns: &mut Vec<Column>, goal: &Goal) -> Result<See
     let nk = problem.model.cost_names().len();
     let (nb, nr) = (problem.bounds.len(), problem.reach.len());
     let fresh = columns.is_empty();
-    let mut min_costs = Vec::new();
     let mut reward = 1.0f64;
     for i in 0..1 + nb + nr {
         if ctx.sweep_budget.is_some_and(|b| ctx.pricer.sweeps > b) {
@@ -723,6 +720,20 @@ fn seed(ctx: &mut Ctx<'_>, columns: &mut Vec<Column>, goal: &Goal) -> Result<See
         };
         if !(1..=nb).contains(&i) {
             ctx.regularize(&mut cw, &rw, 1e-4);
+        } else {
+            // A bounded cost alone is usually zero on many choices (work done only by some actions), and value
+            // iteration from below then crawls on long horizons; a little of the objective, when it costs every
+            // choice something, makes the seed's costs positive (its column is then a near-cheapest policy; the
+            // diagnosis computes the exact minimum itself).
+            let cc = ctx.pricer.ssp.combined_cost(&cw);
+            let obj = ctx.pricer.ssp.combined_cost(&goal.obj_cost);
+            if !Ssp::positive_costs(&cc) && Ssp::positive_costs(&obj) {
+                let top = |c: &[f64]| c.iter().copied().fold(0.0f64, f64::max);
+                let eta = 1e-4 * top(&cc).max(f64::MIN_POSITIVE) / top(&obj);
+                for (w, o) in cw.iter_mut().zip(&goal.obj_cost) {
+                    *w += eta * o;
+                }
+            }
         }
         if i == 0 && fresh {
             // The first seed runs in the order of an estimate of its values, not in the hop distance (fewer
@@ -752,9 +763,6 @@ fn seed(ctx: &mut Ctx<'_>, columns: &mut Vec<Column>, goal: &Goal) -> Result<See
                 values = None;
             }
         }
-        if (1..=nb).contains(&i) {
-            min_costs.push((problem.bounds[i - 1].cost, priced.certified));
-        }
         if !Ctx::known(columns, &priced.pick) {
             let Some(c) = ctx.column(priced.pick, values.map(Vec::as_slice)) else {
                 return Err(Error::NotConverged { policy: "an initial policy", max_sweeps: ctx.settings.max_sweeps });
@@ -762,7 +770,7 @@ fn seed(ctx: &mut Ctx<'_>, columns: &mut Vec<Column>, goal: &Goal) -> Result<See
             columns.push(c);
         }
     }
-    Ok(Seeds { objective: problem.objective, bounds: problem.bounds.iter().map(|b| b.cost).collect(), min_costs })
+    Ok(Seeds { objective: problem.objective, bounds: problem.bounds.iter().map(|b| b.cost).collect() })
 }
 
 /// The bounded cost with the largest smallest value over the choices of the solve, if that is positive.
@@ -796,15 +804,18 @@ fn stalled(phase: &str, status: LpStatus, out: &CgOutcome, ctx: &Ctx<'_>) -> Dia
     )
 }
 
-/// Explains an infeasible problem: the minimum of each bounded cost (from the initial columns) and the largest
+/// Explains an infeasible problem: the minimum of each bounded cost (a pricing solve each) and the largest
 /// probability of each spec that the cost bounds allow (a column generation each, over `columns`, which keep
 /// what it generates).
-fn diagnose(
-    ctx: &mut Ctx<'_>,
-    columns: &mut Vec<Column>,
-    min_costs: Vec<(lcmdp::CostId, f64)>,
-) -> Result<Diagnosis, Error> {
+fn diagnose(ctx: &mut Ctx<'_>, columns: &mut Vec<Column>) -> Result<Diagnosis, Error> {
     let nr = ctx.nr();
+    let nk = ctx.problem.model.cost_names().len();
+    // The certified minimum of each bounded cost alone: a pricing solve each, without regularization.
+    let bounds: Vec<lcmdp::CostId> = ctx.problem.bounds.iter().map(|b| b.cost).collect();
+    let min_costs = bounds
+        .into_iter()
+        .map(|k| (k, ctx.price(&unit(nk, k.as_usize()), &vec![0.0; nr], 1e-10, false).certified))
+        .collect();
     let mut max_reach = vec![None; nr];
     let mut cost_bounds_feasible = Some(nr > 0);
     for j in 0..nr {

@@ -833,3 +833,43 @@ fn lp_brute_force_regression_reach_price() {
     let keep = [true, true, false, true, true, false, false, false, false, false, false, false];
     lp_against_brute_force(10270501095971815091, &keep, 21).unwrap();
 }
+
+/// A long horizon: a fair random walk on states 0..N, reflecting at 0 (it stays there w.p. 1/2), goal at N,
+/// length 1 a step: from state i the expected length is `E_i = N(N+1) - i(i+1)` (it solves `E_i = 1 + (E_{i-1} +
+/// E_{i+1}) / 2`, `E_0 = 1 + (E_0 + E_1) / 2`, `E_N = 0`), 10,100 steps from 0 at N = 100. At state 0, where the
+/// walk starts, `fly` reaches the goal in one step at risk 1. With risk <= 1/2 the two deterministic policies
+/// (fly at once: length 1, risk 1; never: length N(N+1), risk 0) mix half and half: length (1 + N(N+1)) / 2,
+/// and the bound's price is the slope N(N+1) - 1. Gauss-Seidel needs tens of thousands of sweeps for this
+/// (about the horizon); both methods must answer it exactly and certified, the decomposition in a few hundred
+/// sweeps (policy iteration with exact evaluations, `ssp::exact`).
+#[test]
+fn a_long_random_walk_is_solved_exactly() {
+    const N: usize = 100;
+    let mut b = LcmdpBuilder::new(N + 1, &["risk", "length"]);
+    for i in 0..N {
+        let down = StateId::new(i.saturating_sub(1));
+        b.add_choice(StateId::new(i), "step", &[(down, 0.5), (StateId::new(i + 1), 0.5)], &[0.0, 1.0]);
+        if i == 0 {
+            b.add_choice(StateId::new(i), "fly", &[(StateId::new(N), 1.0)], &[1.0, 1.0]);
+        }
+    }
+    b.set_goal(StateId::new(N)).set_initial(&[(StateId::new(0), 1.0)]);
+    let m = b.build().unwrap();
+    let mut p = LpProblem::new(&m, length_id());
+    p.bounds.push(CostBound { cost: risk_id(), max: 0.5 });
+    let horizon = (N * (N + 1)) as f64;
+    for method in [Method::Lp, Method::Decomposition] {
+        let sol = solve(&p, &LpSettings { method, ..LpSettings::default() }).unwrap();
+        assert_eq!(sol.status, LpStatus::Optimal, "{method}");
+        assert_close(sol.objective, (1.0 + horizon) / 2.0, 1e-7);
+        assert_close(sol.costs[0], 0.5, 1e-7);
+        assert_close(sol.bound_duals[0], horizon - 1.0, 1e-5);
+        // The certified bound is below the true optimum (to rounding) and close to it.
+        let exact = (1.0 + horizon) / 2.0;
+        let below = (exact - sol.lower_bound) / exact;
+        assert!((-1e-12..=1e-7).contains(&below), "{method}: bound {} against {exact}", sol.lower_bound);
+        if let MethodStats::Decomposition { sweeps, .. } = sol.stats {
+            assert!(sweeps < 5_000, "{sweeps} sweeps");
+        }
+    }
+}

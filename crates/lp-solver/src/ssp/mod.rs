@@ -10,7 +10,8 @@
 //! - `policy`: greedy proper policies and which slots a policy makes proper;
 //! - `occupation`: occupation measures of deterministic policies and the plans' values from them;
 //! - `dual`: the dual violation of a value vector and the certified (dual-feasible) value;
-//! - `order`: the slot orders (the Dijkstra-like estimate, the value order) and renumbering.
+//! - `order`: the slot orders (the Dijkstra-like estimate, the value order) and renumbering;
+//! - `exact`: policy iteration and occupation measures by sparse LU, for small SSPs with long horizons.
 //!
 //! # Blocks
 //! When at least half of the transient slots lie on no cycle (their strongly connected component is the slot
@@ -33,6 +34,7 @@
 
 mod dual;
 mod end_components;
+mod exact;
 mod occupation;
 mod order;
 mod policy;

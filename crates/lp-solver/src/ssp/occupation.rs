@@ -4,6 +4,7 @@
 use std::borrow::Cow;
 use std::ops::Range;
 
+use super::exact::Horizon;
 use super::{PARALLEL_SLOTS, PURE_LOOP, Ssp, block_read};
 
 /// A deterministic policy's occupation equations `x_i = stay_i (beta_i + sum_k prob_k x_{from_k})` for `k` in
@@ -192,6 +193,8 @@ impl Ssp {
         // from the start of the sweep.
         let mid = if n >= PARALLEL_SLOTS { n / 2 } else { 0 };
         let mut prev = if mid > 0 { vec![0.0f64; n] } else { Vec::new() };
+        let mut horizon = Horizon::new(self, tol);
+        let mut tried_exact = false;
         for sweep in 1..=max_sweeps {
             // Decreasing order: the flow runs that way. The system is stored in the sweep's order, so that the
             // sweep reads memory in sequence.
@@ -209,6 +212,13 @@ impl Ssp {
             }
             if change <= tol * scale {
                 return Some((to_slots(x), sweep));
+            }
+            // A long horizon on a small SSP: one sparse LU (see `exact`).
+            if !tried_exact && horizon.long(sweep, change, scale) {
+                tried_exact = true;
+                if let Some(x) = self.occupation_exact(pick) {
+                    return Some((x, sweep));
+                }
             }
         }
         None

@@ -4,6 +4,7 @@
 
 use std::ops::Range;
 
+use super::exact::Horizon;
 use super::{Mecs, PARALLEL_SLOTS, PURE_LOOP, Ssp, block_read};
 use crate::index::NONE;
 
@@ -129,6 +130,8 @@ impl Ssp {
         // above) they could overshoot it, and the caller then relies on the iterate being dual feasible.
         let policy_sweeps = if Self::positive_costs(cc) { POLICY_SWEEPS } else { 0 };
         let mut bellman = 0usize;
+        let mut tried_exact = false;
+        let mut horizon = Horizon::new(self, tol);
         while sweeps < max_sweeps {
             sweeps += 1;
             // Every other Bellman sweep runs backward: a better route that the slot order does not follow then
@@ -150,6 +153,14 @@ impl Ssp {
             };
             if stop.done(change, scale) {
                 return Some(sweeps);
+            }
+            // A long horizon on a small SSP: policy iteration with exact evaluations finishes in a few dozen
+            // steps whatever the horizon (each step counted as one sweep).
+            if policy_sweeps > 0 && !tried_exact && horizon.long(sweeps, change, scale) {
+                tried_exact = true;
+                if let Some(steps) = self.policy_iteration(cc, v, max_sweeps) {
+                    return Some(sweeps + steps);
+                }
             }
             if policy_sweeps == 0 || sweeps >= max_sweeps || pick.contains(&NONE) {
                 continue;
