@@ -49,6 +49,7 @@ pub mod files;
 mod ids;
 mod model;
 mod policy;
+mod sequential;
 
 /// The iterator of consecutive ids that [`StateId::range`], [`Lcmdp::states`] and [`Lcmdp::choices`] return.
 pub use ::ids::IdRange;
@@ -56,3 +57,4 @@ pub use error::{Error, InitialError, ShapeError};
 pub use ids::{ActionId, ChoiceId, CostId, PropId, StateId, SymbolId};
 pub use model::{Labels, Lcmdp, LcmdpBuilder, LcmdpParts, ROW_SUM_TOLERANCE};
 pub use policy::{Policy, hop_distance_to_goal};
+pub use sequential::SequentialFaer;

@@ -545,7 +545,7 @@ impl Chain {
         let a = SparseColMat::<u32, f64>::new(symbolic, self.values.clone());
         // faer's sparse LU and its solves run with faer's global parallelism, and their rounding depends on the
         // number of threads: run them sequentially so that the numbers do not (the setting is restored after).
-        let _seq = Sequential::new();
+        let _seq = lcmdp::SequentialFaer::new();
         let lu = a.sp_lu().map_err(|e| Error::Factorization { size: m, reason: format!("{e:?}") })?;
         drop(a);
         let mut rhs = Mat::<f64>::from_fn(m, 1, |i, _| self.beta[i]);
@@ -827,23 +827,6 @@ impl Chain {
             sweeps: 0,
             seconds: 0.0,
         }
-    }
-}
-
-/// Sets faer's global parallelism to sequential while alive, and restores the previous setting on drop.
-struct Sequential(faer::Par);
-
-impl Sequential {
-    fn new() -> Self {
-        let previous = faer::get_global_parallelism();
-        faer::set_global_parallelism(faer::Par::Seq);
-        Sequential(previous)
-    }
-}
-
-impl Drop for Sequential {
-    fn drop(&mut self) {
-        faer::set_global_parallelism(self.0);
     }
 }
 

@@ -107,7 +107,7 @@ impl Ssp {
             }
         }
         let a = SparseColMat::<u32, f64>::try_new_from_triplets(n, n, &entries).ok()?;
-        let _seq = Sequential::new();
+        let _seq = lcmdp::SequentialFaer::new();
         a.sp_lu().ok()
     }
 
@@ -127,7 +127,7 @@ impl Ssp {
             }
             b
         });
-        let _seq = Sequential::new();
+        let _seq = lcmdp::SequentialFaer::new();
         lu.solve_in_place(rhs.as_mut());
         let x: Vec<f64> = (0..n).map(|i| rhs[(i, 0)]).collect();
         x.iter().all(|x| x.is_finite()).then_some(x)
@@ -177,27 +177,9 @@ impl Ssp {
         let n = self.n;
         let lu = self.policy_lu(pick)?;
         let mut rhs = Mat::<f64>::from_fn(n, 1, |i, _| self.beta[i]);
-        let _seq = Sequential::new();
+        let _seq = lcmdp::SequentialFaer::new();
         lu.solve_transpose_in_place(rhs.as_mut());
         let x: Vec<f64> = (0..n).map(|i| rhs[(i, 0)].max(0.0)).collect();
         x.iter().all(|x| x.is_finite()).then_some(x)
-    }
-}
-
-/// Sets faer's global parallelism to sequential while alive (faer's sparse LU rounds differently on more
-/// threads), and restores the previous setting on drop.
-struct Sequential(faer::Par);
-
-impl Sequential {
-    fn new() -> Self {
-        let previous = faer::get_global_parallelism();
-        faer::set_global_parallelism(faer::Par::Seq);
-        Sequential(previous)
-    }
-}
-
-impl Drop for Sequential {
-    fn drop(&mut self) {
-        faer::set_global_parallelism(self.0);
     }
 }
