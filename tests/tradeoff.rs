@@ -493,28 +493,46 @@ fn lp_value(exp: &Experiment, slot: planner::Slot, x: f64) -> Option<f64> {
     plan.is_optimal().then_some(plan.solution.objective)
 }
 
+/// The largest probability of the paper's task on `m` under no binding budget, by clarabel's LP: the diagnosis
+/// of the (infeasible) solve at probability 1, or 1 where that solve is optimal; `None` where neither says.
+fn max_task_probability(m: &lcmdp::Lcmdp) -> Option<f64> {
+    let (risk, length) = (m.cost_id("risk").unwrap(), m.cost_id("length").unwrap());
+    let lang = SpecForm::Language(PAPER.into());
+    let sure = experiment(m, &[("task", lang, 1.0)], risk, &[(length, 1e6)], PruneMode::Exact);
+    let plan = planner::plan(&sure).ok()?;
+    if plan.is_optimal() {
+        return Some(1.0);
+    }
+    plan.solution.diagnosis.as_ref()?.max_reach_probability.first().copied().flatten()
+}
+
 /// The basis walk's pieces (`lcmdp tradeoff` of a minimising task by the decomposition) against independent LP
 /// solves on random models: three interior points of every piece lie on its line, and finite differences over
 /// a quarter of each neighbouring piece (just left and just right of a breakpoint) give its two slopes. The
 /// LP's own accuracy (about 1e-8 of the value) bounds what a difference over `h` can tell apart: `4e-8 / h`
-/// relative, so breakpoints with a neighbour narrower than 4e-3 are checked on their values only. At least 8
-/// walked curves and 4 breakpoints' slopes. (On these small models about half the curves fall back to the
-/// sandwich: the budget's boundary LP by the decomposition fails, or the walk stops short; README
-/// "Limitations".)
+/// relative, so breakpoints with a neighbour narrower than 4e-3 are checked on their values only. The task's
+/// probability is half the largest the model allows (clarabel's, [`max_task_probability`]), so that both
+/// curves have a feasible part; models whose task is (nearly) unreachable (below 0.02: 38 of the 60 seeds, most
+/// of them at 0) or whose free optimum is short (length 1.5 or less) are skipped. Seeds 0 to 59, measured: 30
+/// curves, every one walked (none falls back to the sandwich; at most 1 is allowed), 13 breakpoints' slopes
+/// checked (at least 10 asserted), 0.8 s in release.
 #[test]
 fn walk_pieces_agree_with_independent_lp_solves() {
-    let (mut walked, mut slopes_checked, mut fallbacks) = (0, 0, 0);
-    for seed in 0..40u64 {
+    let (mut walked, mut slopes_checked) = (0, 0);
+    let mut fallbacks: Vec<String> = Vec::new();
+    for seed in 0..60u64 {
         let m = random_model(seed);
         let (risk, length) = (m.cost_id("risk").unwrap(), m.cost_id("length").unwrap());
         let lang = SpecForm::Language(PAPER.into());
-        let free = experiment(&m, &[("task", lang.clone(), 0.0)], risk, &[(length, 1e6)], PruneMode::Exact);
+        let Some(pmax) = max_task_probability(&m).filter(|&p| p >= 0.02) else { continue };
+        let task = 0.5 * pmax;
+        let free = experiment(&m, &[("task", lang.clone(), task)], risk, &[(length, 1e6)], PruneMode::Exact);
         let Ok(plan) = planner::plan(&free) else { continue };
         let slack_length = plan.solution.costs[length.as_usize()];
         if !plan.is_optimal() || slack_length.is_nan() || slack_length <= 1.5 {
             continue;
         }
-        let mut exp = experiment(&m, &[("task", lang, 0.2)], risk, &[(length, slack_length)], PruneMode::Exact);
+        let mut exp = experiment(&m, &[("task", lang, task)], risk, &[(length, slack_length)], PruneMode::Exact);
         exp.solver.method = planner::Method::Decomposition;
         exp.solver.gap_tolerance = 1e-9;
         for (key, from, to) in [("bound.length", 0.5, 1.3 * slack_length), ("spec.task.min_probability", 0.0, 1.0)] {
@@ -523,10 +541,8 @@ fn walk_pieces_agree_with_independent_lp_solves() {
             let p = Parameter::parse(key).unwrap();
             let slot = exp.slot(&p).unwrap();
             let c = tradeoff::curve(&exp, &p, from, to, &Silent, &mut |_| {}).unwrap();
-            // (The walk falls back to the sandwich where the budget's feasibility boundary is not solved, or where
-            // it stops short, and says so.)
             if c.method != "basis_walk" {
-                fallbacks += 1;
+                fallbacks.push(format!("{what}: {} ({:?})", c.method, c.fallback));
                 continue;
             }
             walked += 1;
@@ -565,13 +581,11 @@ fn walk_pieces_agree_with_independent_lp_solves() {
                 slopes_checked += 1;
             }
         }
-        if walked >= 8 && slopes_checked >= 4 {
-            break;
-        }
     }
+    assert!(fallbacks.len() <= 1, "{walked} walked curves; fell back: {fallbacks:#?}");
     assert!(
-        walked >= 8 && slopes_checked >= 4,
-        "{walked} walked curves ({fallbacks} fell back), {slopes_checked} breakpoints' slopes checked"
+        walked >= 28 && slopes_checked >= 10,
+        "{walked} walked curves, {slopes_checked} breakpoints' slopes checked"
     );
 }
 

@@ -562,6 +562,12 @@ impl Session {
     /// an LP of its own ([`lp_solver::max_reach_probability`]). `None` when those constraints are infeasible or
     /// the solve fails, or `slot` is a budget.
     fn max_probability(&mut self, slot: Slot, assign: &[(Slot, f64)]) -> Result<Option<f64>, Error> {
+        Ok(self.max_probability_bracket(slot, assign)?.filter(|b| b.0 == b.1).map(|b| b.0))
+    }
+
+    /// As [`Session::max_probability`], with the bracket `[probability, upper bound]` of a solve that ended
+    /// almost optimal (within 100 times the gap tolerance; `[p, p]` when optimal).
+    fn max_probability_bracket(&mut self, slot: Slot, assign: &[(Slot, f64)]) -> Result<Option<(f64, f64)>, Error> {
         let Some(j) = slot.reach_row(self.base.specs().len()) else { return Ok(None) };
         let mut task = self.assigned(assign);
         task.set_slot(slot, 0.0);
@@ -569,23 +575,38 @@ impl Session {
         let file = task.file_name();
         let best = self.run_lp(&task, |_, product, pruned, warm| {
             let problem = task.problem(product, Some(&pruned.keep_choice));
+            let small = pruned.keep_choice.iter().filter(|&&k| k).count() <= crate::LP_RETRY_MAX_VARIABLES;
+            let lp = lp_solver::LpSettings { method: lp_solver::Method::Lp, ..settings.clone() };
             match lp_solver::max_reach_probability(&problem, j, &settings, warm) {
                 // The decomposition's pricing can crawl where the probability, not a cost, is the objective (every
                 // policy ties on cost): the LP then answers, up to the size where the LP is retried after a failed
-                // decomposition; the boundary it gives is checked by a solve there. Beyond, the bisection.
-                Err(_)
-                    if settings.method != lp_solver::Method::Lp
-                        && pruned.keep_choice.iter().filter(|&&k| k).count() <= crate::LP_RETRY_MAX_VARIABLES =>
-                {
-                    let lp = lp_solver::LpSettings { method: lp_solver::Method::Lp, ..settings.clone() };
+                // decomposition; the boundary it gives is checked by a solve there. Beyond, the bisection. A
+                // decomposition that stops short of optimal (almost optimal, its bound 1e-9 away) is retried too.
+                Err(_) if settings.method != lp_solver::Method::Lp && small => {
                     lp_solver::max_reach_probability(&problem, j, &lp, &mut WarmStart::new())
+                }
+                Ok(b)
+                    if settings.method != lp_solver::Method::Lp
+                        && small
+                        && !matches!(b.status, LpStatus::Optimal | LpStatus::Infeasible) =>
+                {
+                    match lp_solver::max_reach_probability(&problem, j, &lp, &mut WarmStart::new()) {
+                        Ok(l) if l.status == LpStatus::Optimal => Ok(l),
+                        _ => Ok(b),
+                    }
                 }
                 other => other,
             }
             .map_err(|source| Error::Solver { file, source })
         })?;
         self.sweeps += sweeps_of(&best.stats);
-        Ok(Some(best).filter(|b| b.status == LpStatus::Optimal).map(|b| b.probability))
+        Ok(match best.status {
+            LpStatus::Optimal => Some((best.probability, best.probability)),
+            LpStatus::AlmostOptimal if best.upper_bound.is_finite() => {
+                Some((best.probability, best.upper_bound.max(best.probability)))
+            }
+            _ => None,
+        })
     }
 
     /// The objective's cost name.
@@ -1050,7 +1071,15 @@ fn walk_curve(
         // says whether the rest is infeasible.
         let uncertified_end = pieces.last().is_some_and(|p| p.gap.is_none());
         if pc.reached < to || uncertified_end {
-            if let Some(max) = session.max_probability(slot, &[])?.filter(|&m| m >= lo && m < to) {
+            if let Some((lower, upper)) =
+                session.max_probability_bracket(slot, &[])?.filter(|&(m, _)| m >= lo && m < to)
+            {
+                // A bracket (a solve that ended almost optimal) that holds the walk's end: the boundary is
+                // there, to the bracket's width.
+                let tol = 1e-9 * lower.abs().max(1.0);
+                let inside =
+                    upper > lower && !uncertified_end && pc.reached >= lower - tol && pc.reached <= upper + tol;
+                let max = if inside { pc.reached } else { lower };
                 pieces.retain(|p| p.from < max);
                 if let Some(last) = pieces.last_mut().filter(|p| p.to > max) {
                     last.value_to = last.value_from + last.slope * (max - last.from);
@@ -1068,6 +1097,16 @@ fn walk_curve(
     if hi < to && hi - reached <= 1e-9 * hi.abs().max(1.0) {
         hi = reached;
     }
+    // A walk that ends within round-off of `to` (a probability curve's last pivot at `1 - 1e-16`) ends there.
+    if hi == to
+        && reached < hi
+        && hi - reached <= 1e-12 * hi.abs().max(1.0)
+        && let Some(last) = pieces.last_mut()
+    {
+        last.value_to += last.slope * (hi - last.to);
+        last.to = hi;
+    }
+    let reached = pieces.last().map_or(lo, |p| p.to);
     if reached < hi {
         return Ok(Err(Some(format!(
             "the basis walk stopped at {key} = {reached}, short of {hi} (a failed pivot or no certified piece): the \
