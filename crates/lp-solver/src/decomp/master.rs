@@ -123,6 +123,9 @@ const LOOSE_OPT_TOL: f64 = 1e-10;
 /// Basic values above `-FEAS_TOL` (scaled) count as non-negative; pivots smaller than it are not taken.
 const FEAS_TOL: f64 = 1e-12;
 
+/// The most entering columns that [`Simplex::leave`] tries when a pivot leaves the basis singular.
+const MAX_SINGULAR_TRIES: usize = 8;
+
 /// The most pivots of one [`Simplex::primal`] or [`Simplex::advance`] call.
 const MAX_PIVOTS: usize = 10_000;
 
@@ -377,21 +380,35 @@ impl Simplex {
     /// The dual simplex pivot that lets basis position `i` leave (its value about to turn negative as row
     /// `k`'s right-hand side rises): the entering variable keeps every reduced cost non-negative. `false` when
     /// none can enter (no vertex beyond: the rows cannot be met, not even with slack).
+    ///
+    /// An entering column whose pivot leaves the basis singular to working precision (near-collinear columns at
+    /// the steep end of a probability curve, a pivot of 1e-13) is passed over for the next in the ratio test's
+    /// order: its reduced cost then turns negative by at most its ratio's difference times that pivot, within
+    /// round-off, and the piece's pricing solve certifies the vertex either way.
     pub(crate) fn leave(&mut self, i: usize) -> bool {
         let p = 1 + self.r;
         let y = self.y();
         let row = &self.binv[i * p..(i + 1) * p];
-        let entering = (0..self.cols.len())
+        let mut entering: Vec<(usize, f64)> = (0..self.cols.len())
             .filter(|j| !self.basis.contains(j))
             .filter_map(|j| {
                 let alpha = Dd::dot(row, &self.cols[j]).to_f64();
                 (alpha < -FEAS_TOL).then(|| (j, self.reduced(&y, j).max(0.0) / -alpha))
             })
-            .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-        let Some((j, _)) = entering else { return false };
-        self.basis[i] = j;
-        self.pivots += 1;
-        self.refactor().is_some()
+            .collect();
+        entering.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        let old = self.basis[i];
+        for &(j, _) in entering.iter().take(MAX_SINGULAR_TRIES) {
+            self.basis[i] = j;
+            if self.refactor().is_some() {
+                self.pivots += 1;
+                return true;
+            }
+        }
+        self.basis[i] = old;
+        // The old basis was regular: its factor comes back.
+        let _ = self.refactor();
+        false
     }
 
     /// Moves row `k`'s right-hand side to `rhs`, keeping the basis optimal: for a rise, a dual simplex pivot at
@@ -574,4 +591,33 @@ pub(crate) fn dd_check() -> (f64, f64) {
     let small = ((one + Dd::from(1e-20)) - one).to_f64();
     let third = one / Dd::from(3.0) * 3.0;
     (small, (third - one).to_f64())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_pivot_that_leaves_the_basis_singular_is_passed_over() {
+        // One `<=` row (rhs 0.5, unscaled: every entry is at most 1) and four columns at row values
+        // 0.5, 0.5 + 1e-4, 0.5 - 1e-15 and 0.4, costs 1, 1, 1, 2. From the basis {c1, c2} (B^-1 of 1e4), letting c2
+        // leave: by hand, c2's row of B^-1 is 1e4 (-0.5, 1), so the entering candidates' pivots are -1e-11 (c3),
+        // -1e3 (c4) and -1e4 (the row's elastic slack), and the duals (1, 0) give reduced costs 0, 1 and 1e3
+        // (scaled by the costs' largest, 2): the ratio test's order is c3 (0), c4 (1e-3), the slack (0.05). c3 makes
+        // {c1, c3} singular to working precision (its second pivot is -1e-15, below 1e-14), so c4 enters.
+        let rows = [Row { a: vec![0.5, 0.5 + 1e-4, 0.5 - 1e-15, 0.4], rhs: 0.5, ge: false, slack_cost: 1e3 }];
+        let mut s = Simplex::new(&[1.0, 1.0, 1.0, 2.0], &rows);
+        let c0 = first_column(1);
+        s.basis = vec![c0, c0 + 1];
+        s.refactor().unwrap();
+        assert!(s.leave(1));
+        assert_eq!(s.basis, vec![c0, c0 + 3]);
+        // The factor is the new basis': B^-1 B = I.
+        for (pos, &j) in s.basis.iter().enumerate() {
+            let e = s.solve_b(&s.cols[j]);
+            for (i, v) in e.iter().enumerate() {
+                assert!((v - f64::from(u8::from(i == pos))).abs() <= 1e-12, "{e:?}");
+            }
+        }
+    }
 }
