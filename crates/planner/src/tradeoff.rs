@@ -186,6 +186,39 @@ pub struct Piece {
     pub merged: u32,
 }
 
+/// A line `value + slope * (x - from)` on a [`Bracket`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Line {
+    /// Its value at the bracket's `from`.
+    pub value: f64,
+    /// Its slope.
+    pub slope: f64,
+}
+
+/// A certified statement on part of an [`Curve::unsolved`] interval: there `lower(x) <= V(x) <= upper(x)`.
+///
+/// On a probability curve's steep end, where the walk's vertices are not certified (a bound above the vertex
+/// by more than the tolerance: the columns' evaluation error in probability, at a price of millions per unit):
+/// - the lower line is the last certified piece's, lowered by its gap: its slope less `gap / width` (a
+///   lower bound on the true chord over that piece; `V` is convex, so it lies above that chord's extension);
+/// - the upper line is the chord from the certified piece's end to the exact evaluation of a solve's policy at
+///   the interval's end (its probability less, and its cost plus, their error bounds): mixtures of the two
+///   policies reach every point between, so `V` lies below the chord. It holds up to that policy's
+///   probability, which is the bracket's `to`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Bracket {
+    /// Where it starts: the end of the last certified piece.
+    pub from: f64,
+    /// Where it ends.
+    pub to: f64,
+    /// The line that `V` is above.
+    pub lower: Line,
+    /// The line that `V` is below.
+    pub upper: Line,
+}
+
 /// The exact piecewise-linear curve `V(x)` on an interval.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -257,6 +290,9 @@ pub struct Curve {
     /// `null` otherwise.
     #[serde(default)]
     pub fallback: Option<String>,
+    /// Certified lines around `V` on parts of [`Curve::unsolved`] (a walked probability curve's steep end).
+    #[serde(default)]
+    pub brackets: Vec<Bracket>,
 }
 
 fn sandwich() -> String {
@@ -607,6 +643,46 @@ impl Session {
             }
             _ => None,
         })
+    }
+
+    /// The [`Bracket`] of a walked probability curve's uncertified end `(a, b)`: the lower line from the certified
+    /// piece that ends at `a`, the upper line from a solve at `b` (or, failing that, at 90% and then 50% of the
+    /// way from `a`) whose policy's exact evaluation reaches past `a`. `None` when there is no such piece or no
+    /// such policy.
+    fn steep_end(&mut self, slot: Slot, pieces: &[Piece], a: f64, b: f64) -> Result<Option<Bracket>, Error> {
+        let Some(p) = pieces.iter().rev().find(|p| p.to == a && p.to > p.from) else { return Ok(None) };
+        let Some(gap) = p.gap else { return Ok(None) };
+        let lower = Line { value: p.value_to - gap, slope: p.slope - gap / (p.to - p.from) };
+        let target = match slot {
+            Slot::Spec(j) => j,
+            Slot::Chance(k) => self.base.chance_target(k),
+            _ => return Ok(None),
+        };
+        let k = self.base.objective().as_usize();
+        // The solve at `b` may stop short of optimal there (almost optimal: its policy is still a policy, and its
+        // exact evaluation is what the line needs); failing that, nearer `a`. (The LP's policies on the paper's
+        // task curve fall short of `a` itself: 0.999997 at every point tried.)
+        let mut best = None;
+        for f in [1.0, 0.9, 0.5] {
+            let solved = self.solve(&[(slot, a + f * (b - a))])?;
+            let e = match (solved.evaluation, solved.solution.policy.as_ref()) {
+                (Some(e), _) => e,
+                (None, Some(policy)) => match Pipeline::new().evaluate(&self.product, policy) {
+                    Ok(e) => e,
+                    Err(_) => continue,
+                },
+                (None, None) => continue,
+            };
+            let reach = e.reach_probabilities[target] - e.error_bounds.reach_probabilities[target];
+            let cost = e.costs[k] + e.error_bounds.costs[k];
+            if reach > a && cost.is_finite() {
+                best = Some((reach, cost));
+                break;
+            }
+        }
+        let Some((reach, cost)) = best else { return Ok(None) };
+        let upper = Line { value: p.value_to, slope: (cost - p.value_to) / (reach - a) };
+        Ok(Some(Bracket { from: a, to: reach.min(b), lower, upper }))
     }
 
     /// The objective's cost name.
@@ -1127,6 +1203,16 @@ fn walk_curve(
             u[0], u[1]
         ));
     }
+    let brackets = match unsolved.last() {
+        Some(&[a, b]) if slot.is_probability() && b == reached => session.steep_end(slot, &pieces, a, b)?,
+        _ => None,
+    };
+    if let Some(k) = &brackets {
+        warnings.push(format!(
+            "{key}: on ({}, {}) the value lies between the certified lines {} {:+} (x - {}) and {} {:+} (x - {})",
+            k.from, k.to, k.lower.value, k.lower.slope, k.from, k.upper.value, k.upper.slope, k.from
+        ));
+    }
     let rel = |g: Option<f64>, v: f64| g.map(|g| g / v.abs().max(1.0));
     let mut vertices: Vec<[f64; 2]> = pieces.iter().map(|p| [p.from, p.value_from]).collect();
     if let Some(last) = pieces.last().filter(|p| p.to > p.from) {
@@ -1229,6 +1315,7 @@ fn walk_curve(
         pieces,
         slope_tolerance: Some(pc.slope_tolerance),
         fallback: None,
+        brackets: brackets.into_iter().collect(),
     };
     curve.base_value = curve.value_at(curve.base);
     Ok(Ok(curve))
@@ -1557,6 +1644,7 @@ fn budget_steps(
         pieces: Vec::new(),
         slope_tolerance: None,
         fallback: None,
+        brackets: Vec::new(),
     };
     curve.base_value = curve.value_at(curve.base);
     Ok(curve)
@@ -1830,6 +1918,7 @@ fn curve_in(
         pieces: Vec::new(),
         slope_tolerance: None,
         fallback: None,
+        brackets: Vec::new(),
     };
     curve.base_value = curve.value_at(base);
     Ok(curve)
