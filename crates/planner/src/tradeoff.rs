@@ -660,8 +660,7 @@ impl Session {
         };
         let k = self.base.objective().as_usize();
         // The solve at `b` may stop short of optimal there (almost optimal: its policy is still a policy, and its
-        // exact evaluation is what the line needs); failing that, nearer `a`. (The LP's policies on the paper's
-        // task curve fall short of `a` itself: 0.999997 at every point tried.)
+        // exact evaluation is what the line needs); failing that, nearer `a`.
         let mut best = None;
         for f in [1.0, 0.9, 0.5] {
             let solved = self.solve(&[(slot, a + f * (b - a))])?;

@@ -841,7 +841,7 @@ fn lp_brute_force_regression_reach_price() {
 /// (fly at once: length 1, risk 1; never: length N(N+1), risk 0) mix half and half: length (1 + N(N+1)) / 2,
 /// and the bound's price is the slope N(N+1) - 1. Gauss-Seidel needs tens of thousands of sweeps for this
 /// (about the horizon); both methods must answer it exactly and certified, the decomposition in a few hundred
-/// sweeps (policy iteration with exact evaluations, `ssp::exact`).
+/// sweeps (policy iteration with exact evaluations, `ssp::exact`; with `EXACT_MAX_SLOTS = 0` there it takes 178,374).
 #[test]
 fn a_long_random_walk_is_solved_exactly() {
     const N: usize = 100;

@@ -36,7 +36,7 @@ pub(crate) const EXACT_PREDICTED_SWEEPS: f64 = 2_000.0;
 /// values' magnitude); more than [`EXACT_PREDICTED_SWEEPS`] (or a change that did not fall) means a long
 /// horizon. It reads the iterates only, so the choice does not depend on the machine.
 pub(crate) struct Horizon {
-    /// Whether the SSP is small enough to switch at all.
+    /// Whether the solve may still switch: the SSP is small enough, and it has not said so yet (it says so once).
     small: bool,
     /// The sweep count and largest change at the start of the current window.
     mark: Option<(usize, f64)>,
@@ -51,7 +51,7 @@ impl Horizon {
     }
 
     /// After `sweeps` sweeps whose last one changed values by at most `change` (values up to `scale`): whether
-    /// to switch to the exact solve now.
+    /// to switch to the exact solve now. `true` at most once per solve (a failed exact solve is not retried).
     pub(crate) fn long(&mut self, sweeps: usize, change: f64, scale: f64) -> bool {
         if !self.small {
             return false;
@@ -69,11 +69,17 @@ impl Horizon {
         }
         // A change that did not fall (or is not a number) will not converge soon.
         if change.partial_cmp(&before) != Some(std::cmp::Ordering::Less) {
-            return true;
+            return self.switch(true);
         }
         let rate = (change / before).powf(1.0 / (sweeps - start) as f64);
         let needed = (self.target * scale / change).ln() / rate.ln();
-        needed > EXACT_PREDICTED_SWEEPS
+        self.switch(needed > EXACT_PREDICTED_SWEEPS)
+    }
+
+    /// `long`, remembered: after a `true` the solve does not switch again.
+    fn switch(&mut self, long: bool) -> bool {
+        self.small &= !long;
+        long
     }
 }
 

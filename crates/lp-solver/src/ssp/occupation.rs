@@ -194,7 +194,6 @@ impl Ssp {
         let mid = if n >= PARALLEL_SLOTS { n / 2 } else { 0 };
         let mut prev = if mid > 0 { vec![0.0f64; n] } else { Vec::new() };
         let mut horizon = Horizon::new(self, tol);
-        let mut tried_exact = false;
         for sweep in 1..=max_sweeps {
             // Decreasing order: the flow runs that way. The system is stored in the sweep's order, so that the
             // sweep reads memory in sequence.
@@ -214,8 +213,7 @@ impl Ssp {
                 return Some((to_slots(x), sweep));
             }
             // A long horizon on a small SSP: one sparse LU (see `exact`).
-            if !tried_exact && horizon.long(sweep, change, scale) {
-                tried_exact = true;
+            if horizon.long(sweep, change, scale) {
                 if let Some(x) = self.occupation_exact(pick) {
                     return Some((x, sweep));
                 }

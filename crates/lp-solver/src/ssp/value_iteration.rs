@@ -130,7 +130,6 @@ impl Ssp {
         // above) they could overshoot it, and the caller then relies on the iterate being dual feasible.
         let policy_sweeps = if Self::positive_costs(cc) { POLICY_SWEEPS } else { 0 };
         let mut bellman = 0usize;
-        let mut tried_exact = false;
         let mut horizon = Horizon::new(self, tol);
         while sweeps < max_sweeps {
             sweeps += 1;
@@ -156,8 +155,7 @@ impl Ssp {
             }
             // A long horizon on a small SSP: policy iteration with exact evaluations finishes in a few dozen
             // steps whatever the horizon (each step counted as one sweep).
-            if policy_sweeps > 0 && !tried_exact && horizon.long(sweeps, change, scale) {
-                tried_exact = true;
+            if policy_sweeps > 0 && horizon.long(sweeps, change, scale) {
                 if let Some(steps) = self.policy_iteration(cc, v, max_sweeps) {
                     return Some(sweeps + steps);
                 }
