@@ -28,11 +28,16 @@ Not part of CI: needs highspy (`python3 -m venv /tmp/venv-highs && /tmp/venv-hig
    - the interval on which HiGHS's optimal basis stays optimal (`getRanging`, the row bound's down and up
      values) with the piece's ends (relative to max(1, |x|)). A basis interval can be shorter than the piece
      (a degenerate vertex, whose next basis has the same slope; or kinks merged into the piece) but never
-     longer unless the walk split a straight piece: shorter ends are counted as `inside`, not as deviations.
+     longer than the breakpoint's certified kink interval (`within`) allows: shorter ends are counted as
+     `inside`, not as deviations.
+   With `--pieces N` each checked piece's right neighbour is checked too, and the breakpoint between them: its
+   `within` claims a kink of V there, and HiGHS's bases at the two midpoints leave V linear outside
+   `[hi_left, lo_right]`, so that interval must meet `within` and end before the right midpoint.
 3. Prints one line per piece and a summary: the largest relative deviations in value, slope and breakpoint
-   position, how many ends were inside, and how many slopes lie within the stated bound `2 (gap + e) / width`
-   (README; `e` the columns' evaluation error, --eval-error). Exits 1 when a value or a position deviates by
-   more than its tolerance, or a slope by more than --tol-slope and its bound; 2 on bad input.
+   position, how many ends were inside, how many slopes lie within their stated bound (the piece's
+   `slope_error`, `2 (gap + e) / width`; README) and how many breakpoints' kink intervals HiGHS allows. Exits 1
+   when a value or a position deviates by more than its tolerance, a slope by more than --tol-slope and its
+   bound, or a kink interval is contradicted; 2 on bad input.
 """
 
 import argparse
@@ -252,15 +257,22 @@ def check(args):
           f" ({rel(v0, report['lp']['objective']):.1e})")
 
     pieces = curve["pieces"]
+    bp_at = {bp["x"]: bp for bp in curve.get("breakpoints", [])}
     idx = list(range(len(pieces)))
     if args.pieces and args.pieces < len(pieces):
         n = args.pieces
         idx = sorted({round(i * (len(pieces) - 1) / (n - 1)) for i in range(n)}) if n > 1 else [0]
+        # Each checked piece with its right neighbour, so that the breakpoint between them is checked too.
+        idx = sorted(set(idx) | {i + 1 for i in idx if i + 1 < len(pieces)})
+    basis = {}  # piece -> (its midpoint, HiGHS's basis interval there)
+    breaks = [0, 0]
+    break_failures = []
     worst = {"value": (0.0, None), "slope": (0.0, None), "position": (0.0, None)}
     inside = ends = 0
     dual_sign = 1.0
     within_bound = [0, 0]
     slope_failures = []
+    uncertified = []
     for i in idx:
         p = pieces[i]
         a, b = p["from"], p["to"]
@@ -285,20 +297,26 @@ def check(args):
             act = h.getSolution().row_value[r] - offset
             lo, hi = (-math.inf, act) if ge else (act, math.inf)
         dv, ds = rel(v, line), abs(dual - p["slope"]) / max(1.0, abs(p["slope"]))
-        # The stated bound on a slope (README, "Trade-off curves"): the true mean slope over a piece of width w
-        # lies within 2 (gap + e) / w of the reported one, e the error of the columns' evaluated values
-        # (--eval-error, relative to the value).
+        basis[i] = (mid, lo, hi)
+        # The stated bound on a slope at the midpoint: the piece's `slope_error`, 2 (gap + e) / w (README,
+        # "Trade-off curves"); for files without it, computed with e = --eval-error of the value.
         width = b - a
         gap = p.get("gap")
         if gap is not None and width > 0:
-            bound = 2.0 * (gap + args.eval_error * max(1.0, abs(v))) / width
+            bound = p.get("slope_error")
+            if bound is None:
+                bound = 2.0 * (gap + args.eval_error * max(1.0, abs(v))) / width
             within_bound[0] += 1
             if abs(dual - p["slope"]) <= bound + 1e-9 * max(1.0, abs(p["slope"])):
                 within_bound[1] += 1
             elif ds > args.tol_slope:
                 slope_failures.append(i)
-        elif ds > args.tol_slope:
+        elif ds > args.tol_slope and gap is not None:
             slope_failures.append(i)
+        if gap is None:
+            # Not certified (the curve's `unsolved` part, where tradeoff.json's brackets hold): nothing is claimed.
+            uncertified.append(i)
+            continue
         for k, d in (("value", dv), ("slope", ds)):
             if d > worst[k][0]:
                 worst[k] = (d, i)
@@ -320,18 +338,46 @@ def check(args):
                 inside += 1
                 notes.append(f"{side}: basis {got:.10g} inside {end:.10g}")
                 continue
+            # A basis that runs past the piece's end: allowed as far as the breakpoint's certified kink interval.
+            w = bp_at.get(end, {}).get("within")
+            if not shorter and w is not None and w[0] - 1e-9 * max(1.0, abs(end)) <= got <= w[1] + 1e-9 * max(1.0, abs(end)):
+                continue
             if abs(d) > worst["position"][0]:
                 worst["position"] = (abs(d), i)
         if not args.quiet:
             print(f"piece {i} [{a:.10g}, {b:.10g}] merged {p['merged']}: value {dv:.1e} slope {p['slope']:.9g} "
                   f"dual {dual:.9g} ({ds:.1e}) basis [{lo:.10g}, {hi:.10g}] {'; '.join(notes)}")
+    # Each breakpoint between two checked pieces: `within` claims that V has a kink there. HiGHS's bases at the
+    # two midpoints keep V linear on [mid_i, hi_i] and [lo_j, mid_j], so every kink between the midpoints lies
+    # in [hi_i, lo_j]: the claim needs hi_i < mid_j and that interval to meet `within`.
+    for i in idx:
+        x = pieces[i]["to"]
+        if i + 1 not in basis or i not in basis or x not in bp_at:
+            continue
+        w = bp_at[x].get("within")
+        if w is None:
+            continue
+        (mid_i, _, hi_i), (mid_j, lo_j, _) = basis[i], basis[i + 1]
+        hi_i, lo_j = max(hi_i, mid_i), min(lo_j, mid_j)
+        slack = 1e-9 * max(1.0, abs(x))
+        breaks[0] += 1
+        if hi_i < mid_j and lo_j >= hi_i - slack and w[0] <= lo_j + slack and w[1] >= hi_i - slack:
+            breaks[1] += 1
+        else:
+            break_failures.append(i)
+            print(f"breakpoint {i} at {x:.12g}: within [{w[0]:.12g}, {w[1]:.12g}], but HiGHS's bases leave "
+                  f"V linear outside [{hi_i:.12g}, {lo_j:.12g}] (midpoints {mid_i:.12g}, {mid_j:.12g})")
+    print(f"breakpoints whose certified kink interval HiGHS's bases allow: {breaks[1]} of {breaks[0]}")
     print(f"checked {len(idx)} of {len(pieces)} pieces: max relative deviation value {worst['value'][0]:.1e} "
           f"(piece {worst['value'][1]}), slope {worst['slope'][0]:.1e} (piece {worst['slope'][1]}), breakpoint "
           f"position {worst['position'][0]:.1e} (piece {worst['position'][1]}); {inside} of {ends} basis ends "
           f"inside their piece; slopes within 2 (gap + e) / width: {within_bound[1]} of {within_bound[0]}")
+    if uncertified:
+        print(f"not certified (skipped): pieces {uncertified}")
     if slope_failures:
         print(f"slopes off by more than --tol-slope and outside 2 (gap + e) / width: pieces {slope_failures}")
-    bad = worst["value"][0] > args.tol_value or slope_failures or worst["position"][0] > args.tol_position
+    bad = worst["value"][0] > args.tol_value or slope_failures or break_failures
+    bad = bad or worst["position"][0] > args.tol_position
     return 1 if bad else 0
 
 

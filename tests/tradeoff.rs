@@ -557,6 +557,11 @@ fn walk_pieces_agree_with_independent_lp_solves() {
                     assert!(near(v, line, 1e-6), "{what}: piece {i} at {x}: LP {v}, line {line}\n{:#?}", c.pieces);
                 }
             }
+            // Every breakpoint left after the certified merging claims a kink within an interval around it.
+            for b in &c.breakpoints {
+                let w = b.within.unwrap_or_else(|| panic!("{what}: breakpoint {} without a kink interval", b.x));
+                assert!(w[0] <= b.x && b.x <= w[1], "{what}: {b:?}");
+            }
             for w in c.pieces.windows(2) {
                 let (l, r) = (&w[0], &w[1]);
                 let h = 0.25 * (l.to - l.from).min(r.to - r.from);

@@ -93,7 +93,9 @@ mod ssp;
 mod upper;
 mod validate;
 
-pub use decomp::parametric::{CurvePiece, CurveRow, ParametricCurve, curve_by_decomposition, parametric_curve};
+pub use decomp::parametric::{
+    CurvePiece, CurveRow, EVALUATION_ALLOWANCE, ParametricCurve, curve_by_decomposition, parametric_curve,
+};
 pub use diagnosis::{Constraint, Diagnosis, DiagnosisKind, Violation};
 pub use error::Error;
 pub use mps::{LpExportInfo, write_mps};

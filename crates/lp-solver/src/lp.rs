@@ -126,10 +126,16 @@ pub(crate) fn max_reach(
     } else {
         f64::NAN
     };
+    let policy = if raw.status.is_optimal() {
+        Some(extract_policy(model, &index, problem.keep_choice, &raw.x, settings.zero_occupation)?)
+    } else {
+        None
+    };
     Ok(crate::ReachMax {
         status: raw.status,
         probability,
         upper_bound: f64::NAN,
+        policy,
         stats: MethodStats::Lp { iterations: raw.iterations, bound_sweeps: 0 },
         solve_seconds: raw.seconds,
     })

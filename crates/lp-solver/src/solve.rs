@@ -267,6 +267,10 @@ pub struct ReachMax {
     /// The decomposition's certified upper bound on the largest probability (NaN for the LP method, whose
     /// answer is clarabel's to its tolerance, and unless optimal).
     pub upper_bound: f64,
+    /// A policy that reaches [`ReachMax::probability`] within the bounds (the master's mixture, or the LP's
+    /// occupation measure's policy), with the transient states that took the fallback; `None` unless optimal
+    /// or almost optimal. Evaluate it exactly before relying on its numbers.
+    pub policy: Option<(lcmdp::Policy, Vec<bool>)>,
     /// What the method did.
     pub stats: MethodStats,
     /// Wall-clock seconds.
@@ -297,12 +301,16 @@ pub struct ReachMax {
 /// let mut problem = LpProblem::new(&model, CostId::new(0));
 /// problem.bounds.push(CostBound { cost: CostId::new(0), max: 1.5 });
 /// problem.reach.push(ReachBound { name: "task".into(), target: &target, min_probability: 0.9 });
-/// // Length 1 + p <= 1.5: at most half of the runs can take the long way.
+/// // Length 1 + p <= 1.5: at most half of the runs can take the long way, and the policy that reaches 0.5
+/// // takes it half of the time.
 /// for method in [Method::Lp, Method::Decomposition] {
 ///     let settings = LpSettings { method, ..LpSettings::default() };
 ///     let best = max_reach_probability(&problem, 0, &settings, &mut WarmStart::new())?;
 ///     assert_eq!(best.status, LpStatus::Optimal);
 ///     assert!((best.probability - 0.5).abs() < 1e-7, "{best:?}");
+///     let (policy, _) = best.policy.as_ref().expect("a policy");
+///     let long = policy.entries(StateId::new(0)).find(|e| e.0.as_usize() == 0).map_or(0.0, |e| e.1);
+///     assert!((long - 0.5).abs() < 1e-6, "{policy:?}");
 /// }
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```

@@ -41,6 +41,7 @@
 
 use std::time::Instant;
 
+use lcmdp::Policy;
 use lp_solver::{LpSolution, LpStatus, Sense, WarmStart};
 use product::Product;
 use prune::Pruned;
@@ -120,6 +121,12 @@ pub struct Breakpoint {
     /// 0); `null` on a piecewise-linear curve.
     #[serde(default)]
     pub jump: Option<f64>,
+    /// On a `basis_walk` curve: an interval `[lo, hi]` around `x` in which the true `V` certainly has a kink
+    /// (its derivative rises there), from the two pieces' certified bands; `null` when a neighbour is not
+    /// certified, on the other methods' curves, and where the budget goes slack and the bands cannot prove the
+    /// kink (the flat part is never merged).
+    #[serde(default)]
+    pub within: Option<[f64; 2]>,
 }
 
 /// Where the problem stops being feasible.
@@ -178,11 +185,17 @@ pub struct Piece {
     pub value_to: f64,
     /// `dV/dx` on the piece's interior: the varied row's dual in the piece's basis.
     pub slope: f64,
-    /// The certified gap (absolute): the optimum lies in `[V - gap, V]` on the whole piece; `null` when the
-    /// piece is not certified (it is then part of [`Curve::unsolved`]).
+    /// The certified gap (absolute): the optimum lies in `[V - gap, V]` on the whole piece (the depth of
+    /// merged kinks below the chord included); `null` when the piece is not certified (it is then part of
+    /// [`Curve::unsolved`]).
     pub gap: Option<f64>,
-    /// Kinks inside the piece whose slopes differ by at most [`Curve::slope_tolerance`], merged into it (the
-    /// slope is then the chord's).
+    /// A bound on `|dV/dx - slope|` at the piece's midpoint, `2 (gap + e) / width` (`e` the columns'
+    /// evaluation allowance, [`lp_solver::EVALUATION_ALLOWANCE`] of `max(1, |V|) + |slope| max(1, |x|)`);
+    /// `null` when not certified.
+    #[serde(default)]
+    pub slope_error: Option<f64>,
+    /// Kinks inside the piece merged into it (the slope is then the chord's): their slopes differed by at most
+    /// [`Curve::slope_tolerance`], or by no more than the neighbours' certified bands can tell apart.
     pub merged: u32,
 }
 
@@ -202,14 +215,16 @@ pub struct Line {
 /// by more than the tolerance: the columns' evaluation error in probability, at a price of millions per unit):
 /// - the lower line is the last certified piece's, lowered by its gap: its slope less `gap / width` (a
 ///   lower bound on the true chord over that piece; `V` is convex, so it lies above that chord's extension);
-/// - the upper line is the chord from the certified piece's end to the exact evaluation of a solve's policy at
-///   the interval's end (its probability less, and its cost plus, their error bounds): mixtures of the two
-///   policies reach every point between, so `V` lies below the chord. It holds up to that policy's
-///   probability, which is the bracket's `to`.
+/// - the upper line is a segment of the lower convex hull of the certified piece's end (its value plus the
+///   columns' evaluation allowance, [`lp_solver::EVALUATION_ALLOWANCE`]) and the exact evaluations of two
+///   policies (their probabilities less, and their costs plus, their error bounds): a solve's at the
+///   interval's end and the largest probability's ([`lp_solver::ReachMax::policy`]). Mixtures of two
+///   policies reach every point between them, so `V` lies below the chord; one bracket per segment, the last
+///   one cut at the curve's end.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Bracket {
-    /// Where it starts: the end of the last certified piece.
+    /// Where it starts: the end of the last certified piece, or of the bracket before.
     pub from: f64,
     /// Where it ends.
     pub to: f64,
@@ -419,6 +434,8 @@ pub struct Session {
     pub solve_seconds: f64,
     /// The decomposition's Gauss-Seidel sweeps so far.
     pub sweeps: u64,
+    /// The policy of the last largest-probability solve ([`Session::max_probability_bracket`]), when it gave one.
+    max_policy: Option<Policy>,
 }
 
 impl std::fmt::Debug for Session {
@@ -468,6 +485,7 @@ impl Session {
             solves: 0,
             solve_seconds: 0.0,
             sweeps: 0,
+            max_policy: None,
         })
     }
 
@@ -602,7 +620,8 @@ impl Session {
     }
 
     /// As [`Session::max_probability`], with the bracket `[probability, upper bound]` of a solve that ended
-    /// almost optimal (within 100 times the gap tolerance; `[p, p]` when optimal).
+    /// almost optimal (within 100 times the gap tolerance; `[p, p]` when optimal). The policy that reaches the
+    /// probability is kept in [`Session::max_policy`].
     fn max_probability_bracket(&mut self, slot: Slot, assign: &[(Slot, f64)]) -> Result<Option<(f64, f64)>, Error> {
         let Some(j) = slot.reach_row(self.base.specs().len()) else { return Ok(None) };
         let mut task = self.assigned(assign);
@@ -636,6 +655,7 @@ impl Session {
             .map_err(|source| Error::Solver { file, source })
         })?;
         self.sweeps += sweeps_of(&best.stats);
+        self.max_policy = best.policy.map(|(policy, _)| policy);
         Ok(match best.status {
             LpStatus::Optimal => Some((best.probability, best.probability)),
             LpStatus::AlmostOptimal if best.upper_bound.is_finite() => {
@@ -645,43 +665,65 @@ impl Session {
         })
     }
 
-    /// The [`Bracket`] of a walked probability curve's uncertified end `(a, b)`: the lower line from the certified
-    /// piece that ends at `a`, the upper line from a solve at `b` (or, failing that, at 90% and then 50% of the
-    /// way from `a`) whose policy's exact evaluation reaches past `a`. `None` when there is no such piece or no
-    /// such policy.
-    fn steep_end(&mut self, slot: Slot, pieces: &[Piece], a: f64, b: f64) -> Result<Option<Bracket>, Error> {
-        let Some(p) = pieces.iter().rev().find(|p| p.to == a && p.to > p.from) else { return Ok(None) };
-        let Some(gap) = p.gap else { return Ok(None) };
+    /// The [`Bracket`]s of a walked probability curve's uncertified end `(a, b)`: the lower line from the
+    /// certified piece that ends at `a`; the upper lines from feasible points, the exact evaluations of policies
+    /// that reach past `a` (a solve's at `b`, or failing that at 90% and then 50% of the way from `a`, and the
+    /// largest probability's, [`Session::max_policy`]): `V` is convex and mixtures of two policies reach every
+    /// point between them, so `V` lies below the lower convex hull of those points and the certified piece's
+    /// end, one bracket per segment of it. Empty when there is no such piece or no such policy.
+    fn steep_end(&mut self, slot: Slot, pieces: &[Piece], a: f64, b: f64) -> Result<Vec<Bracket>, Error> {
+        let Some(p) = pieces.iter().rev().find(|p| p.to == a && p.to > p.from) else { return Ok(Vec::new()) };
+        let Some(gap) = p.gap else { return Ok(Vec::new()) };
         let lower = Line { value: p.value_to - gap, slope: p.slope - gap / (p.to - p.from) };
         let target = match slot {
             Slot::Spec(j) => j,
             Slot::Chance(k) => self.base.chance_target(k),
-            _ => return Ok(None),
+            _ => return Ok(Vec::new()),
         };
         let k = self.base.objective().as_usize();
-        // The solve at `b` may stop short of optimal there (almost optimal: its policy is still a policy, and its
-        // exact evaluation is what the line needs); failing that, nearer `a`.
-        let mut best = None;
-        for f in [1.0, 0.9, 0.5] {
-            let solved = self.solve(&[(slot, a + f * (b - a))])?;
-            let e = match (solved.evaluation, solved.solution.policy.as_ref()) {
-                (Some(e), _) => e,
-                (None, Some(policy)) => match Pipeline::new().evaluate(&self.product, policy) {
-                    Ok(e) => e,
-                    Err(_) => continue,
-                },
-                (None, None) => continue,
-            };
+        // `(probability less its error bound, cost plus its error bound)` of a policy's exact evaluation, when it
+        // reaches past `a`.
+        let point = |product: &Product, policy: &Policy| -> Option<(f64, f64)> {
+            let e = Pipeline::new().evaluate(product, policy).ok()?;
             let reach = e.reach_probabilities[target] - e.error_bounds.reach_probabilities[target];
             let cost = e.costs[k] + e.error_bounds.costs[k];
-            if reach > a && cost.is_finite() {
-                best = Some((reach, cost));
+            (reach > a && cost.is_finite()).then_some((reach, cost))
+        };
+        let mut points = Vec::new();
+        // The solve at `b` may stop short of optimal there (almost optimal: its policy is still a policy, and its
+        // exact evaluation is what the line needs); failing that, nearer `a`.
+        for f in [1.0, 0.9, 0.5] {
+            let solved = self.solve(&[(slot, a + f * (b - a))])?;
+            let found = match (solved.evaluation, solved.solution.policy.as_ref()) {
+                (Some(e), _) => {
+                    let reach = e.reach_probabilities[target] - e.error_bounds.reach_probabilities[target];
+                    let cost = e.costs[k] + e.error_bounds.costs[k];
+                    (reach > a && cost.is_finite()).then_some((reach, cost))
+                }
+                (None, Some(policy)) => point(&self.product, policy),
+                (None, None) => None,
+            };
+            if let Some(q) = found {
+                points.push(q);
                 break;
             }
         }
-        let Some((reach, cost)) = best else { return Ok(None) };
-        let upper = Line { value: p.value_to, slope: (cost - p.value_to) / (reach - a) };
-        Ok(Some(Bracket { from: a, to: reach.min(b), lower, upper }))
+        if let Some(q) = self.max_policy.as_ref().and_then(|policy| point(&self.product, policy)) {
+            points.push(q);
+        }
+        // The chords start at the certified piece's end, the master's mixture there, whose value may lie the
+        // columns' evaluation allowance above the master's (in value, and through the slope in probability).
+        let start = p.value_to
+            + lp_solver::EVALUATION_ALLOWANCE * (p.value_to.abs().max(1.0) + p.slope.abs() * a.abs().max(1.0));
+        Ok(chords((a, start), points, b)
+            .into_iter()
+            .map(|(u, v)| Bracket {
+                from: u.0,
+                to: v.0,
+                lower: Line { value: lower.value + lower.slope * (u.0 - a), slope: lower.slope },
+                upper: Line { value: u.1, slope: (v.1 - u.1) / (v.0 - u.0) },
+            })
+            .collect())
     }
 
     /// The objective's cost name.
@@ -954,6 +996,7 @@ impl Builder<'_> {
                     gap,
                     certified,
                     jump: None,
+                    within: None,
                 });
                 continue;
             }
@@ -1136,9 +1179,13 @@ fn walk_curve(
             value_to: p.value_to,
             slope: p.slope,
             gap: Some(p.gap).filter(|g| g.is_finite()),
+            slope_error: Some(p.slope_error).filter(|g| g.is_finite()),
             merged: p.merged,
         })
         .collect();
+    // The certified kink of each breakpoint, by its position (pieces may be cut at the boundary below).
+    let kinks: Vec<(f64, [f64; 2])> =
+        pc.pieces.windows(2).zip(&pc.kinks).filter_map(|(w, k)| k.map(|k| (w[0].to, k))).collect();
     let mut warnings = Vec::new();
     let mut unsolved: Vec<[f64; 2]> = Vec::new();
     if slot.is_probability() {
@@ -1204,9 +1251,9 @@ fn walk_curve(
     }
     let brackets = match unsolved.last() {
         Some(&[a, b]) if slot.is_probability() && b == reached => session.steep_end(slot, &pieces, a, b)?,
-        _ => None,
+        _ => Vec::new(),
     };
-    if let Some(k) = &brackets {
+    for k in &brackets {
         warnings.push(format!(
             "{key}: on ({}, {}) the value lies between the certified lines {} {:+} (x - {}) and {} {:+} (x - {})",
             k.from, k.to, k.lower.value, k.lower.slope, k.from, k.upper.value, k.upper.slope, k.from
@@ -1232,6 +1279,7 @@ fn walk_curve(
                 gap: rel(gap, w[0].value_to),
                 certified: gap.is_some(),
                 jump: None,
+                within: kinks.iter().find(|k| k.0 == w[0].to).map(|k| k.1),
             }
         })
         .collect();
@@ -1314,10 +1362,41 @@ fn walk_curve(
         pieces,
         slope_tolerance: Some(pc.slope_tolerance),
         fallback: None,
-        brackets: brackets.into_iter().collect(),
+        brackets,
     };
     curve.base_value = curve.value_at(curve.base);
     Ok(Ok(curve))
+}
+
+/// The segments, up to `b`, of the lower convex hull of `start` and the feasible `points` `(x, cost)` right of
+/// it: the least upper bound on a convex `V` that these points bound from above (mixtures of two policies reach
+/// every point of the chord between them). A segment that ends past `b` (a policy that reaches a little past
+/// the curve's end) is cut at `b`, on its line.
+fn chords(start: (f64, f64), mut points: Vec<(f64, f64)>, b: f64) -> Vec<((f64, f64), (f64, f64))> {
+    points.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.total_cmp(&y.1)));
+    let mut hull = vec![start];
+    for q in points {
+        if hull.last().is_some_and(|l| l.0 >= q.0) {
+            continue;
+        }
+        while hull.len() >= 2 {
+            let (u, v) = (hull[hull.len() - 2], hull[hull.len() - 1]);
+            // `v` on or above the chord from `u` to `q`: not a vertex of the hull.
+            if (v.1 - u.1) * (q.0 - u.0) >= (q.1 - u.1) * (v.0 - u.0) {
+                hull.pop();
+            } else {
+                break;
+            }
+        }
+        hull.push(q);
+    }
+    hull.windows(2)
+        .filter(|w| w[0].0 < b)
+        .map(|w| {
+            let (u, v) = (w[0], w[1]);
+            if v.0 <= b { (u, v) } else { (u, (b, u.1 + (v.1 - u.1) / (v.0 - u.0) * (b - u.0))) }
+        })
+        .collect()
 }
 
 /// What a study computes: its curve, or its surface (one curve per value of the second parameter).
@@ -1582,6 +1661,7 @@ fn budget_steps(
                         gap,
                         certified,
                         jump: Some(w - prev),
+                        within: None,
                     });
                     vertices.push([x, w]);
                 } else if last.is_none() {
@@ -1862,6 +1942,7 @@ fn curve_in(
                     gap: point.and_then(|p| p.gap),
                     certified: point.is_some_and(|p| p.certified == Some(true)),
                     jump: None,
+                    within: None,
                 });
             }
         }
@@ -2155,6 +2236,23 @@ mod tests {
         if c.points.iter().any(|q| q.certified != Some(true) && q.status == "optimal") {
             assert!(!c.warnings.is_empty(), "uncertified solves without a warning: {c:#?}");
         }
+    }
+
+    #[test]
+    fn the_steep_ends_upper_lines_are_the_lower_hull_of_the_feasible_points() {
+        // From (0, 0): (1, 1) lies below the chord to (2, 4) (which is 2 at 1), so both are vertices, with
+        // slopes 1 and 3; (1.5, 4) lies above the chord from (1, 1) to (2, 4) (2.5 at 1.5) and is dropped; cut at
+        // 1.8, the last chord ends there at 1 + 3 * 0.8 = 3.4.
+        let c = chords((0.0, 0.0), vec![(2.0, 4.0), (1.5, 4.0), (1.0, 1.0)], 1.8);
+        assert_eq!(c.len(), 2, "{c:?}");
+        assert_eq!(c[0], ((0.0, 0.0), (1.0, 1.0)));
+        assert_eq!(c[1].0, (1.0, 1.0));
+        assert!((c[1].1.0 - 1.8).abs() < 1e-15 && (c[1].1.1 - 3.4).abs() < 1e-12, "{c:?}");
+        // A point below the chord from the start to a nearer one: the nearer one is dropped. None left of the
+        // start, none past `b` from a vertex past `b`.
+        let c = chords((0.0, 0.0), vec![(1.0, 2.0), (2.0, 2.0), (-1.0, 0.0)], 3.0);
+        assert_eq!(c, vec![((0.0, 0.0), (2.0, 2.0))]);
+        assert!(chords((0.0, 0.0), vec![], 1.0).is_empty());
     }
 
     #[test]

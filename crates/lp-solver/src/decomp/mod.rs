@@ -641,11 +641,7 @@ fn generate_columns(session: &mut Session<'_>) -> Result<Outcome, Error> {
         out.diagnosis = Some(stalled("phase 2", LpStatus::NumericalError, &p2, ctx));
         return Ok(out);
     };
-    let wmax = ms.w.iter().copied().fold(0.0, f64::max);
-    let support: Vec<(usize, f64)> =
-        ms.w.iter().enumerate().filter(|&(_, &w)| w > MIN_WEIGHT * wmax).map(|(i, &w)| (i, w)).collect();
-    let total_w: f64 = support.iter().map(|(_, w)| w).sum();
-    let support: Vec<(usize, f64)> = support.into_iter().map(|(i, w)| (i, w / total_w)).collect();
+    let support = support_of(ms);
     let costs: Vec<f64> = (0..nk).map(|k| support.iter().map(|&(i, w)| w * columns[i].costs[k]).sum()).collect();
     let objective = costs[problem.objective.as_usize()];
     let estimate = Estimate {
@@ -687,6 +683,16 @@ fn generate_columns(session: &mut Session<'_>) -> Result<Outcome, Error> {
     out.lower_bound = p2.lower_bound;
     out.diagnosis = diagnosis;
     Ok(out)
+}
+
+/// The master solution's support: the columns of weight above [`MIN_WEIGHT`] of the largest, with their
+/// weights renormalised to sum to 1.
+fn support_of(ms: &MasterSolution) -> Vec<(usize, f64)> {
+    let wmax = ms.w.iter().copied().fold(0.0, f64::max);
+    let support: Vec<(usize, f64)> =
+        ms.w.iter().enumerate().filter(|&(_, &w)| w > MIN_WEIGHT * wmax).map(|(i, &w)| (i, w)).collect();
+    let total_w: f64 = support.iter().map(|(_, w)| w).sum();
+    support.into_iter().map(|(i, w)| (i, w / total_w)).collect()
 }
 
 /// The unit vector `e_i` of length `len`.
@@ -841,6 +847,8 @@ struct ReachRun {
     converged: bool,
     /// Master solves, both phases.
     iterations: u32,
+    /// The last master's support, `(column, weight)` (empty unless phase 2 ran).
+    support: Vec<(usize, f64)>,
 }
 
 /// Maximises the probability of reach target `j` over mixtures that meet the cost bounds and, with
@@ -871,6 +879,7 @@ fn reach_run(ctx: &mut Ctx<'_>, columns: &mut Vec<Column>, j: usize, with_reach:
         upper_bound: f64::NAN,
         converged: false,
         iterations: p1.iterations,
+        support: Vec::new(),
     };
     if !(p1.converged && p1.total <= PHASE1_FEASIBLE) {
         run.feasible = (p1.lower_bound > PHASE1_FEASIBLE || p1.converged).then_some(false);
@@ -885,6 +894,7 @@ fn reach_run(ctx: &mut Ctx<'_>, columns: &mut Vec<Column>, j: usize, with_reach:
     run.probability = -p2.master.as_ref().map_or(f64::NAN, |m| m.objective);
     run.upper_bound = (-p2.lower_bound).min(1.0);
     run.converged = p2.converged;
+    run.support = p2.master.as_ref().map(support_of).unwrap_or_default();
     Ok(run)
 }
 
@@ -903,6 +913,7 @@ pub(crate) fn max_reach(
         status: LpStatus::Infeasible,
         probability: f64::NAN,
         upper_bound: f64::NAN,
+        policy: None,
         stats: MethodStats::Decomposition {
             iterations: 0,
             columns: 0,
@@ -921,7 +932,6 @@ pub(crate) fn max_reach(
                 return Err(e);
             }
         };
-        let ctx = &session.ctx;
         out.status = match run.feasible {
             Some(false) => LpStatus::Infeasible,
             None if run.iterations >= settings.max_iter => LpStatus::MaxIterations,
@@ -938,6 +948,14 @@ pub(crate) fn max_reach(
             out.probability = run.probability.clamp(0.0, 1.0);
             out.upper_bound = run.upper_bound.max(out.probability);
         }
+        // The mixture's policy (its columns' occupations to 1e-13); one whose occupation does not converge
+        // leaves the probability without a policy.
+        if out.status.is_optimal() && !run.support.is_empty() {
+            out.policy = mixture(&mut session.ctx, &mut session.columns, &run.support)
+                .ok()
+                .map(|mix| (mix.policy, mix.fallback));
+        }
+        let ctx = &session.ctx;
         out.stats = MethodStats::Decomposition {
             iterations: run.iterations,
             columns: session.columns.len() - columns0,

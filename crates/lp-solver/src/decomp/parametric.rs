@@ -41,10 +41,16 @@ pub struct CurvePiece {
     /// for a probability), exact for the master; the chord when kinks were merged into the piece.
     pub slope: f64,
     /// The certified gap: the true optimum lies in `[value - gap, value]` everywhere on the piece (`+inf` when
-    /// the piece is not certified).
+    /// the piece is not certified); for a piece with merged kinks it includes their depth below the chord.
     pub gap: f64,
-    /// Kinks of the master's value inside the piece whose slopes differed by at most the slope tolerance, merged
-    /// into it.
+    /// A bound on `|V'(x) - slope|` at the piece's midpoint: `2 (gap + e) / (to - from)`, `e` the columns'
+    /// evaluation allowance ([`EVALUATION_ALLOWANCE`] of `max(1, |V|) + |slope| max(1, |t|)`); `+inf` when the
+    /// piece is not certified or has no width.
+    /// (`V` is convex and lies in the band `[line - gap, line + e]`, so its derivative at `x` lies within
+    /// `(gap + e) / (x - from)` below and `(gap + e) / (to - x)` above the slope.)
+    pub slope_error: f64,
+    /// Kinks of the master's value inside the piece, merged into it: their slopes differed by at most the slope
+    /// tolerance, or by no more than the neighbours' bands can tell apart (see [`ParametricCurve::kinks`]).
     pub merged: u32,
 }
 
@@ -59,6 +65,12 @@ pub struct ParametricCurve {
     pub reached: f64,
     /// Two neighbouring slopes within `slope_tolerance * max(1, |s|)` of each other are one piece.
     pub slope_tolerance: f64,
+    /// One entry per breakpoint (between pieces `i` and `i + 1`): an interval `[lo, hi]` around it in which the
+    /// true `V` certainly has a kink, or `None` when a neighbour is not certified (or the right one is the flat
+    /// part of a budget curve whose kink the bands cannot prove). Neighbours whose slopes differ by no more
+    /// than `band_l / w_l + band_r / w_r` (`band` = gap + evaluation allowance, `w` = width) could both lie on
+    /// one line of `V`, and are merged; every other breakpoint is a real kink of `V` within its interval.
+    pub kinks: Vec<Option<[f64; 2]>>,
     /// Pricing solves of the walk (after the first solve at `from`).
     pub pricing_solves: u32,
     /// Column-generation iterations of the first solve.
@@ -75,6 +87,12 @@ pub struct ParametricCurve {
 
 /// Neighbouring pieces whose slopes agree to this (relative) are merged.
 pub(crate) const SLOPE_TOLERANCE: f64 = 1e-8;
+
+/// The columns' evaluation allowance, relative: their costs and probabilities come from occupation measures
+/// solved to 1e-11 (or by sparse LU), so the master's value, exact for its columns, may lie this much of
+/// `max(1, |V|)` above the mixture's true value, and its row this much of `max(1, |t|)` off `t` (times the
+/// slope, in value). An allowance, not a rigorous bound.
+pub const EVALUATION_ALLOWANCE: f64 = 1e-11;
 
 /// The most pricing solves of one piece before the walk gives up on it.
 const MAX_PRICING_PER_PIECE: u32 = 200;
@@ -184,6 +202,7 @@ fn walk(session: &mut Session<'_>, k: usize, from: f64, to: f64) -> Result<Param
         pieces: Vec::new(),
         reached: from,
         slope_tolerance: SLOPE_TOLERANCE,
+        kinks: Vec::new(),
         pricing_solves: 0,
         first_iterations: 0,
         pivots: 0,
@@ -310,7 +329,7 @@ fn walk(session: &mut Session<'_>, k: usize, from: f64, to: f64) -> Result<Param
             vi_tol = 1e-16;
             continue;
         }
-        let slope = slope_sign * ms.price[k];
+        let slope = slope_sign * ms.price[k] + 0.0; // (+ 0.0: a slack row's -0 dual is 0)
         raw.push(CurvePiece {
             from: t,
             to: end,
@@ -318,6 +337,7 @@ fn walk(session: &mut Session<'_>, k: usize, from: f64, to: f64) -> Result<Param
             value_to: ms.objective + slope * (end - t),
             slope,
             gap: if certified { gap.max(0.0) } else { f64::INFINITY },
+            slope_error: f64::INFINITY,
             merged: 0,
         });
         out.reached = end;
@@ -346,6 +366,7 @@ fn walk(session: &mut Session<'_>, k: usize, from: f64, to: f64) -> Result<Param
     let pieces = if last.primal() { master_walk(&mut last, k, slope_sign, from, reached, &raw) } else { Vec::new() };
     out.reached = pieces.last().map_or(from, |p| p.to);
     out.pieces = merge(pieces, SLOPE_TOLERANCE);
+    out.kinks = out.pieces.windows(2).map(|w| kink(&w[0], &w[1])).collect();
     out.pivots = simplex.pivots + last.pivots;
     out.columns = simplex.num_columns();
     out.sweeps = ctx.pricer.sweeps;
@@ -370,7 +391,7 @@ fn master_walk(
         }
         let ms = s.vertex();
         let end = (t + s.ray(k).0).min(to);
-        let slope = slope_sign * ms.price[k];
+        let slope = slope_sign * ms.price[k] + 0.0; // (+ 0.0: a slack row's -0 dual is 0)
         let gap =
             certified.iter().filter(|c| c.from < end && c.to > t).map(|c| c.gap).fold(f64::NEG_INFINITY, f64::max);
         // The inherited gaps hold only where this walk is at or below the first one (it is, when both are
@@ -393,6 +414,7 @@ fn master_walk(
             value_to,
             slope,
             gap: if gap.is_finite() && below { gap } else { f64::INFINITY },
+            slope_error: f64::INFINITY,
             merged: 0,
         });
         if end >= to || !s.advance(k, end) {
@@ -403,27 +425,110 @@ fn master_walk(
     out
 }
 
-/// Merges neighbouring pieces whose slopes agree within `tol * max(1, |s|)` (and pieces of zero width) into
-/// one piece each, with the chord's slope and a count of the kinks merged.
-pub(crate) fn merge(raw: Vec<CurvePiece>, tol: f64) -> Vec<CurvePiece> {
-    let mut out: Vec<CurvePiece> = Vec::with_capacity(raw.len());
-    for p in raw {
-        if let Some(last) = out.last_mut() {
-            let same = (p.slope - last.slope).abs() <= tol * p.slope.abs().max(last.slope.abs()).max(1.0);
-            if same || p.to <= p.from {
-                last.to = p.to;
-                last.value_to = p.value_to;
-                last.gap = last.gap.max(p.gap);
-                last.merged += u32::from(p.to > p.from) + p.merged;
-                if last.to > last.from {
-                    last.slope = (last.value_to - last.value_from) / (last.to - last.from);
-                }
-                continue;
-            }
-        }
-        out.push(p);
+/// `gap + e` of a piece: the width of the band `[line - gap, line + e]` that holds `V` on it, `e` the
+/// columns' evaluation allowance in value and, through the slope, in the varied row (a mixture the master
+/// puts at `t` may sit [`EVALUATION_ALLOWANCE`] of the row away from it).
+fn band(p: &CurvePiece) -> f64 {
+    let value = p.value_from.abs().max(p.value_to.abs()).max(1.0);
+    let row = p.from.abs().max(p.to.abs()).max(1.0);
+    p.gap + EVALUATION_ALLOWANCE * (value + p.slope.abs() * row)
+}
+
+/// Whether the bands of two certified neighbours of positive width cannot tell their slopes apart: a line
+/// within `a`'s band on `a` and within `b`'s on `b` exists when `|s_b - s_a| <= band_a / w_a + band_b / w_b`.
+fn indistinct(a: &CurvePiece, b: &CurvePiece) -> bool {
+    let (wa, wb) = (a.to - a.from, b.to - b.from);
+    a.gap.is_finite()
+        && b.gap.is_finite()
+        && wa > 0.0
+        && wb > 0.0
+        && (b.slope - a.slope).abs() <= band(a) / wa + band(b) / wb
+}
+
+/// Where the true `V` has a kink around the breakpoint between the certified neighbours `a` and `b`:
+/// convexity and the bands give `V'(t - r1) <= s_a + band_a / r1` and `V'(t + r2) >= s_b - band_b / r2`, so
+/// `V'` rises inside `(t - r1, t + r2)` when `band_a / r1 + band_b / r2 < s_b - s_a` (with `r1 <= w_a`, `r2 <=
+/// w_b`). The symmetric `r = (band_a + band_b) / (s_b - s_a)` when it fits in both pieces, else the narrow
+/// side's whole width and the other side's smallest `r`. `None` when a piece is not certified or the
+/// slopes are indistinct.
+fn kink(a: &CurvePiece, b: &CurvePiece) -> Option<[f64; 2]> {
+    if !(a.gap.is_finite() && b.gap.is_finite()) || indistinct(a, b) {
+        return None;
     }
-    out
+    let (wa, wb) = (a.to - a.from, b.to - b.from);
+    let (ga, gb) = (band(a), band(b));
+    let d = (b.slope - a.slope).abs();
+    let t = a.to;
+    let r = (ga + gb) / d;
+    let (r1, r2) = if r <= wa && r <= wb {
+        (r, r)
+    } else if wa < r {
+        (wa, (gb / (d - ga / wa)).min(wb))
+    } else {
+        ((ga / (d - gb / wb)).min(wa), wb)
+    };
+    Some([(t - r1).max(a.from), (t + r2).min(b.to)])
+}
+
+/// Merges neighbouring pieces whose slopes agree within `tol * max(1, |s|)`, pieces of zero width, and
+/// certified neighbours whose bands cannot tell their slopes apart ([`indistinct`]; never into the flat part
+/// of a budget curve, slope exactly 0, which the slack solve places) into one piece each: the chord's slope,
+/// the largest gap plus the depth of the merged kinks below the chord, and a count of the kinks merged. A
+/// merge widens its piece's band by the depth, so the passes repeat until no neighbours merge.
+pub(crate) fn merge(raw: Vec<CurvePiece>, tol: f64) -> Vec<CurvePiece> {
+    /// A merged piece, its members' largest gap and its inner vertices (the master's values at the merged
+    /// breakpoints).
+    struct Group {
+        piece: CurvePiece,
+        own_gap: f64,
+        inner: Vec<(f64, f64)>,
+    }
+    let mut groups: Vec<Group> = raw
+        .into_iter()
+        .map(|mut p| {
+            p.slope_error = slope_error(&p);
+            Group { own_gap: p.gap, piece: p, inner: Vec::new() }
+        })
+        .collect();
+    loop {
+        let before = groups.len();
+        let mut out: Vec<Group> = Vec::with_capacity(before);
+        for g in groups {
+            if let Some(last) = out.last_mut() {
+                let (a, p) = (&last.piece, &g.piece);
+                let same = (p.slope - a.slope).abs() <= tol * p.slope.abs().max(a.slope.abs()).max(1.0);
+                let blurred = indistinct(a, p) && p.slope != 0.0 && a.slope != 0.0;
+                if same || p.to <= p.from || blurred {
+                    let a = &mut last.piece;
+                    last.inner.push((a.to, a.value_to));
+                    last.inner.extend(g.inner);
+                    a.to = g.piece.to;
+                    a.value_to = g.piece.value_to;
+                    last.own_gap = last.own_gap.max(g.own_gap);
+                    a.merged += u32::from(g.piece.to > g.piece.from) + g.piece.merged;
+                    if a.to > a.from {
+                        a.slope = (a.value_to - a.value_from) / (a.to - a.from);
+                    }
+                    let chord = |x: f64| a.value_from + a.slope * (x - a.from);
+                    let depth = last.inner.iter().map(|&(x, v)| chord(x) - v).fold(0.0, f64::max);
+                    a.gap = last.own_gap + depth;
+                    a.slope_error = slope_error(a);
+                    continue;
+                }
+            }
+            out.push(g);
+        }
+        groups = out;
+        if groups.len() == before {
+            return groups.into_iter().map(|g| g.piece).collect();
+        }
+    }
+}
+
+/// [`CurvePiece::slope_error`] of `p`.
+fn slope_error(p: &CurvePiece) -> f64 {
+    let w = p.to - p.from;
+    if p.gap.is_finite() && w > 0.0 { 2.0 * band(p) / w } else { f64::INFINITY }
 }
 
 #[cfg(test)]
@@ -486,7 +591,9 @@ mod tests {
             // The narrow piece's slope is a difference of risks 3e-6 apart over 1e-6: 1e-9 of round-off.
             assert!((q.slope - want_slope[i]).abs() <= 1e-8, "piece {i}: {got:?}");
             assert_eq!(q.merged, want_merged[i], "piece {i}: {got:?}");
-            assert!(q.gap <= 1e-11 * 20.0, "piece {i} gap {}", q.gap);
+            // The merged piece's gap is its kink's depth below the chord, 1.25e-9.
+            let depth = if i == 4 { 1.25e-9 } else { 0.0 };
+            assert!((q.gap - depth).abs() <= 1e-11 * 20.0, "piece {i} gap {}", q.gap);
             // Neighbours meet: each piece starts where and at the value the last one ended.
             if i > 0 {
                 assert_eq!(q.from, c.pieces[i - 1].to);
@@ -639,6 +746,96 @@ mod tests {
         }
         let ((x0, y0), (x1, y1)) = (h[k - 1], h[k]);
         y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+    }
+
+    /// A piece `[from, to]` from `value_from` at `slope`, certified to `gap`.
+    fn piece(from: f64, to: f64, value_from: f64, slope: f64, gap: f64) -> CurvePiece {
+        let value_to = value_from + slope * (to - from);
+        CurvePiece { from, to, value_from, value_to, slope, gap, slope_error: f64::INFINITY, merged: 0 }
+    }
+
+    #[test]
+    fn neighbours_the_gaps_cannot_tell_apart_are_merged_with_their_depth() {
+        // By hand, gaps 1e-3 (the evaluation allowance adds about 1e-9 here): [0, 1] at slope -2 and [1, 2] at
+        // -1.999 differ by 1e-3, less than 1e-3 / 1 + 1e-3 / 1, so one line may lie in both bands: merged, chord
+        // slope -1.9995, the vertex at 1 lying 5e-4 below the chord, so the gap is 1.5e-3. [2, 3] at slope -1
+        // is a real kink away (0.9995 against 7.5e-4 + 1e-3). The narrow [3, 3.001] at -0.5 (its band over its
+        // width: 1) is absorbed by [2, 3]: chord slope -1.0005 / 1.001, depth 1 - 1.0005 / 1.001 = 4.995e-4 at
+        // 3, gap 1.4995e-3. The derivative rises within r = (1.5e-3 + 1.4995e-3) / (1.9995 - 1.0005 / 1.001) =
+        // 2.9995e-3 of 2.
+        let raw = vec![
+            piece(0.0, 1.0, 100.0, -2.0, 1e-3),
+            piece(1.0, 2.0, 98.0, -1.999, 1e-3),
+            piece(2.0, 3.0, 96.001, -1.0, 1e-3),
+            piece(3.0, 3.001, 95.001, -0.5, 1e-3),
+        ];
+        let out = merge(raw, SLOPE_TOLERANCE);
+        assert_eq!(out.len(), 2, "{out:#?}");
+        let (a, b) = (&out[0], &out[1]);
+        assert_eq!((a.from, a.to, a.merged, b.from, b.to, b.merged), (0.0, 2.0, 1, 2.0, 3.001, 1));
+        assert!((a.slope + 1.9995).abs() < 1e-12 && (a.gap - 1.5e-3).abs() < 1e-8, "{a:?}");
+        assert!((a.slope_error - 1.5e-3).abs() < 1e-8, "{a:?}");
+        assert!((b.slope + 1.0005 / 1.001).abs() < 1e-12, "{b:?}");
+        assert!((b.gap - (1e-3 + 1.0 - 1.0005 / 1.001)).abs() < 1e-8, "{b:?}");
+        let k = kink(a, b).unwrap();
+        let r = (1.5e-3 + b.gap) / (b.slope - a.slope);
+        assert!((k[0] - (2.0 - r)).abs() < 1e-8 && (k[1] - (2.0 + r)).abs() < 1e-8, "{k:?} vs r {r}");
+        assert!((r - 2.9995e-3).abs() < 1e-8, "{r}");
+    }
+
+    #[test]
+    fn the_flat_part_is_not_merged_and_its_kink_is_not_claimed() {
+        // Slope -1e-4 on [0, 1], then the budget slack on [1, 2] (slope exactly 0): the gaps (1e-3 over widths
+        // of 1) cannot tell them apart, but the flat part stays flat; no kink is claimed between them.
+        let out = merge(vec![piece(0.0, 1.0, 10.0, -1e-4, 1e-3), piece(1.0, 2.0, 10.0 - 1e-4, 0.0, 1e-3)], 1e-8);
+        assert_eq!(out.len(), 2);
+        assert_eq!(out[1].slope, 0.0);
+        assert_eq!(kink(&out[0], &out[1]), None);
+        // A narrow left neighbour: the interval takes its whole width and solves the right side,
+        // r2 = band_b / (d - band_a / w_a) = 1e-3 / (1 - 0.5) = 2e-3.
+        let (a, b) = (piece(0.0, 1e-3, 5.0, -1.0, 5e-4), piece(1e-3, 1.0, 5.0 - 1e-3, 0.0, 1e-3));
+        let k = kink(&a, &b).unwrap();
+        assert!((k[0] - 0.0).abs() < 1e-12 && (k[1] - (1e-3 + 2e-3)).abs() < 1e-8, "{k:?}");
+    }
+
+    #[test]
+    fn merged_curves_keep_the_bands_and_leave_no_blurred_neighbours() {
+        // Random convex curves of 60 pieces, widths 1e-4 to 1 and gaps 1e-6 to 1e-2: after the merge no two
+        // neighbours (the flat part aside) are indistinct, the pieces stay contiguous, every raw vertex lies in
+        // its merged piece's band (below the chord, above it less the gap), and the counts add up.
+        let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..200 {
+            let (mut x, mut v, mut s) = (0.0, 50.0, -5.0 - 5.0 * next());
+            let mut raw = Vec::new();
+            for _ in 0..60 {
+                let w = 10f64.powf(-4.0 * next());
+                let gap = 10f64.powf(-2.0 - 4.0 * next());
+                let p = piece(x, x + w, v, s, gap);
+                (x, v) = (p.to, p.value_to);
+                s += 10f64.powf(-6.0 * next());
+                raw.push(p);
+            }
+            let out = merge(raw.clone(), SLOPE_TOLERANCE);
+            assert_eq!(out.iter().map(|p| 1 + p.merged as usize).sum::<usize>(), raw.len());
+            for w in out.windows(2) {
+                assert_eq!(w[0].to, w[1].from);
+                assert!(!indistinct(&w[0], &w[1]), "{:?} {:?}", w[0], w[1]);
+                assert!(kink(&w[0], &w[1]).is_some_and(|k| k[0] < w[0].to && w[0].to < k[1]));
+            }
+            for q in &raw {
+                let m = out.iter().find(|m| m.from <= q.from && q.to <= m.to).unwrap();
+                for (x, val) in [(q.from, q.value_from), (q.to, q.value_to)] {
+                    let chord = m.value_from + m.slope * (x - m.from);
+                    assert!(val <= chord + 1e-9 && val - q.gap >= chord - m.gap - 1e-9, "{q:?} in {m:?}");
+                }
+            }
+        }
     }
 
     proptest! {
