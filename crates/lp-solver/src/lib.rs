@@ -94,7 +94,7 @@ mod upper;
 mod validate;
 
 pub use decomp::parametric::{
-    CurvePiece, CurveRow, EVALUATION_ALLOWANCE, ParametricCurve, curve_by_decomposition, parametric_curve,
+    CurvePiece, CurveRow, EVALUATION_ALLOWANCE, LowerLine, ParametricCurve, curve_by_decomposition, parametric_curve,
 };
 pub use diagnosis::{Constraint, Diagnosis, DiagnosisKind, Violation};
 pub use error::Error;

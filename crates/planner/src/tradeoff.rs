@@ -213,8 +213,10 @@ pub struct Line {
 ///
 /// On a probability curve's steep end, where the walk's vertices are not certified (a bound above the vertex
 /// by more than the tolerance: the columns' evaluation error in probability, at a price of millions per unit):
-/// - the lower line is the last certified piece's, lowered by its gap: its slope less `gap / width` (a
-///   lower bound on the true chord over that piece; `V` is convex, so it lies above that chord's extension);
+/// - the lower line is the largest, on the bracket, of the last certified piece's line lowered by its gap (its
+///   slope less `gap / width`: a lower bound on the true chord over that piece, and `V` is convex, so it lies
+///   above that chord's extension) and the walk's Lagrangian bounds at its uncertified vertices
+///   ([`lp_solver::LowerLine`], valid at every `x`);
 /// - the upper line is a segment of the lower convex hull of the certified piece's end (its value plus the
 ///   columns' evaluation allowance, [`lp_solver::EVALUATION_ALLOWANCE`]) and the exact evaluations of two
 ///   policies (their probabilities less, and their costs plus, their error bounds): a solve's at the
@@ -665,16 +667,27 @@ impl Session {
         })
     }
 
-    /// The [`Bracket`]s of a walked probability curve's uncertified end `(a, b)`: the lower line from the
-    /// certified piece that ends at `a`; the upper lines from feasible points, the exact evaluations of policies
-    /// that reach past `a` (a solve's at `b`, or failing that at 90% and then 50% of the way from `a`, and the
-    /// largest probability's, [`Session::max_policy`]): `V` is convex and mixtures of two policies reach every
-    /// point between them, so `V` lies below the lower convex hull of those points and the certified piece's
-    /// end, one bracket per segment of it. Empty when there is no such piece or no such policy.
-    fn steep_end(&mut self, slot: Slot, pieces: &[Piece], a: f64, b: f64) -> Result<Vec<Bracket>, Error> {
+    /// The [`Bracket`]s of a walked probability curve's uncertified end `(a, b)`: the lower lines from the
+    /// certified piece that ends at `a` and from the walk's `lines` (their upper envelope); the upper lines from
+    /// feasible points, the exact evaluations of policies that reach past `a` (a solve's at `b`, or failing that
+    /// at 90% and then 50% of the way from `a`, and the largest probability's, [`Session::max_policy`]): `V` is
+    /// convex and mixtures of two policies reach every point between them, so `V` lies below the lower convex
+    /// hull of those points and the certified piece's end. One bracket wherever both lines stay the same; empty
+    /// when there is no such piece or no such policy.
+    fn steep_end(
+        &mut self,
+        slot: Slot,
+        pieces: &[Piece],
+        lines: &[lp_solver::LowerLine],
+        a: f64,
+        b: f64,
+    ) -> Result<Vec<Bracket>, Error> {
         let Some(p) = pieces.iter().rev().find(|p| p.to == a && p.to > p.from) else { return Ok(Vec::new()) };
         let Some(gap) = p.gap else { return Ok(Vec::new()) };
-        let lower = Line { value: p.value_to - gap, slope: p.slope - gap / (p.to - p.from) };
+        // The lower lines, as `(value at a, slope)`: the certified piece's, lowered by its gap, and the walk's
+        // Lagrangian bounds at its uncertified vertices.
+        let mut lows = vec![(p.value_to - gap, p.slope - gap / (p.to - p.from))];
+        lows.extend(lines.iter().map(|l| (l.value + l.slope * (a - l.at), l.slope)));
         let target = match slot {
             Slot::Spec(j) => j,
             Slot::Chance(k) => self.base.chance_target(k),
@@ -715,13 +728,28 @@ impl Session {
         // columns' evaluation allowance above the master's (in value, and through the slope in probability).
         let start = p.value_to
             + lp_solver::EVALUATION_ALLOWANCE * (p.value_to.abs().max(1.0) + p.slope.abs() * a.abs().max(1.0));
-        Ok(chords((a, start), points, b)
-            .into_iter()
-            .map(|(u, v)| Bracket {
-                from: u.0,
-                to: v.0,
-                lower: Line { value: lower.value + lower.slope * (u.0 - a), slope: lower.slope },
-                upper: Line { value: u.1, slope: (v.1 - u.1) / (v.0 - u.0) },
+        let upper = chords((a, start), points, b);
+        let Some(end) = upper.last().map(|s| s.1.0) else { return Ok(Vec::new()) };
+        let lower = envelope(&lows, a, end);
+        // One bracket wherever both the upper chord and the lower envelope's line stay the same.
+        let mut cuts: Vec<f64> = upper.iter().map(|s| s.0.0).chain(lower.iter().map(|l| l.0)).chain([end]).collect();
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup();
+        Ok(cuts
+            .windows(2)
+            .filter(|w| w[1] > w[0])
+            .filter_map(|w| {
+                let (x0, mid) = (w[0], 0.5 * (w[0] + w[1]));
+                let (u, v) = *upper.iter().find(|s| s.0.0 <= mid && mid <= s.1.0)?;
+                let slope = (v.1 - u.1) / (v.0 - u.0);
+                let (_, i) = *lower.iter().rev().find(|l| l.0 <= mid)?;
+                let (value, low_slope) = lows[i];
+                Some(Bracket {
+                    from: x0,
+                    to: w[1],
+                    lower: Line { value: value + low_slope * (x0 - a), slope: low_slope },
+                    upper: Line { value: u.1 + slope * (x0 - u.0), slope },
+                })
             })
             .collect())
     }
@@ -1250,13 +1278,25 @@ fn walk_curve(
         ));
     }
     let brackets = match unsolved.last() {
-        Some(&[a, b]) if slot.is_probability() && b == reached => session.steep_end(slot, &pieces, a, b)?,
+        Some(&[a, b]) if slot.is_probability() && b == reached => {
+            session.steep_end(slot, &pieces, &pc.lower_lines, a, b)?
+        }
         _ => Vec::new(),
     };
-    for k in &brackets {
+    if let (Some(first), Some(last)) = (brackets.first(), brackets.last()) {
+        let at_end = |l: &Line| l.value + l.slope * (last.to - last.from);
         warnings.push(format!(
-            "{key}: on ({}, {}) the value lies between the certified lines {} {:+} (x - {}) and {} {:+} (x - {})",
-            k.from, k.to, k.lower.value, k.lower.slope, k.from, k.upper.value, k.upper.slope, k.from
+            "{key}: on ({}, {}) the value lies between certified lines ({} brackets in tradeoff.json): between {} and \
+             {} at {}, between {} and {} at {}",
+            first.from,
+            last.to,
+            brackets.len(),
+            first.lower.value,
+            first.upper.value,
+            first.from,
+            at_end(&last.lower),
+            at_end(&last.upper),
+            last.to
         ));
     }
     let rel = |g: Option<f64>, v: f64| g.map(|g| g / v.abs().max(1.0));
@@ -1397,6 +1437,47 @@ fn chords(start: (f64, f64), mut points: Vec<(f64, f64)>, b: f64) -> Vec<((f64, 
             if v.0 <= b { (u, v) } else { (u, (b, u.1 + (v.1 - u.1) / (v.0 - u.0) * (b - u.0))) }
         })
         .collect()
+}
+
+/// The upper envelope on `[a, b]` of the lines `(value at a, slope)`: `(from, line)` pairs by increasing
+/// `from`, the first at `a`, each line the largest from its `from` to the next one's.
+fn envelope(lines: &[(f64, f64)], a: f64, b: f64) -> Vec<(f64, usize)> {
+    let at = |i: usize, x: f64| lines[i].0 + lines[i].1 * (x - a);
+    // A line below another at both ends is below it on the whole interval.
+    let keep: Vec<usize> = (0..lines.len())
+        .filter(|&i| {
+            !(0..lines.len()).any(|j| {
+                j != i
+                    && at(j, a) >= at(i, a)
+                    && at(j, b) >= at(i, b)
+                    && (at(j, a) > at(i, a) || at(j, b) > at(i, b) || j < i)
+            })
+        })
+        .collect();
+    let mut xs = vec![a];
+    for (n, &i) in keep.iter().enumerate() {
+        for &j in &keep[n + 1..] {
+            let ds = lines[i].1 - lines[j].1;
+            if ds != 0.0 {
+                let x = a + (lines[j].0 - lines[i].0) / ds;
+                if x > a && x < b {
+                    xs.push(x);
+                }
+            }
+        }
+    }
+    xs.sort_by(f64::total_cmp);
+    xs.dedup();
+    let mut out: Vec<(f64, usize)> = Vec::new();
+    for (n, &x) in xs.iter().enumerate() {
+        let next = xs.get(n + 1).copied().unwrap_or(b);
+        let mid = 0.5 * (x + next);
+        let Some(&best) = keep.iter().max_by(|&&i, &&j| at(i, mid).total_cmp(&at(j, mid))) else { break };
+        if out.last().is_none_or(|l| l.1 != best) {
+            out.push((x, best));
+        }
+    }
+    out
 }
 
 /// What a study computes: its curve, or its surface (one curve per value of the second parameter).
@@ -2253,6 +2334,17 @@ mod tests {
         let c = chords((0.0, 0.0), vec![(1.0, 2.0), (2.0, 2.0), (-1.0, 0.0)], 3.0);
         assert_eq!(c, vec![((0.0, 0.0), (2.0, 2.0))]);
         assert!(chords((0.0, 0.0), vec![], 1.0).is_empty());
+    }
+
+    #[test]
+    fn the_lower_envelope_takes_the_largest_line_piece_by_piece() {
+        // On [0, 4], as (value at 0, slope): y = 0 (flat), y = -2 + x (above 0 from 2), y = -9 + 3 x (above
+        // -2 + x from 3.5), y = -10 + x (below -2 + x everywhere: dropped), and a copy of the flat line.
+        let lines = [(0.0, 0.0), (-2.0, 1.0), (-9.0, 3.0), (-10.0, 1.0), (0.0, 0.0)];
+        let e = envelope(&lines, 0.0, 4.0);
+        assert_eq!(e, vec![(0.0, 0), (2.0, 1), (3.5, 2)]);
+        // One line: the whole interval.
+        assert_eq!(envelope(&[(1.0, 5.0)], 2.0, 3.0), vec![(2.0, 0)]);
     }
 
     #[test]

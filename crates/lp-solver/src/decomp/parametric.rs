@@ -54,6 +54,21 @@ pub struct CurvePiece {
     pub merged: u32,
 }
 
+/// A certified lower line of a [`ParametricCurve`]: `V(x) >= value + slope (x - at)` for every `x`. It is the
+/// Lagrangian bound of one pricing solve at a vertex's prices (non-negative), which holds at every right-hand
+/// side, not only on the vertex's piece: where the walk cannot certify its vertices (a probability curve's
+/// steep end), these lines still bound the curve from below.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LowerLine {
+    /// Where the pricing solve was (the line's value is the bound there).
+    pub at: f64,
+    /// The certified lower bound at `at`.
+    pub value: f64,
+    /// Its slope in the varied right-hand side: `-(price + regularisation)` for a cost budget, `+price` for
+    /// a probability.
+    pub slope: f64,
+}
+
 /// What [`crate::parametric_curve`] returns.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParametricCurve {
@@ -71,6 +86,8 @@ pub struct ParametricCurve {
     /// than `band_l / w_l + band_r / w_r` (`band` = gap + evaluation allowance, `w` = width) could both lie on
     /// one line of `V`, and are merged; every other breakpoint is a real kink of `V` within its interval.
     pub kinks: Vec<Option<[f64; 2]>>,
+    /// The lower lines of the pricing solves whose vertices were not certified (see [`LowerLine`]).
+    pub lower_lines: Vec<LowerLine>,
     /// Pricing solves of the walk (after the first solve at `from`).
     pub pricing_solves: u32,
     /// Column-generation iterations of the first solve.
@@ -203,6 +220,7 @@ fn walk(session: &mut Session<'_>, k: usize, from: f64, to: f64) -> Result<Param
         reached: from,
         slope_tolerance: SLOPE_TOLERANCE,
         kinks: Vec::new(),
+        lower_lines: Vec::new(),
         pricing_solves: 0,
         first_iterations: 0,
         pivots: 0,
@@ -299,6 +317,16 @@ fn walk(session: &mut Session<'_>, k: usize, from: f64, to: f64) -> Result<Param
         // no column can help.
         let tol_abs = gap_tol * ms.objective.abs().max(1.0);
         let certified = gap.abs() <= tol_abs;
+        // The bound is linear in the varied right-hand side at these prices, and holds at every one of them.
+        if !certified && lb.is_finite() && ms.price.iter().all(|&p| p >= 0.0) {
+            let slope = if k < nb {
+                let eta = cost_w[problem.bounds[k].cost.as_usize()] - before[k];
+                -(ms.price[k] + eta)
+            } else {
+                ms.price[k]
+            };
+            out.lower_lines.push(LowerLine { at: t, value: lb, slope });
+        }
         let known = Ctx::known(columns, &priced.pick) || gap < -tol_abs;
         if !certified && !known && tries < MAX_PRICING_PER_PIECE {
             vi_tol = (gap / ms.objective.abs().max(1.0) * 1e-3).clamp(1e-13, 1e-6);
@@ -836,6 +864,46 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_lower_lines_of_uncertified_vertices_bound_the_curve_everywhere() {
+        // A gap tolerance below what the pricing reaches (1e-300) leaves every vertex uncertified, so the walk
+        // records a lower line at each of its pricing solves whose gap is not exactly 0. Each must lie below the
+        // brute-force curve at every budget, not only on its own piece (weak duality at fixed prices).
+        let settings = LpSettings { gap_tolerance: 1e-300, ..exact() };
+        let mut checked = 0;
+        for seed in 0..400u64 {
+            let m = random_model(seed);
+            let h = brute(&m);
+            if h.len() < 3 {
+                continue;
+            }
+            let (lo, hi) = (h[0].0, h[h.len() - 1].0);
+            let (from, to) = (lo + 0.1 * (hi - lo), hi + 0.2 * (hi - lo));
+            let p = min_risk_with_length(&m, from);
+            let c = parametric_curve(&p, &settings, CurveRow::Bound(0), from, to, &mut WarmStart::new()).unwrap();
+            if c.status != LpStatus::Optimal {
+                continue;
+            }
+            let scale = h[0].1.abs().max(1.0);
+            for l in &c.lower_lines {
+                for k in 0..=20 {
+                    let x = lo + (hi - lo) * (k as f64 / 10.0 - 0.5);
+                    if x < lo {
+                        continue;
+                    }
+                    let line = l.value + l.slope * (x - l.at);
+                    assert!(
+                        line <= value(&h, x) + 1e-9 * scale,
+                        "seed {seed}: {l:?} at {x}: {line} > {}",
+                        value(&h, x)
+                    );
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked >= 20, "{checked} lines checked");
     }
 
     proptest! {
