@@ -693,13 +693,7 @@ mod tests {
     #[test]
     fn the_simplex_finds_the_interior_points_optimum() {
         // Random masters (three rows, one of them `>=`), against clarabel's solve of the same master.
-        let mut rng = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            rng ^= rng << 13;
-            rng ^= rng >> 7;
-            rng ^= rng << 17;
-            (rng >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(0x2545_f491_4f6c_dd1du64);
         for _ in 0..50 {
             let m = 3 + (next() * 20.0) as usize;
             let obj: Vec<f64> = (0..m).map(|_| 10.0 * next()).collect();
@@ -776,6 +770,16 @@ mod tests {
         y0 + (y1 - y0) * (x - x0) / (x1 - x0)
     }
 
+    /// A seeded xorshift generator of uniform numbers in `[0, 1)`.
+    fn uniform(mut rng: u64) -> impl FnMut() -> f64 {
+        move || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     /// A piece `[from, to]` from `value_from` at `slope`, certified to `gap`.
     fn piece(from: f64, to: f64, value_from: f64, slope: f64, gap: f64) -> CurvePiece {
         let value_to = value_from + slope * (to - from);
@@ -831,13 +835,7 @@ mod tests {
         // Random convex curves of 60 pieces, widths 1e-4 to 1 and gaps 1e-6 to 1e-2: after the merge no two
         // neighbours (the flat part aside) are indistinct, the pieces stay contiguous, every raw vertex lies in
         // its merged piece's band (below the chord, above it less the gap), and the counts add up.
-        let mut rng = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            rng ^= rng << 13;
-            rng ^= rng >> 7;
-            rng ^= rng << 17;
-            (rng >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(0x9e37_79b9_7f4a_7c15u64);
         for _ in 0..200 {
             let (mut x, mut v, mut s) = (0.0, 50.0, -5.0 - 5.0 * next());
             let mut raw = Vec::new();
