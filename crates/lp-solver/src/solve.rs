@@ -269,7 +269,8 @@ pub struct ReachMax {
     pub upper_bound: f64,
     /// A policy that reaches [`ReachMax::probability`] within the bounds (the master's mixture, or the LP's
     /// occupation measure's policy), with the transient states that took the fallback; `None` unless optimal
-    /// or almost optimal. Evaluate it exactly before relying on its numbers.
+    /// or almost optimal. Evaluate it exactly before relying on its numbers. (The decomposition's costs its
+    /// mixture's occupation solves: on the paper's grids 1-3% of a solve's time, docs/benchmarks.md.)
     pub policy: Option<(lcmdp::Policy, Vec<bool>)>,
     /// What the method did.
     pub stats: MethodStats,
