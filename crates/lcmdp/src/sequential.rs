@@ -55,12 +55,15 @@ mod tests {
         // lives, the first dropped before the second. With one saved setting per guard, the first drop
         // restored the parallel setting under the second guard's solve, and the second drop left faer
         // sequential for good.
+        // Parallel before the guards, whatever faer's default, so that a wrong restore is seen.
         let before = faer::get_global_parallelism();
+        faer::set_global_parallelism(faer::Par::rayon(2));
         let a = SequentialFaer::new();
         let b = SequentialFaer::new();
         drop(a);
         assert!(matches!(faer::get_global_parallelism(), faer::Par::Seq));
         drop(b);
-        assert_eq!(format!("{:?}", faer::get_global_parallelism()), format!("{before:?}"));
+        assert_eq!(format!("{:?}", faer::get_global_parallelism()), format!("{:?}", faer::Par::rayon(2)));
+        faer::set_global_parallelism(before);
     }
 }

@@ -696,23 +696,19 @@ impl Session {
         let k = self.base.objective().as_usize();
         // `(probability less its error bound, cost plus its error bound)` of a policy's exact evaluation, when it
         // reaches past `a`.
-        let point = |product: &Product, policy: &Policy| -> Option<(f64, f64)> {
-            let e = Pipeline::new().evaluate(product, policy).ok()?;
+        let corner = |e: &Evaluation| -> Option<(f64, f64)> {
             let reach = e.reach_probabilities[target] - e.error_bounds.reach_probabilities[target];
             let cost = e.costs[k] + e.error_bounds.costs[k];
             (reach > a && cost.is_finite()).then_some((reach, cost))
         };
+        let point = |product: &Product, policy: &Policy| corner(&Pipeline::new().evaluate(product, policy).ok()?);
         let mut points = Vec::new();
         // The solve at `b` may stop short of optimal there (almost optimal: its policy is still a policy, and its
         // exact evaluation is what the line needs); failing that, nearer `a`.
         for f in [1.0, 0.9, 0.5] {
             let solved = self.solve(&[(slot, a + f * (b - a))])?;
-            let found = match (solved.evaluation, solved.solution.policy.as_ref()) {
-                (Some(e), _) => {
-                    let reach = e.reach_probabilities[target] - e.error_bounds.reach_probabilities[target];
-                    let cost = e.costs[k] + e.error_bounds.costs[k];
-                    (reach > a && cost.is_finite()).then_some((reach, cost))
-                }
+            let found = match (solved.evaluation.as_ref(), solved.solution.policy.as_ref()) {
+                (Some(e), _) => corner(e),
                 (None, Some(policy)) => point(&self.product, policy),
                 (None, None) => None,
             };
